@@ -1,0 +1,241 @@
+/// @file modified.h  Olano's modified noise (Graphics Hardware 2005): direct, factored and tabulated kernels.
+///
+/// Kernels take the per-axis lattice split (lattice.h) and return raw_n (before the 2/n scale).
+/// Canonical evaluation order (the batch path reproduces it bit for bit):
+///  - fractions f_a = RealT(split.f), fade weights s_a = fadeQuintic(f_a);
+///  - corner c (bit a of c = offset o_a on axis a): hash h = chainHash(corner),
+///    dot = sum over a = 0..n-1, in that order, of (bit a of h ? (f_a - o_a) : -(f_a - o_a));
+///  - corners blended by nested lerps, axis 0 innermost: lerp(s_0, c0, c1) first, the last
+///    axis outermost.  This equals the spec's sum of weight products (Olano eq. 1) up to rounding.
+#pragma once
+
+#include <voxnoise/noise/hash.h>
+#include <voxnoise/noise/lattice.h>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace voxnoise::noise {
+
+namespace detail {
+
+template <class RealT>
+inline RealT signedTerm(uint32_t h, int bit, RealT d)
+{
+    return ((h >> bit) & 1u) ? d : -d;
+}
+
+/// Gradient component +1/-1 from one hash bit.
+template <class RealT>
+inline RealT gradBit(uint32_t h, int bit)
+{
+    return ((h >> bit) & 1u) ? RealT(1) : RealT(-1);
+}
+
+/// Blend 2^N corner values in place by nested lerps, axis 0 innermost.
+template <class RealT, int N>
+inline RealT nestedLerp(RealT* v, const RealT* s)
+{
+    int count = 1 << N;
+    for (int a = 0; a < N; ++a) {
+        count >>= 1;
+        for (int j = 0; j < count; ++j) v[j] = lerp(s[a], v[2 * j], v[2 * j + 1]);
+    }
+    return v[0];
+}
+
+}  // namespace detail
+
+/// raw_n of modified noise, evaluated directly from the 2^n corner gradients.
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawDirect(const AxisSplit* split)
+{
+    RealT f[N], s[N], v[1 << N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = static_cast<RealT>(split[a].f);
+        s[a] = fadeQuintic(f[a]);
+    }
+    for (int c = 0; c < (1 << N); ++c) {
+        uint32_t k[N];
+        for (int a = 0; a < N; ++a) k[a] = ((c >> a) & 1) ? split[a].i1 : split[a].i0;
+        const uint32_t h = chainHash<HashT, N>(k);
+        RealT dot = detail::signedTerm(h, 0, f[0] - RealT((c >> 0) & 1));
+        for (int a = 1; a < N; ++a) dot = dot + detail::signedTerm(h, a, f[a] - RealT((c >> a) & 1));
+        v[c] = dot;
+    }
+    return detail::nestedLerp<RealT, N>(v, s);
+}
+
+/// The three 2D functions of the factorisation on one lattice cell with explicit corner rows:
+/// t = raw_2 (bits 0, 1), gz and gw = fade-bilerp of the z (bit 2) and w (bit 3) gradient signs.
+template <class RealT>
+struct Factor2 {
+    RealT t, gz, gw;
+};
+
+/// The 2D cell with x corners (x0, x1) and y corners (y0, y1), which may carry an offset P(Z).
+template <class RealT, class HashT>
+inline Factor2<RealT> modifiedFactor2(uint32_t x0, uint32_t x1, uint32_t y0, uint32_t y1, RealT fx,
+                                      RealT fy, RealT sx, RealT sy)
+{
+    const uint32_t p0 = HashT::perm(y0), p1 = HashT::perm(y1);
+    const uint32_t h00 = HashT::perm(x0 + p0), h10 = HashT::perm(x1 + p0);
+    const uint32_t h01 = HashT::perm(x0 + p1), h11 = HashT::perm(x1 + p1);
+    const RealT gx = fx - RealT(1), gy = fy - RealT(1);
+    using detail::gradBit;
+    using detail::signedTerm;
+    Factor2<RealT> r;
+    r.t = lerp(sy, lerp(sx, signedTerm(h00, 0, fx) + signedTerm(h00, 1, fy), signedTerm(h10, 0, gx) + signedTerm(h10, 1, fy)),
+               lerp(sx, signedTerm(h01, 0, fx) + signedTerm(h01, 1, gy), signedTerm(h11, 0, gx) + signedTerm(h11, 1, gy)));
+    r.gz = lerp(sy, lerp(sx, gradBit<RealT>(h00, 2), gradBit<RealT>(h10, 2)),
+                lerp(sx, gradBit<RealT>(h01, 2), gradBit<RealT>(h11, 2)));
+    r.gw = lerp(sy, lerp(sx, gradBit<RealT>(h00, 3), gradBit<RealT>(h10, 3)),
+                lerp(sx, gradBit<RealT>(h01, 3), gradBit<RealT>(h11, 3)));
+    return r;
+}
+
+namespace detail {
+
+/// raw_3 from two 2D lookups, with the z lattice rows (z0, z1) given (they may carry P(W)).
+/// Spec: raw_3 = lerp(s(fz), T(x, y+P(Z)) + fz Gz(..), T(x, y+P(Z+1)) + (fz-1) Gz(..)).
+/// Also returns Gw3 = lerp(s(fz), Gw(x, y+P(Z)), Gw(x, y+P(Z+1))) for the 4D step.
+template <class RealT, class LookupT>
+inline RealT factoredRaw3(const LookupT& lookup, uint32_t z0, uint32_t z1, RealT fz, RealT sz, RealT* gw3)
+{
+    const Factor2<RealT> a = lookup(z0);
+    const Factor2<RealT> b = lookup(z1);
+    if (gw3) *gw3 = lerp(sz, a.gw, b.gw);
+    return lerp(sz, a.t + fz * a.gz, b.t + (fz - RealT(1)) * b.gz);
+}
+
+template <class RealT, class LookupT>
+inline RealT factoredRaw4(const LookupT& lookup, uint32_t z0, uint32_t z1, uint32_t w0, uint32_t w1,
+                          RealT fz, RealT sz, RealT fw, RealT sw, uint32_t (*perm)(uint32_t))
+{
+    RealT gwa, gwb;
+    const uint32_t pw0 = perm(w0), pw1 = perm(w1);
+    const RealT ra = factoredRaw3<RealT>(lookup, z0 + pw0, z1 + pw0, fz, sz, &gwa);
+    const RealT rb = factoredRaw3<RealT>(lookup, z0 + pw1, z1 + pw1, fz, sz, &gwb);
+    return lerp(sw, ra + fw * gwa, rb + (fw - RealT(1)) * gwb);
+}
+
+}  // namespace detail
+
+/// raw_n from 2D evaluations of the factorisation (n = 2, 3, 4): 3D from two, 4D from four.
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawFactored(const AxisSplit* split)
+{
+    static_assert(N >= 2 && N <= 4, "factored evaluation is defined for 2D to 4D");
+    RealT f[N], s[N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = static_cast<RealT>(split[a].f);
+        s[a] = fadeQuintic(f[a]);
+    }
+    const uint32_t x0 = split[0].i0, x1 = split[0].i1, y0 = split[1].i0, y1 = split[1].i1;
+    if constexpr (N == 2) {
+        return modifiedFactor2<RealT, HashT>(x0, x1, y0, y1, f[0], f[1], s[0], s[1]).t;
+    } else {
+        // lookup(zc): the 2D functions at (x, y + P(zc)), the offset added to the integer rows.
+        auto lookup = [&](uint32_t zc) {
+            const uint32_t pz = HashT::perm(zc);
+            return modifiedFactor2<RealT, HashT>(x0, x1, y0 + pz, y1 + pz, f[0], f[1], s[0], s[1]);
+        };
+        if constexpr (N == 3) {
+            return detail::factoredRaw3<RealT>(lookup, split[2].i0, split[2].i1, f[2], s[2], nullptr);
+        } else {
+            return detail::factoredRaw4<RealT>(lookup, split[2].i0, split[2].i1, split[3].i0, split[3].i1,
+                                               f[2], s[2], f[3], s[3], &HashT::perm);
+        }
+    }
+}
+
+/// The spec's 2D table of (T, Gz, Gw): W x W texels, W = R r, texel (i, j) holding the functions
+/// at ((i + 0.5) / r, (j + 0.5) / r), stored as float RGBA (A = 0) exactly as the GPU texture
+/// receives it.  Texel (i, j) is at index 4 (j W + i).
+struct ModifiedTable {
+    int res = 0;       ///< r, texels per lattice unit
+    int period = 0;    ///< R, the hash's period
+    int width = 0;     ///< W = R r
+    std::vector<float> rgba;
+
+    /// Build (in double, then rounded to float) for a periodic hash; throws for pcg.
+    template <class HashT>
+    static ModifiedTable build(int res);
+};
+
+/// One bilinear GL_LINEAR / GL_REPEAT fetch of the table at the 2D point whose lattice
+/// coordinates are (xi, yi) (integers, any size: reduced mod R here) and fractions (fx, fy).
+/// u = x r - 0.5 is split with the integer part kept exact: i0 = xi r + floor(fx r - 0.5).
+template <class RealT>
+inline Factor2<RealT> sampleTable(const ModifiedTable& tab, uint32_t xi, uint32_t yi, RealT fx, RealT fy)
+{
+    const int64_t r = tab.res, W = tab.width, R = tab.period;
+    const RealT ux = fx * RealT(r) - RealT(0.5), uy = fy * RealT(r) - RealT(0.5);
+    const RealT flx = std::floor(ux), fly = std::floor(uy);
+    const RealT tx = ux - flx, ty = uy - fly;
+    const int64_t ix = ((int64_t(xi % uint32_t(R)) * r + int64_t(flx)) % W + W) % W;
+    const int64_t iy = ((int64_t(yi % uint32_t(R)) * r + int64_t(fly)) % W + W) % W;
+    const int64_t ix1 = (ix + 1) % W, iy1 = (iy + 1) % W;
+    const float* t00 = &tab.rgba[4 * (iy * W + ix)];
+    const float* t10 = &tab.rgba[4 * (iy * W + ix1)];
+    const float* t01 = &tab.rgba[4 * (iy1 * W + ix)];
+    const float* t11 = &tab.rgba[4 * (iy1 * W + ix1)];
+    RealT out[3];
+    for (int c = 0; c < 3; ++c)
+        out[c] = lerp(ty, lerp(tx, RealT(t00[c]), RealT(t10[c])), lerp(tx, RealT(t01[c]), RealT(t11[c])));
+    return {out[0], out[1], out[2]};
+}
+
+/// raw_n from the table (n = 2, 3, 4); only lattice rows are offset by P, as in the factored form.
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawTable(const ModifiedTable& tab, const AxisSplit* split)
+{
+    static_assert(N >= 2 && N <= 4, "tabulated evaluation is defined for 2D to 4D");
+    RealT f[N], s[N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = static_cast<RealT>(split[a].f);
+        s[a] = fadeQuintic(f[a]);
+    }
+    const uint32_t xi = split[0].i0, yi = split[1].i0;
+    if constexpr (N == 2) {
+        return sampleTable<RealT>(tab, xi, yi, f[0], f[1]).t;
+    } else {
+        auto lookup = [&](uint32_t zc) { return sampleTable<RealT>(tab, xi, yi + HashT::perm(zc), f[0], f[1]); };
+        if constexpr (N == 3) {
+            return detail::factoredRaw3<RealT>(lookup, split[2].i0, split[2].i1, f[2], s[2], nullptr);
+        } else {
+            return detail::factoredRaw4<RealT>(lookup, split[2].i0, split[2].i1, split[3].i0, split[3].i1,
+                                               f[2], s[2], f[3], s[3], &HashT::perm);
+        }
+    }
+}
+
+template <class HashT>
+ModifiedTable ModifiedTable::build(int res)
+{
+    static_assert(HashT::kRing < (uint64_t(1) << 16), "the table needs a periodic hash (bbs61, perm289)");
+    ModifiedTable tab;
+    tab.res = res;
+    tab.period = static_cast<int>(HashT::kRing);
+    tab.width = tab.period * res;
+    const int W = tab.width, R = tab.period;
+    tab.rgba.assign(size_t(W) * size_t(W) * 4, 0.0f);
+    for (int j = 0; j < W; ++j) {
+        const uint32_t y0 = uint32_t(j / res), y1 = uint32_t((j / res + 1) % R);
+        const double fy = ((j % res) + 0.5) / res;
+        for (int i = 0; i < W; ++i) {
+            const uint32_t x0 = uint32_t(i / res), x1 = uint32_t((i / res + 1) % R);
+            const double fx = ((i % res) + 0.5) / res;
+            const Factor2<double> v =
+                modifiedFactor2<double, HashT>(x0, x1, y0, y1, fx, fy, fadeQuintic(fx), fadeQuintic(fy));
+            float* t = &tab.rgba[4 * (size_t(j) * W + i)];
+            t[0] = float(v.t);
+            t[1] = float(v.gz);
+            t[2] = float(v.gw);
+        }
+    }
+    return tab;
+}
+
+}  // namespace voxnoise::noise

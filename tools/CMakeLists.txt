@@ -1,0 +1,16 @@
+add_executable(voxnoise
+  cli/main.cpp
+  cli/commands.cpp
+  cli/noise_options.cpp
+  cli/cmd_sample.cpp
+)
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp)
+voxnoise_require(CLI11_INCLUDE_DIR "CLI11 (CLI/CLI.hpp)" libcli11-dev "the command line (always on)")
+target_include_directories(voxnoise PRIVATE ${CLI11_INCLUDE_DIR} cli)
+target_link_libraries(voxnoise PRIVATE voxnoise::noise voxnoise::warnings)
+if(TARGET voxnoise::volumes)
+  target_sources(voxnoise PRIVATE cli/cmd_cloud.cpp cli/cmd_info.cpp)
+  target_link_libraries(voxnoise PRIVATE voxnoise::volumes)
+  target_compile_definitions(voxnoise PRIVATE VOXNOISE_HAVE_VOLUMES=1)
+endif()
+install(TARGETS voxnoise RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,46 @@
+/// @file commands.cpp  The one list of subcommands compiled into this build.
+#include "command.h"
+
+#include <cmath>
+#include <cstdlib>
+
+namespace voxnoise::tools {
+
+CommandSetup sampleCommand();
+#ifdef VOXNOISE_HAVE_VOLUMES
+CommandSetup cloudCommand();
+CommandSetup infoCommand();
+#endif
+
+const std::vector<Command>& commands()
+{
+    static const std::vector<Command> kCommands = {
+        {"sample", "Evaluate a noise at points read from standard input, one value per line", sampleCommand()},
+#ifdef VOXNOISE_HAVE_VOLUMES
+        {"cloud", "Fill sparse OpenVDB grids with an animated cloud scene (the main job)", cloudCommand()},
+        {"info", "Describe the grids of a .vdb file", infoCommand()},
+#endif
+    };
+    return kCommands;
+}
+
+std::vector<double> parseNumberList(const std::string& text, const std::string& what)
+{
+    std::vector<double> out;
+    size_t start = 0;
+    while (start <= text.size()) {
+        const size_t comma = text.find(',', start);
+        const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        char* end = nullptr;
+        const double v = std::strtod(item.c_str(), &end);
+        if (item.empty() || end == item.c_str() || *end != '\0')
+            throw UsageError(what + ": '" + item + "' is not a number (expected a comma-separated list such as 0,0,0,48)");
+        if (!std::isfinite(v)) throw UsageError(what + ": '" + item + "' is not finite");
+        out.push_back(v);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    return out;
+}
+
+}  // namespace voxnoise::tools
