@@ -5,6 +5,7 @@ add_library(voxnoise_noise STATIC
   src/noise.cpp
   src/perlin.cpp
   src/fractal.cpp
+  src/batch.cpp
 )
 add_library(voxnoise::noise ALIAS voxnoise_noise)
 target_include_directories(voxnoise_noise PUBLIC
