@@ -11,6 +11,9 @@ CommandSetup sampleCommand();
 CommandSetup cloudCommand();
 CommandSetup infoCommand();
 #endif
+#ifdef VOXNOISE_HAVE_GPU
+CommandSetup crosscheckCommand();
+#endif
 
 const std::vector<Command>& commands()
 {
@@ -19,6 +22,9 @@ const std::vector<Command>& commands()
 #ifdef VOXNOISE_HAVE_VOLUMES
         {"cloud", "Fill sparse OpenVDB grids with an animated cloud scene (the main job)", cloudCommand()},
         {"info", "Describe the grids of a .vdb file", infoCommand()},
+#endif
+#ifdef VOXNOISE_HAVE_GPU
+        {"crosscheck", "Compare GPU (OSMesa) noise and displacement against the CPU and the voxels", crosscheckCommand()},
 #endif
     };
     return kCommands;
