@@ -1,3 +1,6 @@
 voxnoise_add_test(test_noise LABEL noise
-  SOURCES test_modified.cpp
+  SOURCES
+    test_lattice.cpp
+    test_hash.cpp
+    test_modified.cpp
   LIBS voxnoise::noise)

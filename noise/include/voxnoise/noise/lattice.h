@@ -66,9 +66,15 @@ inline uint64_t floorMod(double fl, uint64_t m)
 inline AxisSplit splitAxis(double p, uint64_t period, uint64_t ring)
 {
     AxisSplit s;
-    const double fl = std::floor(p);
+    double fl = std::floor(p);
     s.f = p - fl;  // exact in double for |p| < 2^52; 0 beyond, where every double is an integer
-    if (s.f >= 1.0) s.f = 0.0;  // guards p = -tiny, where p - floor(p) rounds to 1
+    // p = -tiny (|p| < 2^-54): p - floor(p) = 1 - tiny rounds to 1.  The nearest representable
+    // split is the lattice point fl + 1 with f = 0 (bug fix: this used to keep cell fl with f = 0,
+    // a whole unit away, which value noise showed as a jump; tests/noise/test_lattice.cpp).
+    if (s.f >= 1.0) {
+        s.f = 0.0;
+        fl += 1.0;
+    }
     if (period != 0) {
         const uint64_t a = detail::floorMod(fl, period);
         const uint64_t b = (a + 1 == period) ? 0 : a + 1;
