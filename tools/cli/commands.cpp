@@ -14,6 +14,10 @@ CommandSetup infoCommand();
 #ifdef VOXNOISE_HAVE_GPU
 CommandSetup crosscheckCommand();
 #endif
+#ifdef VOXNOISE_HAVE_RENDER
+CommandSetup renderCommand();
+CommandSetup sliceCommand();
+#endif
 
 const std::vector<Command>& commands()
 {
@@ -25,6 +29,11 @@ const std::vector<Command>& commands()
 #endif
 #ifdef VOXNOISE_HAVE_GPU
         {"crosscheck", "Compare GPU (OSMesa) noise and displacement against the CPU and the voxels", crosscheckCommand()},
+#endif
+#ifdef VOXNOISE_HAVE_RENDER
+        {"render", "Volume-render a .vdb (or a cloud_####.vdb sequence) or a mesh to PNG (runs voxnoise-render)",
+         renderCommand()},
+        {"slice", "Cut a slice of a .vdb grid to a colour-mapped PNG or an exact EXR (runs voxnoise-render)", sliceCommand()},
 #endif
     };
     return kCommands;

@@ -1,0 +1,25 @@
+# voxnoise-render: the only target that links VTK (and through it libGL). Never link OSMesa here.
+find_package(VTK 9 QUIET COMPONENTS
+  CommonCore CommonDataModel FiltersCore IOImage IOGeometry IOPLY ImagingCore
+  RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2 RenderingFreeType InteractionStyle)
+voxnoise_require(VTK_FOUND "VTK 9 (rendering)" libvtk9-dev VOXNOISE_BUILD_RENDER)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB QUIET)
+voxnoise_require(OpenVDB_FOUND "OpenVDB" libopenvdb-dev VOXNOISE_BUILD_RENDER)
+find_package(OpenEXR QUIET CONFIG)
+voxnoise_require(OpenEXR_FOUND "OpenEXR" libopenexr-dev VOXNOISE_BUILD_RENDER)
+
+add_executable(voxnoise-render
+  render_main.cpp
+  headless.cpp
+  slice.cpp
+  scene_render.cpp
+  vdb_to_image.cpp
+)
+target_include_directories(voxnoise-render PRIVATE ${CLI11_INCLUDE_DIR})
+target_link_libraries(voxnoise-render PRIVATE voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}
+  voxnoise::warnings)
+vtk_module_autoinit(TARGETS voxnoise-render MODULES ${VTK_LIBRARIES})
+# Next to voxnoise, which runs it for `voxnoise render` and `voxnoise slice`.
+set_target_properties(voxnoise-render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
+install(TARGETS voxnoise-render RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,220 @@
+/// @file render_main.cpp  voxnoise-render: the only executable that links VTK (and so libGL).
+///
+/// `voxnoise render` and `voxnoise slice` run this program, because libGL and libOSMesa must
+/// never share a process (ENVIRONMENT.md: GL calls then silently do nothing).
+#include "headless.h"
+#include "scene_render.h"
+#include "slice.h"
+
+#include <voxnoise/version.h>
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <dirent.h>
+#include <iostream>
+#include <string>
+#include <sys/wait.h>
+#include <vector>
+
+namespace {
+
+using namespace voxnoise::render;
+
+struct BadInput : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// "cloud_####.vdb" -> the existing files that match, sorted, with their frame numbers.
+std::vector<std::pair<int, std::string>> expandSequence(const std::string& pattern)
+{
+    const size_t a = pattern.find('#');
+    const size_t b = pattern.find_first_not_of('#', a);
+    const size_t width = (b == std::string::npos ? pattern.size() : b) - a;
+    const size_t slash = pattern.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : pattern.substr(0, slash);
+    const std::string prefix = pattern.substr(slash == std::string::npos ? 0 : slash + 1, a - (slash == std::string::npos ? 0 : slash + 1));
+    const std::string suffix = b == std::string::npos ? "" : pattern.substr(b);
+    std::vector<std::pair<int, std::string>> out;
+    DIR* d = opendir(dir.c_str());
+    if (!d) throw BadInput("cannot open folder '" + dir + "' of the sequence '" + pattern + "'");
+    while (dirent* e = readdir(d)) {
+        const std::string name = e->d_name;
+        if (name.size() != prefix.size() + width + suffix.size()) continue;
+        if (name.compare(0, prefix.size(), prefix) != 0 || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+            continue;
+        const std::string digits = name.substr(prefix.size(), width);
+        if (!std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
+        out.emplace_back(std::stoi(digits), (slash == std::string::npos ? "" : dir + "/") + name);
+    }
+    closedir(d);
+    std::sort(out.begin(), out.end());
+    if (out.empty()) throw BadInput("no files match the sequence '" + pattern + "'");
+    return out;
+}
+
+std::string framed(const std::string& pattern, int frame)
+{
+    const size_t a = pattern.find('#');
+    if (a == std::string::npos) return pattern;
+    const size_t b = pattern.find_first_not_of('#', a);
+    const size_t width = (b == std::string::npos ? pattern.size() : b) - a;
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%0*d", int(width), frame);
+    return pattern.substr(0, a) + buf + (b == std::string::npos ? "" : pattern.substr(b));
+}
+
+std::string replaceExtension(const std::string& path, const std::string& ext)
+{
+    const size_t dot = path.rfind('.'), slash = path.rfind('/');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + ext;
+    return path.substr(0, dot) + ext;
+}
+
+bool haveFfmpeg() { return std::system("command -v ffmpeg >/dev/null 2>&1") == 0; }
+
+View parseView(const std::string& size, const std::string& camera)
+{
+    View v;
+    if (!size.empty()) {
+        int w = 0, h = 0;
+        char extra = 0;
+        if (std::sscanf(size.c_str(), "%dx%d%c", &w, &h, &extra) != 2 || w < 16 || h < 16 || w > 8192 || h > 8192)
+            throw BadInput("--size '" + size + "' must be WxH with 16 <= W, H <= 8192, e.g. 960x720");
+        v.width = w;
+        v.height = h;
+    }
+    if (!camera.empty()) {
+        double az = 0, el = 0, dist = 0;
+        const int n = std::sscanf(camera.c_str(), "%lf,%lf,%lf", &az, &el, &dist);
+        if (n < 2 || !std::isfinite(az) || !std::isfinite(el) || !std::isfinite(dist) || dist < 0 || el < -90 || el > 90)
+            throw BadInput("--camera '" + camera +
+                           "' must be azimuth,elevation[,distance] in degrees (elevation -90..90) and world units (>= 0)");
+        v.azimuth = az;
+        v.elevation = el;
+        v.distance = n == 3 ? dist : 0;
+    }
+    return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    CLI::App app{"voxnoise-render " VOXNOISE_VERSION_STRING " - VTK pictures of VoxNoise volumes, slices and meshes"};
+    app.set_version_flag("--version", "voxnoise-render " VOXNOISE_VERSION_STRING);
+    app.require_subcommand(1);
+
+    std::string input, output, grid = "density", size, camera, mesh;
+    uint64_t maxVoxels = 200ull * 200ull * 200ull;
+    auto* render = app.add_subcommand("render", "Volume-render a fog grid (or a sequence cloud_####.vdb), or a mesh, to PNG");
+    render->add_option("file", input, "A .vdb file, or a sequence pattern such as out/cloud_####.vdb");
+    render->add_option("-o,--output", output, "PNG to write (default: the input with .png; for a sequence, a #### pattern)");
+    render->add_option("--size", size, "Image size WxH (default 960x720)");
+    render->add_option("--camera", camera, "azimuth,elevation[,distance]: degrees around and above the z-up centre (default 35,20; distance auto)");
+    render->add_option("--grid", grid, "Grid to render")->capture_default_str();
+    render->add_option("--mesh", mesh, "Render this mesh (.obj, .ply, .stl) instead of a volume");
+    render->add_option("--max-voxels", maxVoxels, "Box-filter larger grids down to at most this many voxels")->capture_default_str();
+    render->footer("With no DISPLAY, the render re-runs itself under xvfb-run (package xvfb). A sequence also gives an\n"
+                   "MP4 next to the PNGs when ffmpeg is installed.");
+
+    voxnoise::render::SliceRequest sreq;
+    std::string axis = "z";
+    double at = 0;
+    int index = 0;
+    auto* slice = app.add_subcommand("slice", "Cut an axis-aligned slice: colour-mapped PNG, or exact float EXR");
+    slice->add_option("file", sreq.input, "A .vdb file")->required();
+    slice->add_option("--axis", axis, "x, y or z")->capture_default_str();
+    auto* atOpt = slice->add_option("--at", at, "World coordinate of the slice along the axis");
+    auto* indexOpt = slice->add_option("--index", index, "Index coordinate K of the slice");
+    atOpt->excludes(indexOpt);
+    slice->add_option("-o,--output", sreq.output, "out.png or out.exr (default: the input with _<axis><K>.png)");
+    slice->add_option("--grid", sreq.grid, "Grid to slice")->capture_default_str();
+    slice->footer("EXR: one FLOAT channel Y, data window = the slice's index window; pixel (x, y) holds voxel (x, y, K)\n"
+                  "for --axis z, (K, x, y) for x, (x, K, y) for y. Needs no display. Without --at or --index the\n"
+                  "middle of the active voxels is cut.");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
+    }
+    const std::string cmd = render->parsed() ? "render" : "slice";
+    try {
+        if (slice->parsed()) {
+            if (axis != "x" && axis != "y" && axis != "z") throw BadInput("--axis must be x, y or z, got '" + axis + "'");
+            sreq.axis = axis[0];
+            if (indexOpt->count()) {
+                sreq.byIndex = true;
+                sreq.index = index;
+            } else if (atOpt->count()) {
+                if (!std::isfinite(at)) throw BadInput("--at must be finite");
+                sreq.world = at;
+            } else {
+                sreq.byIndex = true;
+                sreq.index = INT32_MIN;  // resolved below: the middle of the active box
+            }
+            if (sreq.output.empty()) sreq.output = replaceExtension(sreq.input, "") + "_" + axis + ".png";
+            if (sreq.index == INT32_MIN) {
+                // Find the middle by cutting at index 0 first would fail outside the box: read the box.
+                sreq.byIndex = false;
+                sreq.world = std::numeric_limits<double>::quiet_NaN();
+            }
+            const int k = voxnoise::render::writeSlice(sreq);
+            std::cout << "slice " << axis << " index " << k << " -> " << sreq.output << "\n";
+            return 0;
+        }
+        const View view = parseView(size, camera);
+        if (!mesh.empty()) {
+            if (!input.empty()) throw BadInput("give either a .vdb file or --mesh, not both");
+            ensureDisplay(argc, argv);
+            if (output.empty()) output = replaceExtension(mesh, ".png");
+            renderMesh(mesh, output, view);
+            std::cout << "mesh " << mesh << " -> " << output << "\n";
+            return 0;
+        }
+        if (input.empty()) throw BadInput("give a .vdb file (or a cloud_####.vdb sequence), or --mesh FILE");
+        if (input.find('#') == std::string::npos) {
+            if (FILE* f = std::fopen(input.c_str(), "rb")) std::fclose(f);
+            else throw BadInput("cannot read '" + input + "'");
+            ensureDisplay(argc, argv);
+            if (output.empty()) output = replaceExtension(input, ".png");
+            const auto st = renderVolume(input, grid, output, view, maxVoxels);
+            std::cout << "render " << input << " (" << st.activeVoxels << " active voxels, stride " << st.stride << ") -> "
+                      << output << "\n";
+            return 0;
+        }
+        const auto frames = expandSequence(input);
+        if (output.empty()) output = replaceExtension(input, ".png");
+        if (output.find('#') == std::string::npos)
+            throw BadInput("a sequence needs an output pattern with #### for the frame, got '" + output + "'");
+        ensureDisplay(argc, argv);
+        for (size_t i = 0; i < frames.size(); ++i) {
+            const std::string png = framed(output, frames[i].first);
+            renderVolume(frames[i].second, grid, png, view, maxVoxels);
+            std::cout << "frame " << frames[i].first << " (" << i + 1 << "/" << frames.size() << ") -> " << png << "\n";
+        }
+        if (haveFfmpeg()) {
+            const size_t a = output.find('#');
+            const size_t b = output.find_first_not_of('#', a);
+            const std::string ffPattern = output.substr(0, a) + "%0" + std::to_string(b - a) + "d" + output.substr(b);
+            std::string mp4 = output.substr(0, a) + output.substr(b);
+            mp4 = replaceExtension(mp4, ".mp4");
+            const std::string ff = "ffmpeg -loglevel error -y -framerate 24 -start_number " + std::to_string(frames[0].first) +
+                                   " -i '" + ffPattern + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + mp4 + "'";
+            if (std::system(ff.c_str()) == 0) std::cout << "movie -> " << mp4 << "\n";
+            else std::cerr << "voxnoise render: ffmpeg failed; the PNGs are complete\n";
+        }
+        return 0;
+    } catch (const BadInput& e) {
+        std::cerr << "voxnoise " << cmd << ": " << e.what() << "\n";
+        return 2;
+    } catch (const std::invalid_argument& e) {
+        std::cerr << "voxnoise " << cmd << ": " << e.what() << "\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "voxnoise " << cmd << ": error: " << e.what() << "\n";
+        return 1;
+    }
+}

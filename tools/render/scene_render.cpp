@@ -1,0 +1,179 @@
+/// @file scene_render.cpp  Volume and mesh renders through VTK's OpenGL2 back-end, offscreen.
+#include "scene_render.h"
+
+#include "vdb_to_image.h"
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkImageData.h>
+#include <vtkLight.h>
+#include <vtkNew.h>
+#include <vtkOBJReader.h>
+#include <vtkPLYReader.h>
+#include <vtkPNGWriter.h>
+#include <vtkPiecewiseFunction.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkPolyDataNormals.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSTLReader.h>
+#include <vtkSmartVolumeMapper.h>
+#include <vtkVolume.h>
+#include <vtkVolumeProperty.h>
+#include <vtkWindowToImageFilter.h>
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace voxnoise::render {
+
+namespace {
+
+void placeCamera(vtkRenderer* ren, const double* bounds, const View& view)
+{
+    const double c[3] = {(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2};
+    const double r = 0.5 * std::sqrt(std::pow(bounds[1] - bounds[0], 2) + std::pow(bounds[3] - bounds[2], 2) +
+                                     std::pow(bounds[5] - bounds[4], 2));
+    const double d = view.distance > 0 ? view.distance : 2.2 * std::max(r, 1e-9);
+    const double az = view.azimuth * M_PI / 180, el = view.elevation * M_PI / 180;
+    vtkCamera* cam = ren->GetActiveCamera();
+    cam->SetFocalPoint(c);
+    // Z-up world (Blender's convention): azimuth around z from -y, elevation above the xy plane.
+    cam->SetPosition(c[0] + d * std::cos(el) * std::sin(az), c[1] - d * std::cos(el) * std::cos(az),
+                     c[2] + d * std::sin(el));
+    cam->SetViewUp(0, 0, 1);
+    cam->SetViewAngle(30);
+    ren->ResetCameraClippingRange();
+}
+
+void writeWindow(vtkRenderWindow* win, const std::string& pngPath)
+{
+    win->Render();
+    vtkNew<vtkWindowToImageFilter> grab;
+    grab->SetInput(win);
+    grab->SetInputBufferTypeToRGB();
+    grab->ReadFrontBufferOff();
+    grab->Update();
+    const std::string tmp = pngPath + ".tmp.png";
+    vtkNew<vtkPNGWriter> writer;
+    writer->SetFileName(tmp.c_str());
+    writer->SetInputConnection(grab->GetOutputPort());
+    writer->Write();
+    if (writer->GetErrorCode() != 0 || std::rename(tmp.c_str(), pngPath.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        throw std::runtime_error("cannot write '" + pngPath + "'");
+    }
+}
+
+vtkNew<vtkRenderWindow> makeWindow(vtkRenderer* ren, const View& view)
+{
+    vtkNew<vtkRenderWindow> win;
+    win->SetOffScreenRendering(1);
+    win->SetSize(view.width, view.height);
+    win->AddRenderer(ren);
+    // A sky gradient behind the cloud.
+    ren->GradientBackgroundOn();
+    ren->SetBackground(0.36, 0.55, 0.82);
+    ren->SetBackground2(0.78, 0.87, 0.97);
+    return win;
+}
+
+}  // namespace
+
+VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& grid, const std::string& pngPath,
+                               const View& view, uint64_t maxVoxels)
+{
+    const LoadedGrid g = loadGrid(vdbPath, grid, maxVoxels);
+    vtkNew<vtkSmartVolumeMapper> mapper;
+    mapper->SetInputData(g.image);
+    mapper->SetBlendModeToComposite();
+    const double hi = g.maxValue > 0 ? g.maxValue : 1.0;
+    vtkNew<vtkPiecewiseFunction> opacity;
+    opacity->AddPoint(0.0, 0.0);
+    opacity->AddPoint(0.02 * hi, 0.0);
+    opacity->AddPoint(hi, 0.6);
+    vtkNew<vtkColorTransferFunction> color;
+    color->AddRGBPoint(0.0, 0.80, 0.84, 0.90);
+    color->AddRGBPoint(hi, 1.0, 1.0, 1.0);
+    vtkNew<vtkVolumeProperty> prop;
+    prop->SetScalarOpacity(opacity);
+    prop->SetColor(color);
+    prop->SetInterpolationTypeToLinear();
+    prop->ShadeOff();  // measured: gradient shading on llvmpipe turned the cloud grey-black; emission-absorption reads as cloud
+    prop->SetAmbient(0.65);
+    prop->SetDiffuse(0.55);
+    prop->SetSpecular(0.05);
+    // Opacity per voxel of the full-resolution grid, so a downsampled render looks the same.
+    prop->SetScalarOpacityUnitDistance(g.voxelSize * 4);
+    vtkNew<vtkVolume> volume;
+    volume->SetMapper(mapper);
+    volume->SetProperty(prop);
+    vtkNew<vtkRenderer> ren;
+    ren->AddVolume(volume);
+    auto win = makeWindow(ren, view);
+    placeCamera(ren, volume->GetBounds(), view);
+    // A sun above and to the side of the camera (VTK's default headlight flattens the shading).
+    vtkNew<vtkLight> sun;
+    sun->SetLightTypeToSceneLight();
+    double fp[3], pos[3];
+    ren->GetActiveCamera()->GetFocalPoint(fp);
+    ren->GetActiveCamera()->GetPosition(pos);
+    sun->SetFocalPoint(fp);
+    sun->SetPosition(pos[0] + (pos[1] - fp[1]), pos[1] - (pos[0] - fp[0]), pos[2] + 2 * std::fabs(pos[2] - fp[2]) + 1);
+    sun->SetIntensity(1.0);
+    ren->AddLight(sun);
+    writeWindow(win, pngPath);
+    return {g.stride, g.activeVoxels, g.maxValue};
+}
+
+void renderMesh(const std::string& meshPath, const std::string& pngPath, const View& view)
+{
+    auto lower = meshPath;
+    for (auto& ch : lower) ch = char(std::tolower(ch));
+    auto ends = [&](const char* s) {
+        const std::string e(s);
+        return lower.size() >= e.size() && lower.compare(lower.size() - e.size(), e.size(), e) == 0;
+    };
+    vtkSmartPointer<vtkPolyData> poly;
+    if (FILE* f = std::fopen(meshPath.c_str(), "rb")) std::fclose(f);
+    else throw std::runtime_error("cannot read '" + meshPath + "'");
+    if (ends(".obj")) {
+        vtkNew<vtkOBJReader> r;
+        r->SetFileName(meshPath.c_str());
+        r->Update();
+        poly = r->GetOutput();
+    } else if (ends(".ply")) {
+        vtkNew<vtkPLYReader> r;
+        r->SetFileName(meshPath.c_str());
+        r->Update();
+        poly = r->GetOutput();
+    } else if (ends(".stl")) {
+        vtkNew<vtkSTLReader> r;
+        r->SetFileName(meshPath.c_str());
+        r->Update();
+        poly = r->GetOutput();
+    } else {
+        throw std::invalid_argument("mesh '" + meshPath + "' must end in .obj, .ply or .stl");
+    }
+    if (!poly || poly->GetNumberOfPoints() == 0) throw std::runtime_error("mesh '" + meshPath + "' has no points");
+    vtkNew<vtkPolyDataNormals> normals;
+    normals->SetInputData(poly);
+    normals->SplittingOff();
+    vtkNew<vtkPolyDataMapper> mapper;
+    mapper->SetInputConnection(normals->GetOutputPort());
+    vtkNew<vtkActor> actor;
+    actor->SetMapper(mapper);
+    actor->GetProperty()->SetColor(0.85, 0.78, 0.68);
+    actor->GetProperty()->SetSpecular(0.2);
+    vtkNew<vtkRenderer> ren;
+    ren->AddActor(actor);
+    auto win = makeWindow(ren, view);
+    placeCamera(ren, actor->GetBounds(), view);
+    writeWindow(win, pngPath);
+}
+
+}  // namespace voxnoise::render

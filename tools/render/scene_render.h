@@ -1,0 +1,30 @@
+/// @file scene_render.h  Offscreen VTK pictures: volume renders of fog grids and shaded meshes.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace voxnoise::render {
+
+struct View {
+    int width = 960, height = 720;
+    double azimuth = 35, elevation = 20;  ///< degrees; Z is up
+    double distance = 0;                  ///< world units from the centre; 0 = 2.2 x the bounding radius
+};
+
+struct VolumeRenderStats {
+    int stride = 1;
+    uint64_t activeVoxels = 0;
+    float maxValue = 0;
+};
+
+/// Volume-render grid @a grid of @a vdbPath into @a pngPath (written atomically) with a cloud
+/// transfer function (white, opacity rising with density), shading and a sky background.  Grids
+/// with more than @a maxVoxels voxels in their active box are box-filtered down first.
+VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& grid, const std::string& pngPath,
+                               const View& view, uint64_t maxVoxels);
+
+/// Render a shaded mesh (.obj, .ply, .stl, read by VTK's readers) into @a pngPath.
+void renderMesh(const std::string& meshPath, const std::string& pngPath, const View& view);
+
+}  // namespace voxnoise::render

@@ -1,0 +1,29 @@
+/// @file vdb_to_image.h  OpenVDB float grids into vtkImageData (Debian's VTK has no VDB reader).
+#pragma once
+
+#include <vtkSmartPointer.h>
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+class vtkImageData;
+
+namespace voxnoise::render {
+
+/// A float grid read from a .vdb file, with what the pictures need to know about it.
+struct LoadedGrid {
+    vtkSmartPointer<vtkImageData> image;  ///< point data "values", one point per (downsampled) voxel
+    std::array<int, 3> indexMin{}, indexMax{};  ///< active index bounding box (inclusive) of the full grid
+    double voxelSize = 1.0;                 ///< world size of one full-resolution voxel
+    int stride = 1;                         ///< downsampling factor used for image
+    float minValue = 0, maxValue = 0;       ///< over the active voxels
+    uint64_t activeVoxels = 0;
+};
+
+/// Read grid @a gridName of @a path into an image of at most @a maxVoxels points, box-filtered by an
+/// integer stride when the active bounding box is larger.  Throws std::runtime_error naming the
+/// file and the grids it has when the grid is missing or not a float grid.
+LoadedGrid loadGrid(const std::string& path, const std::string& gridName, uint64_t maxVoxels);
+
+}  // namespace voxnoise::render
