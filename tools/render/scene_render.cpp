@@ -38,7 +38,7 @@ void placeCamera(vtkRenderer* ren, const double* bounds, const View& view)
     const double c[3] = {(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2};
     const double r = 0.5 * std::sqrt(std::pow(bounds[1] - bounds[0], 2) + std::pow(bounds[3] - bounds[2], 2) +
                                      std::pow(bounds[5] - bounds[4], 2));
-    const double d = view.distance > 0 ? view.distance : 2.2 * std::max(r, 1e-9);
+    const double d = view.distance > 0 ? view.distance : 3.4 * std::max(r, 1e-9);  // r / sin(15 deg): the bounding sphere fills the 30-degree view
     const double az = view.azimuth * M_PI / 180, el = view.elevation * M_PI / 180;
     vtkCamera* cam = ren->GetActiveCamera();
     cam->SetFocalPoint(c);
@@ -162,7 +162,7 @@ void renderMesh(const std::string& meshPath, const std::string& pngPath, const V
     if (!poly || poly->GetNumberOfPoints() == 0) throw std::runtime_error("mesh '" + meshPath + "' has no points");
     vtkNew<vtkPolyDataNormals> normals;
     normals->SetInputData(poly);
-    normals->SplittingOff();
+    normals->SetFeatureAngle(50);  // keep hard edges of faceted meshes, smooth the rest
     vtkNew<vtkPolyDataMapper> mapper;
     mapper->SetInputConnection(normals->GetOutputPort());
     vtkNew<vtkActor> actor;

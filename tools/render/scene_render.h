@@ -9,7 +9,7 @@ namespace voxnoise::render {
 struct View {
     int width = 960, height = 720;
     double azimuth = 35, elevation = 20;  ///< degrees; Z is up
-    double distance = 0;                  ///< world units from the centre; 0 = 2.2 x the bounding radius
+    double distance = 0;                  ///< world units from the centre; 0 = 3.4 x the bounding radius
 };
 
 struct VolumeRenderStats {
