@@ -3,4 +3,7 @@ voxnoise_add_test(test_noise LABEL noise
     test_lattice.cpp
     test_hash.cpp
     test_modified.cpp
+    test_batch.cpp
+    test_value.cpp
+    test_perlin.cpp
   LIBS voxnoise::noise)

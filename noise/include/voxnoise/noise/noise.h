@@ -66,7 +66,9 @@ void validate(const NoiseSpec& spec, int dims);
 
 struct ModifiedTable;
 
-/// A point evaluator, built once from a validated spec.  Values are in [-1, 1]; a point with a
+/// A point evaluator, built once from a validated spec.  Values are in [-1, 1], except `improved`
+/// in 4D, which is Perlin's unscaled ImprovedNoise4D (measured -1.09..1.03 on 2e5 samples,
+/// tests/noise/test_perlin.cpp; its bound is 3, the sum of three gradient terms); a point with a
 /// non-finite coordinate gives 0 (never NaN).  The float path splits the lattice in double and
 /// then computes in float; its value is returned widened to double (exactly).
 class Noise {

@@ -23,7 +23,12 @@ inline RealT valueNoise(const AxisSplit* split)
         for (int a = 0; a < N; ++a) k[a] = ((c >> a) & 1) ? split[a].i1 : split[a].i0;
         v[c] = RealT(chainHash<HashT, N>(k)) * scale - RealT(1);
     }
-    return detail::nestedLerp<RealT, N>(v, s);
+    // Bug fix (tests/noise/test_value.cpp, Value.RangeWithinMinusOneOne): in float, the Horner
+    // form of s(t) overshoots 1 by up to ~5e-7 near t = 1 (t (6t - 15) + 10 cancels from 10 to 1),
+    // so a blend towards a corner value of +-1 left [-1, 1] (measured 1.0000006).  Clamping
+    // changes only such out-of-range results.
+    const RealT r = detail::nestedLerp<RealT, N>(v, s);
+    return r > RealT(1) ? RealT(1) : (r < RealT(-1) ? RealT(-1) : r);
 }
 
 }  // namespace voxnoise::noise
