@@ -8,6 +8,17 @@ add_library(voxnoise_noise STATIC
   src/batch.cpp
 )
 add_library(voxnoise::noise ALIAS voxnoise_noise)
+# Batch kernels, one copy per x86-64 level, picked at run time (noise/src/batch.cpp); only these
+# three files get -m flags, so the binary still runs on any x86-64.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_sources(voxnoise_noise PRIVATE src/simd/batch_avx512.cpp src/simd/batch_avx2.cpp src/simd/batch_sse2.cpp)
+  set_source_files_properties(src/simd/batch_avx512.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mprefer-vector-width=512")
+  # -Wno-psabi: the 64-byte vector types never cross these files' interface (batch_kernels.h).
+  set_source_files_properties(src/simd/batch_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-Wno-psabi")
+  set_source_files_properties(src/simd/batch_sse2.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
+  target_compile_definitions(voxnoise_noise PRIVATE VOXNOISE_HAVE_X86_SIMD=1)
+endif()
 target_include_directories(voxnoise_noise PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${GLM_INCLUDE_DIR})
 target_link_libraries(voxnoise_noise PUBLIC voxnoise::strict_fp PRIVATE voxnoise::warnings)

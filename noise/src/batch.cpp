@@ -1,11 +1,183 @@
-/// @file batch.cpp  Batch evaluation (reference loops; the vectorised kernels must match them bit for bit).
+/// @file batch.cpp  Batch evaluation: lattice set-up per axis in scalar double, SIMD kernels per target, scalar fallback.
+///
+/// On a grid, the lattice split of p[a] = origin[a] + idx * step[a] (and of the octave's
+/// q[a] = p[a] freq + index o[a]) depends on one coordinate only, so splitAxis() runs once per
+/// row of each axis, not per voxel: the same calls with the same arguments as Noise::eval
+/// makes, hence the same corners and fractions.  The kernels (simd/batch_kernels.inc) then
+/// reproduce modifiedRawDirect() on 16 lanes.
 #include <voxnoise/noise/batch.h>
 
+#include <voxnoise/noise/hash.h>
+#include <voxnoise/noise/lattice.h>
+
+#include "simd/batch_kernels.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <vector>
 
 namespace voxnoise::noise {
 
 namespace {
+
+using simd::KernelTable;
+
+const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr};
+
+/// Targets this CPU runs, best first.
+std::vector<const KernelTable*> supportedTables()
+{
+    std::vector<const KernelTable*> r;
+#if defined(VOXNOISE_HAVE_X86_SIMD)
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
+        r.push_back(&simd::avx512::kTable);
+    if (__builtin_cpu_supports("avx2")) r.push_back(&simd::avx2::kTable);
+    r.push_back(&simd::sse2::kTable);  // the x86-64 baseline
+#endif
+    r.push_back(&kScalarTable);
+    return r;
+}
+
+const KernelTable* initialTable()
+{
+    const auto tables = supportedTables();
+    if (const char* env = std::getenv("VOXNOISE_SIMD")) {
+        for (const KernelTable* t : tables)
+            if (std::string(env) == t->name) return t;
+    }
+    return tables.front();
+}
+
+std::atomic<const KernelTable*> gTable{nullptr};
+
+const KernelTable& table()
+{
+    const KernelTable* t = gTable.load(std::memory_order_acquire);
+    if (!t) {
+        t = initialTable();
+        gTable.store(t, std::memory_order_release);
+    }
+    return *t;
+}
+
+int hashId(Hash h)
+{
+    switch (h) {
+        case Hash::Bbs61: return simd::kHashBbs61;
+        case Hash::Perm289: return simd::kHashPerm289;
+        case Hash::Pcg: return simd::kHashPcg;
+    }
+    return simd::kHashBbs61;
+}
+
+uint64_t hashRing(Hash h)
+{
+    switch (h) {
+        case Hash::Bbs61: return HashBbs61::kRing;
+        case Hash::Perm289: return HashPerm289::kRing;
+        case Hash::Pcg: return HashPcg::kRing;
+    }
+    return HashBbs61::kRing;
+}
+
+/// Per-thread buffers, kept across calls (volumes/ calls evalGrid once per leaf).
+struct AxisBuf {
+    std::vector<uint32_t> i0, i1;
+    std::vector<float> f, fm1, s;
+    void resize(size_t n)
+    {
+        if (i0.size() >= n) return;
+        i0.resize(n);
+        i1.resize(n);
+        f.resize(n);
+        fm1.resize(n);
+        s.resize(n);
+    }
+    simd::AxisData data(size_t offset = 0) const
+    {
+        return {i0.data() + offset, i1.data() + offset, f.data() + offset, fm1.data() + offset, s.data() + offset};
+    }
+};
+
+struct Scratch {
+    AxisBuf axis[4];
+    std::vector<uint32_t> kernel;
+    std::vector<float> values;
+    std::vector<double> sum, prev;
+};
+
+Scratch& scratch()
+{
+    thread_local Scratch s;
+    if (s.kernel.size() < simd::kScratchWords) s.kernel.resize(simd::kScratchWords);
+    return s;
+}
+
+/// One coordinate's split into the kernels' float data, as modifiedRawDirect() forms it.
+/// The ring is a template constant so that splitAxis()'s reductions compile to multiplications.
+template <uint64_t RingT>
+inline void putSplitRing(AxisBuf& b, size_t idx, double q, uint64_t period)
+{
+    const AxisSplit sp = splitAxis(q, period, RingT);
+    const float f = static_cast<float>(sp.f);
+    b.i0[idx] = sp.i0;
+    b.i1[idx] = sp.i1;
+    b.f[idx] = f;
+    b.fm1[idx] = f - 1.0f;
+    b.s[idx] = fadeQuintic(f);
+}
+
+inline void putSplit(AxisBuf& b, size_t idx, double q, uint64_t period, uint64_t ring)
+{
+    if (ring == HashBbs61::kRing) putSplitRing<HashBbs61::kRing>(b, idx, q, period);
+    else if (ring == HashPerm289::kRing) putSplitRing<HashPerm289::kRing>(b, idx, q, period);
+    else putSplitRing<HashPcg::kRing>(b, idx, q, period);
+}
+
+/// An octave as Fractal::eval runs it, rebuilt from the public face of Fractal with the
+/// constructor's arithmetic (fractal.cpp): freq = L^i by repeated products, periods K freq.
+struct OctaveInfo {
+    int index;
+    double freq, weight;
+    uint64_t period[4];
+};
+
+std::vector<OctaveInfo> octavesOf(const Fractal& fr)
+{
+    std::vector<OctaveInfo> r;
+    const NoiseSpec& ns = fr.noise().spec();
+    double freq = 1;
+    for (int i = 0; i < fr.octavesRequested(); ++i) {
+        const double w = fr.octaveWeight(i);
+        if (w > 0) {
+            OctaveInfo o{i, freq, w, {}};
+            for (int a = 0; a < 4; ++a) {
+                const uint64_t k = ns.period[size_t(a)];
+                o.period[a] = k == 0 ? 0 : uint64_t(std::llround(double(k) * freq));
+            }
+            r.push_back(o);
+        }
+        freq *= fr.spec().lacunarity;
+    }
+    return r;
+}
+
+int accumKind(FractalKind k)
+{
+    switch (k) {
+        case FractalKind::None:
+        case FractalKind::Fbm: return 0;
+        case FractalKind::Turbulence: return 1;
+        case FractalKind::Ridged: return 2;
+    }
+    return 0;
+}
+
 template <class EvalT>
 void gridLoop(const EvalT& ev, const GridSpec& g, float* out)
 {
@@ -22,20 +194,239 @@ void gridLoop(const EvalT& ev, const GridSpec& g, float* out)
         }
     }
 }
+
+/// Grid coordinate idx on axis a (a = 3: the time slice), exactly as gridLoop() forms it.
+inline double gridCoord(const GridSpec& g, int a, int idx)
+{
+    return a == 3 ? g.origin[3] : g.origin[a] + double(idx) * g.step[a];
+}
+
+/// Whether every coordinate the point evaluator would split is finite (else it returns 0 for
+/// some points, and the scalar loop handles the whole grid).
+bool gridFinite(const GridSpec& g, int dims, const std::vector<OctaveInfo>* octaves)
+{
+    for (int a = 0; a < dims; ++a) {
+        const int n = a == 3 ? 1 : g.count[a];
+        for (int idx = 0; idx < n; ++idx) {
+            const double p = gridCoord(g, a, idx);
+            if (!std::isfinite(p)) return false;
+            if (octaves)
+                for (const OctaveInfo& o : *octaves)
+                    if (!std::isfinite(p * o.freq + double(o.index) * kOctaveOffset[a])) return false;
+        }
+    }
+    return true;
+}
+
+/// Splits indices [begin, begin + count) of one grid axis for one octave (null: the noise
+/// alone, q = p, as Noise::eval gets it).
+void prepGridAxis(AxisBuf& b, int a, int begin, int count, const GridSpec& g, const OctaveInfo* o,
+                  uint64_t period, uint64_t ring)
+{
+    b.resize(size_t(count));
+    for (int n = 0; n < count; ++n) {
+        const double p = gridCoord(g, a, begin + n);
+        const double q = o ? p * o->freq + double(o->index) * kOctaveOffset[a] : p;
+        putSplit(b, size_t(n), q, period, ring);
+    }
+}
+
+/// Voxels per slab of x rows: the fractal's buffers stay in L2 however large the grid.
+constexpr size_t kSlabVoxels = 1 << 15;
+
+/// The SIMD grid path for noise alone (octaves == nullptr) or a fractal; false = not handled.
+bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, float* out)
+{
+    const KernelTable& kt = table();
+    const int dims = noise.dims();
+    if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
+    if (g.count[0] <= 0 || g.count[1] <= 0 || g.count[2] <= 0) return true;
+    const NoiseSpec& ns = noise.spec();
+    const uint64_t ring = hashRing(ns.hash);
+    Scratch& sc = scratch();
+    const size_t plane = size_t(g.count[1]) * size_t(g.count[2]);
+    const int slabRows = int(std::max<size_t>(1, std::min<size_t>(size_t(g.count[0]), kSlabVoxels / plane)));
+
+    simd::GridJob job{};
+    job.dims = dims;
+    job.hash = hashId(ns.hash);
+    job.n[1] = g.count[1];
+    job.n[2] = g.count[2];
+    job.scratch = sc.kernel.data();
+
+    if (!fractal) {
+        if (!gridFinite(g, dims, nullptr)) return false;
+        for (int a = 0; a < dims; ++a)
+            prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, nullptr, ns.period[size_t(a)], ring);
+        for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
+        job.n[0] = g.count[0];
+        job.out = out;
+        kt.grid(job);
+        return true;
+    }
+
+    const std::vector<OctaveInfo> octaves = octavesOf(*fractal);
+    const FractalSpec& fs = fractal->spec();
+    if (!gridFinite(g, dims, &octaves)) return false;
+    const size_t slabMax = size_t(slabRows) * plane;
+    if (sc.values.size() < slabMax) {
+        sc.values.resize(slabMax);
+        sc.sum.resize(slabMax);
+        sc.prev.resize(slabMax);
+    }
+    simd::AccumJob acc{};
+    acc.kind = accumKind(fs.kind);
+    acc.v = sc.values.data();
+    acc.sum = sc.sum.data();
+    acc.prev = sc.prev.data();
+    acc.ridgeOffset = fs.ridgeOffset;
+    acc.ridgeGain = fs.ridgeGain;
+    acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
+    for (int x0 = 0; x0 < g.count[0]; x0 += slabRows) {
+        const int rows = std::min(slabRows, g.count[0] - x0);
+        const size_t n = size_t(rows) * plane;
+        std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(n), 0.0);
+        for (const OctaveInfo& o : octaves) {
+            for (int a = 1; a < dims; ++a)
+                prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, &o, o.period[a], ring);
+            prepGridAxis(sc.axis[0], 0, x0, rows, g, &o, o.period[0], ring);
+            for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
+            job.n[0] = rows;
+            job.out = sc.values.data();
+            kt.grid(job);
+            acc.n = n;
+            acc.first = o.index == 0;
+            acc.weight = o.weight;
+            kt.accumulate(acc);
+        }
+        float* dst = out + size_t(x0) * plane;
+        for (size_t v = 0; v < n; ++v) dst[v] = float(sc.sum[v]);
+    }
+    return true;
+}
+
+constexpr size_t kPointChunk = 256;
+
+/// The SIMD point path; false = not handled (then nothing was written).
+bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, float* out)
+{
+    const KernelTable& kt = table();
+    const int dims = noise.dims();
+    if (!kt.points || !batchVectorised(noise.spec(), dims)) return false;
+    const NoiseSpec& ns = noise.spec();
+    const uint64_t ring = hashRing(ns.hash);
+    Scratch& sc = scratch();
+    for (int a = 0; a < dims; ++a) sc.axis[a].resize(kPointChunk);
+    if (sc.values.size() < kPointChunk) {
+        sc.values.resize(kPointChunk);
+        sc.sum.resize(kPointChunk);
+        sc.prev.resize(kPointChunk);
+    }
+    std::vector<OctaveInfo> octaves;
+    if (fractal) octaves = octavesOf(*fractal);
+    simd::PointJob job{};
+    job.dims = dims;
+    job.hash = hashId(ns.hash);
+    for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
+
+    for (size_t c0 = 0; c0 < n; c0 += kPointChunk) {
+        const size_t m = std::min(kPointChunk, n - c0);
+        const double* p = pts + c0 * size_t(dims);
+        bool finite = true;
+        for (size_t i = 0; i < m * size_t(dims) && finite; ++i) finite = std::isfinite(p[i]);
+        if (fractal && finite)
+            for (const OctaveInfo& o : octaves)
+                for (size_t i = 0; i < m && finite; ++i)
+                    for (int a = 0; a < dims; ++a)
+                        finite = finite && std::isfinite(p[i * size_t(dims) + size_t(a)] * o.freq +
+                                                         double(o.index) * kOctaveOffset[a]);
+        if (!finite) {  // the point evaluator's rule for non-finite input, chunk by chunk
+            for (size_t i = 0; i < m; ++i)
+                out[c0 + i] = float(fractal ? fractal->eval(p + i * size_t(dims)) : noise.eval(p + i * size_t(dims)));
+            continue;
+        }
+        job.n = m;
+        if (!fractal) {
+            for (size_t i = 0; i < m; ++i)
+                for (int a = 0; a < dims; ++a) putSplit(sc.axis[a], i, p[i * size_t(dims) + size_t(a)], ns.period[size_t(a)], ring);
+            job.out = out + c0;
+            kt.points(job);
+            continue;
+        }
+        const FractalSpec& fs = fractal->spec();
+        simd::AccumJob acc{};
+        acc.kind = accumKind(fs.kind);
+        acc.n = m;
+        acc.v = sc.values.data();
+        acc.sum = sc.sum.data();
+        acc.prev = sc.prev.data();
+        acc.ridgeOffset = fs.ridgeOffset;
+        acc.ridgeGain = fs.ridgeGain;
+        acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
+        std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(m), 0.0);
+        for (const OctaveInfo& o : octaves) {
+            for (size_t i = 0; i < m; ++i)
+                for (int a = 0; a < dims; ++a)
+                    putSplit(sc.axis[a], i, p[i * size_t(dims) + size_t(a)] * o.freq + double(o.index) * kOctaveOffset[a],
+                             o.period[a], ring);
+            job.out = sc.values.data();
+            kt.points(job);
+            acc.first = o.index == 0;
+            acc.weight = o.weight;
+            kt.accumulate(acc);
+        }
+        for (size_t i = 0; i < m; ++i) out[c0 + i] = float(sc.sum[i]);
+    }
+    return true;
+}
+
 }  // namespace
 
-void evalGrid(const Fractal& fractal, const GridSpec& grid, float* out) { gridLoop(fractal, grid, out); }
-void evalGrid(const Noise& noise, const GridSpec& grid, float* out) { gridLoop(noise, grid, out); }
+bool batchVectorised(const NoiseSpec& spec, int dims)
+{
+    return spec.variant == Variant::Modified && spec.mode == Mode::Direct && spec.precision == Precision::Float &&
+           (dims == 3 || dims == 4);
+}
+
+void evalGrid(const Fractal& fractal, const GridSpec& grid, float* out)
+{
+    if (!simdGrid(fractal.noise(), &fractal, grid, out)) gridLoop(fractal, grid, out);
+}
+
+void evalGrid(const Noise& noise, const GridSpec& grid, float* out)
+{
+    if (!simdGrid(noise, nullptr, grid, out)) gridLoop(noise, grid, out);
+}
 
 void evalPoints(const Noise& noise, const double* pts, size_t n, float* out)
 {
+    if (simdPoints(noise, nullptr, pts, n, out)) return;
     for (size_t i = 0; i < n; ++i) out[i] = float(noise.eval(pts + i * size_t(noise.dims())));
 }
+
 void evalPoints(const Fractal& fractal, const double* pts, size_t n, float* out)
 {
+    if (simdPoints(fractal.noise(), &fractal, pts, n, out)) return;
     for (size_t i = 0; i < n; ++i) out[i] = float(fractal.eval(pts + i * size_t(fractal.dims())));
 }
 
-const char* batchTarget() { return "scalar"; }
+const char* batchTarget() { return table().name; }
+
+std::vector<std::string> batchTargets()
+{
+    std::vector<std::string> r;
+    for (const KernelTable* t : supportedTables()) r.emplace_back(t->name);
+    return r;
+}
+
+bool setBatchTarget(const std::string& name)
+{
+    for (const KernelTable* t : supportedTables())
+        if (name == t->name) {
+            gTable.store(t, std::memory_order_release);
+            return true;
+        }
+    return false;
+}
 
 }  // namespace voxnoise::noise

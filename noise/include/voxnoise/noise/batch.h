@@ -2,12 +2,18 @@
 ///
 /// Contract (tests check it bit for bit): every value written equals what the point evaluator
 /// (Noise::eval or Fractal::eval) returns for the same point, converted to the output type.
+///
+/// Vectorised (SIMD kernels chosen at run time, see batchTarget()): `modified` noise, mode
+/// `direct`, precision `float`, 3D and 4D, every hash, any axis periods, alone or under any
+/// fractal.  Every other configuration runs the scalar point evaluator in a loop (same values).
 #pragma once
 
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/noise/noise.h>
 
 #include <cstddef>
+#include <string>
+#include <vector>
 
 namespace voxnoise::noise {
 
@@ -33,7 +39,16 @@ void evalGrid(const Noise& noise, const GridSpec& grid, float* out);
 void evalPoints(const Noise& noise, const double* pts, size_t n, float* out);
 void evalPoints(const Fractal& fractal, const double* pts, size_t n, float* out);
 
-/// The instruction set the batch kernels dispatched to on this CPU ("AVX-512", "AVX2", "scalar", ...).
+/// The instruction set the batch kernels dispatched to on this CPU ("AVX-512", "AVX2", "SSE2",
+/// or "scalar" where no kernel is built).  Chosen once from the CPU (AVX-512 needs F, BW, DQ and
+/// VL), unless the environment variable VOXNOISE_SIMD names a lower one that the CPU runs.
 const char* batchTarget();
+/// The targets this CPU can run, best first, always ending with "scalar" (the point evaluator).
+std::vector<std::string> batchTargets();
+/// Switch the batch kernels to @a name (one of batchTargets()); false, and no change, otherwise.
+/// For tests and benchmarks; not to be called while another thread evaluates.
+bool setBatchTarget(const std::string& name);
+/// Whether evalGrid / evalPoints take the SIMD path for this noise (else the scalar loop).
+bool batchVectorised(const NoiseSpec& spec, int dims);
 
 }  // namespace voxnoise::noise

@@ -1,0 +1,74 @@
+/// @file batch_kernels.h  Plain-data interface between batch.cpp (scalar set-up) and the per-target SIMD kernels.
+///
+/// The kernels live in batch_kernels.inc, compiled once per instruction set (batch_avx512.cpp,
+/// batch_avx2.cpp, batch_sse2.cpp) with that file's -m flags.  This header and the .inc include
+/// no C++ library header with inline functions, so that no function compiled with -mavx512f can
+/// be picked by the linker for code that runs on a CPU without it (the ODR trap of per-file flags).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace voxnoise::noise::simd {
+
+enum HashId : int { kHashBbs61 = 0, kHashPerm289 = 1, kHashPcg = 2 };
+
+/// Per-index data of one axis, as the scalar path computes it from splitAxis():
+/// lattice corners i0, i1 (already reduced into the hash's ring), fraction f = float(split.f),
+/// f - 1 and the quintic fade s(f), all in float exactly as modifiedRawDirect() forms them.
+struct AxisData {
+    const uint32_t* i0;
+    const uint32_t* i1;
+    const float* f;
+    const float* fm1;
+    const float* s;
+};
+
+/// One octave of modified noise (float, direct) on a regular grid, z fastest:
+/// out[(i * n[1] + j) * n[2] + k] = (2/N) raw_N at corners/fractions (x[i], y[j], z[k], w[0]).
+struct GridJob {
+    int dims;           ///< 3 or 4
+    int hash;           ///< HashId
+    int n[3];
+    AxisData axis[4];   ///< axis[3] has one entry (the time slice) when dims == 4
+    float* out;
+    uint32_t* scratch;  ///< kScratchWords words, 64-byte aligned
+};
+
+/// n points, each axis's data indexed by point (AxisData arrays of length n).
+struct PointJob {
+    int dims;
+    int hash;
+    size_t n;
+    AxisData axis[4];
+    float* out;
+};
+
+/// Fractal accumulation of one octave of float values v into double sums (fractal.cpp order):
+/// fbm: sum += weight * v; turbulence: sum += weight * |v|; ridged: Musgrave's step with prev.
+struct AccumJob {
+    int kind;           ///< 0 fbm/none, 1 turbulence, 2 ridged
+    bool first;         ///< ridged: octave index 0 (weight 1)
+    size_t n;
+    const float* v;
+    double* sum;
+    double* prev;       ///< ridged: previous signal per point
+    double weight, ridgeOffset, ridgeGain, ridgeNorm;
+};
+
+struct KernelTable {
+    const char* name;
+    void (*grid)(const GridJob&);
+    void (*points)(const PointJob&);
+    void (*accumulate)(const AccumJob&);
+};
+
+/// Lanes of the yz plane set up at once, and the scratch that needs.
+constexpr size_t kChunkLanes = 1024;
+constexpr size_t kScratchWords = kChunkLanes * 20;
+
+namespace avx512 { extern const KernelTable kTable; }
+namespace avx2 { extern const KernelTable kTable; }
+namespace sse2 { extern const KernelTable kTable; }
+
+}  // namespace voxnoise::noise::simd

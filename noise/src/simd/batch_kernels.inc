@@ -1,0 +1,408 @@
+/// @file batch_kernels.inc  The SIMD kernels of the batch API, compiled once per target (see batch_kernels.h).
+///
+/// Written with GCC/Clang vector extensions on 16 x 32-bit lanes; the compiler maps them to one
+/// zmm (AVX-512), two ymm (AVX2) or four xmm (SSE2) registers.  Every float operation is the
+/// one modifiedRawDirect() (modified.h) performs, in the same order, and the build forbids FMA
+/// contraction (voxnoise::strict_fp), so the lanes give the scalar path's bits:
+///  - signedTerm(h, a, d) = bit a of h ? d : -d is a flip of the sign bit (exact in IEEE 754);
+///  - dot = ((t_0 + t_1) + t_2) (+ t_3), corners blended by nested lerps a + s (b - a), axis 0 first;
+///  - the result is scaled by float(2 / N).
+/// Hashes are the integer permutations of hash.h, exactly (tests compare every input range used).
+/// Include with VOXNOISE_SIMD_NS defined to the target's namespace name.
+#ifndef VOXNOISE_SIMD_NS
+#error "define VOXNOISE_SIMD_NS before including batch_kernels.inc"
+#endif
+
+#include "batch_kernels.h"
+
+#include <cstring>
+
+namespace voxnoise::noise::simd::VOXNOISE_SIMD_NS {
+
+namespace {
+
+constexpr int kLanes = 16;
+typedef float VecF __attribute__((vector_size(64)));
+typedef uint32_t VecU __attribute__((vector_size(64)));
+typedef int32_t VecI __attribute__((vector_size(64)));
+typedef float VecF8 __attribute__((vector_size(32)));
+typedef double VecD8 __attribute__((vector_size(64)));
+
+inline VecF loadF(const float* p)
+{
+    VecF v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+inline VecU loadU(const uint32_t* p)
+{
+    VecU v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+inline void storeF(float* p, VecF v) { std::memcpy(p, &v, sizeof v); }
+inline void storeU(uint32_t* p, VecU v) { std::memcpy(p, &v, sizeof v); }
+inline VecF splatF(float x) { return VecF{} + x; }
+inline VecU splatU(uint32_t x) { return VecU{} + x; }
+inline VecU minU(VecU a, VecU b) { return a < b ? a : b; }
+
+// ---- The permutations of hash.h, on lanes.  Inputs are the chain's sums: a reduced lattice
+// coordinate (< ring) plus a previous hash (< range), so below 2 ring for bbs61 and perm289.
+
+struct Bbs61 {
+    static uint32_t perm(uint32_t k)
+    {
+        const uint32_t m = k % 61u;
+        return (m * m) % 61u;
+    }
+    /// k < 122: m = k mod 61 by one conditional subtraction (min of k and k - 61, unsigned);
+    /// m^2 < 3721 and floor(v / 61) = (v * 17190) >> 20 for all v < 3721 (the error
+    /// v (17190 / 2^20 - 1 / 61) < 8e-4 never crosses an integer; the tests check every v).
+    static VecU perm(VecU k)
+    {
+        const VecU m = minU(k, k - 61u);
+        const VecU v = m * m;
+        const VecU q = (v * 17190u) >> 20;
+        return v - q * 61u;
+    }
+};
+
+struct Perm289 {
+    static uint32_t perm(uint32_t k)
+    {
+        const uint32_t m = k % 289u;
+        return ((34u * m + 10u) * m) % 289u;
+    }
+    /// k < 578; v = (34 m + 10) m < 2^22 is exact in float, the float quotient is within 1 of
+    /// floor(v / 289) and one correction step each way makes it exact.
+    static VecU perm(VecU k)
+    {
+        const VecU m = minU(k, k - 289u);
+        const VecU v = (34u * m + 10u) * m;
+        const VecF qf = __builtin_convertvector(v, VecF) * (1.0f / 289.0f);
+        const VecI q = __builtin_convertvector(qf, VecI);
+        VecI r = VecI(v) - q * 289;
+        r = r < 0 ? r + 289 : r;
+        r = r >= 289 ? r - 289 : r;
+        return VecU(r);
+    }
+};
+
+struct Pcg {
+    static uint32_t perm(uint32_t v)
+    {
+        const uint32_t state = v * 747796405u + 2891336453u;
+        const uint32_t word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+        return ((word >> 22u) ^ word) >> 16u;
+    }
+    static VecU perm(VecU v)
+    {
+        const VecU state = v * 747796405u + 2891336453u;
+        const VecU word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+        return ((word >> 22u) ^ word) >> 16u;
+    }
+};
+
+/// signedTerm(h, a, d) with nh = ~h: bit a of h clear flips the sign of d.
+template <int BitT>
+inline VecF signedTerm(VecU nh, VecF d)
+{
+    if constexpr (BitT == 0) return VecF(VecU(d) ^ (nh << 31));
+    else return VecF(VecU(d) ^ ((nh << (31 - BitT)) & 0x80000000u));
+}
+
+inline VecF lerpV(VecF s, VecF a, VecF b) { return a + s * (b - a); }
+
+/// Blend the 2^N corner values by nested lerps, axis 0 innermost (detail::nestedLerp).
+template <int N>
+inline VecF nestedLerp(VecF* v, const VecF* s)
+{
+    int count = 1 << N;
+#pragma GCC unroll 4
+    for (int a = 0; a < N; ++a) {
+        count >>= 1;
+#pragma GCC unroll 8
+        for (int j = 0; j < count; ++j) v[j] = lerpV(s[a], v[2 * j], v[2 * j + 1]);
+    }
+    return v[0];
+}
+
+/// Per-lane fractions of one voxel set: d[a][o] = f_a - o, fade s[a].
+template <int N>
+struct LaneFrac {
+    VecF d[N][2];
+    VecF s[N];
+};
+
+/// (2/N) raw_N from the corner hashes h[c] (c's bit a = offset on axis a).
+template <int N>
+inline VecF directFromHashes(const VecU* h, const LaneFrac<N>& fr)
+{
+    VecF v[1 << N];
+#pragma GCC unroll 16
+    for (int c = 0; c < (1 << N); ++c) {
+        const VecU nh = ~h[c];
+        VecF dot = signedTerm<0>(nh, fr.d[0][c & 1]);
+        dot = dot + signedTerm<1>(nh, fr.d[1][(c >> 1) & 1]);
+        dot = dot + signedTerm<2>(nh, fr.d[2][(c >> 2) & 1]);
+        if constexpr (N == 4) dot = dot + signedTerm<3>(nh, fr.d[3][(c >> 3) & 1]);
+        v[c] = dot;
+    }
+    return splatF(2.0f / float(N)) * nestedLerp<N>(v, fr.s);
+}
+
+// ---- Grids: the yz plane (the lanes) is set up once per chunk with the partial chain
+// t = P(y + P(z (+ P(w)))) per corner, then every x row needs only the last permutation.
+
+template <class HashT, int N>
+void gridDirect(const GridJob& job)
+{
+    constexpr int kTerms = 1 << (N - 1);  // corners of the yz(w) sub-cell
+    const AxisData& X = job.axis[0];
+    const AxisData& Y = job.axis[1];
+    const AxisData& Z = job.axis[2];
+    const size_t nx = size_t(job.n[0]), ny = size_t(job.n[1]), nz = size_t(job.n[2]);
+    const size_t plane = ny * nz;
+    float* const sFy = reinterpret_cast<float*>(job.scratch);
+    float* const sFy1 = sFy + kChunkLanes;
+    float* const sSy = sFy1 + kChunkLanes;
+    float* const sFz = sSy + kChunkLanes;
+    float* const sFz1 = sFz + kChunkLanes;
+    float* const sSz = sFz1 + kChunkLanes;
+    uint32_t* const sY0 = job.scratch + 6 * kChunkLanes;
+    uint32_t* const sY1 = sY0 + kChunkLanes;
+    uint32_t* const sZ0 = sY1 + kChunkLanes;
+    uint32_t* const sZ1 = sZ0 + kChunkLanes;
+    uint32_t* const sT = sZ1 + kChunkLanes;  // kTerms arrays, term index = (c >> 1)
+
+    uint32_t pw[2] = {0, 0};
+    float fw[2] = {0, 0}, sw = 0;
+    if constexpr (N == 4) {
+        pw[0] = HashT::perm(job.axis[3].i0[0]);
+        pw[1] = HashT::perm(job.axis[3].i1[0]);
+        fw[0] = job.axis[3].f[0];
+        fw[1] = job.axis[3].fm1[0];
+        sw = job.axis[3].s[0];
+    }
+
+    for (size_t m0 = 0; m0 < plane; m0 += kChunkLanes) {
+        const size_t len = (plane - m0 < kChunkLanes) ? plane - m0 : kChunkLanes;
+        const size_t padded = (len + kLanes - 1) / kLanes * kLanes;
+        size_t j = m0 / nz, k = m0 % nz;
+        for (size_t l = 0; l < padded; ++l) {
+            if (l < len) {
+                sFy[l] = Y.f[j];
+                sFy1[l] = Y.fm1[j];
+                sSy[l] = Y.s[j];
+                sY0[l] = Y.i0[j];
+                sY1[l] = Y.i1[j];
+                sFz[l] = Z.f[k];
+                sFz1[l] = Z.fm1[k];
+                sSz[l] = Z.s[k];
+                sZ0[l] = Z.i0[k];
+                sZ1[l] = Z.i1[k];
+                if (++k == nz) {
+                    k = 0;
+                    ++j;
+                }
+            } else {  // padding lanes: any valid lattice data, never stored
+                sFy[l] = sFy1[l] = sSy[l] = sFz[l] = sFz1[l] = sSz[l] = 0.0f;
+                sY0[l] = sY1[l] = sZ0[l] = sZ1[l] = 0;
+            }
+        }
+        for (size_t l = 0; l < padded; l += kLanes) {
+            const VecU y[2] = {loadU(sY0 + l), loadU(sY1 + l)};
+            const VecU z[2] = {loadU(sZ0 + l), loadU(sZ1 + l)};
+            if constexpr (N == 3) {
+                const VecU pz[2] = {HashT::perm(z[0]), HashT::perm(z[1])};
+                for (int t = 0; t < kTerms; ++t)  // t bit 0: y offset, bit 1: z offset
+                    storeU(sT + size_t(t) * kChunkLanes + l, HashT::perm(y[t & 1] + pz[t >> 1]));
+            } else {
+                VecU pzw[4];
+                for (int q = 0; q < 4; ++q) pzw[q] = HashT::perm(z[q & 1] + pw[q >> 1]);
+                for (int t = 0; t < kTerms; ++t)  // t bits: y, z, w offsets
+                    storeU(sT + size_t(t) * kChunkLanes + l, HashT::perm(y[t & 1] + pzw[t >> 1]));
+            }
+        }
+        for (size_t i = 0; i < nx; ++i) {
+            const uint32_t x[2] = {X.i0[i], X.i1[i]};
+            LaneFrac<N> fr;
+            fr.d[0][0] = splatF(X.f[i]);
+            fr.d[0][1] = splatF(X.fm1[i]);
+            fr.s[0] = splatF(X.s[i]);
+            if constexpr (N == 4) {
+                fr.d[3][0] = splatF(fw[0]);
+                fr.d[3][1] = splatF(fw[1]);
+                fr.s[3] = splatF(sw);
+            }
+            float* const row = job.out + i * plane + m0;
+            for (size_t l = 0; l < padded; l += kLanes) {
+                fr.d[1][0] = loadF(sFy + l);
+                fr.d[1][1] = loadF(sFy1 + l);
+                fr.s[1] = loadF(sSy + l);
+                fr.d[2][0] = loadF(sFz + l);
+                fr.d[2][1] = loadF(sFz1 + l);
+                fr.s[2] = loadF(sSz + l);
+                VecU h[1 << N];
+#pragma GCC unroll 16
+                for (int c = 0; c < (1 << N); ++c) h[c] = HashT::perm(loadU(sT + size_t(c >> 1) * kChunkLanes + l) + x[c & 1]);
+                const VecF v = directFromHashes<N>(h, fr);
+                if (l + kLanes <= len) {
+                    storeF(row + l, v);
+                } else {
+                    float tmp[kLanes];
+                    storeF(tmp, v);
+                    std::memcpy(row + l, tmp, (len - l) * sizeof(float));
+                }
+            }
+        }
+    }
+}
+
+// ---- Points: every lane has its own cell, so the whole chain runs on lanes.
+
+template <class HashT, int N>
+inline VecF pointsBlock(const AxisData* ax, size_t p0)
+{
+    LaneFrac<N> fr;
+    VecU k[N][2];
+    for (int a = 0; a < N; ++a) {
+        k[a][0] = loadU(ax[a].i0 + p0);
+        k[a][1] = loadU(ax[a].i1 + p0);
+        fr.d[a][0] = loadF(ax[a].f + p0);
+        fr.d[a][1] = loadF(ax[a].fm1 + p0);
+        fr.s[a] = loadF(ax[a].s + p0);
+    }
+    // chainHash: H = P(k0 + P(k1 + P(k2 (+ P(k3))))), last axis innermost; partial[c] holds the
+    // hash of the trailing axes for the corner bits c of those axes.
+    VecU part[1 << N];
+    part[0] = HashT::perm(k[N - 1][0]);
+    part[1] = HashT::perm(k[N - 1][1]);
+    int count = 2;
+    for (int a = N - 2; a >= 0; --a) {
+        VecU next[1 << N];
+        for (int c = 0; c < count; ++c) {
+            next[2 * c] = HashT::perm(k[a][0] + part[c]);
+            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
+        }
+        count *= 2;
+        for (int c = 0; c < count; ++c) part[c] = next[c];
+    }
+    // part index: bit 0 = axis 0 offset, bit 1 = axis 1, ... (axis a's bit is shifted up once per
+    // later level), which is the corner numbering of modifiedRawDirect().
+    return directFromHashes<N>(part, fr);
+}
+
+template <class HashT, int N>
+void pointsDirect(const PointJob& job)
+{
+    size_t p = 0;
+    for (; p + kLanes <= job.n; p += kLanes) storeF(job.out + p, pointsBlock<HashT, N>(job.axis, p));
+    if (p == job.n) return;
+    // Tail: copy the remaining points into padded lanes (padding repeats the last point).
+    uint32_t i0[4][kLanes], i1[4][kLanes];
+    float f[4][kLanes], fm1[4][kLanes], s[4][kLanes];
+    AxisData ax[4];
+    for (int a = 0; a < N; ++a) {
+        for (int l = 0; l < kLanes; ++l) {
+            const size_t q = (p + size_t(l) < job.n) ? p + size_t(l) : job.n - 1;
+            i0[a][l] = job.axis[a].i0[q];
+            i1[a][l] = job.axis[a].i1[q];
+            f[a][l] = job.axis[a].f[q];
+            fm1[a][l] = job.axis[a].fm1[q];
+            s[a][l] = job.axis[a].s[q];
+        }
+        ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
+    }
+    float tmp[kLanes];
+    storeF(tmp, pointsBlock<HashT, N>(ax, 0));
+    std::memcpy(job.out + p, tmp, (job.n - p) * sizeof(float));
+}
+
+template <template <class, int> class KernelT, class JobT>
+void byHashDims(const JobT& job)
+{
+    if (job.dims == 3) {
+        if (job.hash == kHashBbs61) KernelT<Bbs61, 3>::run(job);
+        else if (job.hash == kHashPerm289) KernelT<Perm289, 3>::run(job);
+        else KernelT<Pcg, 3>::run(job);
+    } else {
+        if (job.hash == kHashBbs61) KernelT<Bbs61, 4>::run(job);
+        else if (job.hash == kHashPerm289) KernelT<Perm289, 4>::run(job);
+        else KernelT<Pcg, 4>::run(job);
+    }
+}
+
+template <class HashT, int N>
+struct GridK {
+    static void run(const GridJob& j) { gridDirect<HashT, N>(j); }
+};
+template <class HashT, int N>
+struct PointsK {
+    static void run(const PointJob& j) { pointsDirect<HashT, N>(j); }
+};
+
+void gridEntry(const GridJob& job) { byHashDims<GridK>(job); }
+void pointsEntry(const PointJob& job) { byHashDims<PointsK>(job); }
+
+// ---- Fractal sums, in double, in fractal.cpp's order of operations.
+
+typedef uint64_t VecU64 __attribute__((vector_size(64)));
+/// std::fabs: clear the sign bit (so -0 gives +0, as fabs does).
+inline VecD8 absD(VecD8 x) { return VecD8(VecU64(x) & 0x7fffffffffffffffull); }
+
+void accumulateEntry(const AccumJob& job)
+{
+    size_t i = 0;
+    const VecD8 w = VecD8{} + job.weight;
+    for (; i + 8 <= job.n; i += 8) {
+        VecF8 vf;
+        std::memcpy(&vf, job.v + i, sizeof vf);
+        const VecD8 v = __builtin_convertvector(vf, VecD8);
+        VecD8 sum;
+        std::memcpy(&sum, job.sum + i, sizeof sum);
+        if (job.kind == 0) {
+            sum = sum + w * v;
+        } else if (job.kind == 1) {
+            sum = sum + w * absD(v);
+        } else {
+            VecD8 prev;
+            std::memcpy(&prev, job.prev + i, sizeof prev);
+            VecD8 weight = VecD8{} + 1.0;
+            if (!job.first) {
+                weight = prev * job.ridgeGain;
+                weight = weight < 0.0 ? VecD8{} : weight;          // std::clamp(x, 0, 1)
+                weight = weight > 1.0 ? VecD8{} + 1.0 : weight;
+            }
+            VecD8 signal = job.ridgeOffset - absD(v);
+            signal = signal * signal;
+            std::memcpy(job.prev + i, &signal, sizeof signal);
+            sum = sum + ((w * signal) * weight) * job.ridgeNorm;
+        }
+        std::memcpy(job.sum + i, &sum, sizeof sum);
+    }
+    for (; i < job.n; ++i) {
+        const double v = double(job.v[i]);
+        if (job.kind == 0) {
+            job.sum[i] += job.weight * v;
+        } else if (job.kind == 1) {
+            job.sum[i] += job.weight * __builtin_fabs(v);
+        } else {
+            double weight = 1.0;
+            if (!job.first) {
+                weight = job.prev[i] * job.ridgeGain;
+                weight = weight < 0.0 ? 0.0 : (weight > 1.0 ? 1.0 : weight);
+            }
+            double signal = job.ridgeOffset - __builtin_fabs(v);
+            signal *= signal;
+            job.prev[i] = signal;
+            job.sum[i] += job.weight * signal * weight * job.ridgeNorm;
+        }
+    }
+}
+
+}  // namespace
+
+const KernelTable kTable = {VOXNOISE_SIMD_NAME, &gridEntry, &pointsEntry, &accumulateEntry};
+
+}  // namespace voxnoise::noise::simd::VOXNOISE_SIMD_NS

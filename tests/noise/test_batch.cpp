@@ -1,0 +1,357 @@
+/// @file test_batch.cpp  Tests of batch.h: every batch result equals the point evaluator bit for bit, on every SIMD level.
+#include <voxnoise/noise/batch.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace voxnoise::noise;
+
+namespace {
+
+/// The grid points exactly as batch.h documents them, through the point evaluator.
+template <class EvalT>
+std::vector<float> scalarGrid(const EvalT& ev, const GridSpec& g)
+{
+    std::vector<float> r;
+    r.reserve(g.size());
+    double p[4] = {0, 0, 0, g.origin[3]};
+    for (int i = 0; i < g.count[0]; ++i)
+        for (int j = 0; j < g.count[1]; ++j)
+            for (int k = 0; k < g.count[2]; ++k) {
+                p[0] = g.origin[0] + double(i) * g.step[0];
+                p[1] = g.origin[1] + double(j) * g.step[1];
+                p[2] = g.origin[2] + double(k) * g.step[2];
+                r.push_back(float(ev.eval(p)));
+            }
+    return r;
+}
+
+uint32_t bits(float v)
+{
+    uint32_t b;
+    std::memcpy(&b, &v, 4);
+    return b;
+}
+
+/// Bitwise equality with the first differing index in the message.
+::testing::AssertionResult sameBits(const std::vector<float>& want, const std::vector<float>& got)
+{
+    if (want.size() != got.size()) return ::testing::AssertionFailure() << "sizes differ";
+    size_t bad = 0, first = 0;
+    for (size_t i = 0; i < want.size(); ++i)
+        if (bits(want[i]) != bits(got[i])) {
+            if (bad++ == 0) first = i;
+        }
+    if (bad == 0) return ::testing::AssertionSuccess();
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%zu of %zu values differ; first at %zu: scalar %.9g, batch %.9g", bad,
+                  want.size(), first, double(want[first]), double(got[first]));
+    return ::testing::AssertionFailure() << buf;
+}
+
+GridSpec grid(std::initializer_list<double> origin, std::initializer_list<double> step, int nx, int ny, int nz)
+{
+    GridSpec g;
+    int a = 0;
+    for (double o : origin) g.origin[a++] = o;
+    a = 0;
+    for (double s : step) g.step[a++] = s;
+    g.count[0] = nx;
+    g.count[1] = ny;
+    g.count[2] = nz;
+    return g;
+}
+
+/// Grids with odd sizes, negative origins, large coordinates, tiny and large steps.
+std::vector<GridSpec> testGrids(int dims)
+{
+    std::vector<GridSpec> r = {
+        grid({0, 0, 0, 0}, {1.0 / 16, 1.0 / 16, 1.0 / 16}, 8, 8, 8),                // a VDB leaf
+        grid({-3.3, -0.01, -17.9, -2.6}, {0.13, 0.29, 0.071}, 5, 7, 3),             // odd sizes, negative
+        grid({1.5, -2.25, 0.75, 0.5}, {0.37, 0.11, 0.53}, 1, 1, 37),                // one z run, tail lanes
+        grid({-7.1, 4.4, 2.2, 3.3}, {0.7, 1.3, 0.9}, 9, 11, 13),                    // several cells per row
+        grid({1e6 + 0.3, -1e6 - 0.7, 1e6 + 0.1, 1e6}, {0.25, 0.125, 0.3}, 6, 5, 9), // |p| = 1e6
+        grid({1e9 + 0.5, 1e9, -1e9 - 0.25, -1e9}, {0.5, 0.75, 0.0625}, 4, 6, 8),   // |p| = 1e9
+        grid({0.1, 0.2, 0.3, 0.4}, {1e-7, 3e-7, 1e-9}, 4, 4, 20),                   // tiny steps
+        grid({-100.5, 50.25, 3.0, 7.7}, {17.3, 9.1, 123.4}, 5, 6, 7),                 // large steps
+        grid({2.0, -3.0, 4.0, 1.0}, {1.0, 1.0, 0.5}, 6, 5, 9),                      // on lattice points
+        grid({0.3, 0.1, 0.6, 0.2}, {-0.3, 0.2, -0.45}, 6, 7, 17),                   // negative steps
+        grid({5.5, 1.5, 2.5, 0.9}, {0.1, 0.1, 0.1}, 33, 2, 50),                     // a plane larger than the kernel's chunk? no: 100 lanes
+        grid({-1.0, 2.0, 0.0, 0.0}, {0.05, 0.05, 0.05}, 3, 40, 41),                 // 1640 lanes: more than one chunk
+    };
+    for (GridSpec& g : r) g.dims = dims;
+    return r;
+}
+
+std::vector<NoiseSpec> allSpecs(int dims)
+{
+    std::vector<NoiseSpec> r;
+    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table})
+            for (Precision p : {Precision::Float, Precision::Double}) {
+                NoiseSpec s;
+                s.hash = h;
+                s.mode = m;
+                s.precision = p;
+                try {
+                    validate(s, dims);
+                } catch (const std::invalid_argument&) {
+                    continue;
+                }
+                r.push_back(s);
+            }
+    return r;
+}
+
+std::string describe(const NoiseSpec& s, int dims, const std::string& target)
+{
+    return std::string(toString(s.hash)) + "/" + toString(s.mode) + "/" + toString(s.precision) + "/" +
+           std::to_string(dims) + "d/" + target;
+}
+
+/// Runs @a body once per SIMD level this CPU has, restoring the dispatcher's choice afterwards.
+template <class BodyT>
+void forEachTarget(BodyT body)
+{
+    const std::string before = batchTarget();
+    for (const std::string& t : batchTargets()) {
+        ASSERT_TRUE(setBatchTarget(t));
+        ASSERT_EQ(t, batchTarget());
+        body(t);
+    }
+    setBatchTarget(before);
+}
+
+}  // namespace
+
+TEST(Batch, TargetIsReported)
+{
+    const std::vector<std::string> targets = batchTargets();
+    ASSERT_FALSE(targets.empty());
+    EXPECT_EQ(targets.back(), "scalar");
+    bool listed = false;
+    for (const std::string& t : targets) listed = listed || t == batchTarget();
+    EXPECT_TRUE(listed) << batchTarget();
+#if defined(__x86_64__)
+    // Without an override the dispatcher takes the best level the CPU has.
+    if (!std::getenv("VOXNOISE_SIMD")) {
+        __builtin_cpu_init();
+        if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+            __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
+            EXPECT_STREQ(batchTarget(), "AVX-512");
+        else if (__builtin_cpu_supports("avx2"))
+            EXPECT_STREQ(batchTarget(), "AVX2");
+        else
+            EXPECT_STREQ(batchTarget(), "SSE2");
+    }
+#endif
+    EXPECT_FALSE(setBatchTarget("no-such-target"));
+    EXPECT_TRUE(batchVectorised(NoiseSpec{}, 3));
+    EXPECT_TRUE(batchVectorised(NoiseSpec{}, 4));
+    NoiseSpec d;
+    d.precision = Precision::Double;
+    EXPECT_FALSE(batchVectorised(d, 3));
+}
+
+TEST(Batch, NoiseGridEqualsPointEvaluator)
+{
+    for (int dims : {3, 4})
+        for (const NoiseSpec& spec : allSpecs(dims)) {
+            const Noise noise(spec, dims);
+            for (const GridSpec& g : testGrids(dims)) {
+                const std::vector<float> want = scalarGrid(noise, g);
+                forEachTarget([&](const std::string& t) {
+                    std::vector<float> got(g.size(), -7.0f);
+                    evalGrid(noise, g, got.data());
+                    EXPECT_TRUE(sameBits(want, got)) << describe(spec, dims, t) << " grid origin " << g.origin[0];
+                });
+            }
+        }
+}
+
+TEST(Batch, PeriodicNoiseGrid)
+{
+    for (int dims : {3, 4})
+        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg}) {
+            NoiseSpec spec;
+            spec.hash = h;
+            spec.period = {5, 7, 3, 2};
+            if (dims == 3) spec.period[3] = 0;
+            const Noise noise(spec, dims);
+            for (const GridSpec& g : testGrids(dims)) {
+                const std::vector<float> want = scalarGrid(noise, g);
+                forEachTarget([&](const std::string& t) {
+                    std::vector<float> got(g.size());
+                    evalGrid(noise, g, got.data());
+                    EXPECT_TRUE(sameBits(want, got)) << describe(spec, dims, t) << " periodic";
+                });
+            }
+        }
+}
+
+TEST(Batch, EveryHashInputIsCovered)
+{
+    // Steps just over one lattice unit walk every reduced corner coordinate, so every sum the
+    // chained hash forms (coordinate + previous hash) reaches the lane permutations.
+    for (Hash h : {Hash::Bbs61, Hash::Perm289}) {
+        NoiseSpec spec;
+        spec.hash = h;
+        const int ring = int(hashPeriod(h));
+        const Noise noise(spec, 3);
+        const GridSpec g = grid({0.5, 0.25, 0.75}, {1.0, 1.0, 1.0}, ring, ring, 2);
+        const std::vector<float> want = scalarGrid(noise, g);
+        forEachTarget([&](const std::string& t) {
+            std::vector<float> got(g.size());
+            evalGrid(noise, g, got.data());
+            EXPECT_TRUE(sameBits(want, got)) << toString(h) << " " << t;
+        });
+    }
+}
+
+TEST(Batch, FractalGridEqualsPointEvaluator)
+{
+    struct Case {
+        FractalKind kind;
+        double octaves, lacunarity, gain, footprint;
+        bool periodic;
+    };
+    const Case cases[] = {
+        {FractalKind::Fbm, 6, 2, 0.5, 0, false},         {FractalKind::Turbulence, 5, 2, 0.5, 0, false},
+        {FractalKind::Ridged, 6, 2, 0.5, 0, false},      {FractalKind::Fbm, 3.5, 1.9, 0.6, 0, false},
+        {FractalKind::Fbm, 8, 2, 0.5, 0.01, false},      {FractalKind::Ridged, 4.25, 2.5, 0.45, 0.02, false},
+        {FractalKind::Fbm, 4, 2, 0.5, 0, true},          {FractalKind::None, 1, 2, 0.5, 0, false},
+        {FractalKind::Turbulence, 2.7, 3, 0.4, 0, true}, {FractalKind::Fbm, 6, 2, 0.5, 1.0, false},
+    };
+    for (int dims : {3, 4})
+        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+            for (const Case& c : cases) {
+                NoiseSpec ns;
+                ns.hash = h;
+                if (c.periodic) ns.period = {4, 6, 3, dims == 4 ? 5u : 0u};
+                FractalSpec fs;
+                fs.kind = c.kind;
+                fs.octaves = c.octaves;
+                fs.lacunarity = c.lacunarity;
+                fs.gain = c.gain;
+                fs.footprint = c.footprint;
+                const Fractal fr(ns, fs, dims);
+                for (const GridSpec& g : testGrids(dims)) {
+                    const std::vector<float> want = scalarGrid(fr, g);
+                    forEachTarget([&](const std::string& t) {
+                        std::vector<float> got(g.size());
+                        evalGrid(fr, g, got.data());
+                        EXPECT_TRUE(sameBits(want, got))
+                            << describe(ns, dims, t) << " fractal " << toString(c.kind) << " octaves " << c.octaves;
+                    });
+                }
+            }
+}
+
+TEST(Batch, LargeGridUsesSlabs)
+{
+    // More voxels than one slab of the fractal path (2^15), so slabs and chunks both split.
+    NoiseSpec ns;
+    FractalSpec fs;
+    fs.octaves = 3;
+    const Fractal fr(ns, fs, 3);
+    const GridSpec g = grid({-2.5, 1.25, 0.5}, {0.03, 0.05, 0.07}, 40, 37, 29);
+    const std::vector<float> want = scalarGrid(fr, g);
+    forEachTarget([&](const std::string& t) {
+        std::vector<float> got(g.size());
+        evalGrid(fr, g, got.data());
+        EXPECT_TRUE(sameBits(want, got)) << t;
+    });
+}
+
+TEST(Batch, NonFiniteGridGivesScalarValues)
+{
+    const Noise noise(NoiseSpec{}, 3);
+    FractalSpec fs;
+    const Fractal fr(NoiseSpec{}, fs, 3);
+    GridSpec g = grid({std::numeric_limits<double>::quiet_NaN(), 0.5, 0.5}, {0.1, 0.1, 0.1}, 3, 4, 5);
+    GridSpec h = grid({1e308, 0.5, 0.5}, {0.1, 0.1, 0.1}, 3, 4, 5);  // finite p, infinite L^i p
+    forEachTarget([&](const std::string& t) {
+        for (const GridSpec& gg : {g, h}) {
+            std::vector<float> got(gg.size(), 5.0f);
+            evalGrid(noise, gg, got.data());
+            EXPECT_TRUE(sameBits(scalarGrid(noise, gg), got)) << t;
+            evalGrid(fr, gg, got.data());
+            EXPECT_TRUE(sameBits(scalarGrid(fr, gg), got)) << t;
+        }
+    });
+}
+
+TEST(Batch, PointsEqualPointEvaluator)
+{
+    std::mt19937_64 rng(12345);
+    for (int dims : {3, 4}) {
+        std::vector<double> pts;
+        std::uniform_real_distribution<double> small(-50.0, 50.0), big(-1e9, 1e9);
+        const size_t n = 1000 + 3;  // several kernel chunks and a partial lane block
+        for (size_t i = 0; i < n; ++i)
+            for (int a = 0; a < dims; ++a) pts.push_back(i % 7 == 3 ? big(rng) : small(rng));
+        for (const NoiseSpec& spec : allSpecs(dims)) {
+            const Noise noise(spec, dims);
+            std::vector<float> want(n);
+            for (size_t i = 0; i < n; ++i) want[i] = float(noise.eval(&pts[i * size_t(dims)]));
+            FractalSpec fs;
+            fs.kind = FractalKind::Ridged;
+            fs.octaves = 4.5;
+            const Fractal fr(spec, fs, dims);
+            std::vector<float> wantF(n);
+            for (size_t i = 0; i < n; ++i) wantF[i] = float(fr.eval(&pts[i * size_t(dims)]));
+            forEachTarget([&](const std::string& t) {
+                std::vector<float> got(n);
+                evalPoints(noise, pts.data(), n, got.data());
+                EXPECT_TRUE(sameBits(want, got)) << describe(spec, dims, t) << " points";
+                evalPoints(fr, pts.data(), n, got.data());
+                EXPECT_TRUE(sameBits(wantF, got)) << describe(spec, dims, t) << " fractal points";
+            });
+        }
+    }
+}
+
+TEST(Batch, PointsWithNonFiniteCoordinates)
+{
+    const Noise noise(NoiseSpec{}, 3);
+    FractalSpec fs;
+    const Fractal fr(NoiseSpec{}, fs, 3);
+    std::vector<double> pts;
+    for (int i = 0; i < 300; ++i) {
+        pts.push_back(0.1 * i);
+        pts.push_back(i == 17 ? std::numeric_limits<double>::infinity() : -0.3 * i);
+        pts.push_back(i == 290 ? std::numeric_limits<double>::quiet_NaN() : 0.7);
+    }
+    forEachTarget([&](const std::string& t) {
+        std::vector<float> got(300), gotF(300);
+        evalPoints(noise, pts.data(), 300, got.data());
+        evalPoints(fr, pts.data(), 300, gotF.data());
+        for (size_t i = 0; i < 300; ++i) {
+            EXPECT_EQ(bits(got[i]), bits(float(noise.eval(&pts[3 * i])))) << t << " point " << i;
+            EXPECT_EQ(bits(gotF[i]), bits(float(fr.eval(&pts[3 * i])))) << t << " point " << i;
+        }
+        EXPECT_EQ(got[17], 0.0f);
+        EXPECT_EQ(gotF[290], 0.0f);
+    });
+}
+
+TEST(Batch, OtherVariantsFallBackWithSameValues)
+{
+    for (const VariantInfo& info : variantRegistry())
+        for (int dims = info.minDims; dims <= info.maxDims; ++dims) {
+            NoiseSpec spec;
+            spec.variant = info.variant;
+            const Noise noise(spec, dims);
+            const GridSpec g = grid({-1.3, 2.7, 0.4, 0.9}, {0.21, 0.17, 0.33}, 5, 6, 7);
+            std::vector<float> got(g.size());
+            evalGrid(noise, g, got.data());
+            EXPECT_TRUE(sameBits(scalarGrid(noise, g), got)) << info.name << " " << dims << "d";
+        }
+}
