@@ -11,6 +11,7 @@ PACKAGES=(
   libosmesa6-dev python3-glad
   libvtk9-dev xvfb xauth
   libgtest-dev libbenchmark-dev libnoise-dev
+  slurm-wlm munge
 )
 
 missing=()
