@@ -1,0 +1,267 @@
+/// @file crosscheck.cpp  The CPU/GPU cross-check: mesh, paths, pairs, tolerances and the report.
+#include <voxnoise/gpu/crosscheck.h>
+#include <voxnoise/gpu/png.h>
+#include <voxnoise/gpu/render.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace voxnoise::gpu {
+
+namespace {
+
+double now()
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+PairStats comparePair(const std::string& a, const std::string& b, const std::vector<double>& va,
+                      const std::vector<double>& vb, double tolerance, const std::string& why)
+{
+    if (va.size() != vb.size()) throw std::logic_error("comparePair: " + a + " and " + b + " differ in length");
+    PairStats s;
+    s.a = a;
+    s.b = b;
+    s.count = va.size();
+    s.tolerance = tolerance;
+    s.why = why;
+    bool finite = true;
+    double sum2 = 0;
+    for (size_t i = 0; i < va.size(); ++i) {
+        const double d = std::fabs(va[i] - vb[i]);
+        if (!std::isfinite(d)) {
+            finite = false;
+            continue;
+        }
+        if (d > s.maxAbs) {
+            s.maxAbs = d;
+            s.worst = i;
+        }
+        sum2 += d * d;
+        s.maxRel = std::max(s.maxRel, d / std::max(std::fabs(vb[i]), kRelFloor));
+    }
+    s.rms = va.empty() ? 0 : std::sqrt(sum2 / double(va.size()));
+    s.pass = finite && s.maxAbs <= tolerance;
+    return s;
+}
+
+// ---- Tolerances (gpu/README.md, "Tolerances", has the derivations and the measurements) ----
+
+double toleranceFloat(int dims)
+{
+    // Float kernel against double: a few float roundings of values |raw| <= n/2 in a chain of about
+    // 10 n operations; measured up to ~2e-7 (crosscheck default); 2e-6 is the spec's own
+    // "float path" bound for factored == direct.
+    (void)dims;
+    return 2e-6;
+}
+
+double toleranceAnalytic(int dims)
+{
+    // Same operations in the same order on both sides (lattice split in double, kernel in float
+    // without contraction, sum in double), so llvmpipe gives the CPU's bits; the allowance is for
+    // a driver that fuses a*b+c into one FMA despite `precise` (a few float ulps of values <= 1).
+    (void)dims;
+    return 1e-6;
+}
+
+double toleranceFilter(const noise::NoiseSpec& noise, int dims)
+{
+    // GL_LINEAR on llvmpipe computes the texel position from the float texture coordinate s = X/W
+    // with X = (lattice r + f r) < W: the coordinate carries float's 24 bits at magnitude W, so the
+    // blend weight is off by up to about 2 W 2^-24 (two roundings: the sum and the division by W,
+    // and the sampler's s W - 0.5).  Adjacent texels differ by at most max|dT/dx| / r <= 3 / r
+    // (|dT/dx| <= 2 * 1.875 * ... measured below 3), so a lookup is off by <= 6 W 2^-24 / r
+    // = 6 R 2^-24.  3D blends two lookups and 4D four, with weights summing to <= 1 per level
+    // but Gz, Gw multiplied by |f| <= 1: allow (n - 1) lookups' worth, scaled by 2/n.
+    const double R = double(noise::hashPeriod(noise.hash));
+    const double perLookup = 6.0 * R * std::ldexp(1.0, -24);
+    return perLookup * double(dims - 1) * 2.0 / double(dims) + 1e-6;
+}
+
+double toleranceTable(const noise::NoiseSpec& noise, int dims)
+{
+    // Bilinear reconstruction of a C^2 function from samples at spacing h = 1/r: |error| <=
+    // h^2 / 8 (max|f_xx| + max|f_yy|) (plus a cross term that vanishes at texel centres).  For
+    // T, Gz, Gw the second derivatives come from the quintic fade, max|s''| = 10/sqrt(3) = 5.77,
+    // times gradient dots up to 2: about 2 * 5.77 * 2 = 23 per axis, so <= 46 h^2 / 8 = 5.8 / r^2
+    // per lookup; 3D and 4D add Gz, Gw terms times |f| <= 1 (another lookup's worth each) and the
+    // fBm is a convex combination of octaves.  The measured maximum is well below (README).
+    const double r = double(noise.tableRes);
+    return 5.8 / (r * r) * double(dims - 1) * 2.0 / double(dims) + toleranceFilter(noise, dims);
+}
+
+bool CrosscheckReport::pass() const
+{
+    for (const auto& p : pairs)
+        if (!p.pass) return false;
+    return !pairs.empty();
+}
+
+CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
+{
+    if (cfg.dims != 3 && cfg.dims != 4)
+        throw std::invalid_argument("the cross-check displaces a mesh with 3D noise or 4D noise (w = time), not " +
+                                    std::to_string(cfg.dims) + "D");
+    if (!std::isfinite(cfg.scale) || cfg.scale <= 0) throw std::invalid_argument("scale must be finite and > 0");
+    if (!std::isfinite(cfg.time)) throw std::invalid_argument("time must be finite");
+    if (!std::isfinite(cfg.amplitude)) throw std::invalid_argument("amplitude must be finite");
+    CrosscheckReport rep;
+    rep.gl = ctx.info();
+
+    Mesh mesh;
+    if (!cfg.meshFile.empty()) {
+        mesh = loadObj(cfg.meshFile);
+        rep.mesh = cfg.meshFile;
+    } else {
+        if (cfg.vertices < 16 || cfg.vertices > 20000000)
+            throw std::invalid_argument("vertices must be 16 .. 20000000, got " + std::to_string(cfg.vertices));
+        if (cfg.shape == "sphere") {
+            const int rings = std::max(2, int(std::lround(std::sqrt(double(cfg.vertices) / 2.0))));
+            mesh = makeSphere(rings, 2 * rings, 1.0f);
+            rep.mesh = "sphere " + std::to_string(rings) + "x" + std::to_string(2 * rings);
+        } else if (cfg.shape == "plane") {
+            const int n = std::max(1, int(std::lround(std::sqrt(double(cfg.vertices)))) - 1);
+            mesh = makePlane(n, 2.0f);
+            rep.mesh = "plane " + std::to_string(n) + "x" + std::to_string(n);
+        } else {
+            throw std::invalid_argument("unknown shape '" + cfg.shape + "'; choose sphere or plane (or give --mesh)");
+        }
+    }
+    const size_t n = mesh.vertexCount();
+    rep.vertices = n;
+    const int dims = cfg.dims;
+
+    // The noise points, in double exactly as displace.vert forms them: dvec3(p) * scale, w = time.
+    std::vector<double> pts(n * size_t(dims));
+    for (size_t i = 0; i < n; ++i) {
+        for (int a = 0; a < 3; ++a) pts[i * size_t(dims) + size_t(a)] = double(mesh.positions[3 * i + size_t(a)]) * cfg.scale;
+        if (dims == 4) pts[i * 4 + 3] = cfg.time;
+    }
+
+    rep.tablePaths = cfg.noise.hash != noise::Hash::Pcg;
+    auto spec = [&](noise::Mode m, noise::Precision p) {
+        noise::NoiseSpec s = cfg.noise;
+        s.variant = noise::Variant::Modified;
+        s.mode = m;
+        s.precision = p;
+        return s;
+    };
+    auto cpuEval = [&](const noise::NoiseSpec& s, const std::string& name) {
+        const noise::Fractal f(s, cfg.fractal, dims);
+        std::vector<double> out(n);
+        const double t0 = now();
+        f.evalPoints(pts.data(), n, out.data());
+        rep.nsPerVertex[name] = (now() - t0) * 1e9 / double(n);
+        return out;
+    };
+    const std::vector<double> cpuDouble = cpuEval(spec(noise::Mode::Direct, noise::Precision::Double), "cpu-double");
+    const std::vector<double> cpuFloat = cpuEval(spec(noise::Mode::Direct, noise::Precision::Float), "cpu-float");
+
+    GpuNoise analytic(ctx, spec(noise::Mode::Direct, noise::Precision::Float), cfg.fractal, dims, cfg.analyticOptions);
+    analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);  // warm-up: shader JIT on first draw
+    const DisplaceResult gpuA = analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
+    rep.nsPerVertex["gpu-analytic"] = gpuA.seconds * 1e9 / double(n);
+
+    rep.pairs.push_back(comparePair("gpu-analytic", "cpu-float", gpuA.values, cpuFloat, toleranceAnalytic(dims),
+                                    "same operations in the same order; allowance for FMA contraction"));
+    rep.pairs.push_back(comparePair("gpu-analytic", "cpu-double", gpuA.values, cpuDouble, toleranceFloat(dims),
+                                    "float rounding of the kernel"));
+    rep.pairs.push_back(comparePair("cpu-float", "cpu-double", cpuFloat, cpuDouble, toleranceFloat(dims),
+                                    "float rounding of the kernel"));
+
+    const DisplaceResult* shown = &gpuA;
+    DisplaceResult gpuT;
+    if (rep.tablePaths) {
+        const std::vector<double> cpuTable = cpuEval(spec(noise::Mode::Table, noise::Precision::Float), "cpu-table");
+        GpuNoise table(ctx, spec(noise::Mode::Table, noise::Precision::Float), cfg.fractal, dims, cfg.tableOptions);
+        if (cfg.patchTable) cfg.patchTable(table);
+        table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
+        gpuT = table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
+        rep.nsPerVertex["gpu-table"] = gpuT.seconds * 1e9 / double(n);
+        const noise::NoiseSpec ts = spec(noise::Mode::Table, noise::Precision::Float);
+        rep.pairs.push_back(comparePair("gpu-table", "cpu-table", gpuT.values, cpuTable, toleranceFilter(ts, dims),
+                                        "GL_LINEAR arithmetic: float texture coordinate at magnitude W"));
+        rep.pairs.push_back(comparePair("gpu-table", "cpu-double", gpuT.values, cpuDouble, toleranceTable(ts, dims),
+                                        "bilinear reconstruction of the table, h^2/8 |f''|"));
+        // Displaced positions, in mesh units: the CPU table value through the same float formula.
+        std::vector<double> gpuPos(n * 3), cpuPos(n * 3);
+        for (size_t i = 0; i < n; ++i)
+            for (int a = 0; a < 3; ++a) {
+                const size_t k = 3 * i + size_t(a);
+                gpuPos[k] = gpuT.displaced[k];
+                cpuPos[k] = double(mesh.positions[k] + mesh.normals[k] * (cfg.amplitude * float(cpuTable[i])));
+            }
+        rep.pairs.push_back(comparePair("gpu-table-displaced", "cpu-table-displaced", gpuPos, cpuPos,
+                                        std::fabs(double(cfg.amplitude)) * toleranceFilter(ts, dims) + 4e-7,
+                                        "amplitude x the filter tolerance, plus float rounding of p + n a v"));
+        shown = &gpuT;
+    } else {
+        rep.notes.push_back("pcg has no period, so it has no table: only the analytic paths were compared");
+    }
+    rep.notes.push_back("the VDB displacement-grid pair needs the volumes module, which this build lacks: not compared");
+
+    if (!cfg.pngPath.empty()) {
+        const std::vector<float> normals = vertexNormals(shown->displaced, mesh.indices);
+        std::vector<float> values(shown->values.begin(), shown->values.end());
+        const Image img = renderMesh(ctx, shown->displaced, normals, values, mesh.indices, cfg.imageSize, cfg.imageSize);
+        writePng(cfg.pngPath, img);
+        rep.imageVariance = lumaVariance(img);
+    }
+    return rep;
+}
+
+std::string reportText(const CrosscheckReport& r)
+{
+    std::string out;
+    char line[512];
+    std::snprintf(line, sizeof line, "GL: %s | %s\nmesh: %s, %zu vertices\n\n", r.gl.renderer.c_str(), r.gl.version.c_str(),
+                  r.mesh.c_str(), r.vertices);
+    out += line;
+    std::snprintf(line, sizeof line, "%-20s %-20s %12s %12s %12s %12s  %s\n", "a", "b", "max_abs", "rms", "max_rel",
+                  "tolerance", "pass");
+    out += line;
+    for (const auto& p : r.pairs) {
+        std::snprintf(line, sizeof line, "%-20s %-20s %12.4g %12.4g %12.4g %12.4g  %s\n", p.a.c_str(), p.b.c_str(), p.maxAbs,
+                      p.rms, p.maxRel, p.tolerance, p.pass ? "yes" : "NO");
+        out += line;
+    }
+    out += "\ntime per vertex:\n";
+    for (const auto& [k, v] : r.nsPerVertex) {
+        std::snprintf(line, sizeof line, "  %-14s %10.1f ns\n", k.c_str(), v);
+        out += line;
+    }
+    for (const auto& note : r.notes) out += "note: " + note + "\n";
+    out += r.pass() ? "all pairs within tolerance\n" : "SOME PAIRS EXCEED THEIR TOLERANCE\n";
+    return out;
+}
+
+std::string reportJson(const CrosscheckReport& r)
+{
+    nlohmann::json j;
+    j["pairs"] = nlohmann::json::array();
+    for (const auto& p : r.pairs)
+        j["pairs"].push_back({{"a", p.a}, {"b", p.b}, {"count", p.count}, {"max_abs", p.maxAbs}, {"rms", p.rms},
+                              {"max_rel", p.maxRel}, {"worst_vertex", p.worst}, {"tolerance", p.tolerance},
+                              {"tolerance_why", p.why}, {"pass", p.pass}});
+    nlohmann::json t;
+    for (const auto& [k, v] : r.nsPerVertex) t[k + "_ns_per_vertex"] = v;
+    j["timings"] = t;
+    j["vertices"] = r.vertices;
+    j["mesh"] = r.mesh;
+    j["gl_renderer"] = r.gl.renderer;
+    j["gl_version"] = r.gl.version;
+    j["rel_floor"] = kRelFloor;
+    j["notes"] = r.notes;
+    if (r.imageVariance >= 0) j["image_luma_variance"] = r.imageVariance;
+    j["pass"] = r.pass();
+    return j.dump(2) + "\n";
+}
+
+}  // namespace voxnoise::gpu

@@ -1,0 +1,109 @@
+/// @file cmd_crosscheck.cpp  `voxnoise crosscheck`: GPU (OSMesa) noise and displacement against the CPU.
+///
+/// Prints the table of pairs, optionally writes it as JSON and renders the displaced mesh as PNG;
+/// exits 1 when a pair exceeds its tolerance, 2 for bad input.  gpu/README.md explains the pairs.
+#include "command.h"
+
+#include <voxnoise/gpu/context.h>
+#include <voxnoise/gpu/crosscheck.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+namespace voxnoise::tools {
+
+namespace {
+struct CrosscheckOptions {
+    std::string scene, mesh, shape = "sphere", json, png, hash = "bbs61", fractal = "fbm";
+    int tableRes = 16, dims = 3, imageSize = 512;
+    size_t vertices = 20000;
+    double scale = 2.0, time = 0.0, amplitude = 0.15, octaves = 5.0, lacunarity = 2.0, gain = 0.5;
+};
+}  // namespace
+
+CommandSetup crosscheckCommand()
+{
+    return [](CLI::App& sub) -> std::function<int()> {
+        auto o = std::make_shared<CrosscheckOptions>();
+        sub.add_option("scene", o->scene, "Scene file (needs the volumes module; the built-in default scene is used without it)");
+        sub.add_option("--mesh", o->mesh, "Wavefront OBJ mesh to displace instead of a generated shape");
+        sub.add_option("--shape", o->shape, "Generated mesh: sphere or plane")->capture_default_str();
+        sub.add_option("--vertices", o->vertices, "About this many vertices for the generated mesh")->capture_default_str();
+        sub.add_option("--table-res", o->tableRes, "Texels per lattice unit of the noise texture (1-256)")->capture_default_str();
+        sub.add_option("--hash", o->hash, "bbs61, perm289 or pcg (pcg has no table: analytic paths only)")->capture_default_str();
+        sub.add_option("--dims", o->dims, "3, or 4 with w = --time")->capture_default_str();
+        sub.add_option("--time", o->time, "The w coordinate of 4D noise")->capture_default_str();
+        sub.add_option("--frequency", o->scale, "Noise point = vertex position * frequency")->capture_default_str();
+        sub.add_option("--amplitude", o->amplitude, "Displacement = amplitude * fbm along the normal")->capture_default_str();
+        sub.add_option("--fractal", o->fractal, "none, fbm, turbulence or ridged")->capture_default_str();
+        sub.add_option("--octaves", o->octaves, "Octaves (may be fractional)")->capture_default_str();
+        sub.add_option("--lacunarity", o->lacunarity, "Frequency ratio between octaves")->capture_default_str();
+        sub.add_option("--gain", o->gain, "Amplitude ratio between octaves")->capture_default_str();
+        sub.add_option("--json", o->json, "Write the pairs and timings as JSON to this file");
+        sub.add_option("--png", o->png, "Render the displaced, lit mesh (GPU table path) to this PNG");
+        sub.add_option("--image-size", o->imageSize, "PNG width and height in pixels")->capture_default_str();
+        sub.footer("Pairs: gpu-analytic vs cpu-float, gpu-analytic vs cpu-double, cpu-float vs cpu-double,\n"
+                   "gpu-table vs cpu-table (the CPU emulation of GL_LINEAR), gpu-table vs cpu-double, and the\n"
+                   "displaced positions. Exit 1 if any pair exceeds its tolerance (see gpu/README.md).");
+        return [o]() -> int {
+            if (!o->scene.empty())
+                throw UsageError("scene files need the volumes module (voxnoise::volumes), which this build of the "
+                                 "cross-check does not read yet; run without SCENE for the built-in scene");
+            gpu::CrosscheckConfig cfg;
+            auto hash = noise::parseHash(o->hash);
+            if (!hash) throw UsageError("unknown hash '" + o->hash + "'; choose one of: " + noise::hashNames());
+            cfg.noise.hash = *hash;
+            if (o->tableRes < 1 || o->tableRes > 256)
+                throw UsageError("--table-res must be 1 to 256 texels per unit, got " + std::to_string(o->tableRes));
+            cfg.noise.tableRes = o->tableRes;
+            auto kind = noise::parseFractal(o->fractal);
+            if (!kind) throw UsageError("unknown fractal '" + o->fractal + "'; choose none, fbm, turbulence or ridged");
+            cfg.fractal.kind = *kind;
+            cfg.fractal.octaves = o->octaves;
+            cfg.fractal.lacunarity = o->lacunarity;
+            cfg.fractal.gain = o->gain;
+            if (o->dims != 3 && o->dims != 4) throw UsageError("--dims must be 3 or 4, got " + std::to_string(o->dims));
+            cfg.dims = o->dims;
+            if (!std::isfinite(o->scale) || o->scale <= 0) throw UsageError("--frequency must be finite and > 0");
+            if (!std::isfinite(o->time)) throw UsageError("--time must be finite");
+            if (!std::isfinite(o->amplitude) || std::fabs(o->amplitude) > 1e6) throw UsageError("--amplitude must be finite");
+            if (o->imageSize < 16 || o->imageSize > 8192) throw UsageError("--image-size must be 16 to 8192");
+            cfg.scale = o->scale;
+            cfg.time = o->time;
+            cfg.amplitude = float(o->amplitude);
+            cfg.shape = o->shape;
+            cfg.meshFile = o->mesh;
+            cfg.vertices = o->vertices;
+            cfg.pngPath = o->png;
+            cfg.imageSize = o->imageSize;
+            try {
+                noise::validate(cfg.fractal, cfg.noise);
+            } catch (const std::invalid_argument& e) {
+                throw UsageError(e.what());
+            }
+            gpu::CrosscheckReport rep;
+            try {
+                gpu::GlContext ctx;
+                rep = gpu::runCrosscheck(ctx, cfg);
+            } catch (const std::invalid_argument& e) {
+                throw UsageError(e.what());
+            } catch (const gpu::GlError& e) {
+                throw UsageError(std::string("GPU: ") + e.what(), kExitFailure);
+            } catch (const std::runtime_error& e) {
+                throw UsageError(e.what());
+            }
+            std::cout << gpu::reportText(rep);
+            if (!o->json.empty()) {
+                std::ofstream f(o->json);
+                if (!f) throw UsageError("cannot write --json file '" + o->json + "'", kExitFailure);
+                f << gpu::reportJson(rep);
+            }
+            if (!o->png.empty()) std::cout << "wrote " << o->png << "\n";
+            return rep.pass() ? kExitOk : kExitFailure;
+        };
+    };
+}
+
+}  // namespace voxnoise::tools
