@@ -118,7 +118,8 @@ double Fractal::eval(const double* p) const
     double sum = 0;
     double prevSignal = 1.0;  // ridged: the first octave is unweighted
     for (const Octave& o : mOctaves) {
-        for (int a = 0; a < n; ++a) q[a] = p[a] * o.freq + double(o.index) * kOctaveOffset[a];
+        for (int a = 0; a < n; ++a)
+            q[a] = octaveCoordinate(p[a], mNoise.spec().period[size_t(a)], o.freq, o.index, a);
         const double v = mNoise.eval(q, o.period.data());
         switch (mSpec.kind) {
             case FractalKind::None:

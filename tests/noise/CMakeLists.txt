@@ -6,4 +6,6 @@ voxnoise_add_test(test_noise LABEL noise
     test_batch.cpp
     test_value.cpp
     test_perlin.cpp
+    test_noise.cpp
+    test_fractal.cpp
   LIBS voxnoise::noise)

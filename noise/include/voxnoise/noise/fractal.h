@@ -3,6 +3,8 @@
 
 #include <voxnoise/noise/noise.h>
 
+#include <cmath>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +31,26 @@ struct FractalSpec {
 /// (golden ratio, e, pi, sqrt 2 fractional parts, scaled) keep the lattices of different octaves
 /// from lining up at the origin, where gradient noise is zero.
 constexpr double kOctaveOffset[4] = {0.6180339887498949, 0.7182818284590452, 0.1415926535897932, 0.4142135623730951};
+
+/// The coordinate at which octave @a index (frequency @a freq = L^i) samples axis @a axis:
+/// L^i p + o_i, where on a periodic axis (base period @a period = K, 0 = none) p is first reduced
+/// into [0, K) by an exact fmod.  Bug fix (tests/noise/test_fractal.cpp,
+/// Fractal.PeriodicAxisStaysExactlyPeriodic): without the reduction, p L^i + o_i rounds differently
+/// for p and p + K (their magnitudes differ), so the sum was periodic only to ~1e-16, not bit for
+/// bit.  The reduction does not change the value in exact arithmetic: L^i m K is a multiple of
+/// the octave's period K L^i (integer L).  Every evaluator of Fractal (batch.h too) must use this.
+inline double octaveCoordinate(double p, uint64_t period, double freq, int index, int axis)
+{
+    if (period != 0) {
+        const double K = static_cast<double>(period);
+        p = std::fmod(p, K);  // exact
+        if (p < 0) {
+            p += K;
+            if (p >= K) p = 0;  // -tiny + K rounds to K: the same lattice point as 0
+        }
+    }
+    return p * freq + double(index) * kOctaveOffset[axis];
+}
 
 /// Band-limit weight of an octave whose voxel footprint in its own lattice units is x = L^i h:
 /// 1 for x <= 1/4, 0 for x >= 1/2 (above Nyquist: left out), smoothstep in between.

@@ -1,0 +1,280 @@
+/// @file test_noise.cpp  Tests of noise.h: the registry, validate(), non-finite inputs and large coordinates for every variant.
+#include <voxnoise/noise/noise.h>
+
+#include "spec_reference.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+using namespace voxnoise::noise;
+using namespace voxnoise::noise::testref;
+
+namespace {
+
+constexpr Mode kAllModes[] = {Mode::Direct, Mode::Factored, Mode::Table};
+
+/// The spec's rules, restated: which (variant, hash, mode, dims) may run.
+bool legal(Variant v, Hash h, Mode m, int dims)
+{
+    int lo = 1, hi = 4;
+    if (v == Variant::Perlin1985) hi = 3;
+    if (dims < lo || dims > hi) return false;
+    if (m == Mode::Direct) return true;
+    if (v != Variant::Modified) return false;
+    if (m == Mode::Factored) return dims >= 3;
+    return dims >= 2 && h != Hash::Pcg;  // table: 2D-4D, periodic hashes only
+}
+
+NoiseSpec spec(Variant v, Hash h = Hash::Bbs61, Mode m = Mode::Direct, Precision p = Precision::Double)
+{
+    NoiseSpec s;
+    s.variant = v;
+    s.hash = h;
+    s.mode = m;
+    s.precision = p;
+    s.tableRes = 2;
+    return s;
+}
+
+std::string label(const NoiseSpec& s, int n)
+{
+    std::ostringstream o;
+    o << toString(s.variant) << " " << toString(s.hash) << " " << toString(s.mode) << " " << toString(s.precision) << " "
+      << n << "D";
+    return o.str();
+}
+
+/// Every combination validate() accepts, for loops over "every variant".
+template <class FnT>
+void forEachLegal(FnT fn)
+{
+    for (const VariantInfo& info : variantRegistry())
+        for (Hash h : kAllHashes)
+            for (Mode m : kAllModes)
+                for (Precision p : kBothPrecisions)
+                    for (int n = 1; n <= 4; ++n) {
+                        if (!legal(info.variant, h, m, n)) continue;
+                        if (!info.usesHash && h != Hash::Bbs61) continue;  // hash ignored: one is enough
+                        fn(spec(info.variant, h, m, p), n);
+                    }
+}
+
+}  // namespace
+
+TEST(Registry, NamesRoundTripAndMatchTheSpec)
+{
+    std::set<std::string> names;
+    for (const VariantInfo& info : variantRegistry()) {
+        names.insert(info.name);
+        ASSERT_TRUE(parseVariant(info.name).has_value());
+        EXPECT_EQ(*parseVariant(info.name), info.variant);
+        EXPECT_STREQ(toString(info.variant), info.name);
+        EXPECT_NE(variantNames().find(info.name), std::string::npos);
+        const bool isModified = info.variant == Variant::Modified;
+        const bool isValue = info.variant == Variant::ValueLinear || info.variant == Variant::ValueCubic;
+        EXPECT_EQ(info.hasModes, isModified) << info.name;
+        EXPECT_EQ(info.usesHash, isModified || isValue) << info.name;
+        EXPECT_EQ(info.periodic, isModified || isValue) << info.name;
+        EXPECT_EQ(info.minDims, 1) << info.name;
+        EXPECT_EQ(info.maxDims, info.variant == Variant::Perlin1985 ? 3 : 4) << info.name;
+    }
+    EXPECT_EQ(names, (std::set<std::string>{"value-linear", "value-cubic", "perlin1985", "improved", "modified"}));
+    for (Hash h : kAllHashes) EXPECT_EQ(*parseHash(toString(h)), h);
+    for (Mode m : kAllModes) EXPECT_EQ(*parseMode(toString(m)), m);
+    for (Precision p : kBothPrecisions) EXPECT_EQ(*parsePrecision(toString(p)), p);
+    EXPECT_FALSE(parseVariant("simplex").has_value());
+    EXPECT_FALSE(parseVariant("Modified").has_value());
+    EXPECT_FALSE(parseHash("md5").has_value());
+    EXPECT_FALSE(parseMode("fast").has_value());
+    EXPECT_FALSE(parsePrecision("half").has_value());
+}
+
+// validate() accepts exactly the spec's combinations: for every variant, hash, mode and
+// dimension 0..5 it throws if and only if legal() says no; the Noise constructor agrees.
+TEST(Validate, AcceptsExactlyTheSpecsCombinations)
+{
+    for (const VariantInfo& info : variantRegistry())
+        for (Hash h : kAllHashes)
+            for (Mode m : kAllModes)
+                for (int n = 0; n <= 5; ++n) {
+                    const NoiseSpec s = spec(info.variant, h, m);
+                    if (legal(info.variant, h, m, n)) {
+                        EXPECT_NO_THROW(validate(s, n)) << label(s, n);
+                        EXPECT_NO_THROW(Noise(s, n)) << label(s, n);
+                    } else {
+                        EXPECT_THROW(validate(s, n), std::invalid_argument) << label(s, n);
+                        EXPECT_THROW(Noise(s, n), std::invalid_argument) << label(s, n);
+                    }
+                }
+}
+
+TEST(Validate, RefusesBadParametersWithAMessage)
+{
+    auto refuses = [](NoiseSpec s, int n, const std::string& word) {
+        try {
+            validate(s, n);
+            ADD_FAILURE() << "validate accepted " << label(s, n) << " (expected a message with '" << word << "')";
+        } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+        }
+    };
+    // mode for a variant without modes
+    for (Variant v : {Variant::ValueLinear, Variant::ValueCubic, Variant::Perlin1985, Variant::Improved})
+        for (Mode m : {Mode::Factored, Mode::Table}) refuses(spec(v, Hash::Bbs61, m), 3, toString(m));
+    // factored in 1D and 2D, table in 1D, table with pcg
+    refuses(spec(Variant::Modified, Hash::Bbs61, Mode::Factored), 1, "factored");
+    refuses(spec(Variant::Modified, Hash::Bbs61, Mode::Factored), 2, "factored");
+    refuses(spec(Variant::Modified, Hash::Bbs61, Mode::Table), 1, "table");
+    refuses(spec(Variant::Modified, Hash::Pcg, Mode::Table), 3, "pcg");
+    // table resolution
+    for (int r : {0, -1, 257, -1000}) {
+        NoiseSpec s = spec(Variant::Modified, Hash::Bbs61, Mode::Table);
+        s.tableRes = r;
+        refuses(s, 3, "resolution");
+    }
+    // periods: on a variant without periods, on an axis the points lack, too large, on x/y of the table
+    for (Variant v : {Variant::Perlin1985, Variant::Improved})
+        for (int a = 0; a < 3; ++a) {
+            NoiseSpec s = spec(v);
+            s.period[size_t(a)] = 16;
+            refuses(s, 3, "period");
+        }
+    NoiseSpec s = spec(Variant::Modified);
+    s.period = {0, 0, 0, 48};
+    refuses(s, 3, "axis 4");
+    EXPECT_NO_THROW(validate(s, 4));
+    s.period = {uint64_t(1) << 54, 0, 0, 0};
+    refuses(s, 3, "2^53");
+    s = spec(Variant::Modified, Hash::Bbs61, Mode::Table);
+    s.period = {5, 0, 0, 0};
+    refuses(s, 3, "table");
+    s.period = {0, 0, 7, 48};
+    EXPECT_NO_THROW(validate(s, 4));
+    // dimensions out of range, every variant
+    for (const VariantInfo& info : variantRegistry()) {
+        refuses(spec(info.variant), 0, "0D");
+        refuses(spec(info.variant), 5, "5D");
+    }
+    refuses(spec(Variant::Perlin1985), 4, "4D");
+}
+
+// Spec "Common conventions": a non-finite input coordinate returns 0 and never NaN, for every
+// variant, hash, mode, precision and dimension, whichever coordinate it is in.
+TEST(Noise, NonFiniteInputsGiveZero)
+{
+    const double bad[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                          -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::quiet_NaN()};
+    int checked = 0;
+    forEachLegal([&](NoiseSpec s, int n) {
+        for (bool periodic : {false, true}) {
+            if (periodic) {
+                if (!variantInfo(s.variant).periodic) continue;
+                s.period = {0, 0, 5, 48};
+                for (int a = n; a < 4; ++a) s.period[size_t(a)] = 0;
+            }
+            const Noise noise(s, n);
+            for (double b : bad)
+                for (int a = 0; a < n; ++a) {
+                    double p[4] = {0.3, 1.7, -2.2, 5.5};
+                    p[a] = b;
+                    const double v = noise.eval(p);
+                    ASSERT_EQ(v, 0.0) << label(s, n) << " coordinate " << a << " = " << b;
+                    ASSERT_FALSE(std::signbit(v) && std::isnan(v));
+                    double out = 1;
+                    noise.evalPoints(p, 1, &out);
+                    ASSERT_EQ(out, 0.0) << label(s, n);
+                    ++checked;
+                }
+            // all coordinates bad at once
+            double p[4];
+            for (double& c : p) c = bad[0];
+            ASSERT_EQ(noise.eval(p), 0.0) << label(s, n);
+        }
+    });
+    EXPECT_GT(checked, 500);
+}
+
+namespace {
+
+/// p = N + frac (exact in double) and the same point reduced by the period K: (N mod K) + frac.
+struct Big {
+    int64_t N;
+    double frac;
+    double value() const { return double(N) + frac; }
+    double reduced(uint64_t K) const { return double(posMod(N, int64_t(K))) + frac; }
+};
+
+/// The period that governs axis @a a of @a s: the axis period if set, else the hash's ring
+/// (61, 289, 2^32 for pcg) or Perlin's 256.
+uint64_t governingPeriod(const NoiseSpec& s, int a)
+{
+    if (s.variant == Variant::Perlin1985 || s.variant == Variant::Improved) return 256;
+    if (s.period[size_t(a)]) return s.period[size_t(a)];
+    return s.hash == Hash::Bbs61 ? 61 : (s.hash == Hash::Perm289 ? 289 : uint64_t(1) << 32);
+}
+
+}  // namespace
+
+// Spec "Common conventions": for large |p| the split into I and f is done in double before any
+// float, and a periodic hash reduces I modulo its period as an integer.  So at |p| = 1e9 and 1e15
+// the value equals, bit for bit, the value at the point reduced by the period (N + 0.25 with
+// N up to 1e15 < 2^50 is exact, and so is its reduction).
+TEST(Noise, LargeCoordinatesEqualTheReducedPoint)
+{
+    const Big bigs[] = {{1000000000, 0.25},        {-1000000000, 0.75},      {1000000000000000, 0.25},
+                        {-1000000000000000, 0.5},  {999999999999999, 0.125}, {1000000007, 0.8125},
+                        {4294967296 + 17, 0.375}, {-4294967296 * 3 - 5, 0.625}};
+    int checked = 0;
+    forEachLegal([&](NoiseSpec s, int n) {
+        for (bool periodic : {false, true}) {
+            if (periodic) {
+                if (!variantInfo(s.variant).periodic) continue;
+                s.period = {0, 0, 5, 48};
+                if (s.mode != Mode::Table) s.period[0] = 7;
+                for (int a = n; a < 4; ++a) s.period[size_t(a)] = 0;
+            }
+            const Noise noise(s, n);
+            for (size_t i = 0; i < std::size(bigs); ++i) {
+                double p[4], q[4];
+                for (int a = 0; a < n; ++a) {
+                    const Big& b = bigs[(i + size_t(a) * 3) % std::size(bigs)];
+                    p[a] = b.value();
+                    q[a] = b.reduced(governingPeriod(s, a));
+                }
+                ASSERT_EQ(noise.eval(p), noise.eval(q)) << label(s, n) << " p0 = " << p[0] << " q0 = " << q[0];
+                ++checked;
+            }
+        }
+    });
+    EXPECT_GT(checked, 1000);
+    // Beyond 2^53 every double is an integer: value noise at such a lattice point is the corner
+    // value of the reduced integer (the int64 path up to 4.6e18, an exact fmod beyond).
+    for (Hash h : kAllHashes)
+        for (double big : {9007199254740992.0 * 3, 4.5e18, -4.5e18, 1e19, -1e19, 1.8e19}) {
+            const Noise noise = makeNoise(Variant::ValueLinear, 1, h);
+            const uint64_t K = h == Hash::Bbs61 ? 61 : (h == Hash::Perm289 ? 289 : uint64_t(1) << 32);
+            long double r = std::fmod(static_cast<long double>(big), static_cast<long double>(K));
+            if (r < 0) r += K;
+            const double q = double(r);
+            EXPECT_EQ(noise.eval(&big), noise.eval(&q)) << toString(h) << " " << big;
+        }
+}
+
+TEST(Noise, EvalPointsEqualsEval)
+{
+    std::mt19937_64 rng(41);
+    std::uniform_real_distribution<double> u(-100, 100);
+    forEachLegal([&](NoiseSpec s, int n) {
+        const Noise noise(s, n);
+        std::vector<double> pts(size_t(n) * 64), out(64);
+        for (double& c : pts) c = u(rng);
+        noise.evalPoints(pts.data(), 64, out.data());
+        for (size_t i = 0; i < 64; ++i) ASSERT_EQ(out[i], noise.eval(pts.data() + i * size_t(n))) << label(s, n);
+    });
+}
