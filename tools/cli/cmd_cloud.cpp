@@ -1,0 +1,253 @@
+/// @file cmd_cloud.cpp  `voxnoise cloud`: run a scene (default: an animated cumulus) into one .vdb file per frame.
+#include "command.h"
+
+#include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/scene.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <malloc.h>
+#include <unistd.h>
+
+namespace voxnoise::tools {
+
+namespace {
+
+struct CloudOptions {
+    std::string scene, output = "out", frames, maxMemory;
+    int threads = 0;
+    bool half = false, force = false, quiet = false, printScene = false;
+};
+
+std::string mib(uint64_t b)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f MiB", double(b) / 1048576.0);
+    return buf;
+}
+
+std::string rate(double perSecond)
+{
+    char buf[32];
+    if (perSecond >= 1e6) std::snprintf(buf, sizeof buf, "%.2f M", perSecond / 1e6);
+    else std::snprintf(buf, sizeof buf, "%.0f ", perSecond);
+    return buf;
+}
+
+/// "8G", "512M", "100K", "123" (bytes); throws UsageError.
+uint64_t parseBytes(const std::string& text)
+{
+    static const std::regex re(R"(^\s*([0-9]+(\.[0-9]+)?)\s*([kKmMgGtT]?)(i?[bB])?\s*$)");
+    std::smatch m;
+    if (!std::regex_match(text, m, re))
+        throw UsageError("--max-memory: '" + text + "' is not a size; use e.g. 8G, 512M or a number of bytes");
+    double v = std::stod(m[1].str());
+    const char unit = m[3].str().empty() ? ' ' : char(std::toupper(m[3].str()[0]));
+    const int shift = unit == 'K' ? 10 : unit == 'M' ? 20 : unit == 'G' ? 30 : unit == 'T' ? 40 : 0;
+    v *= std::ldexp(1.0, shift);
+    if (!(v >= 1)) throw UsageError("--max-memory: must be at least 1 byte, got '" + text + "'");
+    return uint64_t(std::min(v, 1.8e19));
+}
+
+uint64_t halfTheRam()
+{
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+    return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : (uint64_t(4) << 30);
+}
+
+void parseFrames(const std::string& text, int& a, int& b)
+{
+    static const std::regex re(R"(^\s*(-?[0-9]+)\s*(?:(?:-|\.\.|:)\s*(-?[0-9]+))?\s*$)");
+    std::smatch m;
+    if (!std::regex_match(text, m, re))
+        throw UsageError("--frames: '" + text + "' is not a frame range; use A-B (e.g. 1-48) or one frame number");
+    try {
+        a = std::stoi(m[1].str());
+        b = m[2].matched ? std::stoi(m[2].str()) : a;
+    } catch (const std::exception&) {
+        throw UsageError("--frames: '" + text + "' is out of range");
+    }
+    if (b < a) throw UsageError("--frames: first frame " + std::to_string(a) + " is after last frame " + std::to_string(b));
+}
+
+std::string readText(const std::string& path)
+{
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw UsageError("scene file not found: " + path);
+    if (std::filesystem::is_directory(path, ec)) throw UsageError("scene file is a folder: " + path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw UsageError("cannot read scene file " + path);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) throw UsageError("cannot read scene file " + path);
+    return ss.str();
+}
+
+class Progress {
+public:
+    Progress(bool tty, bool quiet, int total) : mTty(tty && !quiet), mQuiet(quiet), mTotal(total) {}
+    void line(const std::string& text)
+    {
+        if (mQuiet) return;
+        if (mTty) std::fprintf(stderr, "\r\033[K");
+        std::printf("%s\n", text.c_str());
+        std::fflush(stdout);
+    }
+    void bar(int done, double voxelsPerSecond, double eta)
+    {
+        if (!mTty) return;
+        const int width = 30, filled = mTotal > 0 ? done * width / mTotal : width;
+        std::string b(size_t(filled), '#');
+        b.resize(size_t(width), '.');
+        std::fprintf(stderr, "\r\033[K[%s] frame %d/%d  %svoxels/s  ETA %.0f s", b.c_str(), done, mTotal,
+                     rate(voxelsPerSecond).c_str(), eta);
+        std::fflush(stderr);
+    }
+    void done()
+    {
+        if (mTty) std::fprintf(stderr, "\r\033[K");
+    }
+
+private:
+    bool mTty, mQuiet;
+    int mTotal;
+};
+
+int runCloud(const CloudOptions& o)
+{
+    using namespace voxnoise::volumes;
+    const auto t0 = std::chrono::steady_clock::now();
+    Scene scene;
+    try {
+        scene = o.scene.empty() ? defaultScene() : parseScene(readText(o.scene), o.scene);
+    } catch (const SceneError& e) {
+        throw UsageError(e.what());
+    }
+    if (o.half) setHalf(scene, true);
+    if (o.printScene) {
+        std::cout << scene.json << "\n";
+        return kExitOk;
+    }
+    int first = scene.frameStart, last = scene.frameEnd;
+    if (!o.frames.empty()) parseFrames(o.frames, first, last);
+    if (o.threads < 0) throw UsageError("--threads: must be 0 (all cores) or more, got " + std::to_string(o.threads));
+    const uint64_t budget = o.maxMemory.empty() ? halfTheRam() : parseBytes(o.maxMemory);
+
+    const MemoryEstimate est = estimateMemory(scene);
+    const uint64_t domainVoxels = domainIndexBox(scene).voxels();
+    if (est.bytes > budget)
+        throw UsageError("the scene needs up to " + mib(est.bytes) + " per frame (" + std::to_string(est.leaves) +
+                         " leaves of the shape's bounding box in a domain of " + std::to_string(domainVoxels) +
+                         " voxels), more than the budget of " + mib(budget) +
+                         "; use a larger /domain/voxelSize, a smaller shape, or raise --max-memory");
+
+    // The output folder: created if needed, and writable, before any work.
+    std::error_code ec;
+    std::filesystem::create_directories(o.output, ec);
+    if (!std::filesystem::is_directory(o.output, ec))
+        throw UsageError("cannot create output folder " + o.output + (ec ? ": " + ec.message() : ""), kExitFailure);
+    if (::access(o.output.c_str(), W_OK) != 0)
+        throw UsageError("output folder " + o.output + " is not writable", kExitFailure);
+
+    auto threads = limitThreads(o.threads);
+    installInterruptCleanup();
+    // Keep freed leaf memory in the process between frames: fresh pages cost ~10 us each here.
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_TOP_PAD, 64 << 20);
+
+    const int total = last - first + 1;
+    Progress progress(::isatty(STDERR_FILENO) != 0, o.quiet, total);
+    {
+        const IndexBox box = domainIndexBox(scene);
+        std::ostringstream h;
+        h << "scene " << (o.scene.empty() ? "(default cumulus)" : o.scene) << ": domain " << (box.hi[0] - box.lo[0] + 1)
+          << " x " << (box.hi[1] - box.lo[1] + 1) << " x " << (box.hi[2] - box.lo[2] + 1) << " = " << domainVoxels
+          << " voxels of " << scene.voxelSize << "; " << scene.noiseDims() << "D " << noise::toString(scene.noise.variant)
+          << " noise (" << noise::toString(scene.noise.hash) << "), " << noise::toString(scene.fractal.kind)
+          << "; estimated memory up to " << mib(est.bytes) << " per frame (budget " << mib(budget) << ")";
+        progress.line(h.str());
+        if (scene.loop > 0)
+            progress.line("loop: " + std::to_string(scene.loop) + " frames span " + std::to_string(scene.loopPeriod) +
+                          " lattice units of w (evolution " + std::to_string(scene.evolutionUsed) + " per second)");
+    }
+
+    int written = 0, skipped = 0;
+    double activeSum = 0, fillSum = 0;
+    for (int frame = first; frame <= last; ++frame) {
+        const std::string file = (std::filesystem::path(o.output) / framePath(scene.path, frame)).string();
+        removeStaleTemporaries(file);
+        const int done = frame - first;
+        if (!o.force && frameComplete(file, scene, frame)) {
+            ++skipped;
+            progress.line("frame " + std::to_string(frame) + ": " + file + " is complete for this scene, skipped (--force redoes it)");
+            continue;
+        }
+        const FrameStats st = writeFrame(scene, frame, file);
+        ++written;
+        activeSum += double(st.activeVoxels);
+        fillSum += st.fillSeconds + st.writeSeconds;
+        const double secs = st.fillSeconds + st.writeSeconds;
+        char buf[640];
+        std::snprintf(buf, sizeof buf,
+                      "frame %d (%d/%d, t=%.4g s): %llu active voxels (%.1f%% of the domain), noise at %llu of %llu domain "
+                      "voxels (%.1f%%; %d of %d octaves, %d dropped by the band limit%s), %s, fill %.3f s + write %.3f s, "
+                      "%sactive voxels/s, value %.3g..%.3g -> %s (%s)",
+                      frame, done + 1, total, st.time, static_cast<unsigned long long>(st.activeVoxels),
+                      100.0 * double(st.activeVoxels) / double(std::max<uint64_t>(1, st.domainVoxels)),
+                      static_cast<unsigned long long>(st.voxelsEvaluated), static_cast<unsigned long long>(st.domainVoxels),
+                      100.0 * double(st.voxelsEvaluated) / double(std::max<uint64_t>(1, st.domainVoxels)), st.octaves,
+                      st.octavesRequested, st.octavesRequested - st.octaves,
+                      st.erosionOctavesRequested > 0
+                          ? ("; erosion at " + std::to_string(st.erosionVoxels) + " voxels, " +
+                             std::to_string(st.erosionOctaves) + " of " + std::to_string(st.erosionOctavesRequested) + " octaves")
+                                .c_str()
+                          : "; no erosion noise",
+                      mib(st.memoryBytes).c_str(), st.fillSeconds, st.writeSeconds,
+                      rate(double(st.activeVoxels) / std::max(1e-9, secs)).c_str(), st.minValue, st.maxValue, file.c_str(),
+                      mib(st.fileBytes).c_str());
+        progress.line(buf);
+        const double perFrame = fillSum / written;
+        progress.bar(done + 1, activeSum / std::max(1e-9, fillSum), perFrame * double(last - frame));
+    }
+    progress.done();
+    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%d frame%s written, %d skipped, into %s in %.2f s", written, written == 1 ? "" : "s",
+                  skipped, o.output.c_str(), total_s);
+    progress.line(buf);
+    return kExitOk;
+}
+
+}  // namespace
+
+CommandSetup cloudCommand()
+{
+    return [](CLI::App& sub) -> std::function<int()> {
+        auto o = std::make_shared<CloudOptions>();
+        sub.add_option("SCENE", o->scene, "Scene JSON file (comments allowed); without it, the default animated cumulus");
+        sub.add_option("-o,--output", o->output, "Output folder (created if needed)")->capture_default_str();
+        sub.add_option("--frames", o->frames, "Frame range A-B (or one frame A); default: the scene's /animation/frames");
+        sub.add_option("--threads", o->threads, "Worker threads, 0 = all cores (the voxels are the same for any count)")
+            ->capture_default_str();
+        sub.add_flag("--half", o->half, "Store 16-bit floats (sets /outputs/half)");
+        sub.add_flag("--force", o->force, "Redo frames whose file is already complete");
+        sub.add_flag("--quiet", o->quiet, "Print nothing but errors");
+        sub.add_flag("--print-scene", o->printScene, "Print the scene that would run, every default filled in, and exit");
+        sub.add_option("--max-memory", o->maxMemory, "Memory budget per frame, e.g. 8G (default: half the RAM)");
+        sub.footer("Writes one .vdb per frame (names end in the zero-padded frame number, e.g. out/cloud_0001.vdb),\n"
+                   "each to a temporary file renamed when complete; a rerun skips complete frames.\n"
+                   "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
+                   "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options).");
+        return [o]() -> int { return runCloud(*o); };
+    };
+}
+
+}  // namespace voxnoise::tools

@@ -1,0 +1,24 @@
+# volumes/: scenes, sparse OpenVDB fills of fractal noise, files for Blender (target voxnoise::volumes).
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB QUIET)
+voxnoise_require(OpenVDB_FOUND "OpenVDB (FindOpenVDB.cmake, libopenvdb)" libopenvdb-dev VOXNOISE_BUILD_VOLUMES)
+find_package(TBB QUIET)
+voxnoise_require(TBB_FOUND "oneTBB" libtbb-dev VOXNOISE_BUILD_VOLUMES)
+find_package(nlohmann_json QUIET)
+find_package(OpenEXR QUIET CONFIG)
+voxnoise_require(OpenEXR_FOUND "OpenEXR" libopenexr-dev VOXNOISE_BUILD_VOLUMES)
+voxnoise_require(nlohmann_json_FOUND "nlohmann_json" nlohmann-json3-dev VOXNOISE_BUILD_VOLUMES)
+
+add_library(voxnoise_volumes STATIC
+  src/scene.cpp
+  src/json_lines.cpp
+  src/density.cpp
+  src/fill.cpp
+  src/vdb_file.cpp
+  src/displace.cpp
+)
+add_library(voxnoise::volumes ALIAS voxnoise_volumes)
+target_include_directories(voxnoise_volumes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(voxnoise_volumes
+  PUBLIC voxnoise::noise
+  PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json voxnoise::warnings)

@@ -1,0 +1,66 @@
+/// @file density.h  The density of a scene at one frame: noise coordinates, shape envelope, composition, bounds.
+///
+/// No OpenVDB here: this is the math of docs/SCENES.md ("How density is made"), which the fill
+/// applies per 8^3 leaf and the tests recompute point by point.
+#pragma once
+
+#include <voxnoise/noise/batch.h>
+#include <voxnoise/noise/fractal.h>
+#include <voxnoise/volumes/scene.h>
+
+#include <memory>
+
+namespace voxnoise::volumes {
+
+/// Fixed offset of the erosion noise from the base noise (lattice units), so that the two are unrelated.
+constexpr double kErosionOffset[4] = {19.19, 7.31, 13.71, 3.37};
+
+/// Signed distance to the scene's shape in world units (negative inside; 1-Lipschitz, so a box of
+/// half-diagonal r around p holds no point deeper than sd(p) - r).
+double shapeDistance(const Scene& s, const double p[3]);
+
+/// Envelope e(p) in [0, 1]: smoothstep(-sd / falloff) times the height gradient smoothstep((z - base) / width).
+double shapeEnvelope(const Scene& s, const double p[3]);
+
+/// smoothstep on [0, 1]: 0 below, 1 above, x^2 (3 - 2x) between.
+inline double smooth01(double x) { return x <= 0 ? 0.0 : x >= 1 ? 1.0 : x * x * (3.0 - 2.0 * x); }
+inline double clamp01(double x) { return x < 0 ? 0.0 : x > 1 ? 1.0 : x; }
+
+/// World-space box outside of which the envelope is 0 (shape bounds, height base), clipped to nothing else.
+void shapeBounds(const Scene& s, double lo[3], double hi[3]);
+
+class DensityModel {
+public:
+    DensityModel(const Scene& scene, int frame);
+
+    const Scene& scene() const { return mScene; }
+    int frame() const { return mFrame; }
+    double time() const { return mTime; }
+
+    const noise::Fractal& base() const { return *mBase; }
+    /// Null when density/erosion is 0 (the erosion noise is not computed at all).
+    const noise::Fractal* erosion() const { return mErosion.get(); }
+
+    /// The noise grid of the 8^3 leaf whose first voxel is index @a origin:
+    ///   step = voxelSize * F,  q_a = (offset_a - (wind_a * t) * F + double(origin_a) * step) + double(i_a) * step,
+    ///   w = offset_w + evolution * t  (4D only when animated); F = frequency (x erosionFrequency for erosion).
+    noise::GridSpec leafGrid(const int64_t origin[3], bool erosion) const;
+
+    /// Base noise value mapped to [0, 1]: fbm / none 0.5 (n + 1), turbulence and ridged n; clamped.
+    double baseUnit(float n) const;
+    /// density = compose(e, n, m) with n the base and m the erosion fBm (ignored when erosion is off).
+    double compose(double e, float n, float m) const;
+    /// An upper bound of compose() for any noise value, given an upper bound of the envelope.
+    double densityBound(double envelopeMax) const;
+    /// Upper bound of the envelope over the world box [lo, hi].
+    double envelopeBound(const double lo[3], const double hi[3]) const;
+
+private:
+    const Scene& mScene;
+    int mFrame;
+    double mTime;
+    std::unique_ptr<noise::Fractal> mBase, mErosion;
+    double mBaseUnitMax = 1;
+};
+
+}  // namespace voxnoise::volumes

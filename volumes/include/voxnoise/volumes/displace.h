@@ -1,0 +1,86 @@
+/// @file displace.h  Displacement by fractal noise: mesh vertices along normals, through a level set
+/// for large amplitudes, and tileable float displacement maps.
+///
+/// The displacement at a world point p is  d(p) = amplitude * fractal(q),  with noise coordinates
+///     q = p * frequency + offset            (3D), and
+///     q_w = evolution * time + offset_w     (4D, when animated),
+/// the mapping of the cloud scenes (scene.h), so that a displaced mesh, a displacement VDB and a
+/// cloud of the same scene see the same noise.
+#pragma once
+
+#include <voxnoise/noise/fractal.h>
+#include <voxnoise/volumes/scene.h>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace voxnoise::volumes {
+
+/// A triangle mesh in plain arrays (the mesh readers and writers live in tools/render, with VTK).
+struct TriMesh {
+    std::vector<std::array<double, 3>> points;
+    std::vector<std::array<double, 3>> normals;  ///< per point, unit length (computeNormals)
+    std::vector<std::array<int64_t, 3>> triangles;
+};
+
+/// The noise a displacement samples.
+struct Displacement {
+    noise::NoiseSpec noise;
+    noise::FractalSpec fractal;
+    double frequency = 1.0;
+    std::array<double, 4> offset{};
+    double amplitude = 0.1;  ///< world units
+    bool animated = false;   ///< 4D noise with w = evolution * time
+    double w = 0.0;          ///< the fourth coordinate when animated (before offset_w)
+
+    /// From a scene's noise, fractal, frequency and seed offset; @a frame selects the time when the
+    /// scene is animated.  The band limit is off (vertices are no regular grid).
+    static Displacement fromScene(const Scene& scene, double amplitude, int frame);
+
+    /// d(p) in world units.
+    double at(const std::array<double, 3>& p, const noise::Fractal& fractal) const;
+    /// The evaluator for at(); build once, share across threads (it is read-only).
+    noise::Fractal makeFractal() const;
+};
+
+/// Area-weighted vertex normals (unit; zero for isolated points).
+void computeNormals(TriMesh& mesh);
+
+/// Split every triangle into four (midpoint subdivision), @a levels times; normals recomputed.
+void subdivide(TriMesh& mesh, int levels);
+
+/// Move every vertex along its normal by d(p) at its original position; normals recomputed.
+/// Returns the displacements (world units), one per vertex, in vertex order.
+std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp);
+
+/// Triangles whose normal points against its normal before displacement (dot < 0): fold-overs.
+uint64_t countFoldOvers(const TriMesh& before, const TriMesh& after);
+
+/// Edges used by other than exactly two triangles (0 for a closed, manifold mesh).
+uint64_t countNonManifoldEdges(const TriMesh& mesh);
+
+/// The volume path for large amplitudes: mesh -> signed distance (meshToLevelSet), minus d(p) at
+/// every voxel, rebuilt into a true distance field (levelSetRebuild), -> mesh (volumeToMesh).
+struct VolumeDisplaceResult {
+    TriMesh mesh;                         ///< triangulated iso-surface
+    double gradMinBefore = 0, gradMaxBefore = 0;  ///< |grad phi| over the inner band, before the rebuild
+    double gradMinAfter = 0, gradMaxAfter = 0;    ///< and after it (a distance field has 1)
+    uint64_t activeVoxels = 0;
+    int halfWidth = 0;                    ///< narrow band half width used, in voxels
+};
+/// @param voxelSize  world size of a voxel of the level set
+/// @param vdbOut     if not empty, the rebuilt level set (grid "surface") and a fog volume ("density",
+///                   1 inside, ramped over one voxel) are written there, atomically
+VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displacement& disp, double voxelSize,
+                                           const std::string& vdbOut);
+
+/// A 32-bit float EXR displacement map (channel "Y", value d in world units) over the planar domain
+/// [0, extent]^2 of the xy plane at z = 0, @a width x @a height pixels, pixel (i, j) at its centre.
+/// With @a tileable, the noise is periodic with @a extent * frequency lattice units on x and y, which
+/// must then be a whole number (throws std::invalid_argument otherwise): the map tiles seamlessly.
+void writeDisplacementMap(const Displacement& disp, double extent, int width, int height, bool tileable,
+                          const std::string& exrPath);
+
+}  // namespace voxnoise::volumes

@@ -1,0 +1,72 @@
+/// @file fill.h  Fill one frame of a scene into sparse OpenVDB grids and write it as one .vdb file.
+///
+/// The fill visits only the leaves that the shape envelope, with the noise at its amplitude bound,
+/// can lift above the threshold: first 64^3 blocks, then 8^3 leaves; each surviving leaf is one
+/// noise::evalGrid call (plus one for the erosion noise, only where the base noise leaves a voxel
+/// that erosion can still decide).  Leaves are independent, so the grid is bit-identical for any
+/// number of threads.  OpenVDB stays inside the .cpp files.
+#pragma once
+
+#include <voxnoise/volumes/scene.h>
+
+#include <cstdint>
+#include <memory>
+#include <ostream>
+#include <string>
+
+namespace voxnoise::volumes {
+
+struct FrameStats {
+    int frame = 0;
+    double time = 0;
+    int noiseDims = 3;
+    uint64_t domainVoxels = 0;     ///< voxels whose centres lie in the domain
+    uint64_t leavesTested = 0;     ///< leaves inside the shape's bounding box
+    uint64_t leavesEvaluated = 0;  ///< leaves whose envelope bound passed: base noise evaluated
+    uint64_t voxelsEvaluated = 0;  ///< base-noise evaluations (512 per evaluated leaf)
+    uint64_t erosionVoxels = 0;    ///< erosion-noise evaluations
+    uint64_t activeVoxels = 0;
+    uint64_t activeLeaves = 0;
+    int octaves = 0, octavesRequested = 0;                ///< base fractal, after / before the band limit
+    int erosionOctaves = 0, erosionOctavesRequested = 0;  ///< 0 / 0 when erosion is off
+    double minValue = 0, maxValue = 0;                    ///< over active voxels
+    uint64_t memoryBytes = 0;                             ///< grids in memory (Grid::memUsage)
+    uint64_t fileBytes = 0;
+    double fillSeconds = 0, writeSeconds = 0;
+};
+
+/// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches.
+struct MemoryEstimate {
+    uint64_t leaves = 0;
+    uint64_t bytes = 0;
+};
+MemoryEstimate estimateMemory(const Scene& scene);
+
+/// Fill one frame in memory and drop it (benchmarks, tests of the statistics).
+FrameStats fillFrame(const Scene& scene, int frame);
+
+/// Fill one frame and write it to @a file: first to a temporary file in the same folder
+/// (".NAME.tmp-PID"), then renamed, so that @a file is either absent or complete.  Throws
+/// std::runtime_error (and leaves no temporary file) when writing fails.
+FrameStats writeFrame(const Scene& scene, int frame, const std::string& file);
+
+/// True when @a file is a readable .vdb written by voxnoise for this scene (same full scene
+/// JSON) and this frame: a rerun skips it.
+bool frameComplete(const std::string& file, const Scene& scene, int frame);
+
+/// Remove leftovers ".NAME.tmp-*" of @a file from a run that was killed without its handlers.
+int removeStaleTemporaries(const std::string& file);
+
+/// On SIGINT, SIGTERM and SIGHUP: remove the temporary file being written, then exit 130 / 143.
+void installInterruptCleanup();
+
+/// `voxnoise info`: grids, class, bounding boxes, voxel size, active voxels, memory, value
+/// range and metadata of a .vdb file.  Throws std::runtime_error when it cannot be read.
+void describeVdb(const std::string& file, std::ostream& out);
+/// The scene JSON stored in a voxnoise .vdb file ("" when it has none).
+std::string sceneOfVdb(const std::string& file);
+
+/// Limit the fill to @a threads worker threads (0 = all cores) while the handle lives.
+std::shared_ptr<void> limitThreads(int threads);
+
+}  // namespace voxnoise::volumes

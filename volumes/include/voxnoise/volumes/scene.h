@@ -1,0 +1,116 @@
+/// @file scene.h  Cloud scenes: the JSON schema (one table that also makes the reference), parsing, validation.
+///
+/// A scene is a JSON object with the sections domain, noise, fractal, shape, density, animation
+/// and outputs (docs/SCENES.md lists every key).  Parsing fills in every default and checks every
+/// value before any work starts; a bad scene throws SceneError with the JSON path, the line in the
+/// file and what is allowed.
+#pragma once
+
+#include <voxnoise/noise/fractal.h>
+#include <voxnoise/noise/noise.h>
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace voxnoise::volumes {
+
+using Vec3 = std::array<double, 3>;
+
+enum class ShapeType { Sphere, Ellipsoid, Box, Blobs };
+enum class Codec { Blosc, None };
+
+struct Blob {
+    Vec3 center{0, 0, 0};
+    double radius = 1;
+};
+
+struct Scene {
+    // domain
+    Vec3 domainMin{-4, -4, 0}, domainMax{4, 4, 4};
+    double voxelSize = 0.05;
+    // noise
+    noise::NoiseSpec noise;         ///< period is set by the loop (axis w), not by the user
+    uint64_t seed = 0;
+    std::array<double, 4> offset{};  ///< noise/offset + 61 frac(seed alpha_a): added to the noise coordinates
+    // fractal
+    noise::FractalSpec fractal;      ///< footprint is derived from voxelSize * frequency when bandLimit
+    double frequency = 1.0;          ///< lattice units per world unit of the base octave
+    bool bandLimit = true;
+    // shape
+    ShapeType shape = ShapeType::Blobs;
+    Vec3 center{0, 0, 1.6};
+    double radius = 2;
+    Vec3 radii{3, 2, 1.5};
+    Vec3 size{6, 4, 2};
+    std::vector<Blob> blobs;
+    double blend = 0.8;
+    double falloff = 1.0;
+    bool heightEnabled = true;
+    double heightBase = 0.5, heightWidth = 0.3;
+    // density
+    double amplitude = 3.0;
+    double coverage = 1.5;
+    double erosion = 0.35, erosionFrequency = 4.0, erosionOctaves = 3;
+    std::array<double, 2> remap{0.0, 0.6};
+    double contrast = 1.0, scale = 1.0, threshold = 0.02;
+    // animation
+    int frameStart = 1, frameEnd = 48;
+    double fps = 24;
+    Vec3 wind{0.15, 0.05, 0};
+    double evolution = 0.15;          ///< lattice units per second along w (as given)
+    int loop = 0;                     ///< loop length in frames, 0 = none
+    // outputs
+    std::string path = "cloud_####.vdb";
+    std::string grid = "density";
+    bool temperature = false;
+    Codec codec = Codec::Blosc;
+    bool half = false;
+
+    // ---- derived (filled by parseScene / finalize) ----
+    uint64_t loopPeriod = 0;          ///< K: lattice units along w in one loop (0 = no loop)
+    double evolutionUsed = 0;         ///< evolution after snapping to a whole loop period
+    std::string json;                 ///< the full scene with every default filled in (canonical, sorted keys)
+
+    bool animated() const { return evolutionUsed != 0.0; }  ///< 4D noise; wind alone is a 3D translation
+    int noiseDims() const { return animated() ? 4 : 3; }
+};
+
+/// A user error in a scene: JSON path (e.g. "/density/threshold"), the line (0 = unknown), message.
+struct SceneError : std::runtime_error {
+    std::string path;
+    int line = 0;
+    SceneError(const std::string& p, int l, const std::string& msg);
+    std::string message;  ///< without the location
+};
+
+/// Parse and validate a scene.  @a source names the file in messages.  Throws SceneError.
+Scene parseScene(const std::string& text, const std::string& source);
+/// The default scene (an animated cumulus), as parseScene("{}") gives it.
+Scene defaultScene();
+/// Set outputs/half (the --half flag), keeping Scene::json in step.
+void setHalf(Scene& s, bool half);
+
+/// Domain voxel index range, inclusive: voxel (i, j, k) has its centre at world (i, j, k) * voxelSize.
+struct IndexBox {
+    std::array<int64_t, 3> lo, hi;
+    uint64_t voxels() const;
+};
+IndexBox domainIndexBox(const Scene& s);
+
+/// The time (seconds) the noise sees at @a frame: frame / fps, or with a loop of L frames
+/// (frame mod L) / fps, so that frame f and f + L are the same input, bit for bit.
+double frameTime(const Scene& s, int frame);
+
+/// Replace the #### run of the pattern with the zero-padded frame number.
+std::string framePath(const std::string& pattern, int frame);
+
+/// One row of the reference table (docs/SCENES.md): JSON path, type, default, range, meaning.
+struct KeyDoc {
+    std::string path, type, defaultValue, range, meaning;
+};
+std::vector<KeyDoc> sceneReference();
+
+}  // namespace voxnoise::volumes

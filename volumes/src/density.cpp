@@ -1,0 +1,167 @@
+/// @file density.cpp  Shape distance functions, the density composition and its bounds (docs/SCENES.md).
+#include <voxnoise/volumes/density.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace voxnoise::volumes {
+
+namespace {
+
+double length3(double x, double y, double z) { return std::sqrt(x * x + y * y + z * z); }
+
+/// Polynomial smooth minimum (Quilez, "smooth minimum", 2013): min(a, b) - h^2 k / 4 with
+/// h = max(k - |a - b|, 0) / k.  Its partial derivatives lie in [0, 1] and sum to 1, so the
+/// union of 1-Lipschitz distances stays 1-Lipschitz; it is at most k / 4 below min(a, b).
+double smin(double a, double b, double k)
+{
+    if (k <= 0) return std::min(a, b);
+    const double h = std::max(k - std::fabs(a - b), 0.0) / k;
+    return std::min(a, b) - h * h * k * 0.25;
+}
+
+}  // namespace
+
+double shapeDistance(const Scene& s, const double p[3])
+{
+    const double x = p[0] - s.center[0], y = p[1] - s.center[1], z = p[2] - s.center[2];
+    switch (s.shape) {
+        case ShapeType::Sphere: return length3(x, y, z) - s.radius;
+        case ShapeType::Ellipsoid: {
+            // (|q / r| - 1) min(r): the gradient of |q / r| is at most 1 / min(r), so this is 1-Lipschitz
+            // and negative exactly inside the ellipsoid.
+            const double rmin = std::min({s.radii[0], s.radii[1], s.radii[2]});
+            return (length3(x / s.radii[0], y / s.radii[1], z / s.radii[2]) - 1.0) * rmin;
+        }
+        case ShapeType::Box: {
+            // Exact box distance (Quilez, "distance functions").
+            const double qx = std::fabs(x) - 0.5 * s.size[0], qy = std::fabs(y) - 0.5 * s.size[1],
+                         qz = std::fabs(z) - 0.5 * s.size[2];
+            return length3(std::max(qx, 0.0), std::max(qy, 0.0), std::max(qz, 0.0)) +
+                   std::min(std::max({qx, qy, qz}), 0.0);
+        }
+        case ShapeType::Blobs: {
+            double d = HUGE_VAL;
+            for (size_t i = 0; i < s.blobs.size(); ++i) {
+                const Blob& b = s.blobs[i];
+                const double di = length3(p[0] - b.center[0], p[1] - b.center[1], p[2] - b.center[2]) - b.radius;
+                d = i == 0 ? di : smin(d, di, s.blend);
+            }
+            return d;
+        }
+    }
+    return HUGE_VAL;
+}
+
+double shapeEnvelope(const Scene& s, const double p[3])
+{
+    double e = smooth01(-shapeDistance(s, p) / s.falloff);
+    if (s.heightEnabled) e *= smooth01((p[2] - s.heightBase) / s.heightWidth);
+    return e;
+}
+
+void shapeBounds(const Scene& s, double lo[3], double hi[3])
+{
+    for (int a = 0; a < 3; ++a) {
+        switch (s.shape) {
+            case ShapeType::Sphere: lo[a] = s.center[size_t(a)] - s.radius; hi[a] = s.center[size_t(a)] + s.radius; break;
+            case ShapeType::Ellipsoid: lo[a] = s.center[size_t(a)] - s.radii[size_t(a)]; hi[a] = s.center[size_t(a)] + s.radii[size_t(a)]; break;
+            case ShapeType::Box: lo[a] = s.center[size_t(a)] - 0.5 * s.size[size_t(a)]; hi[a] = s.center[size_t(a)] + 0.5 * s.size[size_t(a)]; break;
+            case ShapeType::Blobs: {
+                // Each smooth-union fold lowers the distance by at most blend / 4.
+                const double grow = double(s.blobs.size() - 1) * s.blend * 0.25;
+                lo[a] = HUGE_VAL;
+                hi[a] = -HUGE_VAL;
+                for (const Blob& b : s.blobs) {
+                    lo[a] = std::min(lo[a], b.center[size_t(a)] - b.radius - grow);
+                    hi[a] = std::max(hi[a], b.center[size_t(a)] + b.radius + grow);
+                }
+                break;
+            }
+        }
+    }
+    if (s.heightEnabled) lo[2] = std::max(lo[2], s.heightBase);
+}
+
+DensityModel::DensityModel(const Scene& scene, int frame) : mScene(scene), mFrame(frame), mTime(frameTime(scene, frame))
+{
+    const int dims = scene.noiseDims();
+    noise::FractalSpec fs = scene.fractal;
+    fs.footprint = scene.bandLimit ? scene.voxelSize * scene.frequency : 0.0;
+    mBase = std::make_unique<noise::Fractal>(scene.noise, fs, dims);
+    const double b = mBase->amplitudeBound();
+    const bool signedSum = fs.kind == noise::FractalKind::Fbm || fs.kind == noise::FractalKind::None;
+    // |noise| <= 1 (noise.h), so fbm lies in [-B, B] and turbulence / ridged in [0, B].
+    const double amp = scene.amplitude;
+    mBaseUnitMax = std::min(1.0, signedSum ? 0.5 + 0.5 * (amp * b) : amp * b);
+    if (scene.erosion > 0) {
+        noise::FractalSpec es = scene.fractal;
+        es.kind = noise::FractalKind::Fbm;
+        es.octaves = scene.erosionOctaves;
+        es.footprint = scene.bandLimit ? scene.voxelSize * scene.frequency * scene.erosionFrequency : 0.0;
+        mErosion = std::make_unique<noise::Fractal>(scene.noise, es, dims);
+    }
+}
+
+noise::GridSpec DensityModel::leafGrid(const int64_t origin[3], bool erosion) const
+{
+    const Scene& s = mScene;
+    const double f = erosion ? s.frequency * s.erosionFrequency : s.frequency;
+    const double step = s.voxelSize * f;
+    noise::GridSpec g;
+    for (int a = 0; a < 3; ++a) {
+        const double off = s.offset[size_t(a)] + (erosion ? kErosionOffset[a] : 0.0);
+        g.origin[a] = (off - (s.wind[size_t(a)] * mTime) * f) + double(origin[a]) * step;
+        g.step[a] = step;
+        g.count[a] = 8;
+    }
+    g.origin[3] = (s.offset[3] + (erosion ? kErosionOffset[3] : 0.0)) + s.evolutionUsed * mTime;
+    g.dims = s.noiseDims();
+    return g;
+}
+
+double DensityModel::baseUnit(float n) const
+{
+    const auto k = mScene.fractal.kind;
+    const bool signedSum = k == noise::FractalKind::Fbm || k == noise::FractalKind::None;
+    const double a = mScene.amplitude;
+    return clamp01(signedSum ? 0.5 + 0.5 * (a * double(n)) : a * double(n));
+}
+
+double DensityModel::compose(double e, float n, float m) const
+{
+    const Scene& s = mScene;
+    const double d1 = clamp01(baseUnit(n) - (1.0 - s.coverage * e));
+    double d2 = d1;
+    if (mErosion) d2 = clamp01(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - d1));
+    const double r = clamp01((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
+    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+}
+
+double DensityModel::densityBound(double envelopeMax) const
+{
+    const Scene& s = mScene;
+    // Every step of compose() is non-decreasing in e and n, and erosion only removes density;
+    // the margins cover float rounding of the noise and of the envelope.
+    const double d1 = clamp01(std::min(1.0, mBaseUnitMax + 1e-6) - (1.0 - s.coverage * std::min(1.0, envelopeMax + 1e-9)));
+    const double r = clamp01((d1 - s.remap[0]) / (s.remap[1] - s.remap[0]));
+    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+}
+
+double DensityModel::envelopeBound(const double lo[3], const double hi[3]) const
+{
+    const Scene& s = mScene;
+    double c[3];
+    double h2 = 0;
+    for (int a = 0; a < 3; ++a) {
+        c[a] = 0.5 * (lo[a] + hi[a]);
+        const double h = 0.5 * (hi[a] - lo[a]);
+        h2 += h * h;
+    }
+    const double sdMin = shapeDistance(s, c) - std::sqrt(h2) * (1.0 + 1e-12) - 1e-12;
+    double e = smooth01(-sdMin / s.falloff);
+    if (s.heightEnabled) e *= smooth01((hi[2] - s.heightBase) / s.heightWidth);
+    return e;
+}
+
+}  // namespace voxnoise::volumes

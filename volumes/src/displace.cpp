@@ -1,0 +1,286 @@
+/// @file displace.cpp  Vertex displacement, the level-set path for large amplitudes, and EXR displacement maps.
+#include <voxnoise/volumes/displace.h>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/GridOperators.h>
+#include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace voxnoise::volumes {
+
+Displacement Displacement::fromScene(const Scene& scene, double amplitude, int frame)
+{
+    Displacement d;
+    d.noise = scene.noise;
+    d.fractal = scene.fractal;
+    d.fractal.footprint = 0.0;
+    d.frequency = scene.frequency;
+    d.offset = scene.offset;
+    d.amplitude = amplitude;
+    d.animated = scene.animated();
+    if (d.animated) d.w = scene.evolutionUsed * frameTime(scene, frame);
+    if (!d.animated) d.noise.period[3] = 0;
+    return d;
+}
+
+noise::Fractal Displacement::makeFractal() const { return noise::Fractal(noise, fractal, animated ? 4 : 3); }
+
+double Displacement::at(const std::array<double, 3>& p, const noise::Fractal& f) const
+{
+    double q[4] = {p[0] * frequency + offset[0], p[1] * frequency + offset[1], p[2] * frequency + offset[2],
+                   w + offset[3]};
+    return amplitude * f.eval(q);
+}
+
+namespace {
+
+using V3 = std::array<double, 3>;
+V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V3 cross(const V3& a, const V3& b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+V3 faceNormal(const TriMesh& m, const std::array<int64_t, 3>& t)
+{
+    return cross(sub(m.points[size_t(t[1])], m.points[size_t(t[0])]), sub(m.points[size_t(t[2])], m.points[size_t(t[0])]));
+}
+
+void atomicRename(const std::string& tmp, const std::string& path)
+{
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        throw std::runtime_error("cannot write '" + path + "'");
+    }
+}
+
+std::string tempName(const std::string& path)
+{
+    const size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+    return dir + "." + name + ".tmp-" + std::to_string(getpid());
+}
+
+}  // namespace
+
+void computeNormals(TriMesh& mesh)
+{
+    mesh.normals.assign(mesh.points.size(), V3{0, 0, 0});
+    for (const auto& t : mesh.triangles) {
+        const V3 n = faceNormal(mesh, t);  // length = 2 x area: area weighting
+        for (int c = 0; c < 3; ++c)
+            for (int a = 0; a < 3; ++a) mesh.normals[size_t(t[size_t(c)])][size_t(a)] += n[size_t(a)];
+    }
+    for (auto& n : mesh.normals) {
+        const double len = std::sqrt(dot(n, n));
+        if (len > 0)
+            for (double& x : n) x /= len;
+    }
+}
+
+void subdivide(TriMesh& mesh, int levels)
+{
+    for (int l = 0; l < levels; ++l) {
+        std::map<std::pair<int64_t, int64_t>, int64_t> mid;
+        auto midpoint = [&](int64_t a, int64_t b) {
+            const auto key = std::minmax(a, b);
+            auto it = mid.find(key);
+            if (it != mid.end()) return it->second;
+            const V3& pa = mesh.points[size_t(a)];
+            const V3& pb = mesh.points[size_t(b)];
+            mesh.points.push_back({0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])});
+            const int64_t id = int64_t(mesh.points.size()) - 1;
+            mid.emplace(key, id);
+            return id;
+        };
+        std::vector<std::array<int64_t, 3>> tris;
+        tris.reserve(mesh.triangles.size() * 4);
+        for (const auto& t : mesh.triangles) {
+            const int64_t ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+            tris.push_back({t[0], ab, ca});
+            tris.push_back({ab, t[1], bc});
+            tris.push_back({ca, bc, t[2]});
+            tris.push_back({ab, bc, ca});
+        }
+        mesh.triangles.swap(tris);
+    }
+    computeNormals(mesh);
+}
+
+std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp)
+{
+    if (mesh.normals.size() != mesh.points.size()) computeNormals(mesh);
+    const noise::Fractal f = disp.makeFractal();
+    std::vector<double> d(mesh.points.size());
+    tbb::parallel_for(size_t(0), mesh.points.size(), [&](size_t i) { d[i] = disp.at(mesh.points[i], f); });
+    for (size_t i = 0; i < mesh.points.size(); ++i)
+        for (int a = 0; a < 3; ++a) mesh.points[i][size_t(a)] += d[i] * mesh.normals[i][size_t(a)];
+    computeNormals(mesh);
+    return d;
+}
+
+uint64_t countFoldOvers(const TriMesh& before, const TriMesh& after)
+{
+    if (before.triangles.size() != after.triangles.size())
+        throw std::invalid_argument("countFoldOvers: the meshes have different triangles");
+    uint64_t flips = 0;
+    for (size_t i = 0; i < before.triangles.size(); ++i)
+        if (dot(faceNormal(before, before.triangles[i]), faceNormal(after, after.triangles[i])) < 0) ++flips;
+    return flips;
+}
+
+uint64_t countNonManifoldEdges(const TriMesh& mesh)
+{
+    std::map<std::pair<int64_t, int64_t>, int> uses;
+    for (const auto& t : mesh.triangles)
+        for (int c = 0; c < 3; ++c) ++uses[std::minmax(t[size_t(c)], t[size_t((c + 1) % 3)])];
+    uint64_t bad = 0;
+    for (const auto& [edge, n] : uses) bad += n != 2;
+    return bad;
+}
+
+namespace {
+
+void gradientRange(const openvdb::FloatGrid& grid, double band, double& lo, double& hi)
+{
+    auto grad = openvdb::tools::gradient(grid);
+    auto acc = grad->getConstAccessor();
+    lo = std::numeric_limits<double>::max();
+    hi = 0;
+    for (auto it = grid.cbeginValueOn(); it; ++it) {
+        if (std::fabs(*it) > band) continue;
+        const double g = acc.getValue(it.getCoord()).length();
+        lo = std::min(lo, g);
+        hi = std::max(hi, g);
+    }
+    if (hi == 0) lo = 0;
+}
+
+}  // namespace
+
+VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displacement& disp, double voxelSize,
+                                           const std::string& vdbOut)
+{
+    if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw std::invalid_argument("voxel size must be finite and > 0");
+    openvdb::initialize();
+    VolumeDisplaceResult r;
+    // The band must hold the moved surface: |d| <= amplitude (normalised fBm), plus 3 voxels.
+    r.halfWidth = int(std::ceil(std::fabs(disp.amplitude) / voxelSize)) + 3;
+    if (r.halfWidth > 96)
+        throw std::invalid_argument("amplitude " + std::to_string(disp.amplitude) + " is " + std::to_string(r.halfWidth - 3) +
+                                    " voxels of size " + std::to_string(voxelSize) +
+                                    "; use a voxel size of at least amplitude / 90 for the volume path");
+    auto xform = openvdb::math::Transform::createLinearTransform(voxelSize);
+    std::vector<openvdb::Vec3s> pts;
+    std::vector<openvdb::Vec3I> tris;
+    pts.reserve(mesh.points.size());
+    for (const auto& p : mesh.points) pts.emplace_back(float(p[0]), float(p[1]), float(p[2]));
+    for (const auto& t : mesh.triangles) tris.emplace_back(openvdb::Index32(t[0]), openvdb::Index32(t[1]), openvdb::Index32(t[2]));
+    auto grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*xform, pts, tris, float(r.halfWidth));
+    // phi'(x) = phi(x) - d(x): outward normals, so a positive d pushes the surface out.
+    const noise::Fractal f = disp.makeFractal();
+    openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
+    leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const openvdb::Vec3d w = grid->indexToWorld(it.getCoord());
+            it.setValue(float(*it - disp.at({w.x(), w.y(), w.z()}, f)));
+        }
+    });
+    const double inner = (r.halfWidth - 2) * voxelSize;
+    gradientRange(*grid, inner, r.gradMinBefore, r.gradMaxBefore);
+    auto rebuilt = openvdb::tools::levelSetRebuild(*grid, 0.0f, 3.0f);
+    rebuilt->setName("surface");
+    rebuilt->setGridClass(openvdb::GRID_LEVEL_SET);
+    gradientRange(*rebuilt, 1.0 * voxelSize, r.gradMinAfter, r.gradMaxAfter);
+    r.activeVoxels = rebuilt->activeVoxelCount();
+
+    std::vector<openvdb::Vec3s> outPts;
+    std::vector<openvdb::Vec3I> outTris;
+    std::vector<openvdb::Vec4I> outQuads;
+    openvdb::tools::volumeToMesh(*rebuilt, outPts, outTris, outQuads, 0.0);
+    for (const auto& p : outPts) r.mesh.points.push_back({p.x(), p.y(), p.z()});
+    // volumeToMesh winds faces for a level set's outward normal when read as (0, 2, 1)... keep
+    // the orientation consistent with the input by checking the signed volume afterwards.
+    for (const auto& t : outTris) r.mesh.triangles.push_back({t[0], t[1], t[2]});
+    for (const auto& q : outQuads) {
+        r.mesh.triangles.push_back({q[0], q[1], q[2]});
+        r.mesh.triangles.push_back({q[0], q[2], q[3]});
+    }
+    double signedVolume = 0;
+    for (const auto& t : r.mesh.triangles)
+        signedVolume += dot(r.mesh.points[size_t(t[0])], cross(r.mesh.points[size_t(t[1])], r.mesh.points[size_t(t[2])]));
+    if (signedVolume < 0)
+        for (auto& t : r.mesh.triangles) std::swap(t[1], t[2]);
+    computeNormals(r.mesh);
+
+    if (!vdbOut.empty()) {
+        auto fog = rebuilt->deepCopy();
+        openvdb::tools::sdfToFogVolume(*fog);
+        fog->setName("density");
+        const std::string tmp = tempName(vdbOut);
+        openvdb::GridPtrVec grids{rebuilt, fog};
+        openvdb::io::File file(tmp);
+        file.write(grids);
+        file.close();
+        atomicRename(tmp, vdbOut);
+    }
+    return r;
+}
+
+void writeDisplacementMap(const Displacement& dispIn, double extent, int width, int height, bool tileable,
+                          const std::string& exrPath)
+{
+    if (width < 1 || height < 1 || width > 16384 || height > 16384)
+        throw std::invalid_argument("map size must be 1 to 16384 pixels per side");
+    if (!(extent > 0) || !std::isfinite(extent)) throw std::invalid_argument("map extent must be finite and > 0");
+    Displacement disp = dispIn;
+    if (tileable) {
+        const double k = extent * disp.frequency;
+        if (k != std::floor(k) || k < 1)
+            throw std::invalid_argument("a tileable map needs extent x frequency to be a whole number of lattice units, got " +
+                                        std::to_string(k) + "; change the extent or the frequency");
+        const noise::VariantInfo& info = noise::variantInfo(disp.noise.variant);
+        if (!info.periodic)
+            throw std::invalid_argument(std::string("noise '") + info.name +
+                                        "' takes no period; a tileable map needs modified or value-* noise");
+        disp.noise.period[0] = disp.noise.period[1] = uint64_t(k);
+        // The offset must not break the period: a shift of a periodic function keeps its period.
+    }
+    const noise::Fractal f = disp.makeFractal();
+    std::vector<float> px(size_t(width) * size_t(height));
+    tbb::parallel_for(0, height, [&](int j) {
+        for (int i = 0; i < width; ++i) {
+            const V3 p = {(i + 0.5) * extent / width, (height - 1 - j + 0.5) * extent / height, 0.0};
+            px[size_t(j) * size_t(width) + size_t(i)] = float(disp.at(p, f));
+        }
+    });
+    Imf::Header header(width, height);
+    header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+    const std::string tmp = tempName(exrPath);
+    {
+        Imf::OutputFile out(tmp.c_str(), header);
+        Imf::FrameBuffer fb;
+        fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px.data()), sizeof(float), sizeof(float) * size_t(width)));
+        out.setFrameBuffer(fb);
+        out.writePixels(height);
+    }
+    atomicRename(tmp, exrPath);
+}
+
+}  // namespace voxnoise::volumes
