@@ -21,11 +21,12 @@ namespace voxnoise::tools {
 namespace {
 
 /// Read every point first, so that a bad line anywhere prints no values at all.
-std::vector<double> readPoints(std::istream& in, int& dims)
+std::vector<double> readPoints(std::istream& in, int& dims, size_t& firstLine)
 {
     std::vector<double> pts;
     std::string line;
-    size_t lineNo = 0, firstLine = 0;
+    size_t lineNo = 0;
+    firstLine = 0;
     dims = 0;
     while (std::getline(in, line)) {
         ++lineNo;
@@ -71,14 +72,34 @@ CommandSetup sampleCommand()
         return [opts, &sub]() -> int {
             // Reject bad parameters before reading any input.
             NoiseSetup setup = resolveNoiseOptions(sub, *opts);
+            // A combination no dimension can run (table + pcg, a period on perlin1985) is refused
+            // here, before any input is read; the rest depends on the points' dimension.
+            bool someDims = false;
+            for (int d = 1; d <= 4; ++d) {
+                try {
+                    noise::validate(setup.noise, d);
+                    someDims = true;
+                } catch (const std::invalid_argument&) {
+                }
+            }
+            if (!someDims) {
+                try {
+                    noise::validate(setup.noise, noise::variantInfo(setup.noise.variant).maxDims);
+                } catch (const std::invalid_argument& e) {
+                    throw UsageError(e.what());
+                }
+            }
             int dims = 0;
-            const std::vector<double> pts = readPoints(std::cin, dims);
+            size_t firstLine = 0;
+            const std::vector<double> pts = readPoints(std::cin, dims, firstLine);
             if (dims == 0) return kExitOk;  // no points, no values
             std::unique_ptr<noise::Fractal> fractal;
             try {
                 fractal = std::make_unique<noise::Fractal>(setup.noise, setup.fractal, dims);
             } catch (const std::invalid_argument& e) {
-                throw UsageError(std::string(e.what()) + " (the points are " + std::to_string(dims) + "D)");
+                // The dimension comes from the input: name the line that set it (issue 2's contract).
+                throw UsageError("line " + std::to_string(firstLine) + ": " + std::to_string(dims) + " numbers, a " +
+                                 std::to_string(dims) + "D point, but " + e.what());
             }
             const size_t n = pts.size() / size_t(dims);
             std::vector<double> out(n);

@@ -47,7 +47,7 @@ NoiseSetup resolveNoiseOptions(const CLI::App& sub, const NoiseOptions& o)
     auto prec = noise::parsePrecision(o.precision);
     if (!prec) throw UsageError("unknown precision '" + o.precision + "'; choose float or double");
     s.noise.precision = *prec;
-    if (!o.period.empty()) {
+    if (sub.count("--period")) {  // also an explicit empty --period, which is refused below
         const auto k = parseNumberList(o.period, "--period");
         if (k.size() > 4) throw UsageError("--period takes at most 4 values (X,Y,Z,W), got " + std::to_string(k.size()));
         for (size_t a = 0; a < k.size(); ++a) {
