@@ -278,3 +278,20 @@ TEST(Noise, EvalPointsEqualsEval)
         for (size_t i = 0; i < 64; ++i) ASSERT_EQ(out[i], noise.eval(pts.data() + i * size_t(n))) << label(s, n);
     });
 }
+
+// noise.h: "The float path ... computes in float; its value is returned widened to double
+// (exactly)": every float-precision value is a float.
+TEST(Noise, FloatPathReturnsFloats)
+{
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> u(-1e3, 1e3);
+    forEachLegal([&](NoiseSpec s, int n) {
+        if (s.precision != Precision::Float) return;
+        const Noise noise(s, n);
+        for (int i = 0; i < 200; ++i) {
+            const double p[4] = {u(rng), u(rng), u(rng), u(rng)};
+            const double v = noise.eval(p);
+            ASSERT_EQ(double(float(v)), v) << label(s, n);
+        }
+    });
+}
