@@ -48,5 +48,6 @@ CommandSetup forwardTo(const char* sub)
 
 CommandSetup renderCommand() { return forwardTo("render"); }
 CommandSetup sliceCommand() { return forwardTo("slice"); }
+CommandSetup displaceCommand() { return forwardTo("displace"); }
 
 }  // namespace voxnoise::tools

@@ -17,6 +17,7 @@ CommandSetup crosscheckCommand();
 #ifdef VOXNOISE_HAVE_RENDER
 CommandSetup renderCommand();
 CommandSetup sliceCommand();
+CommandSetup displaceCommand();
 #endif
 
 const std::vector<Command>& commands()
@@ -34,6 +35,8 @@ const std::vector<Command>& commands()
         {"render", "Volume-render a .vdb (or a cloud_####.vdb sequence) or a mesh to PNG (runs voxnoise-render)",
          renderCommand()},
         {"slice", "Cut a slice of a .vdb grid to a colour-mapped PNG or an exact EXR (runs voxnoise-render)", sliceCommand()},
+        {"displace", "Displace a mesh by fractal noise (vertex or volume path), or write an EXR map (runs voxnoise-render)",
+         displaceCommand()},
 #endif
     };
     return kCommands;

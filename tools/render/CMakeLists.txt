@@ -1,3 +1,6 @@
+if(NOT TARGET voxnoise::volumes)
+  message(FATAL_ERROR "VoxNoise: VOXNOISE_BUILD_RENDER needs VOXNOISE_BUILD_VOLUMES=ON (displacement and VDB reading); turn both on or -DVOXNOISE_BUILD_RENDER=OFF")
+endif()
 # voxnoise-render: the only target that links VTK (and through it libGL). Never link OSMesa here.
 find_package(VTK 9 QUIET COMPONENTS
   CommonCore CommonDataModel FiltersCore IOImage IOGeometry IOPLY ImagingCore
@@ -15,9 +18,11 @@ add_executable(voxnoise-render
   slice.cpp
   scene_render.cpp
   vdb_to_image.cpp
+  mesh_io.cpp
+  displace_cmd.cpp
 )
 target_include_directories(voxnoise-render PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(voxnoise-render PRIVATE voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}
+target_link_libraries(voxnoise-render PRIVATE voxnoise::volumes voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}
   voxnoise::warnings)
 vtk_module_autoinit(TARGETS voxnoise-render MODULES ${VTK_LIBRARIES})
 # Next to voxnoise, which runs it for `voxnoise render` and `voxnoise slice`.

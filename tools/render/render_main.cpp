@@ -2,6 +2,7 @@
 ///
 /// `voxnoise render` and `voxnoise slice` run this program, because libGL and libOSMesa must
 /// never share a process (ENVIRONMENT.md: GL calls then silently do nothing).
+#include "displace_cmd.h"
 #include "headless.h"
 #include "scene_render.h"
 #include "slice.h"
@@ -135,13 +136,17 @@ int main(int argc, char** argv)
                   "for --axis z, (K, x, y) for x, (x, K, y) for y. Needs no display. Without --at or --index the\n"
                   "middle of the active voxels is cut.");
 
+    auto* displace = app.add_subcommand("displace", "Displace a mesh along its normals by a scene's fractal noise; EXR maps");
+    auto runDisplace = voxnoise::render::setupDisplace(*displace);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : 2;
     }
-    const std::string cmd = render->parsed() ? "render" : "slice";
+    const std::string cmd = render->parsed() ? "render" : (slice->parsed() ? "slice" : "displace");
     try {
+        if (displace->parsed()) return runDisplace();
         if (slice->parsed()) {
             if (axis != "x" && axis != "y" && axis != "z") throw BadInput("--axis must be x, y or z, got '" + axis + "'");
             sreq.axis = axis[0];
