@@ -203,7 +203,7 @@ inline double gridCoord(const GridSpec& g, int a, int idx)
 
 /// Whether every coordinate the point evaluator would split is finite (else it returns 0 for
 /// some points, and the scalar loop handles the whole grid).
-bool gridFinite(const GridSpec& g, int dims, const std::vector<OctaveInfo>* octaves)
+bool gridFinite(const GridSpec& g, int dims, const std::vector<OctaveInfo>* octaves, const uint64_t* basePeriod)
 {
     for (int a = 0; a < dims; ++a) {
         const int n = a == 3 ? 1 : g.count[a];
@@ -212,21 +212,21 @@ bool gridFinite(const GridSpec& g, int dims, const std::vector<OctaveInfo>* octa
             if (!std::isfinite(p)) return false;
             if (octaves)
                 for (const OctaveInfo& o : *octaves)
-                    if (!std::isfinite(p * o.freq + double(o.index) * kOctaveOffset[a])) return false;
+                    if (!std::isfinite(octaveCoordinate(p, basePeriod[a], o.freq, o.index, a))) return false;
         }
     }
     return true;
 }
 
 /// Splits indices [begin, begin + count) of one grid axis for one octave (null: the noise
-/// alone, q = p, as Noise::eval gets it).
+/// alone, q = p, as Noise::eval gets it; else octaveCoordinate() as Fractal::eval forms it).
 void prepGridAxis(AxisBuf& b, int a, int begin, int count, const GridSpec& g, const OctaveInfo* o,
-                  uint64_t period, uint64_t ring)
+                  uint64_t basePeriod, uint64_t period, uint64_t ring)
 {
     b.resize(size_t(count));
     for (int n = 0; n < count; ++n) {
         const double p = gridCoord(g, a, begin + n);
-        const double q = o ? p * o->freq + double(o->index) * kOctaveOffset[a] : p;
+        const double q = o ? octaveCoordinate(p, basePeriod, o->freq, o->index, a) : p;
         putSplit(b, size_t(n), q, period, ring);
     }
 }
@@ -255,9 +255,9 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
     job.scratch = sc.kernel.data();
 
     if (!fractal) {
-        if (!gridFinite(g, dims, nullptr)) return false;
+        if (!gridFinite(g, dims, nullptr, ns.period.data())) return false;
         for (int a = 0; a < dims; ++a)
-            prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, nullptr, ns.period[size_t(a)], ring);
+            prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, nullptr, 0, ns.period[size_t(a)], ring);
         for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
         job.n[0] = g.count[0];
         job.out = out;
@@ -267,7 +267,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
 
     const std::vector<OctaveInfo> octaves = octavesOf(*fractal);
     const FractalSpec& fs = fractal->spec();
-    if (!gridFinite(g, dims, &octaves)) return false;
+    if (!gridFinite(g, dims, &octaves, ns.period.data())) return false;
     const size_t slabMax = size_t(slabRows) * plane;
     if (sc.values.size() < slabMax) {
         sc.values.resize(slabMax);
@@ -288,8 +288,8 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
         std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(n), 0.0);
         for (const OctaveInfo& o : octaves) {
             for (int a = 1; a < dims; ++a)
-                prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, &o, o.period[a], ring);
-            prepGridAxis(sc.axis[0], 0, x0, rows, g, &o, o.period[0], ring);
+                prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, &o, ns.period[size_t(a)], o.period[a], ring);
+            prepGridAxis(sc.axis[0], 0, x0, rows, g, &o, ns.period[0], o.period[0], ring);
             for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
             job.n[0] = rows;
             job.out = sc.values.data();
@@ -338,8 +338,8 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
             for (const OctaveInfo& o : octaves)
                 for (size_t i = 0; i < m && finite; ++i)
                     for (int a = 0; a < dims; ++a)
-                        finite = finite && std::isfinite(p[i * size_t(dims) + size_t(a)] * o.freq +
-                                                         double(o.index) * kOctaveOffset[a]);
+                        finite = finite && std::isfinite(octaveCoordinate(p[i * size_t(dims) + size_t(a)],
+                                                                          ns.period[size_t(a)], o.freq, o.index, a));
         if (!finite) {  // the point evaluator's rule for non-finite input, chunk by chunk
             for (size_t i = 0; i < m; ++i)
                 out[c0 + i] = float(fractal ? fractal->eval(p + i * size_t(dims)) : noise.eval(p + i * size_t(dims)));
@@ -367,7 +367,8 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
         for (const OctaveInfo& o : octaves) {
             for (size_t i = 0; i < m; ++i)
                 for (int a = 0; a < dims; ++a)
-                    putSplit(sc.axis[a], i, p[i * size_t(dims) + size_t(a)] * o.freq + double(o.index) * kOctaveOffset[a],
+                    putSplit(sc.axis[a], i,
+                             octaveCoordinate(p[i * size_t(dims) + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a),
                              o.period[a], ring);
             job.out = sc.values.data();
             kt.points(job);

@@ -63,9 +63,14 @@ struct KernelTable {
     void (*accumulate)(const AccumJob&);
 };
 
-/// Lanes of the yz plane set up at once, and the scratch that needs.
-constexpr size_t kChunkLanes = 1024;
-constexpr size_t kScratchWords = kChunkLanes * 20;
+/// Lanes of the yz plane set up at once, and the scratch that needs: 18 plane arrays plus the
+/// per-corner cache of one x cell (4D: 16 corners x 4 arrays).
+/// Arrays in the scratch are kArrayStride words apart, 17 cache lines: with a 1 KiB stride
+/// the 82 arrays would fall into 4 of the 64 L1 sets and evict each other (measured: 4D twice
+/// as slow).
+constexpr size_t kChunkLanes = 256;
+constexpr size_t kArrayStride = kChunkLanes + 16;
+constexpr size_t kScratchWords = kArrayStride * 84;
 
 namespace avx512 { extern const KernelTable kTable; }
 namespace avx2 { extern const KernelTable kTable; }

@@ -17,6 +17,10 @@
 
 #include <cstring>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>  // intrinsics are always-inline: nothing from here is emitted out of line
+#endif
+
 namespace voxnoise::noise::simd::VOXNOISE_SIMD_NS {
 
 namespace {
@@ -58,6 +62,20 @@ struct Bbs61 {
     /// k < 122: m = k mod 61 by one conditional subtraction (min of k and k - 61, unsigned);
     /// m^2 < 3721 and floor(v / 61) = (v * 17190) >> 20 for all v < 3721 (the error
     /// v (17190 / 2^20 - 1 / 61) < 8e-4 never crosses an integer; the tests check every v).
+#if defined(__AVX512F__)
+    /// AVX-512: m^2 mod 61 = P(m) = P(61 - m), so the 31 values P(min(m, 61 - m)) fit one
+    /// two-register table lookup (vpermt2d, 32 entries) instead of three 32-bit multiplies.
+    static VecU perm(VecU k)
+    {
+        alignas(64) static const uint32_t kSquares[32] = {0,  1,  4,  9,  16, 25, 36, 49, 3,  20, 39,
+                                                          60, 22, 47, 13, 42, 12, 45, 19, 56, 34, 14,
+                                                          57, 41, 27, 15, 5,  58, 52, 48, 46, 0};
+        const VecU m = minU(k, k - 61u);
+        const VecU idx = minU(m, 61u - m);
+        const __m512i lo = _mm512_load_si512(kSquares), hi = _mm512_load_si512(kSquares + 16);
+        return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
+    }
+#else
     static VecU perm(VecU k)
     {
         const VecU m = minU(k, k - 61u);
@@ -65,6 +83,7 @@ struct Bbs61 {
         const VecU q = (v * 17190u) >> 20;
         return v - q * 61u;
     }
+#endif
 };
 
 struct Perm289 {
@@ -152,11 +171,17 @@ inline VecF directFromHashes(const VecU* h, const LaneFrac<N>& fr)
 }
 
 // ---- Grids: the yz plane (the lanes) is set up once per chunk with the partial chain
-// t = P(y + P(z (+ P(w)))) per corner, then every x row needs only the last permutation.
+// t = P(y + P(z (+ P(w)))) per corner.  Each x row then needs only the last permutation, and
+// consecutive rows in the same x cell (same corners x0, x1) share every corner hash: the
+// hashes' sign masks and the signed y, z (, w) terms are cached per lane and reused, so such
+// a row costs one xor and N - 1 adds per corner plus the lerps (PERFORMANCE-NOTES.md, "hash
+// once per lattice cell").  The values are the same as recomputing: only integer results and
+// exact sign flips are cached.
 
 template <class HashT, int N>
 void gridDirect(const GridJob& job)
 {
+    constexpr int kCorners = 1 << N;
     constexpr int kTerms = 1 << (N - 1);  // corners of the yz(w) sub-cell
     const AxisData& X = job.axis[0];
     const AxisData& Y = job.axis[1];
@@ -164,16 +189,20 @@ void gridDirect(const GridJob& job)
     const size_t nx = size_t(job.n[0]), ny = size_t(job.n[1]), nz = size_t(job.n[2]);
     const size_t plane = ny * nz;
     float* const sFy = reinterpret_cast<float*>(job.scratch);
-    float* const sFy1 = sFy + kChunkLanes;
-    float* const sSy = sFy1 + kChunkLanes;
-    float* const sFz = sSy + kChunkLanes;
-    float* const sFz1 = sFz + kChunkLanes;
-    float* const sSz = sFz1 + kChunkLanes;
-    uint32_t* const sY0 = job.scratch + 6 * kChunkLanes;
-    uint32_t* const sY1 = sY0 + kChunkLanes;
-    uint32_t* const sZ0 = sY1 + kChunkLanes;
-    uint32_t* const sZ1 = sZ0 + kChunkLanes;
-    uint32_t* const sT = sZ1 + kChunkLanes;  // kTerms arrays, term index = (c >> 1)
+    float* const sFy1 = sFy + kArrayStride;
+    float* const sSy = sFy1 + kArrayStride;
+    float* const sFz = sSy + kArrayStride;
+    float* const sFz1 = sFz + kArrayStride;
+    float* const sSz = sFz1 + kArrayStride;
+    uint32_t* const sY0 = job.scratch + 6 * kArrayStride;
+    uint32_t* const sY1 = sY0 + kArrayStride;
+    uint32_t* const sZ0 = sY1 + kArrayStride;
+    uint32_t* const sZ1 = sZ0 + kArrayStride;
+    uint32_t* const sT = sZ1 + kArrayStride;           // kTerms arrays, term index = (c >> 1)
+    uint32_t* const cXm = sT + 8 * kArrayStride;       // per corner: sign mask of the x term
+    float* const cTy = reinterpret_cast<float*>(cXm + kCorners * kArrayStride);  // signed y term
+    float* const cTz = cTy + kCorners * kArrayStride;  // signed z term
+    float* const cTw = cTz + kCorners * kArrayStride;  // signed w term (4D)
 
     uint32_t pw[2] = {0, 0};
     float fw[2] = {0, 0}, sw = 0;
@@ -188,24 +217,30 @@ void gridDirect(const GridJob& job)
     for (size_t m0 = 0; m0 < plane; m0 += kChunkLanes) {
         const size_t len = (plane - m0 < kChunkLanes) ? plane - m0 : kChunkLanes;
         const size_t padded = (len + kLanes - 1) / kLanes * kLanes;
-        size_t j = m0 / nz, k = m0 % nz;
-        for (size_t l = 0; l < padded; ++l) {
-            if (l < len) {
-                sFy[l] = Y.f[j];
-                sFy1[l] = Y.fm1[j];
-                sSy[l] = Y.s[j];
-                sY0[l] = Y.i0[j];
-                sY1[l] = Y.i1[j];
-                sFz[l] = Z.f[k];
-                sFz1[l] = Z.fm1[k];
-                sSz[l] = Z.s[k];
-                sZ0[l] = Z.i0[k];
-                sZ1[l] = Z.i1[k];
-                if (++k == nz) {
-                    k = 0;
-                    ++j;
+        // Lane l is plane index m0 + l = j nz + k: copy the z data in runs, the y data per run.
+        {
+            size_t l = 0, j = m0 / nz, k = m0 % nz;
+            while (l < len) {
+                const size_t run = (nz - k < len - l) ? nz - k : len - l;
+                const float fy = Y.f[j], fy1 = Y.fm1[j], sy = Y.s[j];
+                const uint32_t y0 = Y.i0[j], y1 = Y.i1[j];
+                for (size_t r = 0; r < run; ++r) {  // short runs: plain loops, not library calls
+                    sFz[l + r] = Z.f[k + r];
+                    sFz1[l + r] = Z.fm1[k + r];
+                    sSz[l + r] = Z.s[k + r];
+                    sZ0[l + r] = Z.i0[k + r];
+                    sZ1[l + r] = Z.i1[k + r];
+                    sFy[l + r] = fy;
+                    sFy1[l + r] = fy1;
+                    sSy[l + r] = sy;
+                    sY0[l + r] = y0;
+                    sY1[l + r] = y1;
                 }
-            } else {  // padding lanes: any valid lattice data, never stored
+                l += run;
+                k = 0;
+                ++j;
+            }
+            for (; l < padded; ++l) {  // padding lanes: any valid lattice data, never stored
                 sFy[l] = sFy1[l] = sSy[l] = sFz[l] = sFz1[l] = sSz[l] = 0.0f;
                 sY0[l] = sY1[l] = sZ0[l] = sZ1[l] = 0;
             }
@@ -216,42 +251,63 @@ void gridDirect(const GridJob& job)
             if constexpr (N == 3) {
                 const VecU pz[2] = {HashT::perm(z[0]), HashT::perm(z[1])};
                 for (int t = 0; t < kTerms; ++t)  // t bit 0: y offset, bit 1: z offset
-                    storeU(sT + size_t(t) * kChunkLanes + l, HashT::perm(y[t & 1] + pz[t >> 1]));
+                    storeU(sT + size_t(t) * kArrayStride + l, HashT::perm(y[t & 1] + pz[t >> 1]));
             } else {
                 VecU pzw[4];
                 for (int q = 0; q < 4; ++q) pzw[q] = HashT::perm(z[q & 1] + pw[q >> 1]);
                 for (int t = 0; t < kTerms; ++t)  // t bits: y, z, w offsets
-                    storeU(sT + size_t(t) * kChunkLanes + l, HashT::perm(y[t & 1] + pzw[t >> 1]));
+                    storeU(sT + size_t(t) * kArrayStride + l, HashT::perm(y[t & 1] + pzw[t >> 1]));
             }
         }
+        bool cached = false;
+        uint32_t cx0 = 0, cx1 = 0;
         for (size_t i = 0; i < nx; ++i) {
             const uint32_t x[2] = {X.i0[i], X.i1[i]};
-            LaneFrac<N> fr;
-            fr.d[0][0] = splatF(X.f[i]);
-            fr.d[0][1] = splatF(X.fm1[i]);
-            fr.s[0] = splatF(X.s[i]);
-            if constexpr (N == 4) {
-                fr.d[3][0] = splatF(fw[0]);
-                fr.d[3][1] = splatF(fw[1]);
-                fr.s[3] = splatF(sw);
+            if (!cached || x[0] != cx0 || x[1] != cx1) {
+                // A new x cell: the last permutation, then the per-corner sign masks and terms.
+                const VecF dw[2] = {splatF(fw[0]), splatF(fw[1])};
+                for (size_t l = 0; l < padded; l += kLanes) {
+                    const VecF dy[2] = {loadF(sFy + l), loadF(sFy1 + l)};
+                    const VecF dz[2] = {loadF(sFz + l), loadF(sFz1 + l)};
+#pragma GCC unroll 16
+                    for (int c = 0; c < kCorners; ++c) {
+                        const VecU h = HashT::perm(loadU(sT + size_t(c >> 1) * kArrayStride + l) + x[c & 1]);
+                        const VecU nh = ~h;
+                        const size_t o = size_t(c) * kArrayStride + l;
+                        storeU(cXm + o, nh << 31);
+                        storeF(cTy + o, signedTerm<1>(nh, dy[(c >> 1) & 1]));
+                        storeF(cTz + o, signedTerm<2>(nh, dz[(c >> 2) & 1]));
+                        if constexpr (N == 4) storeF(cTw + o, signedTerm<3>(nh, dw[(c >> 3) & 1]));
+                    }
+                }
+                cached = true;
+                cx0 = x[0];
+                cx1 = x[1];
             }
+            const VecF dx[2] = {splatF(X.f[i]), splatF(X.fm1[i])};
+            VecF s[N];
+            s[0] = splatF(X.s[i]);
+            if constexpr (N == 4) s[3] = splatF(sw);
             float* const row = job.out + i * plane + m0;
             for (size_t l = 0; l < padded; l += kLanes) {
-                fr.d[1][0] = loadF(sFy + l);
-                fr.d[1][1] = loadF(sFy1 + l);
-                fr.s[1] = loadF(sSy + l);
-                fr.d[2][0] = loadF(sFz + l);
-                fr.d[2][1] = loadF(sFz1 + l);
-                fr.s[2] = loadF(sSz + l);
-                VecU h[1 << N];
+                s[1] = loadF(sSy + l);
+                s[2] = loadF(sSz + l);
+                VecF v[kCorners];
 #pragma GCC unroll 16
-                for (int c = 0; c < (1 << N); ++c) h[c] = HashT::perm(loadU(sT + size_t(c >> 1) * kChunkLanes + l) + x[c & 1]);
-                const VecF v = directFromHashes<N>(h, fr);
+                for (int c = 0; c < kCorners; ++c) {
+                    const size_t o = size_t(c) * kArrayStride + l;
+                    // dot = ((t_x + t_y) + t_z) (+ t_w), as modifiedRawDirect() sums it
+                    VecF dot = VecF(VecU(dx[c & 1]) ^ loadU(cXm + o)) + loadF(cTy + o);
+                    dot = dot + loadF(cTz + o);
+                    if constexpr (N == 4) dot = dot + loadF(cTw + o);
+                    v[c] = dot;
+                }
+                const VecF val = splatF(2.0f / float(N)) * nestedLerp<N>(v, s);
                 if (l + kLanes <= len) {
-                    storeF(row + l, v);
+                    storeF(row + l, val);
                 } else {
                     float tmp[kLanes];
-                    storeF(tmp, v);
+                    storeF(tmp, val);
                     std::memcpy(row + l, tmp, (len - l) * sizeof(float));
                 }
             }

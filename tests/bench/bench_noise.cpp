@@ -1,0 +1,250 @@
+/// @file bench_noise.cpp  voxnoise_bench: every registered variant (scalar point loop and batch grid), fBm, SIMD levels, libnoise peers.
+///
+/// Work per iteration: a 64^3 block filled leaf by leaf (512 VDB leaves of 8^3, the cloud
+/// fill's unit), step 1/16 lattice units per voxel, origin (10.3, -4.7, 3.1, 0.37); items
+/// processed = evaluations (points), so items/s reads as evaluations per second.
+/// Extra flag: --voxnoise_target=NAME runs every batch benchmark on that SIMD level.
+#include <voxnoise/noise/batch.h>
+#include <voxnoise/noise/fractal.h>
+#include <voxnoise/noise/noise.h>
+
+#include <benchmark/benchmark.h>
+#include <libnoise/noise.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+using namespace voxnoise::noise;
+
+namespace {
+
+constexpr int kLeaf = 8;
+constexpr int kLeaves = 8;  // per axis: 64^3 voxels per iteration
+constexpr int kSide = kLeaf * kLeaves;
+constexpr size_t kVoxels = size_t(kSide) * kSide * kSide;
+constexpr double kStep = 1.0 / 16.0;
+constexpr double kOrigin[4] = {10.3, -4.7, 3.1, 0.37};
+
+std::vector<float>& outBuffer()
+{
+    static std::vector<float> buf(kVoxels, 1.0f);  // touched once here, not in the timed loop
+    return buf;
+}
+
+GridSpec leafGrid(int lx, int ly, int lz, int dims)
+{
+    GridSpec g;
+    g.origin[0] = kOrigin[0] + double(lx * kLeaf) * kStep;
+    g.origin[1] = kOrigin[1] + double(ly * kLeaf) * kStep;
+    g.origin[2] = kOrigin[2] + double(lz * kLeaf) * kStep;
+    g.origin[3] = kOrigin[3];
+    g.step[0] = g.step[1] = g.step[2] = kStep;
+    g.dims = dims < 4 ? 3 : 4;
+    return g;
+}
+
+template <class EvalT>
+void runBatch(benchmark::State& state, const EvalT& ev, int dims)
+{
+    float* out = outBuffer().data();
+    for (auto _ : state) {
+        size_t o = 0;
+        for (int lx = 0; lx < kLeaves; ++lx)
+            for (int ly = 0; ly < kLeaves; ++ly)
+                for (int lz = 0; lz < kLeaves; ++lz) {
+                    evalGrid(ev, leafGrid(lx, ly, lz, dims), out + o);
+                    o += size_t(kLeaf) * kLeaf * kLeaf;
+                }
+        benchmark::DoNotOptimize(out);
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kVoxels));
+    state.SetLabel(batchTarget());
+}
+
+template <class EvalT>
+void runWholeGrid(benchmark::State& state, const EvalT& ev, int dims)
+{
+    float* out = outBuffer().data();
+    GridSpec g = leafGrid(0, 0, 0, dims);
+    g.count[0] = g.count[1] = g.count[2] = kSide;
+    for (auto _ : state) {
+        evalGrid(ev, g, out);
+        benchmark::DoNotOptimize(out);
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kVoxels));
+    state.SetLabel(batchTarget());
+}
+
+template <class EvalT>
+void runScalar(benchmark::State& state, const EvalT& ev)
+{
+    // The same 64^3 points through the point evaluator, one call per point.
+    float* out = outBuffer().data();
+    for (auto _ : state) {
+        size_t o = 0;
+        double p[4] = {0, 0, 0, kOrigin[3]};
+        for (int i = 0; i < kSide; ++i) {
+            p[0] = kOrigin[0] + double(i) * kStep;
+            for (int j = 0; j < kSide; ++j) {
+                p[1] = kOrigin[1] + double(j) * kStep;
+                for (int k = 0; k < kSide; ++k) {
+                    p[2] = kOrigin[2] + double(k) * kStep;
+                    out[o++] = float(ev.eval(p));
+                }
+            }
+        }
+        benchmark::DoNotOptimize(out);
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kVoxels));
+}
+
+std::vector<Mode> modesOf(const VariantInfo& info, int dims)
+{
+    std::vector<Mode> r = {Mode::Direct};
+    if (info.hasModes)
+        for (Mode m : {Mode::Factored, Mode::Table})
+            if (dims >= modeMinDims(m)) r.push_back(m);
+    return r;
+}
+
+void registerAll()
+{
+    for (const VariantInfo& info : variantRegistry()) {
+        for (int dims = info.minDims; dims <= info.maxDims; ++dims) {
+            for (Mode mode : modesOf(info, dims)) {
+                NoiseSpec spec;
+                spec.variant = info.variant;
+                spec.mode = mode;
+                const std::string base = std::string("noise/") + info.name + "/" + std::to_string(dims) + "d/" +
+                                         toString(mode) + "/";
+                benchmark::RegisterBenchmark((base + "scalar").c_str(), [spec, dims](benchmark::State& st) {
+                    const Noise n(spec, dims);
+                    runScalar(st, n);
+                });
+                benchmark::RegisterBenchmark((base + "batch").c_str(), [spec, dims](benchmark::State& st) {
+                    const Noise n(spec, dims);
+                    runBatch(st, n, dims);
+                });
+            }
+            NoiseSpec spec;
+            spec.variant = info.variant;
+            FractalSpec fs;
+            fs.kind = FractalKind::Fbm;
+            fs.octaves = 6;
+            benchmark::RegisterBenchmark(
+                (std::string("fbm6/") + info.name + "/" + std::to_string(dims) + "d/batch").c_str(),
+                [spec, fs, dims](benchmark::State& st) {
+                    const Fractal f(spec, fs, dims);
+                    runBatch(st, f, dims);
+                });
+        }
+    }
+
+    // The same batch work on each SIMD level this CPU runs (the dispatch's choice is the first).
+    for (const std::string& target : batchTargets()) {
+        for (int dims : {3, 4}) {
+            const std::string name = "simd/" + target + "/modified/" + std::to_string(dims) + "d/direct/batch";
+            benchmark::RegisterBenchmark(name.c_str(), [target, dims](benchmark::State& st) {
+                const std::string before = batchTarget();
+                setBatchTarget(target);
+                const Noise n(NoiseSpec{}, dims);
+                runBatch(st, n, dims);
+                setBatchTarget(before);
+            });
+        }
+        benchmark::RegisterBenchmark(("simd/" + target + "/fbm6/modified/3d/batch").c_str(),
+                                     [target](benchmark::State& st) {
+                                         const std::string before = batchTarget();
+                                         setBatchTarget(target);
+                                         FractalSpec fs;
+                                         fs.octaves = 6;
+                                         const Fractal f(NoiseSpec{}, fs, 3);
+                                         runBatch(st, f, 3);
+                                         setBatchTarget(before);
+                                     });
+    }
+
+    // One 64^3 grid per call instead of 512 leaves: the per-call set-up amortised over 64x more voxels.
+    for (int dims : {3, 4}) {
+        benchmark::RegisterBenchmark(("grid64/modified/" + std::to_string(dims) + "d/direct/batch").c_str(),
+                                     [dims](benchmark::State& st) {
+                                         const Noise n(NoiseSpec{}, dims);
+                                         runWholeGrid(st, n, dims);
+                                     });
+    }
+    benchmark::RegisterBenchmark("grid64/fbm6/modified/3d/batch", [](benchmark::State& st) {
+        FractalSpec fs;
+        fs.octaves = 6;
+        const Fractal f(NoiseSpec{}, fs, 3);
+        runWholeGrid(st, f, 3);
+    });
+
+    // Peers from Debian: libnoise 1.0 on the same 64^3 points.
+    benchmark::RegisterBenchmark("peer/libnoise/gradient3d", [](benchmark::State& st) {
+        float* out = outBuffer().data();
+        for (auto _ : st) {
+            size_t o = 0;
+            for (int i = 0; i < kSide; ++i)
+                for (int j = 0; j < kSide; ++j)
+                    for (int k = 0; k < kSide; ++k)
+                        out[o++] = float(noise::GradientCoherentNoise3D(
+                            kOrigin[0] + double(i) * kStep, kOrigin[1] + double(j) * kStep,
+                            kOrigin[2] + double(k) * kStep, 0, noise::QUALITY_STD));
+            benchmark::DoNotOptimize(out);
+            benchmark::ClobberMemory();
+        }
+        st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(kVoxels));
+    });
+    benchmark::RegisterBenchmark("peer/libnoise/perlin6", [](benchmark::State& st) {
+        noise::module::Perlin perlin;
+        perlin.SetOctaveCount(6);
+        float* out = outBuffer().data();
+        for (auto _ : st) {
+            size_t o = 0;
+            for (int i = 0; i < kSide; ++i)
+                for (int j = 0; j < kSide; ++j)
+                    for (int k = 0; k < kSide; ++k)
+                        out[o++] = float(perlin.GetValue(kOrigin[0] + double(i) * kStep,
+                                                         kOrigin[1] + double(j) * kStep,
+                                                         kOrigin[2] + double(k) * kStep));
+            benchmark::DoNotOptimize(out);
+            benchmark::ClobberMemory();
+        }
+        st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(kVoxels));
+    });
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    // Our own flag first, then Google Benchmark's.
+    std::vector<char*> args;
+    for (int i = 0; i < argc; ++i) {
+        const char* kFlag = "--voxnoise_target=";
+        if (std::strncmp(argv[i], kFlag, std::strlen(kFlag)) == 0) {
+            const char* name = argv[i] + std::strlen(kFlag);
+            if (!setBatchTarget(name)) {
+                std::fprintf(stderr, "voxnoise_bench: SIMD target '%s' is not available on this CPU (have:", name);
+                for (const std::string& t : batchTargets()) std::fprintf(stderr, " %s", t.c_str());
+                std::fprintf(stderr, ")\n");
+                return 2;
+            }
+            continue;
+        }
+        args.push_back(argv[i]);
+    }
+    int n = int(args.size());
+    benchmark::Initialize(&n, args.data());
+    if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 2;
+    benchmark::AddCustomContext("voxnoise_batch_target", batchTarget());
+    registerAll();
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
