@@ -25,7 +25,7 @@ namespace {
 
 using simd::KernelTable;
 
-const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr};
+const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr};
 
 /// Targets this CPU runs, best first.
 std::vector<const KernelTable*> supportedTables()
@@ -75,16 +75,6 @@ int hashId(Hash h)
     return simd::kHashBbs61;
 }
 
-uint64_t hashRing(Hash h)
-{
-    switch (h) {
-        case Hash::Bbs61: return HashBbs61::kRing;
-        case Hash::Perm289: return HashPerm289::kRing;
-        case Hash::Pcg: return HashPcg::kRing;
-    }
-    return HashBbs61::kRing;
-}
-
 /// Per-thread buffers, kept across calls (volumes/ calls evalGrid once per leaf).
 struct AxisBuf {
     std::vector<uint32_t> i0, i1;
@@ -108,7 +98,7 @@ struct Scratch {
     AxisBuf axis[4];
     std::vector<uint32_t> kernel;
     std::vector<float> values;
-    std::vector<double> sum, prev;
+    std::vector<double> sum, prev, q;
 };
 
 Scratch& scratch()
@@ -116,27 +106,6 @@ Scratch& scratch()
     thread_local Scratch s;
     if (s.kernel.size() < simd::kScratchWords) s.kernel.resize(simd::kScratchWords);
     return s;
-}
-
-/// One coordinate's split into the kernels' float data, as modifiedRawDirect() forms it.
-/// The ring is a template constant so that splitAxis()'s reductions compile to multiplications.
-template <uint64_t RingT>
-inline void putSplitRing(AxisBuf& b, size_t idx, double q, uint64_t period)
-{
-    const AxisSplit sp = splitAxis(q, period, RingT);
-    const float f = static_cast<float>(sp.f);
-    b.i0[idx] = sp.i0;
-    b.i1[idx] = sp.i1;
-    b.f[idx] = f;
-    b.fm1[idx] = f - 1.0f;
-    b.s[idx] = fadeQuintic(f);
-}
-
-inline void putSplit(AxisBuf& b, size_t idx, double q, uint64_t period, uint64_t ring)
-{
-    if (ring == HashBbs61::kRing) putSplitRing<HashBbs61::kRing>(b, idx, q, period);
-    else if (ring == HashPerm289::kRing) putSplitRing<HashPerm289::kRing>(b, idx, q, period);
-    else putSplitRing<HashPcg::kRing>(b, idx, q, period);
 }
 
 /// An octave as Fractal::eval runs it, rebuilt from the public face of Fractal with the
@@ -218,17 +187,25 @@ bool gridFinite(const GridSpec& g, int dims, const std::vector<OctaveInfo>* octa
     return true;
 }
 
+/// Splits one axis's coordinates q[0, count) into @a b with the target's split kernel.
+void splitInto(const KernelTable& kt, AxisBuf& b, const double* q, size_t count, uint64_t period, int hash)
+{
+    b.resize(count);
+    simd::SplitJob job{hash, count, q, period, b.i0.data(), b.i1.data(), b.f.data(), b.fm1.data(), b.s.data()};
+    kt.split(job);
+}
+
 /// Splits indices [begin, begin + count) of one grid axis for one octave (null: the noise
 /// alone, q = p, as Noise::eval gets it; else octaveCoordinate() as Fractal::eval forms it).
-void prepGridAxis(AxisBuf& b, int a, int begin, int count, const GridSpec& g, const OctaveInfo* o,
-                  uint64_t basePeriod, uint64_t period, uint64_t ring)
+void prepGridAxis(const KernelTable& kt, Scratch& sc, int a, int begin, int count, const GridSpec& g,
+                  const OctaveInfo* o, uint64_t basePeriod, uint64_t period, int hash)
 {
-    b.resize(size_t(count));
+    if (sc.q.size() < size_t(count)) sc.q.resize(size_t(count));
     for (int n = 0; n < count; ++n) {
         const double p = gridCoord(g, a, begin + n);
-        const double q = o ? octaveCoordinate(p, basePeriod, o->freq, o->index, a) : p;
-        putSplit(b, size_t(n), q, period, ring);
+        sc.q[size_t(n)] = o ? octaveCoordinate(p, basePeriod, o->freq, o->index, a) : p;
     }
+    splitInto(kt, sc.axis[a], sc.q.data(), size_t(count), period, hash);
 }
 
 /// Voxels per slab of x rows: the fractal's buffers stay in L2 however large the grid.
@@ -242,7 +219,6 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
     if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
     if (g.count[0] <= 0 || g.count[1] <= 0 || g.count[2] <= 0) return true;
     const NoiseSpec& ns = noise.spec();
-    const uint64_t ring = hashRing(ns.hash);
     Scratch& sc = scratch();
     const size_t plane = size_t(g.count[1]) * size_t(g.count[2]);
     const int slabRows = int(std::max<size_t>(1, std::min<size_t>(size_t(g.count[0]), kSlabVoxels / plane)));
@@ -257,7 +233,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
     if (!fractal) {
         if (!gridFinite(g, dims, nullptr, ns.period.data())) return false;
         for (int a = 0; a < dims; ++a)
-            prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, nullptr, 0, ns.period[size_t(a)], ring);
+            prepGridAxis(kt, sc, a, 0, a == 3 ? 1 : g.count[a], g, nullptr, 0, ns.period[size_t(a)], job.hash);
         for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
         job.n[0] = g.count[0];
         job.out = out;
@@ -288,8 +264,8 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
         std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(n), 0.0);
         for (const OctaveInfo& o : octaves) {
             for (int a = 1; a < dims; ++a)
-                prepGridAxis(sc.axis[a], a, 0, a == 3 ? 1 : g.count[a], g, &o, ns.period[size_t(a)], o.period[a], ring);
-            prepGridAxis(sc.axis[0], 0, x0, rows, g, &o, ns.period[0], o.period[0], ring);
+                prepGridAxis(kt, sc, a, 0, a == 3 ? 1 : g.count[a], g, &o, ns.period[size_t(a)], o.period[a], job.hash);
+            prepGridAxis(kt, sc, 0, x0, rows, g, &o, ns.period[0], o.period[0], job.hash);
             for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
             job.n[0] = rows;
             job.out = sc.values.data();
@@ -314,9 +290,9 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
     const int dims = noise.dims();
     if (!kt.points || !batchVectorised(noise.spec(), dims)) return false;
     const NoiseSpec& ns = noise.spec();
-    const uint64_t ring = hashRing(ns.hash);
     Scratch& sc = scratch();
     for (int a = 0; a < dims; ++a) sc.axis[a].resize(kPointChunk);
+    if (sc.q.size() < kPointChunk) sc.q.resize(kPointChunk);
     if (sc.values.size() < kPointChunk) {
         sc.values.resize(kPointChunk);
         sc.sum.resize(kPointChunk);
@@ -347,8 +323,10 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
         }
         job.n = m;
         if (!fractal) {
-            for (size_t i = 0; i < m; ++i)
-                for (int a = 0; a < dims; ++a) putSplit(sc.axis[a], i, p[i * size_t(dims) + size_t(a)], ns.period[size_t(a)], ring);
+            for (int a = 0; a < dims; ++a) {
+                for (size_t i = 0; i < m; ++i) sc.q[i] = p[i * size_t(dims) + size_t(a)];
+                splitInto(kt, sc.axis[a], sc.q.data(), m, ns.period[size_t(a)], job.hash);
+            }
             job.out = out + c0;
             kt.points(job);
             continue;
@@ -365,11 +343,11 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
         acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
         std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(m), 0.0);
         for (const OctaveInfo& o : octaves) {
-            for (size_t i = 0; i < m; ++i)
-                for (int a = 0; a < dims; ++a)
-                    putSplit(sc.axis[a], i,
-                             octaveCoordinate(p[i * size_t(dims) + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a),
-                             o.period[a], ring);
+            for (int a = 0; a < dims; ++a) {
+                for (size_t i = 0; i < m; ++i)
+                    sc.q[i] = octaveCoordinate(p[i * size_t(dims) + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a);
+                splitInto(kt, sc.axis[a], sc.q.data(), m, o.period[a], job.hash);
+            }
             job.out = sc.values.data();
             kt.points(job);
             acc.first = o.index == 0;

@@ -56,11 +56,22 @@ struct AccumJob {
     double weight, ridgeOffset, ridgeGain, ridgeNorm;
 };
 
+/// splitAxis(q[n], period, ring of hash) for n < count into the AxisData arrays (writable).
+struct SplitJob {
+    int hash;
+    size_t count;
+    const double* q;
+    uint64_t period;
+    uint32_t *i0, *i1;
+    float *f, *fm1, *s;
+};
+
 struct KernelTable {
     const char* name;
     void (*grid)(const GridJob&);
     void (*points)(const PointJob&);
     void (*accumulate)(const AccumJob&);
+    void (*split)(const SplitJob&);
 };
 
 /// Lanes of the yz plane set up at once, and the scratch that needs: 18 plane arrays plus the

@@ -15,6 +15,8 @@
 
 #include "batch_kernels.h"
 
+#include <voxnoise/noise/lattice.h>
+
 #include <cstring>
 
 #if defined(__AVX512F__)
@@ -263,7 +265,42 @@ void gridDirect(const GridJob& job)
         uint32_t cx0 = 0, cx1 = 0;
         for (size_t i = 0; i < nx; ++i) {
             const uint32_t x[2] = {X.i0[i], X.i1[i]};
-            if (!cached || x[0] != cx0 || x[1] != cx1) {
+            const bool hit = cached && x[0] == cx0 && x[1] == cx1;
+            const bool reused = i + 1 < nx && X.i0[i + 1] == x[0] && X.i1[i + 1] == x[1];
+            if (!hit && !reused) {
+                // A row alone in its x cell: hash and sum directly, nothing worth caching.
+                const VecF dx[2] = {splatF(X.f[i]), splatF(X.fm1[i])};
+                const VecF dw[2] = {splatF(fw[0]), splatF(fw[1])};
+                VecF s[N];
+                s[0] = splatF(X.s[i]);
+                if constexpr (N == 4) s[3] = splatF(sw);
+                float* const row = job.out + i * plane + m0;
+                for (size_t l = 0; l < padded; l += kLanes) {
+                    const VecF dy[2] = {loadF(sFy + l), loadF(sFy1 + l)};
+                    const VecF dz[2] = {loadF(sFz + l), loadF(sFz1 + l)};
+                    s[1] = loadF(sSy + l);
+                    s[2] = loadF(sSz + l);
+                    VecF v[kCorners];
+#pragma GCC unroll 16
+                    for (int c = 0; c < kCorners; ++c) {
+                        const VecU nh = ~HashT::perm(loadU(sT + size_t(c >> 1) * kArrayStride + l) + x[c & 1]);
+                        VecF dot = signedTerm<0>(nh, dx[c & 1]) + signedTerm<1>(nh, dy[(c >> 1) & 1]);
+                        dot = dot + signedTerm<2>(nh, dz[(c >> 2) & 1]);
+                        if constexpr (N == 4) dot = dot + signedTerm<3>(nh, dw[(c >> 3) & 1]);
+                        v[c] = dot;
+                    }
+                    const VecF val = splatF(2.0f / float(N)) * nestedLerp<N>(v, s);
+                    if (l + kLanes <= len) {
+                        storeF(row + l, val);
+                    } else {
+                        float tmp[kLanes];
+                        storeF(tmp, val);
+                        std::memcpy(row + l, tmp, (len - l) * sizeof(float));
+                    }
+                }
+                continue;
+            }
+            if (!hit) {
                 // A new x cell: the last permutation, then the per-corner sign masks and terms.
                 const VecF dw[2] = {splatF(fw[0]), splatF(fw[1])};
                 for (size_t l = 0; l < padded; l += kLanes) {
@@ -401,6 +438,31 @@ struct PointsK {
 void gridEntry(const GridJob& job) { byHashDims<GridK>(job); }
 void pointsEntry(const PointJob& job) { byHashDims<PointsK>(job); }
 
+// ---- Lattice split of a row of coordinates: lattice.h's own splitAxis(), compiled here so that
+// std::floor becomes one instruction; flatten inlines it, so no out-of-line copy built with this
+// file's -m flags exists for the linker to pick for other files (checked in noise/CMakeLists.txt).
+
+template <uint64_t RingT>
+inline void splitRow(const SplitJob& job)
+{
+    for (size_t n = 0; n < job.count; ++n) {
+        const AxisSplit sp = splitAxis(job.q[n], job.period, RingT);
+        const float f = static_cast<float>(sp.f);
+        job.i0[n] = sp.i0;
+        job.i1[n] = sp.i1;
+        job.f[n] = f;
+        job.fm1[n] = f - 1.0f;
+        job.s[n] = fadeQuintic(f);
+    }
+}
+
+__attribute__((flatten)) void splitEntry(const SplitJob& job)
+{
+    if (job.hash == kHashBbs61) splitRow<61>(job);
+    else if (job.hash == kHashPerm289) splitRow<289>(job);
+    else splitRow<uint64_t(1) << 32>(job);
+}
+
 // ---- Fractal sums, in double, in fractal.cpp's order of operations.
 
 typedef uint64_t VecU64 __attribute__((vector_size(64)));
@@ -459,6 +521,6 @@ void accumulateEntry(const AccumJob& job)
 
 }  // namespace
 
-const KernelTable kTable = {VOXNOISE_SIMD_NAME, &gridEntry, &pointsEntry, &accumulateEntry};
+const KernelTable kTable = {VOXNOISE_SIMD_NAME, &gridEntry, &pointsEntry, &accumulateEntry, &splitEntry};
 
 }  // namespace voxnoise::noise::simd::VOXNOISE_SIMD_NS
