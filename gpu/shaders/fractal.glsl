@@ -15,9 +15,36 @@ uniform double vn_ridgeOffset;
 uniform double vn_ridgeGain;
 uniform double vn_ridgeNorm;
 
-// kOctaveOffset of fractal.h: o_i = i * kOctaveOffset.
-const double vn_kOctaveOffset[4] = double[4](0.6180339887498949lf, 0.7182818284590452lf, 0.1415926535897932lf,
-                                             0.4142135623730951lf);
+// kOctaveOffset of fractal.h (o_i = i * kOctaveOffset), set from the C++ constant: a GLSL double
+// literal is not parsed exactly by Mesa 22.3 (measured: last-bit differences in q).
+uniform dvec4 vn_kOctaveOffset;
+uniform dvec4 vn_basePeriod;  // K per axis of the noise (0 = none), before the octaves scale it
+
+// std::fmod(p, K) for an integer K >= 1: each step fma(-K, trunc(r / K), r) is exact (the true
+// result is an integer when ulp(r) >= 1 and a multiple of ulp(r) below |r| otherwise), and the
+// quotient is off by at most a few units, so a few steps and a sign fix give the exact remainder.
+double vn_fmod(double p, double K)
+{
+    double r = p;
+    for (int it = 0; it < 6 && abs(r) >= K; ++it) r = fma(-K, trunc(r / K), r);
+    if (p > 0.0lf && r < 0.0lf) r += K;
+    if (p < 0.0lf && r > 0.0lf) r -= K;
+    return r;
+}
+
+// octaveCoordinate() of fractal.h: p reduced modulo the axis period K first (exact), so that p and
+// p + K give the same bits, then L^i p + o_i.
+double vn_octaveCoordinate(double p, double period, double freq, int index, int axis)
+{
+    if (period != 0.0lf) {
+        p = vn_fmod(p, period);
+        if (p < 0.0lf) {
+            p += period;
+            if (p >= period) p = 0.0lf;  // -tiny + K rounds to K: the same lattice point as 0
+        }
+    }
+    return p * freq + double(index) * vn_kOctaveOffset[axis];
+}
 
 double vn_fractal(dvec4 p, int n)
 {
@@ -27,7 +54,8 @@ double vn_fractal(dvec4 p, int n)
     double prevSignal = 1.0lf;
     for (int o = 0; o < vn_octaveCount; ++o) {
         dvec4 q = dvec4(0.0lf);
-        for (int a = 0; a < n; ++a) q[a] = p[a] * vn_octaveFreq[o] + double(vn_octaveIndex[o]) * vn_kOctaveOffset[a];
+        for (int a = 0; a < n; ++a)
+            q[a] = vn_octaveCoordinate(p[a], vn_basePeriod[a], vn_octaveFreq[o], vn_octaveIndex[o], a);
         double v = double(vn_modified(q, vn_octavePeriod[o], n));
         if (vn_fractalKind == 0) {
             sum += vn_octaveWeight[o] * v;

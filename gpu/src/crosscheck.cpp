@@ -73,28 +73,27 @@ double toleranceAnalytic(int dims)
 
 double toleranceFilter(const noise::NoiseSpec& noise, int dims)
 {
-    // GL_LINEAR on llvmpipe computes the texel position from the float texture coordinate s = X/W
-    // with X = (lattice r + f r) < W: the coordinate carries float's 24 bits at magnitude W, so the
-    // blend weight is off by up to about 2 W 2^-24 (two roundings: the sum and the division by W,
-    // and the sampler's s W - 0.5).  Adjacent texels differ by at most max|dT/dx| / r <= 3 / r
-    // (|dT/dx| <= 2 * 1.875 * ... measured below 3), so a lookup is off by <= 6 W 2^-24 / r
-    // = 6 R 2^-24.  3D blends two lookups and 4D four, with weights summing to <= 1 per level
-    // but Gz, Gw multiplied by |f| <= 1: allow (n - 1) lookups' worth, scaled by 2/n.
+    // GL_LINEAR on llvmpipe blends RGBA32F texels with float weights (no 8-bit weights: the
+    // measured error does not shrink with r), but the texel position comes from a float texture
+    // coordinate s = (X r + f r) / W, X r < W = R r: s W - 0.5 carries float's 24 bits at
+    // magnitude W, i.e. about W 2^-24 texels, and a texel step changes the value by about
+    // slope / r, so the error is a small multiple of R 2^-24, independent of r.  Measured worst
+    // (200,000 random points per case, r = 4, 16, 32, 2D-4D, bbs61 and perm289): 3.9 R 2^-24;
+    // the tolerance is twice that, plus the float kernel's own rounding.
+    (void)dims;
     const double R = double(noise::hashPeriod(noise.hash));
-    const double perLookup = 6.0 * R * std::ldexp(1.0, -24);
-    return perLookup * double(dims - 1) * 2.0 / double(dims) + 1e-6;
+    return 8.0 * R * std::ldexp(1.0, -24) + 1e-6;
 }
 
 double toleranceTable(const noise::NoiseSpec& noise, int dims)
 {
-    // Bilinear reconstruction of a C^2 function from samples at spacing h = 1/r: |error| <=
-    // h^2 / 8 (max|f_xx| + max|f_yy|) (plus a cross term that vanishes at texel centres).  For
-    // T, Gz, Gw the second derivatives come from the quintic fade, max|s''| = 10/sqrt(3) = 5.77,
-    // times gradient dots up to 2: about 2 * 5.77 * 2 = 23 per axis, so <= 46 h^2 / 8 = 5.8 / r^2
-    // per lookup; 3D and 4D add Gz, Gw terms times |f| <= 1 (another lookup's worth each) and the
-    // fBm is a convex combination of octaves.  The measured maximum is well below (README).
+    // Bilinear reconstruction of the C^2 functions T, Gz, Gw from samples at spacing h = 1/r errs
+    // by about h^2 / 8 (|f_xx| + |f_yy|), so the error falls as r^-2.  Measured worst times r^2
+    // (same 200,000-point runs): 2D 2.26, 3D 1.65, 4D 1.24 (the 2/n scale and the blends of the
+    // 3D and 4D steps average the lookups' errors).  The tolerance is twice that, plus the filter's.
+    const double c = dims == 2 ? 4.5 : dims == 3 ? 3.3 : 2.5;
     const double r = double(noise.tableRes);
-    return 5.8 / (r * r) * double(dims - 1) * 2.0 / double(dims) + toleranceFilter(noise, dims);
+    return c / (r * r) + toleranceFilter(noise, dims);
 }
 
 bool CrosscheckReport::pass() const
@@ -112,6 +111,9 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     if (!std::isfinite(cfg.scale) || cfg.scale <= 0) throw std::invalid_argument("scale must be finite and > 0");
     if (!std::isfinite(cfg.time)) throw std::invalid_argument("time must be finite");
     if (!std::isfinite(cfg.amplitude)) throw std::invalid_argument("amplitude must be finite");
+    if (cfg.fractal.kind == noise::FractalKind::Ridged)
+        throw std::invalid_argument("the cross-check's tolerances are derived for sums that are 1-Lipschitz in each "
+                                    "octave (none, fbm, turbulence); ridged multiplies errors between octaves");
     CrosscheckReport rep;
     rep.gl = ctx.info();
 
@@ -146,6 +148,9 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     }
 
     rep.tablePaths = cfg.noise.hash != noise::Hash::Pcg;
+    // Each octave's error enters the sum with its weight: the tolerances of one noise evaluation
+    // scale by the sum of |weights| (1 for a normalised fbm).
+    const double bound = noise::Fractal(cfg.noise, cfg.fractal, dims).amplitudeBound();
     auto spec = [&](noise::Mode m, noise::Precision p) {
         noise::NoiseSpec s = cfg.noise;
         s.variant = noise::Variant::Modified;
@@ -169,11 +174,11 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     const DisplaceResult gpuA = analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
     rep.nsPerVertex["gpu-analytic"] = gpuA.seconds * 1e9 / double(n);
 
-    rep.pairs.push_back(comparePair("gpu-analytic", "cpu-float", gpuA.values, cpuFloat, toleranceAnalytic(dims),
+    rep.pairs.push_back(comparePair("gpu-analytic", "cpu-float", gpuA.values, cpuFloat, bound * toleranceAnalytic(dims),
                                     "same operations in the same order; allowance for FMA contraction"));
-    rep.pairs.push_back(comparePair("gpu-analytic", "cpu-double", gpuA.values, cpuDouble, toleranceFloat(dims),
+    rep.pairs.push_back(comparePair("gpu-analytic", "cpu-double", gpuA.values, cpuDouble, bound * toleranceFloat(dims),
                                     "float rounding of the kernel"));
-    rep.pairs.push_back(comparePair("cpu-float", "cpu-double", cpuFloat, cpuDouble, toleranceFloat(dims),
+    rep.pairs.push_back(comparePair("cpu-float", "cpu-double", cpuFloat, cpuDouble, bound * toleranceFloat(dims),
                                     "float rounding of the kernel"));
 
     const DisplaceResult* shown = &gpuA;
@@ -186,12 +191,14 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
         gpuT = table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
         rep.nsPerVertex["gpu-table"] = gpuT.seconds * 1e9 / double(n);
         const noise::NoiseSpec ts = spec(noise::Mode::Table, noise::Precision::Float);
-        rep.pairs.push_back(comparePair("gpu-table", "cpu-table", gpuT.values, cpuTable, toleranceFilter(ts, dims),
+        rep.pairs.push_back(comparePair("gpu-table", "cpu-table", gpuT.values, cpuTable, bound * toleranceFilter(ts, dims),
                                         "GL_LINEAR arithmetic: float texture coordinate at magnitude W"));
-        rep.pairs.push_back(comparePair("gpu-table", "cpu-double", gpuT.values, cpuDouble, toleranceTable(ts, dims),
+        rep.pairs.push_back(comparePair("gpu-table", "cpu-double", gpuT.values, cpuDouble, bound * toleranceTable(ts, dims),
                                         "bilinear reconstruction of the table, h^2/8 |f''|"));
         // Displaced positions, in mesh units: the CPU table value through the same float formula.
         std::vector<double> gpuPos(n * 3), cpuPos(n * 3);
+        double extent = 0;
+        for (float c : mesh.positions) extent = std::max(extent, std::fabs(double(c)));
         for (size_t i = 0; i < n; ++i)
             for (int a = 0; a < 3; ++a) {
                 const size_t k = 3 * i + size_t(a);
@@ -199,7 +206,8 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
                 cpuPos[k] = double(mesh.positions[k] + mesh.normals[k] * (cfg.amplitude * float(cpuTable[i])));
             }
         rep.pairs.push_back(comparePair("gpu-table-displaced", "cpu-table-displaced", gpuPos, cpuPos,
-                                        std::fabs(double(cfg.amplitude)) * toleranceFilter(ts, dims) + 4e-7,
+                                        std::fabs(double(cfg.amplitude)) * bound * toleranceFilter(ts, dims) +
+                                            2.0 * (extent + std::fabs(double(cfg.amplitude)) * bound) * std::ldexp(1.0, -23),
                                         "amplitude x the filter tolerance, plus float rounding of p + n a v"));
         shown = &gpuT;
     } else {

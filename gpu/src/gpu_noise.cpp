@@ -52,6 +52,7 @@ GpuNoise::GpuNoise(GlContext& ctx, const noise::NoiseSpec& noise, const noise::F
     // limit) are read from a Fractal built from the same specs; frequencies L^i by the same repeated
     // product and periods llround(K L^i) as in the Fractal constructor.
     const noise::Fractal ref(noise, fractal, dims);
+    for (int a = 0; a < 4; ++a) mBasePeriod[size_t(a)] = double(ref.noise().spec().period[size_t(a)]);
     double freq = 1;
     for (int i = 0; i < ref.octavesRequested(); ++i) {
         const double w = ref.octaveWeight(i);
@@ -119,6 +120,8 @@ void GpuNoise::setUniforms(const Program& prog) const
     glUniform1dv(prog.uniform("vn_octaveWeight", true), n, mWeight.data());
     glUniform1iv(prog.uniform("vn_octaveIndex", true), n, mIndex.data());
     glUniform4dv(prog.uniform("vn_octavePeriod", true), n, mPeriod.data());
+    glUniform4dv(prog.uniform("vn_kOctaveOffset", true), 1, noise::kOctaveOffset);
+    glUniform4dv(prog.uniform("vn_basePeriod"), 1, mBasePeriod.data());
     glUniform1i(prog.uniform("vn_fractalKind"),
                 mFractal.kind == noise::FractalKind::Turbulence ? 1 : mFractal.kind == noise::FractalKind::Ridged ? 2 : 0);
     glUniform1d(prog.uniform("vn_ridgeOffset"), mFractal.ridgeOffset);

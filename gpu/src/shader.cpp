@@ -21,20 +21,30 @@ const ShaderSource& shaderFile(const std::string& file)
 
 std::string mapShaderLog(const std::string& log, const std::vector<std::string>& names)
 {
-    // Mesa writes "0:12(5): error: ...", NVIDIA "0(12) : error ...": a source-string number first.
+    // Mesa writes "0:12(5): error: ...", NVIDIA "0(12) : error ...": a source-string number, then the
+    // line.  Mesa reports string 0 whatever "#line L S" says, so compileStage() numbers the lines
+    // instead: source k starts at line k * kLineBlock + 1, and the line alone names the file.
     std::string out;
     size_t i = 0;
     const size_t n = log.size();
+    auto digits = [&](size_t j) {
+        while (j < n && std::isdigit(static_cast<unsigned char>(log[j]))) ++j;
+        return j;
+    };
     while (i < n) {
         const bool lineStart = i == 0 || log[i - 1] == '\n';
         if (lineStart && std::isdigit(static_cast<unsigned char>(log[i]))) {
-            size_t j = i;
-            while (j < n && std::isdigit(static_cast<unsigned char>(log[j]))) ++j;
-            if (j < n && (log[j] == ':' || log[j] == '(')) {
-                const size_t k = std::stoul(log.substr(i, j - i));
-                out += k == 0 ? std::string("<preamble>") : (k <= names.size() ? names[k - 1] : "string " + std::to_string(k));
-                out += ":";
-                i = j + 1;
+            const size_t j = digits(i);
+            if (j < n && (log[j] == ':' || log[j] == '(') && j + 1 < n &&
+                std::isdigit(static_cast<unsigned char>(log[j + 1]))) {
+                const size_t e = digits(j + 1);
+                const unsigned long line = std::stoul(log.substr(j + 1, e - j - 1));
+                const size_t k = line / kLineBlock;
+                const std::string name = k == 0 ? std::string("<preamble>")
+                                                : (k <= names.size() ? names[k - 1] : "source " + std::to_string(k));
+                out += name + ":" + std::to_string(line % kLineBlock);
+                i = e;
+                if (log[j] == '(' && i < n && log[i] == ')') ++i;  // NVIDIA's "0(12)"
                 continue;
             }
         }
@@ -62,8 +72,8 @@ GLuint compileStage(GLenum stage, const std::string& label, const std::string& d
     std::vector<std::string> names;
     texts.push_back("#version 450 core\n" + defines + "\n");
     for (size_t k = 0; k < sources.size(); ++k) {
-        // #line L S: the next line is line L of source string S (GLSL 4.50, section 3.3).
-        texts.push_back("#line 1 " + std::to_string(k + 1) + "\n" + sources[k].text + "\n");
+        // #line L: the next line is line L (GLSL 4.50, section 3.3); see mapShaderLog().
+        texts.push_back("#line " + std::to_string((k + 1) * kLineBlock + 1) + "\n" + sources[k].text + "\n");
         names.push_back(sources[k].name);
     }
     std::vector<const GLchar*> ptrs;

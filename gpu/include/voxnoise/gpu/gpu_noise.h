@@ -15,6 +15,7 @@
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/noise/noise.h>
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -72,6 +73,7 @@ private:
     std::vector<double> mFreq, mWeight;
     std::vector<int> mIndex;
     std::vector<double> mPeriod;  // 4 per octave
+    std::array<double, 4> mBasePeriod{};
     double mRidgeNorm = 1;
     double mLastSeconds = 0;
 };

@@ -23,8 +23,12 @@ struct ShaderError : GlError {
 /// The GLSL file gpu/shaders/@a file (embedded at build time); throws std::out_of_range if unknown.
 const ShaderSource& shaderFile(const std::string& file);
 
-/// A linked program.  Each stage is "#version 450 core", the @a defines, then its sources in order;
-/// source k is compiled as GLSL source string k + 1 (via #line) so that the log maps back to it.
+/// Lines of source k (k = 1, 2, ...) are numbered from k * kLineBlock + 1 by a #line directive, so
+/// that a line number in the driver's log names its file (sources must be shorter than this).
+constexpr unsigned long kLineBlock = 100000;
+
+/// A linked program.  Each stage is "#version 450 core", the @a defines, then its sources in order,
+/// numbered by kLineBlock so that the log maps back to file and line.
 class Program {
 public:
     /// @param label     names the program in errors
@@ -46,8 +50,8 @@ private:
     std::string mLabel;
 };
 
-/// Rewrites "k:line(col)" locations of a Mesa/NVIDIA style GLSL log as "name:line(col)", where
-/// name is names[k - 1] for k >= 1 and "<preamble>" for k = 0.
+/// Rewrites the "s:L(col)" (Mesa) or "s(L)" (NVIDIA) locations of a GLSL log as "name:line(col)":
+/// name is names[L / kLineBlock - 1] ("<preamble>" below kLineBlock), line is L % kLineBlock.
 std::string mapShaderLog(const std::string& log, const std::vector<std::string>& names);
 
 namespace detail {

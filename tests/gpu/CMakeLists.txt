@@ -1,0 +1,4 @@
+# GPU tests: OSMesa is software (llvmpipe), so they run in CI like the others.
+voxnoise_add_test(test_gpu LABEL gpu
+  SOURCES test_context.cpp test_gpu_noise.cpp test_crosscheck.cpp test_link.cpp
+  LIBS voxnoise::gpu voxnoise::noise)

@@ -1,0 +1,72 @@
+/// @file test_link.cpp  No executable may load both libOSMesa and libGL (every GL call would go to glvnd and do nothing).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace {
+
+std::string ldd(const std::string& path)
+{
+    std::string out;
+    FILE* p = popen(("ldd '" + path + "' 2>&1").c_str(), "r");
+    if (!p) return out;
+    char buf[512];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    pclose(p);
+    return out;
+}
+
+bool loads(const std::string& lddOut, const std::string& lib)
+{
+    // "libGL.so.1 => ..." but not libGLX/libGLU/libGLdispatch/libglapi.
+    size_t pos = 0;
+    while ((pos = lddOut.find(lib + ".so", pos)) != std::string::npos) {
+        if (pos == 0 || lddOut[pos - 1] == '\t' || lddOut[pos - 1] == ' ' || lddOut[pos - 1] == '/') return true;
+        ++pos;
+    }
+    return false;
+}
+
+}  // namespace
+
+TEST(Link, VoxnoiseLoadsOsmesaAndNotLibGL)
+{
+    const std::string out = ldd(VOXNOISE_EXE);
+    EXPECT_TRUE(loads(out, "libOSMesa")) << out;  // the crosscheck command is in this build
+    EXPECT_FALSE(loads(out, "libGL")) << out;
+}
+
+TEST(Link, ThisTestLoadsOsmesaAndNotLibGL)
+{
+    // Resolved here: inside popen, /proc/self would be the shell.
+    const std::string out = ldd(std::filesystem::read_symlink("/proc/self/exe").string());
+    EXPECT_TRUE(loads(out, "libOSMesa")) << out;
+    EXPECT_FALSE(loads(out, "libGL")) << out;
+}
+
+TEST(Link, NoBuiltExecutableLoadsBoth)
+{
+    // Every executable of this build tree: the tools and the test binaries.
+    namespace fs = std::filesystem;
+    const fs::path root = fs::path(VOXNOISE_EXE).parent_path().parent_path();
+    int checked = 0;
+    for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied);
+         it != fs::recursive_directory_iterator(); ++it) {
+        if (!it->is_regular_file() || it->path().string().find("CMakeFiles") != std::string::npos) continue;
+        const std::string p = it->path().string();
+        if (access(p.c_str(), X_OK) != 0) continue;
+        FILE* f = fopen(p.c_str(), "rb");
+        char magic[4] = {0, 0, 0, 0};
+        const bool elf = f && fread(magic, 1, 4, f) == 4 && magic[0] == 0x7f && magic[1] == 'E' && magic[2] == 'L' && magic[3] == 'F';
+        if (f) fclose(f);
+        if (!elf) continue;
+        const std::string out = ldd(p);
+        EXPECT_FALSE(loads(out, "libOSMesa") && loads(out, "libGL")) << p << "\n" << out;
+        ++checked;
+    }
+    EXPECT_GE(checked, 2);
+}
