@@ -116,9 +116,11 @@ struct OctaveInfo {
     uint64_t period[4];
 };
 
-std::vector<OctaveInfo> octavesOf(const Fractal& fr)
+/// Fills @a r (a per-thread vector, so that a leaf costs no allocation).
+const std::vector<OctaveInfo>& octavesOf(const Fractal& fr)
 {
-    std::vector<OctaveInfo> r;
+    thread_local std::vector<OctaveInfo> r;
+    r.clear();
     const NoiseSpec& ns = fr.noise().spec();
     double freq = 1;
     for (int i = 0; i < fr.octavesRequested(); ++i) {
@@ -241,7 +243,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
         return true;
     }
 
-    const std::vector<OctaveInfo> octaves = octavesOf(*fractal);
+    const std::vector<OctaveInfo>& octaves = octavesOf(*fractal);
     const FractalSpec& fs = fractal->spec();
     if (!gridFinite(g, dims, &octaves, ns.period.data())) return false;
     const size_t slabMax = size_t(slabRows) * plane;
@@ -261,8 +263,10 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
     for (int x0 = 0; x0 < g.count[0]; x0 += slabRows) {
         const int rows = std::min(slabRows, g.count[0] - x0);
         const size_t n = size_t(rows) * plane;
-        std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(n), 0.0);
-        for (const OctaveInfo& o : octaves) {
+        float* dst = out + size_t(x0) * plane;
+        if (octaves.empty()) std::fill(dst, dst + n, 0.0f);  // every weight 0: the sum stays 0
+        for (size_t oi = 0; oi < octaves.size(); ++oi) {
+            const OctaveInfo& o = octaves[oi];
             for (int a = 1; a < dims; ++a)
                 prepGridAxis(kt, sc, a, 0, a == 3 ? 1 : g.count[a], g, &o, ns.period[size_t(a)], o.period[a], job.hash);
             prepGridAxis(kt, sc, 0, x0, rows, g, &o, ns.period[0], o.period[0], job.hash);
@@ -272,11 +276,11 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
             kt.grid(job);
             acc.n = n;
             acc.first = o.index == 0;
+            acc.init = oi == 0;
+            acc.out = oi + 1 == octaves.size() ? dst : nullptr;
             acc.weight = o.weight;
             kt.accumulate(acc);
         }
-        float* dst = out + size_t(x0) * plane;
-        for (size_t v = 0; v < n; ++v) dst[v] = float(sc.sum[v]);
     }
     return true;
 }
@@ -298,8 +302,8 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
         sc.sum.resize(kPointChunk);
         sc.prev.resize(kPointChunk);
     }
-    std::vector<OctaveInfo> octaves;
-    if (fractal) octaves = octavesOf(*fractal);
+    static const std::vector<OctaveInfo> kNone;
+    const std::vector<OctaveInfo>& octaves = fractal ? octavesOf(*fractal) : kNone;
     simd::PointJob job{};
     job.dims = dims;
     job.hash = hashId(ns.hash);
@@ -341,8 +345,9 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
         acc.ridgeOffset = fs.ridgeOffset;
         acc.ridgeGain = fs.ridgeGain;
         acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
-        std::fill(sc.sum.begin(), sc.sum.begin() + std::ptrdiff_t(m), 0.0);
-        for (const OctaveInfo& o : octaves) {
+        if (octaves.empty()) std::fill(out + c0, out + c0 + m, 0.0f);
+        for (size_t oi = 0; oi < octaves.size(); ++oi) {
+            const OctaveInfo& o = octaves[oi];
             for (int a = 0; a < dims; ++a) {
                 for (size_t i = 0; i < m; ++i)
                     sc.q[i] = octaveCoordinate(p[i * size_t(dims) + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a);
@@ -351,10 +356,11 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
             job.out = sc.values.data();
             kt.points(job);
             acc.first = o.index == 0;
+            acc.init = oi == 0;
+            acc.out = oi + 1 == octaves.size() ? out + c0 : nullptr;
             acc.weight = o.weight;
             kt.accumulate(acc);
         }
-        for (size_t i = 0; i < m; ++i) out[c0 + i] = float(sc.sum[i]);
     }
     return true;
 }

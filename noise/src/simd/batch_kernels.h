@@ -49,6 +49,8 @@ struct PointJob {
 struct AccumJob {
     int kind;           ///< 0 fbm/none, 1 turbulence, 2 ridged
     bool first;         ///< ridged: octave index 0 (weight 1)
+    bool init;          ///< the first octave evaluated: sum = 0 + term (sum is not read)
+    float* out;         ///< the last octave: also write float(sum) here (null otherwise)
     size_t n;
     const float* v;
     double* sum;

@@ -216,8 +216,10 @@ void gridDirect(const GridJob& job)
         sw = job.axis[3].s[0];
     }
 
-    for (size_t m0 = 0; m0 < plane; m0 += kChunkLanes) {
-        const size_t len = (plane - m0 < kChunkLanes) ? plane - m0 : kChunkLanes;
+    // 4D caches 64 arrays per lane: half the chunk keeps them in a 48 KiB L1.
+    constexpr size_t kChunk = N == 4 ? kChunkLanes / 2 : kChunkLanes;
+    for (size_t m0 = 0; m0 < plane; m0 += kChunk) {
+        const size_t len = (plane - m0 < kChunk) ? plane - m0 : kChunk;
         const size_t padded = (len + kLanes - 1) / kLanes * kLanes;
         // Lane l is plane index m0 + l = j nz + k: copy the z data in runs, the y data per run.
         {
@@ -469,7 +471,9 @@ typedef uint64_t VecU64 __attribute__((vector_size(64)));
 /// std::fabs: clear the sign bit (so -0 gives +0, as fabs does).
 inline VecD8 absD(VecD8 x) { return VecD8(VecU64(x) & 0x7fffffffffffffffull); }
 
-void accumulateEntry(const AccumJob& job)
+/// One octave's term added in fractal.cpp's order; the sum starts at 0.0 as there (0 + -0 = +0).
+template <int KindT, bool InitT, bool OutT>
+void accumulateT(const AccumJob& job)
 {
     size_t i = 0;
     const VecD8 w = VecD8{} + job.weight;
@@ -477,19 +481,19 @@ void accumulateEntry(const AccumJob& job)
         VecF8 vf;
         std::memcpy(&vf, job.v + i, sizeof vf);
         const VecD8 v = __builtin_convertvector(vf, VecD8);
-        VecD8 sum;
-        std::memcpy(&sum, job.sum + i, sizeof sum);
-        if (job.kind == 0) {
+        VecD8 sum = VecD8{};
+        if constexpr (!InitT) std::memcpy(&sum, job.sum + i, sizeof sum);
+        if constexpr (KindT == 0) {
             sum = sum + w * v;
-        } else if (job.kind == 1) {
+        } else if constexpr (KindT == 1) {
             sum = sum + w * absD(v);
         } else {
-            VecD8 prev;
-            std::memcpy(&prev, job.prev + i, sizeof prev);
             VecD8 weight = VecD8{} + 1.0;
             if (!job.first) {
+                VecD8 prev;
+                std::memcpy(&prev, job.prev + i, sizeof prev);
                 weight = prev * job.ridgeGain;
-                weight = weight < 0.0 ? VecD8{} : weight;          // std::clamp(x, 0, 1)
+                weight = weight < 0.0 ? VecD8{} : weight;  // std::clamp(x, 0, 1)
                 weight = weight > 1.0 ? VecD8{} + 1.0 : weight;
             }
             VecD8 signal = job.ridgeOffset - absD(v);
@@ -497,14 +501,20 @@ void accumulateEntry(const AccumJob& job)
             std::memcpy(job.prev + i, &signal, sizeof signal);
             sum = sum + ((w * signal) * weight) * job.ridgeNorm;
         }
-        std::memcpy(job.sum + i, &sum, sizeof sum);
+        if constexpr (OutT) {
+            const VecF8 f = __builtin_convertvector(sum, VecF8);
+            std::memcpy(job.out + i, &f, sizeof f);
+        } else {
+            std::memcpy(job.sum + i, &sum, sizeof sum);
+        }
     }
     for (; i < job.n; ++i) {
         const double v = double(job.v[i]);
-        if (job.kind == 0) {
-            job.sum[i] += job.weight * v;
-        } else if (job.kind == 1) {
-            job.sum[i] += job.weight * __builtin_fabs(v);
+        double sum = InitT ? 0.0 : job.sum[i];
+        if constexpr (KindT == 0) {
+            sum += job.weight * v;
+        } else if constexpr (KindT == 1) {
+            sum += job.weight * __builtin_fabs(v);
         } else {
             double weight = 1.0;
             if (!job.first) {
@@ -514,9 +524,30 @@ void accumulateEntry(const AccumJob& job)
             double signal = job.ridgeOffset - __builtin_fabs(v);
             signal *= signal;
             job.prev[i] = signal;
-            job.sum[i] += job.weight * signal * weight * job.ridgeNorm;
+            sum += job.weight * signal * weight * job.ridgeNorm;
         }
+        if constexpr (OutT) job.out[i] = float(sum);
+        else job.sum[i] = sum;
     }
+}
+
+template <int KindT>
+void accumulateKind(const AccumJob& job)
+{
+    if (job.init) {
+        if (job.out) accumulateT<KindT, true, true>(job);
+        else accumulateT<KindT, true, false>(job);
+    } else {
+        if (job.out) accumulateT<KindT, false, true>(job);
+        else accumulateT<KindT, false, false>(job);
+    }
+}
+
+void accumulateEntry(const AccumJob& job)
+{
+    if (job.kind == 0) accumulateKind<0>(job);
+    else if (job.kind == 1) accumulateKind<1>(job);
+    else accumulateKind<2>(job);
 }
 
 }  // namespace
