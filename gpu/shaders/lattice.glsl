@@ -30,13 +30,6 @@ double vn_floorMod(double fl, double m)
     return r;
 }
 
-// uint(d) for an integer-valued 0 <= d < 2^32.  llvmpipe converts double to uint through a signed
-// int, which breaks at 2^31 (measured: pcg at |p| ~ 3e15 went wrong), so the top bit goes apart.
-uint vn_toUint(double d)
-{
-    return d >= 2147483648.0lf ? uint(d - 2147483648.0lf) + 0x80000000u : uint(d);
-}
-
 // splitAxis(p, period, ring) of lattice.h; period 0 = none.
 VnAxisSplit vn_splitAxis(double p, double period, double ring)
 {
@@ -53,12 +46,12 @@ VnAxisSplit vn_splitAxis(double p, double period, double ring)
     if (period != 0.0lf) {
         double a = vn_floorMod(fl, period);
         double b = (a + 1.0lf == period) ? 0.0lf : a + 1.0lf;
-        s.i0 = vn_toUint(vn_floorMod(a, ring));
-        s.i1 = vn_toUint(vn_floorMod(b, ring));
+        s.i0 = uint(vn_floorMod(a, ring));
+        s.i1 = uint(vn_floorMod(b, ring));
     } else {
         double a = vn_floorMod(fl, ring);
-        s.i0 = vn_toUint(a);
-        s.i1 = vn_toUint(a + 1.0lf == ring ? 0.0lf : a + 1.0lf);
+        s.i0 = uint(a);
+        s.i1 = uint(a + 1.0lf == ring ? 0.0lf : a + 1.0lf);
     }
     return s;
 }
