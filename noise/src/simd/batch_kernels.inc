@@ -48,7 +48,8 @@ inline VecU loadU(const uint32_t* p)
 }
 inline void storeF(float* p, VecF v) { std::memcpy(p, &v, sizeof v); }
 inline void storeU(uint32_t* p, VecU v) { std::memcpy(p, &v, sizeof v); }
-inline VecF splatF(float x) { return VecF{} + x; }
+/// A pure broadcast (not 0 + x, which the compiler must keep and which turns -0 into +0).
+inline VecF splatF(float x) { return VecF{x, x, x, x, x, x, x, x, x, x, x, x, x, x, x, x}; }
 inline VecU splatU(uint32_t x) { return VecU{} + x; }
 inline VecU minU(VecU a, VecU b) { return a < b ? a : b; }
 
@@ -476,7 +477,7 @@ template <int KindT, bool InitT, bool OutT>
 void accumulateT(const AccumJob& job)
 {
     size_t i = 0;
-    const VecD8 w = VecD8{} + job.weight;
+    const VecD8 w = {job.weight, job.weight, job.weight, job.weight, job.weight, job.weight, job.weight, job.weight};
     for (; i + 8 <= job.n; i += 8) {
         VecF8 vf;
         std::memcpy(&vf, job.v + i, sizeof vf);
