@@ -16,6 +16,7 @@
 #include <fstream>
 #include <string>
 #include <sys/wait.h>
+#include <unistd.h>
 
 using namespace voxnoise;
 using namespace voxnoise::gpu;
@@ -40,12 +41,16 @@ void expectAllPass(const CrosscheckReport& r)
 
 int runCli(const std::string& args, std::string* output = nullptr)
 {
-    const std::string out = ::testing::TempDir() + "voxnoise_crosscheck_out.txt";
+    // One file per process and call: ctest runs the tests of this binary in parallel processes.
+    static int calls = 0;
+    const std::string out = ::testing::TempDir() + "voxnoise_crosscheck_out_" + std::to_string(getpid()) + "_" +
+                            std::to_string(calls++) + ".txt";
     const int status = std::system((std::string(VOXNOISE_EXE) + " crosscheck " + args + " > " + out + " 2>&1").c_str());
     if (output) {
         std::ifstream f(out);
         output->assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
     }
+    std::remove(out.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -136,7 +141,7 @@ TEST(Crosscheck, RenderedPngIsNotBlank)
 {
     GlContext ctx;
     CrosscheckConfig c = smallConfig();
-    c.pngPath = ::testing::TempDir() + "voxnoise_crosscheck.png";
+    c.pngPath = ::testing::TempDir() + "voxnoise_crosscheck_" + std::to_string(getpid()) + ".png";
     c.imageSize = 128;
     std::remove(c.pngPath.c_str());
     const CrosscheckReport rep = runCrosscheck(ctx, c);
@@ -165,7 +170,9 @@ TEST(Crosscheck, ComparePairStatistics)
 
 TEST(CrosscheckCli, WritesJsonAndPngAndExitsZero)
 {
-    const std::string json = ::testing::TempDir() + "voxnoise_cc.json", png = ::testing::TempDir() + "voxnoise_cc.png";
+    const std::string tag = std::to_string(getpid());
+    const std::string json = ::testing::TempDir() + "voxnoise_cc_" + tag + ".json",
+                      png = ::testing::TempDir() + "voxnoise_cc_" + tag + ".png";
     std::string out;
     ASSERT_EQ(runCli("--vertices 4000 --image-size 96 --json " + json + " --png " + png, &out), 0) << out;
     EXPECT_NE(out.find("gpu-table"), std::string::npos) << out;
@@ -197,7 +204,7 @@ TEST(CrosscheckCli, BadInputExitsTwoWithMessage)
 TEST(CrosscheckCli, ObjMesh)
 {
     // A unit cube as 6 quads, without normals (computed from the faces).
-    const std::string obj = ::testing::TempDir() + "voxnoise_cube.obj";
+    const std::string obj = ::testing::TempDir() + "voxnoise_cube_" + std::to_string(getpid()) + ".obj";
     {
         std::ofstream f(obj);
         f << "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
