@@ -63,12 +63,17 @@ volumes::TriMesh readMesh(const std::string& path)
     } else {
         throw std::invalid_argument("mesh '" + path + "' must end in .obj, .ply or .stl");
     }
-    // Merge duplicate points (STL repeats them per facet) so that displacement keeps the mesh closed.
+    // STL repeats every point per facet: merge them so that displacement keeps the mesh closed.
+    // OBJ and PLY keep their points in file order (vtkCleanPolyData would renumber them).
     vtkNew<vtkCleanPolyData> clean;
-    clean->SetInputData(poly);
-    clean->PointMergingOn();
     vtkNew<vtkTriangleFilter> tri;
-    tri->SetInputConnection(clean->GetOutputPort());
+    if (e == ".stl") {
+        clean->SetInputData(poly);
+        clean->PointMergingOn();
+        tri->SetInputConnection(clean->GetOutputPort());
+    } else {
+        tri->SetInputData(poly);
+    }
     tri->PassLinesOff();
     tri->PassVertsOff();
     tri->Update();

@@ -1,0 +1,217 @@
+/// @file test_displace.cpp  voxnoise displace end to end: vertex path equals the noise, volume path is
+/// closed and manifold, EXR maps tile; plus the displacement helpers of volumes/displace.h.
+#include <voxnoise/volumes/displace.h>
+#include <voxnoise/volumes/scene.h>
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+using voxnoise::volumes::TriMesh;
+
+namespace {
+
+std::string dir()
+{
+    static const std::string d = [] {
+        std::string p = ::testing::TempDir() + "/voxnoise_displace_test";
+        std::system(("mkdir -p " + p).c_str());
+        return p;
+    }();
+    return d;
+}
+
+struct Result {
+    int code;
+    std::string out, err;
+};
+
+Result run(const std::string& args)
+{
+    const std::string out = dir() + "/stdout.txt", err = dir() + "/stderr.txt";
+    const int status = std::system((std::string(VOXNOISE_EXE) + " " + args + " > " + out + " 2> " + err).c_str());
+    auto slurp = [](const std::string& f) {
+        std::ifstream s(f);
+        return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
+    };
+    return {WEXITSTATUS(status), slurp(out), slurp(err)};
+}
+
+/// A unit sphere: an octahedron subdivided and projected, written with unique points.
+TriMesh sphere(int levels)
+{
+    TriMesh m;
+    m.points = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    voxnoise::volumes::subdivide(m, levels);
+    for (auto& p : m.points) {
+        const double l = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        for (double& x : p) x /= l;
+    }
+    voxnoise::volumes::computeNormals(m);
+    return m;
+}
+
+void writeObj(const TriMesh& m, const std::string& path)
+{
+    std::ofstream o(path);
+    o.precision(17);
+    for (const auto& p : m.points) o << "v " << p[0] << " " << p[1] << " " << p[2] << "\n";
+    for (const auto& t : m.triangles) o << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+}
+
+TriMesh readObj(const std::string& path)
+{
+    TriMesh m;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        std::istringstream s(line);
+        std::string tag;
+        s >> tag;
+        if (tag == "v") {
+            std::array<double, 3> p;
+            s >> p[0] >> p[1] >> p[2];
+            m.points.push_back(p);
+        } else if (tag == "f") {
+            std::array<int64_t, 3> t;
+            std::string a, b, c;
+            s >> a >> b >> c;
+            t = {std::stoll(a) - 1, std::stoll(b) - 1, std::stoll(c) - 1};
+            m.triangles.push_back(t);
+        }
+    }
+    return m;
+}
+
+}  // namespace
+
+TEST(Displace, VerticesMoveByTheNoiseAtTheirOriginalPosition)
+{
+    const TriMesh in = sphere(3);
+    writeObj(in, dir() + "/sphere.obj");
+    const Result r = run("displace --mesh " + dir() + "/sphere.obj -o " + dir() + "/sphere_d.obj --amplitude 0.1");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const TriMesh out = readObj(dir() + "/sphere_d.obj");
+    ASSERT_EQ(out.points.size(), in.points.size());
+    // VTK's OBJ reader stores points as 32-bit floats (and its number parser is not always correctly
+    // rounded): the command sees the input within a float ulp (1.2e-7 at radius 1), so positions are
+    // compared to 1e-6, still 1e4 times below the displacement itself.
+    TriMesh seen = in;
+    for (auto& p : seen.points)
+        for (double& x : p) x = double(float(x));
+    voxnoise::volumes::computeNormals(seen);
+    const auto disp = voxnoise::volumes::Displacement::fromScene(voxnoise::volumes::defaultScene(), 0.1, 1);
+    const auto fractal = disp.makeFractal();
+    double worst = 0, moved = 0;
+    for (size_t i = 0; i < seen.points.size(); ++i) {
+        const double d = disp.at(seen.points[i], fractal);
+        moved = std::max(moved, std::fabs(d));
+        for (int a = 0; a < 3; ++a)
+            worst = std::max(worst, std::fabs(out.points[i][size_t(a)] - (seen.points[i][size_t(a)] + d * seen.normals[i][size_t(a)])));
+    }
+    EXPECT_LT(worst, 1e-6);
+    EXPECT_GT(moved, 1e-2) << "the noise should move the vertices";
+}
+
+TEST(Displace, VolumePathGivesClosedManifoldMesh)
+{
+    writeObj(sphere(3), dir() + "/sphere.obj");
+    const Result r = run("displace --mesh " + dir() + "/sphere.obj -o " + dir() + "/sphere_v.obj --volume --amplitude 0.3 "
+                         "--voxel-size 0.04 --vdb " + dir() + "/sphere_v.vdb");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("|grad phi| before rebuild"), std::string::npos) << r.out;
+    const TriMesh out = readObj(dir() + "/sphere_v.obj");
+    EXPECT_GT(out.triangles.size(), size_t(1000));
+    EXPECT_EQ(voxnoise::volumes::countNonManifoldEdges(out), 0u);
+    std::ifstream vdb(dir() + "/sphere_v.vdb");
+    EXPECT_TRUE(vdb.good());
+}
+
+TEST(Displace, LibraryVolumePathRebuildsADistanceField)
+{
+    const auto disp = voxnoise::volumes::Displacement::fromScene(voxnoise::volumes::defaultScene(), 0.3, 1);
+    const auto r = voxnoise::volumes::displaceThroughVolume(sphere(2), disp, 0.05, "");
+    // Subtracting a noise breaks |grad phi| = 1; the rebuild restores it near the surface.
+    EXPECT_GT(std::max(r.gradMaxBefore - 1, 1 - r.gradMinBefore), std::max(r.gradMaxAfter - 1, 1 - r.gradMinAfter));
+    EXPECT_NEAR(r.gradMinAfter, 1.0, 0.5);
+    EXPECT_NEAR(r.gradMaxAfter, 1.0, 0.5);
+}
+
+TEST(Displace, FoldOversAreCounted)
+{
+    TriMesh a = sphere(1), b = a;
+    EXPECT_EQ(voxnoise::volumes::countFoldOvers(a, b), 0u);
+    std::swap(b.points[size_t(b.triangles[0][1])], b.points[size_t(b.triangles[0][2])]);
+    EXPECT_GT(voxnoise::volumes::countFoldOvers(a, b), 0u);
+}
+
+namespace {
+std::vector<float> readExr(const std::string& path, int& w, int& h)
+{
+    Imf::InputFile in(path.c_str());
+    const Imath::Box2i dw = in.header().dataWindow();
+    w = dw.max.x - dw.min.x + 1;
+    h = dw.max.y - dw.min.y + 1;
+    std::vector<float> px(size_t(w) * size_t(h));
+    Imf::FrameBuffer fb;
+    fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px.data()), sizeof(float), sizeof(float) * size_t(w)));
+    in.setFrameBuffer(fb);
+    in.readPixels(dw.min.y, dw.max.y);
+    return px;
+}
+
+/// Largest jump across the wrap (last column to first, last row to first) over the largest jump between neighbours.
+double seamRatio(const std::vector<float>& px, int w, int h)
+{
+    double inner = 0, seam = 0;
+    for (int j = 0; j < h; ++j)
+        for (int i = 0; i < w; ++i) {
+            const float v = px[size_t(j) * size_t(w) + size_t(i)];
+            const float right = px[size_t(j) * size_t(w) + size_t((i + 1) % w)];
+            const float down = px[size_t((j + 1) % h) * size_t(w) + size_t(i)];
+            const double dx = std::fabs(right - v), dy = std::fabs(down - v);
+            ((i == w - 1) ? seam : inner) = std::max((i == w - 1) ? seam : inner, dx);
+            ((j == h - 1) ? seam : inner) = std::max((j == h - 1) ? seam : inner, dy);
+        }
+    return seam / inner;
+}
+}  // namespace
+
+TEST(Displace, TileableExrMapHasNoSeam)
+{
+    // The default scene's frequency is 0.6 lattice units per world unit: extent 5 gives 3 whole units.
+    Result r = run("displace --map " + dir() + "/tile.exr --map-size 96x96 --extent 5 --tileable");
+    ASSERT_EQ(r.code, 0) << r.err;
+    int w = 0, h = 0;
+    const auto tiled = readExr(dir() + "/tile.exr", w, h);
+    ASSERT_EQ(w, 96);
+    ASSERT_EQ(h, 96);
+    EXPECT_LT(seamRatio(tiled, w, h), 1.0) << "the wrap must be no larger a jump than any neighbour step";
+    r = run("displace --map " + dir() + "/plain.exr --map-size 96x96 --extent 5");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto plain = readExr(dir() + "/plain.exr", w, h);
+    EXPECT_GT(seamRatio(plain, w, h), 1.5) << "without --tileable the map should not wrap (so the check can fail)";
+}
+
+TEST(Displace, BadInputIsRefused)
+{
+    Result r = run("displace --map " + dir() + "/x.exr --extent 4.1 --tileable");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("whole number"), std::string::npos) << r.err;
+    r = run("displace --mesh " + dir() + "/none.obj -o " + dir() + "/o.obj");
+    EXPECT_NE(r.code, 0);
+    EXPECT_NE(r.err.find("cannot read mesh"), std::string::npos) << r.err;
+    writeObj(sphere(1), dir() + "/s1.obj");
+    r = run("displace --mesh " + dir() + "/s1.obj -o " + dir() + "/o.txt");
+    EXPECT_EQ(r.code, 2);
+    r = run("displace --mesh " + dir() + "/s1.obj -o " + dir() + "/o.obj --amplitude nan");
+    EXPECT_NE(r.code, 0);
+}
