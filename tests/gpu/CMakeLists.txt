@@ -2,3 +2,7 @@
 voxnoise_add_test(test_gpu LABEL gpu
   SOURCES test_context.cpp test_gpu_noise.cpp test_crosscheck.cpp test_link.cpp
   LIBS voxnoise::gpu voxnoise::noise)
+
+# The measurement behind the tolerances (gpu/README.md); built, never run by ctest.
+add_executable(gpu_tolerance_scan tolerance_scan.cpp)
+target_link_libraries(gpu_tolerance_scan PRIVATE voxnoise::gpu voxnoise::noise voxnoise::warnings)
