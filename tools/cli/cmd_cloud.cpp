@@ -24,7 +24,7 @@ namespace {
 struct CloudOptions {
     std::string scene, output = "out", frames, maxMemory;
     int threads = 0;
-    bool half = false, force = false, quiet = false, printScene = false;
+    bool half = false, force = false, quiet = false, printScene = false, reference = false;
 };
 
 std::string mib(uint64_t b)
@@ -125,6 +125,16 @@ int runCloud(const CloudOptions& o)
 {
     using namespace voxnoise::volumes;
     const auto t0 = std::chrono::steady_clock::now();
+    if (o.reference) {
+        // The key table of docs/SCENES.md, made from the one schema the parser uses.
+        std::cout << "| key | type | default | range | meaning |\n|---|---|---|---|---|\n";
+        for (const KeyDoc& k : sceneReference()) {
+            std::string def = k.defaultValue;
+            if (def.size() > 40) def = "(see below)";
+            std::cout << "| `" << k.path << "` | " << k.type << " | `" << def << "` | " << k.range << " | " << k.meaning << " |\n";
+        }
+        return kExitOk;
+    }
     Scene scene;
     try {
         scene = o.scene.empty() ? defaultScene() : parseScene(readText(o.scene), o.scene);
@@ -179,11 +189,13 @@ int runCloud(const CloudOptions& o)
                           " lattice units of w (evolution " + std::to_string(scene.evolutionUsed) + " per second)");
     }
 
+    // Leftovers of runs killed without their signal handlers (SIGKILL) go first.
+    for (int frame = first; frame <= last; ++frame)
+        removeStaleTemporaries((std::filesystem::path(o.output) / framePath(scene.path, frame)).string());
     int written = 0, skipped = 0;
     double activeSum = 0, fillSum = 0;
     for (int frame = first; frame <= last; ++frame) {
         const std::string file = (std::filesystem::path(o.output) / framePath(scene.path, frame)).string();
-        removeStaleTemporaries(file);
         const int done = frame - first;
         if (!o.force && frameComplete(file, scene, frame)) {
             ++skipped;
@@ -241,6 +253,7 @@ CommandSetup cloudCommand()
         sub.add_flag("--force", o->force, "Redo frames whose file is already complete");
         sub.add_flag("--quiet", o->quiet, "Print nothing but errors");
         sub.add_flag("--print-scene", o->printScene, "Print the scene that would run, every default filled in, and exit");
+        sub.add_flag("--scene-reference", o->reference, "Print the table of scene keys (Markdown) and exit")->group("");
         sub.add_option("--max-memory", o->maxMemory, "Memory budget per frame, e.g. 8G (default: half the RAM)");
         sub.footer("Writes one .vdb per frame (names end in the zero-padded frame number, e.g. out/cloud_0001.vdb),\n"
                    "each to a temporary file renamed when complete; a rerun skips complete frames.\n"

@@ -10,6 +10,7 @@ namespace {
 class Scanner {
 public:
     Scanner(const std::string& t, std::map<std::string, int>& out) : mText(t), mOut(out) {}
+    std::string wanted, found;  ///< pointerOfLiteral: the literal looked for, and where it was
 
     bool value(const std::string& ptr, int line)
     {
@@ -20,9 +21,12 @@ public:
         if (c == '{') return object(ptr);
         if (c == '[') return array(ptr);
         if (c == '"') return string(nullptr);
+        const size_t start = mPos;
         while (mPos < mText.size() && !std::isspace(static_cast<unsigned char>(mText[mPos])) && mText[mPos] != ',' &&
                mText[mPos] != '}' && mText[mPos] != ']' && mText[mPos] != '/')
             ++mPos;
+        if (!wanted.empty() && found.empty() && mText.compare(start, mPos - start, wanted) == 0 && mPos - start == wanted.size())
+            found = ptr.empty() ? "/" : ptr;
         return true;
     }
 
@@ -137,6 +141,15 @@ std::map<std::string, int> jsonLines(const std::string& text)
     std::map<std::string, int> out;
     Scanner(text, out).value("", 0);
     return out;
+}
+
+std::string pointerOfLiteral(const std::string& text, const std::string& token)
+{
+    std::map<std::string, int> lines;
+    Scanner sc(text, lines);
+    sc.wanted = token;
+    sc.value("", 0);
+    return sc.found;
 }
 
 int lineOfOffset(const std::string& text, size_t offset)

@@ -11,6 +11,9 @@ namespace voxnoise::volumes::detail {
 /// that is not valid JSON gives the entries scanned before the error.
 std::map<std::string, int> jsonLines(const std::string& text);
 
+/// The JSON pointer of the first number, true, false or null literal spelled @a token ("" if none).
+std::string pointerOfLiteral(const std::string& text, const std::string& token);
+
 /// The 1-based line of byte @a offset in @a text.
 int lineOfOffset(const std::string& text, size_t offset);
 

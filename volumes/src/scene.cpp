@@ -477,6 +477,14 @@ Scene parseScene(const std::string& text, const std::string& source)
         const size_t p = msg.find("syntax error");
         if (p != std::string::npos) msg = msg.substr(p);
         throw SceneError("", line, source + ":" + std::to_string(line) + ": not valid JSON: " + msg);
+    } catch (const json::exception& e) {
+        // nlohmann rejects numbers beyond a double ("number overflow parsing '1e999'") without a position.
+        std::string msg = e.what();
+        const size_t q0 = msg.find('\''), q1 = q0 == std::string::npos ? q0 : msg.find('\'', q0 + 1);
+        const std::string token = q1 == std::string::npos ? "" : msg.substr(q0 + 1, q1 - q0 - 1);
+        const std::string ptr = token.empty() ? "" : detail::pointerOfLiteral(text, token);
+        if (!ptr.empty()) cx.fail(ptr, "must be a finite number, got " + token + " (beyond the range of a double)");
+        throw SceneError("", 0, source + ": not valid JSON: " + msg);
     }
     json filled = defaultsJson();
     walk(cx, user, "", filled);

@@ -6,7 +6,10 @@
 #include <openvdb/tools/Count.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <mutex>
 #include <sstream>
 
@@ -41,6 +44,48 @@ std::string metaText(const openvdb::Metadata& m)
     return v;
 }
 
+/// The file-level metadata of a .vdb, parsed with bounds checks before OpenVDB sees the file:
+/// OpenVDB 10 spends tens of seconds on a file cut inside its header (it trusts garbage lengths).
+/// Layout (io/Archive.cc, MetaMap::readMeta): int64 magic, uint32 file version, uint32 x2 library
+/// version, char has-offsets, 36-char UUID; int32 count; per entry string name, string type,
+/// int32 size, data (strings are uint32 length + bytes).  Returns false when the bytes do not fit.
+bool readHeaderMeta(const std::string& file, std::map<std::string, std::string>* values)
+{
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return false;
+    in.seekg(0, std::ios::end);
+    const int64_t size = int64_t(in.tellg());
+    in.seekg(0);
+    int64_t pos = 0;
+    auto readBytes = [&](void* dst, int64_t n) {
+        if (n < 0 || pos + n > size) return false;
+        in.read(static_cast<char*>(dst), n);
+        pos += n;
+        return bool(in);
+    };
+    auto readString = [&](std::string& out) {
+        uint32_t n = 0;
+        if (!readBytes(&n, 4) || int64_t(n) > size - pos) return false;
+        out.resize(n);
+        return n == 0 || readBytes(&out[0], n);
+    };
+    int64_t magic = 0;
+    uint32_t version = 0, major = 0, minor = 0;
+    char offsets = 0;
+    char uuid[36];
+    if (!readBytes(&magic, 8) || magic != 0x56444220 || !readBytes(&version, 4) || version < 222 ||
+        !readBytes(&major, 4) || !readBytes(&minor, 4) || !readBytes(&offsets, 1) || !readBytes(uuid, 36))
+        return false;
+    int32_t count = 0;
+    if (!readBytes(&count, 4) || count < 0 || count > 100000) return false;
+    for (int32_t i = 0; i < count; ++i) {
+        std::string name, type, data;
+        if (!readString(name) || !readString(type) || !readString(data)) return false;
+        if (values) (*values)[name] = data;
+    }
+    return true;
+}
+
 }  // namespace
 
 bool frameComplete(const std::string& file, const Scene& scene, int frame)
@@ -48,10 +93,18 @@ bool frameComplete(const std::string& file, const Scene& scene, int frame)
     initOpenVdb();
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec)) return false;
+    std::map<std::string, std::string> header;
+    if (!readHeaderMeta(file, &header)) return false;
+    int32_t frameValue = 0;
+    const auto fr = header.find("voxnoise_frame");
+    if (fr == header.end() || fr->second.size() != 4) return false;
+    std::memcpy(&frameValue, fr->second.data(), 4);
+    if (header["voxnoise_scene"] != scene.json || frameValue != frame) return false;
     try {
         openvdb::io::File f(file);
         f.open(/*delayLoad=*/false);
         const openvdb::MetaMap::Ptr meta = f.getMetadata();
+        f.getGrids();  // every grid reads back in full
         f.close();
         if (!meta) return false;
         const auto sceneMeta = meta->getMetadata<openvdb::StringMetadata>("voxnoise_scene");
@@ -65,6 +118,8 @@ bool frameComplete(const std::string& file, const Scene& scene, int frame)
 std::string sceneOfVdb(const std::string& file)
 {
     initOpenVdb();
+    if (!readHeaderMeta(file, nullptr))
+        throw std::runtime_error("cannot read " + file + " as a .vdb file: not an OpenVDB file, or cut short in its header");
     openvdb::io::File f(file);
     try {
         f.open(false);
@@ -80,6 +135,8 @@ void describeVdb(const std::string& file, std::ostream& out)
     initOpenVdb();
     std::error_code ec;
     if (!std::filesystem::exists(file, ec)) throw std::runtime_error("no such file: " + file);
+    if (!readHeaderMeta(file, nullptr))
+        throw std::runtime_error("cannot read " + file + " as a .vdb file: not an OpenVDB file, or cut short in its header");
     openvdb::io::File f(file);
     try {
         f.open(/*delayLoad=*/false);

@@ -1,0 +1,103 @@
+/// @file test_density.cpp  The density model: shape distances, envelope and density bounds that make leaf skipping safe.
+#include <gtest/gtest.h>
+
+#include <voxnoise/volumes/density.h>
+#include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/scene.h>
+
+#include <cmath>
+#include <random>
+
+using namespace voxnoise::volumes;
+
+namespace {
+Scene sceneWith(const std::string& shape)
+{
+    return parseScene(R"({"shape": )" + shape + R"(, "domain": {"min": [-3, -3, -3], "max": [3, 3, 3], "voxelSize": 0.1}})", "t.json");
+}
+}  // namespace
+
+TEST(Density, ShapeDistancesHaveTheRightSignAndAreOneLipschitz)
+{
+    const std::vector<Scene> scenes = {
+        sceneWith(R"({"type": "sphere", "center": [0.2, 0, 0], "radius": 1.1})"),
+        sceneWith(R"({"type": "ellipsoid", "center": [0, 0.3, 0], "radii": [1.5, 0.5, 1.0]})"),
+        sceneWith(R"({"type": "box", "center": [0, 0, 0.1], "size": [2, 1, 0.5]})"),
+        sceneWith(R"({"type": "blobs", "blend": 0.6, "blobs": [{"center": [0, 0, 0], "radius": 1}, {"center": [1.2, 0, 0], "radius": 0.7}]})"),
+    };
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-3, 3), dir(-1, 1);
+    for (const Scene& s : scenes) {
+        const bool blobs = s.shape == ShapeType::Blobs;
+        const double inside[3] = {blobs ? 0.0 : s.center[0], blobs ? 0.0 : s.center[1], blobs ? 0.0 : s.center[2]};
+        EXPECT_LT(shapeDistance(s, inside), 0);
+        const double far[3] = {2.9, 2.9, 2.9};
+        EXPECT_GT(shapeDistance(s, far), 0);
+        for (int i = 0; i < 2000; ++i) {
+            const double p[3] = {u(rng), u(rng), u(rng)};
+            const double q[3] = {p[0] + 0.3 * dir(rng), p[1] + 0.3 * dir(rng), p[2] + 0.3 * dir(rng)};
+            const double dist = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+            ASSERT_LE(std::fabs(shapeDistance(s, p) - shapeDistance(s, q)), dist * (1 + 1e-9) + 1e-12);
+        }
+        // Outside the shape's bounds the envelope is 0.
+        double lo[3], hi[3];
+        shapeBounds(s, lo, hi);
+        for (int i = 0; i < 2000; ++i) {
+            const double p[3] = {u(rng), u(rng), u(rng)};
+            bool in = true;
+            for (int a = 0; a < 3; ++a) in = in && p[a] >= lo[a] && p[a] <= hi[a];
+            if (!in) ASSERT_EQ(shapeEnvelope(s, p), 0.0);
+        }
+    }
+}
+
+TEST(Density, BoundsHoldForEveryPointOfABox)
+{
+    const Scene s = defaultScene();
+    const DensityModel m(s, 1);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(-4, 4), w(0, 1);
+    for (int i = 0; i < 300; ++i) {
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = u(rng);
+            hi[a] = lo[a] + 0.8 * w(rng);
+        }
+        const double eb = m.envelopeBound(lo, hi);
+        for (int k = 0; k < 50; ++k) {
+            const double p[3] = {lo[0] + w(rng) * (hi[0] - lo[0]), lo[1] + w(rng) * (hi[1] - lo[1]), lo[2] + w(rng) * (hi[2] - lo[2])};
+            const double e = shapeEnvelope(s, p);
+            ASSERT_LE(e, eb);
+            // Any noise value the fractal can give, at its amplitude bound or inside it.
+            const double b = m.base().amplitudeBound();
+            for (float n : {float(-b), 0.0f, float(0.5 * b), float(b)})
+                for (float er : {-1.0f, 0.0f, 1.0f}) ASSERT_LE(m.compose(e, n, er), m.densityBound(eb));
+        }
+    }
+}
+
+TEST(Density, SkippingFollowsTheShapeNotTheDomain)
+{
+    // The same sphere in a domain 8x larger: the noise work stays the same.
+    const std::string base = R"({"shape": {"type": "sphere", "center": [0, 0, 0], "radius": 0.8, "height": {"enabled": false}},
+        "animation": {"frames": [1, 1]}, "domain": {"voxelSize": 0.05, )";
+    const Scene small = parseScene(base + R"("min": [-1, -1, -1], "max": [1, 1, 1]}})", "a");
+    const Scene big = parseScene(base + R"("min": [-2, -2, -2], "max": [2, 2, 2]}})", "b");
+    const FrameStats a = fillFrame(small, 1), b = fillFrame(big, 1);
+    EXPECT_EQ(a.activeVoxels, b.activeVoxels);
+    EXPECT_EQ(a.voxelsEvaluated, b.voxelsEvaluated);
+    EXPECT_LT(double(b.voxelsEvaluated), 0.25 * double(b.domainVoxels));
+    EXPECT_GT(a.activeVoxels, 0u);
+    // The band limit drops octaves above Nyquist: 0.05 voxels at frequency 1 leave 4 of 6.
+    EXPECT_EQ(b.octavesRequested, 6);
+    EXPECT_LT(b.octaves, b.octavesRequested);
+}
+
+TEST(Density, ErosionOffComputesNoErosionNoise)
+{
+    const Scene s = parseScene(R"({"density": {"erosion": 0}, "animation": {"frames": [1, 1]}})", "e");
+    const FrameStats st = fillFrame(s, 1);
+    EXPECT_EQ(st.erosionVoxels, 0u);
+    EXPECT_EQ(st.erosionOctavesRequested, 0);
+    EXPECT_GT(st.activeVoxels, 0u);
+}

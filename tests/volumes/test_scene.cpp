@@ -1,0 +1,180 @@
+/// @file test_scene.cpp  Scene parsing and validation: defaults, round trip, and bad scenes with their messages.
+#include "volumes_test_util.h"
+
+#include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/scene.h>
+
+#include <nlohmann/json.hpp>
+
+#include <vector>
+
+using namespace voxnoise::volumes;
+
+TEST(Scene, DefaultIsAnAnimatedCumulusOf48Frames)
+{
+    const Scene s = defaultScene();
+    EXPECT_EQ(s.frameStart, 1);
+    EXPECT_EQ(s.frameEnd, 48);
+    EXPECT_TRUE(s.animated());
+    EXPECT_EQ(s.noiseDims(), 4);
+    EXPECT_EQ(s.shape, ShapeType::Blobs);
+    EXPECT_GE(s.blobs.size(), 3u);
+    EXPECT_EQ(s.grid, "density");
+    EXPECT_EQ(s.path, "cloud_####.vdb");
+    // Small enough for a 2-core machine: at most 200 voxels across.
+    const IndexBox b = domainIndexBox(s);
+    for (int a = 0; a < 3; ++a) EXPECT_LE(b.hi[size_t(a)] - b.lo[size_t(a)] + 1, 200);
+}
+
+TEST(Scene, PrintedSceneParsesBackToTheSameScene)
+{
+    const Scene s = defaultScene();
+    const Scene t = parseScene(s.json, "printed");
+    EXPECT_EQ(s.json, t.json);
+    // Comments are allowed, and a partial scene keeps the other defaults.
+    const Scene u = parseScene("// a comment\n{ /* inline */ \"density\": {\"threshold\": 0.1} }", "c.json");
+    EXPECT_EQ(u.threshold, 0.1);
+    EXPECT_EQ(u.voxelSize, s.voxelSize);
+}
+
+TEST(Scene, StaticSceneUses3DNoise)
+{
+    const Scene s = parseScene(R"({"animation": {"evolution": 0, "wind": [1, 0, 0]}})", "s.json");
+    EXPECT_FALSE(s.animated());
+    EXPECT_EQ(s.noiseDims(), 3);
+}
+
+TEST(Scene, LoopSnapsEvolutionToWholePeriods)
+{
+    const Scene s = parseScene(R"({"animation": {"loop": 48, "fps": 24, "evolution": 0.8, "wind": [0, 0, 0]}})", "l.json");
+    // 48 frames at 24 fps = 2 s; 0.8 / s -> 1.6 lattice units, rounded to K = 2.
+    EXPECT_EQ(s.loopPeriod, 2u);
+    EXPECT_DOUBLE_EQ(s.evolutionUsed, 1.0);
+    EXPECT_EQ(s.noise.period[3], 2u);
+    EXPECT_EQ(frameTime(s, 1), frameTime(s, 49));
+    EXPECT_NE(frameTime(s, 1), frameTime(s, 2));
+}
+
+TEST(Scene, FramePathPadsTheHashRun)
+{
+    EXPECT_EQ(framePath("cloud_####.vdb", 7), "cloud_0007.vdb");
+    EXPECT_EQ(framePath("c#.vdb", 12), "c12.vdb");
+    EXPECT_EQ(framePath("x_######_y.vdb", -3), "x_-00003_y.vdb");
+}
+
+TEST(Scene, ErrorsCarryPathAndLine)
+{
+    try {
+        parseScene("{\n  \"density\": {\n    \"threshold\": 0.1,\n    \"treshold\": 2\n  }\n}", "bad.json");
+        FAIL() << "no error";
+    } catch (const SceneError& e) {
+        EXPECT_EQ(e.path, "/density/treshold");
+        EXPECT_EQ(e.line, 4);
+        EXPECT_NE(std::string(e.what()).find("bad.json:4: /density/treshold"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("threshold"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Scene, ReferenceListsEveryKeyOnce)
+{
+    const auto ref = sceneReference();
+    EXPECT_GT(ref.size(), 40u);
+    const nlohmann::json j = nlohmann::json::parse(defaultScene().json);
+    for (const auto& k : ref) {
+        EXPECT_TRUE(j.contains(nlohmann::json::json_pointer(k.path))) << k.path;
+        EXPECT_FALSE(k.meaning.empty()) << k.path;
+    }
+}
+
+namespace {
+
+struct BadScene {
+    const char* name;
+    std::string text;
+    std::vector<std::string> expect;  ///< substrings of the one-line message
+    std::string extraArgs;
+};
+
+}  // namespace
+
+TEST(SceneCli, BadScenesAreRejectedBeforeAnyWorkWithPathLineAndWhatIsAllowed)
+{
+    const std::vector<BadScene> cases = {
+        {"unknown root key", "{\n  \"domian\": {}\n}", {"bad.json:2:", "/domian", "unknown key", "domain"}, ""},
+        {"unknown key", "{\n  \"density\": {\n    \"treshold\": 0.1\n  }\n}", {"bad.json:3:", "/density/treshold", ", threshold"}, ""},
+        {"wrong type", "{\"domain\": {\"voxelSize\": \"0.1\"}}", {"/domain/voxelSize", "must be a number", "(0, 1000000]"}, ""},
+        {"out of range", "{\"density\": {\n\"threshold\": -1}}", {"bad.json:2:", "/density/threshold", "[0, 1000]", "got -1"}, ""},
+        {"unknown variant", "{\"noise\": {\"variant\": \"simplex\"}}", {"/noise/variant", "\"simplex\"", "allowed:", "modified", "improved"}, ""},
+        {"empty domain", "{\"domain\": {\"min\": [0, 0, 0], \"max\": [1, 0, 1]}}", {"/domain/max", "on y", "empty domain"}, ""},
+        {"voxel larger than domain", "{\"domain\": {\"min\": [0.01, 0, 0], \"max\": [0.02, 1, 1], \"voxelSize\": 0.5}}", {"/domain/voxelSize", "no voxel centre"}, ""},
+        {"memory budget", "{\"domain\": {\"voxelSize\": 0.005}}", {"needs up to", "budget of 64.0 MiB", "--max-memory"}, "--max-memory 64M"},
+        {"loop with wind", "{\"animation\": {\"loop\": 24, \"wind\": [1, 0, 0]}}", {"/animation/wind", "must be [0, 0, 0]", "loop"}, ""},
+        {"loop without periods", "{\"noise\": {\"variant\": \"improved\"}, \"animation\": {\"loop\": 24, \"wind\": [0, 0, 0]}}", {"/noise/variant", "axis periods", "modified"}, ""},
+        {"animated 3D-only noise", "{\"noise\": {\"variant\": \"perlin1985\"}}", {"/noise/variant", "no 4D", "evolution"}, ""},
+        {"frames reversed", "{\"animation\": {\"frames\": [10, 1]}}", {"/animation/frames", "after last frame"}, ""},
+        {"remap reversed", "{\"density\": {\"remap\": [0.5, 0.2]}}", {"/density/remap", "greater than low"}, ""},
+        {"path without frame", "{\"outputs\": {\"path\": \"cloud.vdb\"}}", {"/outputs/path", "run of '#'"}, ""},
+        {"invalid JSON", "{\n  \"domain\": {\n    \"min\": [0, 0, ]\n  }\n}", {"bad.json:3:", "not valid JSON"}, ""},
+        {"short vector", "{\"shape\": {\"center\": [1, 2]}}", {"/shape/center", "array of 3"}, ""},
+        {"blob without radius", "{\"shape\": {\"blobs\": [{\"center\": [0, 0, 0]}]}}", {"/shape/blobs/0", "radius"}, ""},
+        {"fractional integer", "{\"animation\": {\"loop\": 2.5}}", {"/animation/loop", "an integer"}, ""},
+        {"non-finite", "{\"density\": {\"scale\": 1e999}}", {"/density/scale", "finite"}, ""},
+        {"bad codec", "{\"outputs\": {\"codec\": \"zip\"}}", {"/outputs/codec", "blosc, none"}, ""},
+        {"section not an object", "{\"shape\": 3}", {"/shape", "must be an object"}, ""},
+    };
+    vntest::TempDir dir;
+    for (const BadScene& c : cases) {
+        SCOPED_TRACE(c.name);
+        const std::string scene = dir.write("bad.json", c.text);
+        const std::string out = dir / "out";
+        const auto r = vntest::run("cloud " + scene + " -o " + out + " --frames 1 " + c.extraArgs, dir);
+        EXPECT_EQ(r.code, 2) << r.err;
+        for (const auto& s : c.expect) EXPECT_NE(r.err.find(s), std::string::npos) << "missing '" << s << "' in: " << r.err;
+        // One line, and no work done: no frame lines, no output folder.
+        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+        EXPECT_EQ(r.out.find("frame"), std::string::npos) << r.out;
+        EXPECT_FALSE(std::filesystem::exists(out));
+    }
+}
+
+TEST(SceneCli, BadCommandLinesExitNonZeroWithOneLine)
+{
+    vntest::TempDir dir;
+    const std::string scene = dir.write("s.json", "{\"domain\": {\"voxelSize\": 0.2}}");
+    struct Case {
+        std::string args, expect;
+        int code;
+    };
+    const std::string notADir = dir.write("file.txt", "x");
+    const std::vector<Case> cases = {
+        {"cloud " + (dir / "missing.json") + " -o " + (dir / "o"), "scene file not found", 2},
+        {"cloud " + scene + " -o " + (dir / "o") + " --frames 5-1", "--frames: first frame 5 is after last frame 1", 2},
+        {"cloud " + scene + " -o " + (dir / "o") + " --frames abc", "is not a frame range", 2},
+        {"cloud " + scene + " -o " + (dir / "o") + " --max-memory lots", "is not a size", 2},
+        {"cloud " + scene + " -o " + notADir + "/sub --frames 1", "cannot create output folder", 1},
+        {"info " + (dir / "nothing.vdb"), "no such file", 2},
+        {"info " + notADir, "cannot read", 1},
+    };
+    for (const Case& c : cases) {
+        SCOPED_TRACE(c.args);
+        const auto r = vntest::run(c.args, dir);
+        EXPECT_EQ(r.code, c.code) << r.err;
+        EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    }
+    EXPECT_FALSE(std::filesystem::exists(dir / "o"));
+}
+
+TEST(SceneCli, PrintSceneFillsEveryDefaultAndRunsAsIs)
+{
+    vntest::TempDir dir;
+    const auto r = vntest::run("cloud --print-scene", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out, defaultScene().json + "\n");
+    const std::string scene = dir.write("p.json", r.out);
+    const auto r2 = vntest::run("cloud " + scene + " --print-scene --half", dir);
+    ASSERT_EQ(r2.code, 0) << r2.err;
+    const auto j = nlohmann::json::parse(r2.out);
+    EXPECT_EQ(j["outputs"]["half"], true);
+    EXPECT_EQ(j["domain"], nlohmann::json::parse(r.out)["domain"]);
+}

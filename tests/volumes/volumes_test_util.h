@@ -1,0 +1,106 @@
+/// @file volumes_test_util.h  Running the voxnoise command line from tests, temporary folders, reading .vdb files back.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Count.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace vntest {
+
+struct Result {
+    int code;
+    std::string out, err;
+};
+
+inline std::string slurp(const std::string& f)
+{
+    std::ifstream s(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
+}
+
+/// A fresh folder for one test, removed at the end.
+struct TempDir {
+    std::filesystem::path path;
+    TempDir()
+    {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        path = std::filesystem::temp_directory_path() /
+               ("vn_vol_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" + std::to_string(::getpid()));
+        std::filesystem::remove_all(path);
+        std::filesystem::create_directories(path);
+    }
+    ~TempDir() { std::filesystem::remove_all(path); }
+    std::string operator/(const std::string& name) const { return (path / name).string(); }
+    std::string write(const std::string& name, const std::string& text) const
+    {
+        std::ofstream(path / name) << text;
+        return (path / name).string();
+    }
+};
+
+/// Run `voxnoise ARGS` (no TTY: plain output lines).
+inline Result run(const std::string& args, const TempDir& dir)
+{
+    const std::string out = dir / "_stdout.txt", err = dir / "_stderr.txt";
+    const std::string cmd = std::string(VOXNOISE_EXE) + " " + args + " > " + out + " 2> " + err + " < /dev/null";
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+}
+
+struct VdbFile {
+    openvdb::FloatGrid::Ptr density;
+    openvdb::GridPtrVecPtr grids;
+    openvdb::MetaMap::Ptr meta;
+};
+
+inline VdbFile readVdb(const std::string& file)
+{
+    openvdb::initialize();
+    openvdb::io::File f(file);
+    f.open();
+    VdbFile v;
+    v.meta = f.getMetadata();
+    v.grids = f.getGrids();
+    for (auto& g : *v.grids)
+        if (g->getName() == "density") v.density = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+    f.close();
+    return v;
+}
+
+/// Every active voxel of @a a has the same value active in @a b and the other way round.
+inline bool sameVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b, std::string* why = nullptr)
+{
+    if (a.activeVoxelCount() != b.activeVoxelCount()) {
+        if (why) *why = "active counts " + std::to_string(a.activeVoxelCount()) + " vs " + std::to_string(b.activeVoxelCount());
+        return false;
+    }
+    auto acc = b.getConstAccessor();
+    for (auto it = a.cbeginValueOn(); it; ++it) {
+        for (auto c = it.getBoundingBox().begin(); c; ++c) {
+            float v = 0;
+            if (!acc.probeValue(*c, v) || v != *it) {
+                if (why) {
+                    std::ostringstream s;
+                    s << "voxel " << *c << ": " << *it << " vs " << v;
+                    *why = s.str();
+                }
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+}  // namespace vntest
