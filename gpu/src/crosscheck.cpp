@@ -110,6 +110,8 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
                                     std::to_string(cfg.dims) + "D");
     if (!std::isfinite(cfg.scale) || cfg.scale <= 0) throw std::invalid_argument("scale must be finite and > 0");
     if (!std::isfinite(cfg.time)) throw std::invalid_argument("time must be finite");
+    for (double o : cfg.offset)
+        if (!std::isfinite(o)) throw std::invalid_argument("offset must be finite");
     if (!std::isfinite(cfg.amplitude)) throw std::invalid_argument("amplitude must be finite");
     if (cfg.fractal.kind == noise::FractalKind::Ridged)
         throw std::invalid_argument("the cross-check's tolerances are derived for sums that are 1-Lipschitz in each "
@@ -140,12 +142,15 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     rep.vertices = n;
     const int dims = cfg.dims;
 
-    // The noise points, in double exactly as displace.vert forms them: dvec3(p) * scale, w = time.
+    // The noise points, in double exactly as displace.vert forms them: dvec3(p) * scale + offset,
+    // w = time + offset_w (volumes' Displacement::at does the same).
     std::vector<double> pts(n * size_t(dims));
     for (size_t i = 0; i < n; ++i) {
-        for (int a = 0; a < 3; ++a) pts[i * size_t(dims) + size_t(a)] = double(mesh.positions[3 * i + size_t(a)]) * cfg.scale;
-        if (dims == 4) pts[i * 4 + 3] = cfg.time;
+        for (int a = 0; a < 3; ++a)
+            pts[i * size_t(dims) + size_t(a)] = double(mesh.positions[3 * i + size_t(a)]) * cfg.scale + cfg.offset[size_t(a)];
+        if (dims == 4) pts[i * 4 + 3] = cfg.time + cfg.offset[3];
     }
+    rep.scene = cfg.scene.empty() ? "built-in" : cfg.scene;
 
     rep.tablePaths = cfg.noise.hash != noise::Hash::Pcg;
     // Each octave's error enters the sum with its weight: the tolerances of one noise evaluation
@@ -170,8 +175,8 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     const std::vector<double> cpuFloat = cpuEval(spec(noise::Mode::Direct, noise::Precision::Float), "cpu-float");
 
     GpuNoise analytic(ctx, spec(noise::Mode::Direct, noise::Precision::Float), cfg.fractal, dims, cfg.analyticOptions);
-    analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);  // warm-up: shader JIT on first draw
-    const DisplaceResult gpuA = analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
+    analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude, cfg.offset);  // warm-up: shader JIT on first draw
+    const DisplaceResult gpuA = analytic.displace(mesh, cfg.scale, cfg.time, cfg.amplitude, cfg.offset);
     rep.nsPerVertex["gpu-analytic"] = gpuA.seconds * 1e9 / double(n);
 
     rep.pairs.push_back(comparePair("gpu-analytic", "cpu-float", gpuA.values, cpuFloat, bound * toleranceAnalytic(dims),
@@ -187,8 +192,8 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
         const std::vector<double> cpuTable = cpuEval(spec(noise::Mode::Table, noise::Precision::Float), "cpu-table");
         GpuNoise table(ctx, spec(noise::Mode::Table, noise::Precision::Float), cfg.fractal, dims, cfg.tableOptions);
         if (cfg.patchTable) cfg.patchTable(table);
-        table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
-        gpuT = table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude);
+        table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude, cfg.offset);
+        gpuT = table.displace(mesh, cfg.scale, cfg.time, cfg.amplitude, cfg.offset);
         rep.nsPerVertex["gpu-table"] = gpuT.seconds * 1e9 / double(n);
         const noise::NoiseSpec ts = spec(noise::Mode::Table, noise::Precision::Float);
         rep.pairs.push_back(comparePair("gpu-table", "cpu-table", gpuT.values, cpuTable, bound * toleranceFilter(ts, dims),
@@ -229,8 +234,8 @@ std::string reportText(const CrosscheckReport& r)
 {
     std::string out;
     char line[512];
-    std::snprintf(line, sizeof line, "GL: %s | %s\nmesh: %s, %zu vertices\n\n", r.gl.renderer.c_str(), r.gl.version.c_str(),
-                  r.mesh.c_str(), r.vertices);
+    std::snprintf(line, sizeof line, "GL: %s | %s\nscene: %s\nmesh: %s, %zu vertices\n\n", r.gl.renderer.c_str(),
+                  r.gl.version.c_str(), r.scene.c_str(), r.mesh.c_str(), r.vertices);
     out += line;
     std::snprintf(line, sizeof line, "%-20s %-20s %12s %12s %12s %12s  %s\n", "a", "b", "max_abs", "rms", "max_rel",
                   "tolerance", "pass");
@@ -263,6 +268,7 @@ std::string reportJson(const CrosscheckReport& r)
     j["timings"] = t;
     j["vertices"] = r.vertices;
     j["mesh"] = r.mesh;
+    j["scene"] = r.scene;
     j["gl_renderer"] = r.gl.renderer;
     j["gl_version"] = r.gl.version;
     j["rel_floor"] = kRelFloor;

@@ -173,7 +173,8 @@ std::vector<double> GpuNoise::evalPoints(const double* pts, size_t n)
     return out;
 }
 
-DisplaceResult GpuNoise::displace(const Mesh& mesh, double scale, double time, float amplitude)
+DisplaceResult GpuNoise::displace(const Mesh& mesh, double scale, double time, float amplitude,
+                                  const std::array<double, 4>& offset)
 {
     if (!mDisplace) throw std::invalid_argument("displacement needs 3D or 4D noise (4D: w = time)");
     mCtx.makeCurrent();
@@ -199,6 +200,7 @@ DisplaceResult GpuNoise::displace(const Mesh& mesh, double scale, double time, f
     setUniforms(*mDisplace);
     glUniform1d(mDisplace->uniform("uScale", true), scale);
     glUniform1d(mDisplace->uniform("uTime"), time);
+    glUniform4dv(mDisplace->uniform("uOffset"), 1, offset.data());
     glUniform1f(mDisplace->uniform("uAmplitude", true), amplitude);
     glFinish();
     const double t0 = now();

@@ -7,17 +7,23 @@
 #include <voxnoise/gpu/context.h>
 #include <voxnoise/gpu/crosscheck.h>
 
+#ifdef VOXNOISE_HAVE_VOLUMES
+#include <voxnoise/volumes/displace.h>
+#include <voxnoise/volumes/scene.h>
+#endif
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 namespace voxnoise::tools {
 
 namespace {
 struct CrosscheckOptions {
     std::string scene, mesh, shape = "sphere", json, png, hash = "bbs61", fractal = "fbm";
-    int tableRes = 16, dims = 3, imageSize = 512;
+    int tableRes = 16, dims = 3, imageSize = 512, frame = 0;
     size_t vertices = 20000;
     double scale = 2.0, time = 0.0, amplitude = 0.15, octaves = 5.0, lacunarity = 2.0, gain = 0.5;
 };
@@ -27,7 +33,10 @@ CommandSetup crosscheckCommand()
 {
     return [](CLI::App& sub) -> std::function<int()> {
         auto o = std::make_shared<CrosscheckOptions>();
-        sub.add_option("scene", o->scene, "Scene file (needs the volumes module; the built-in default scene is used without it)");
+        sub.add_option("scene", o->scene,
+                       "Scene JSON (as for `voxnoise cloud`): its noise, fractal, frequency, seed offset and, when "
+                       "animated, the w of --frame; needs the volumes module. Without it: the built-in scene below");
+        sub.add_option("--frame", o->frame, "Frame of an animated SCENE (default: its first frame)");
         sub.add_option("--mesh", o->mesh, "Wavefront OBJ mesh to displace instead of a generated shape");
         sub.add_option("--shape", o->shape, "Generated mesh: sphere or plane")->capture_default_str();
         sub.add_option("--vertices", o->vertices, "About this many vertices for the generated mesh")->capture_default_str();
@@ -47,10 +56,7 @@ CommandSetup crosscheckCommand()
         sub.footer("Pairs: gpu-analytic vs cpu-float, gpu-analytic vs cpu-double, cpu-float vs cpu-double,\n"
                    "gpu-table vs cpu-table (the CPU emulation of GL_LINEAR), gpu-table vs cpu-double, and the\n"
                    "displaced positions. Exit 1 if any pair exceeds its tolerance (see gpu/README.md).");
-        return [o]() -> int {
-            if (!o->scene.empty())
-                throw UsageError("scene files need the volumes module (voxnoise::volumes), which this build of the "
-                                 "cross-check does not read yet; run without SCENE for the built-in scene");
+        return [o, &sub]() -> int {
             gpu::CrosscheckConfig cfg;
             auto hash = noise::parseHash(o->hash);
             if (!hash) throw UsageError("unknown hash '" + o->hash + "'; choose one of: " + noise::hashNames());
@@ -78,6 +84,42 @@ CommandSetup crosscheckCommand()
             cfg.vertices = o->vertices;
             cfg.pngPath = o->png;
             cfg.imageSize = o->imageSize;
+            if (!o->scene.empty()) {
+#ifdef VOXNOISE_HAVE_VOLUMES
+                for (const char* opt : {"--hash", "--dims", "--time", "--frequency", "--fractal", "--octaves", "--lacunarity",
+                                        "--gain"})
+                    if (sub.count(opt))
+                        throw UsageError(std::string(opt) + " conflicts with SCENE: the scene sets the noise (only "
+                                         "--table-res, --amplitude, --frame and the mesh options apply)");
+                std::ifstream f(o->scene);
+                if (!f) throw UsageError("cannot open scene file '" + o->scene + "'");
+                std::stringstream text;
+                text << f.rdbuf();
+                volumes::Scene sc;
+                try {
+                    sc = volumes::parseScene(text.str(), o->scene);
+                } catch (const volumes::SceneError& e) {
+                    throw UsageError(e.what());
+                }
+                const int frame = sub.count("--frame") ? o->frame : sc.frameStart;
+                const volumes::Displacement d = volumes::Displacement::fromScene(sc, o->amplitude, frame);
+                if (d.noise.variant != noise::Variant::Modified)
+                    throw UsageError(std::string("the GPU has GLSL twins of modified noise only; the scene uses '") +
+                                     noise::toString(d.noise.variant) + "'");
+                const int res = cfg.noise.tableRes;
+                cfg.noise = d.noise;
+                cfg.noise.tableRes = sub.count("--table-res") ? res : d.noise.tableRes;
+                cfg.fractal = d.fractal;
+                cfg.scale = d.frequency;
+                cfg.offset = d.offset;
+                cfg.dims = d.animated ? 4 : 3;
+                cfg.time = d.w;
+                cfg.scene = o->scene + (d.animated ? ", frame " + std::to_string(frame) : std::string());
+#else
+                throw UsageError("scene files need the volumes module (voxnoise::volumes), which this build lacks; run "
+                                 "without SCENE for the built-in scene");
+#endif
+            }
             try {
                 noise::validate(cfg.fractal, cfg.noise);
             } catch (const std::invalid_argument& e) {

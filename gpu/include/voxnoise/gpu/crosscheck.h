@@ -13,6 +13,7 @@
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/noise/noise.h>
 
+#include <array>
 #include <functional>
 #include <map>
 #include <string>
@@ -42,8 +43,10 @@ struct CrosscheckConfig {
     noise::NoiseSpec noise;        ///< hash and tableRes are used; the mode is set per path
     noise::FractalSpec fractal;    ///< fbm by default
     int dims = 3;                  ///< 3, or 4 with w = time
-    double scale = 2.0;            ///< noise point = vertex position * scale (w = time)
+    double scale = 2.0;            ///< noise point = vertex position * scale + offset (w = time + offset_w)
     double time = 0.0;
+    std::array<double, 4> offset{};
+    std::string scene;             ///< where the noise came from, for the report (empty: built-in)
     float amplitude = 0.15f;       ///< displacement = amplitude * fbm along the normal
     std::string shape = "sphere";  ///< "sphere" or "plane" when meshFile is empty
     std::string meshFile;          ///< OBJ
@@ -60,7 +63,7 @@ struct CrosscheckReport {
     size_t vertices = 0;
     bool tablePaths = false;  ///< false for pcg (no period, so no table)
     GlInfo gl;
-    std::string mesh;
+    std::string mesh, scene;
     double imageVariance = -1;  ///< luminance variance of the rendered PNG (-1 = none rendered)
     std::vector<std::string> notes;
     bool pass() const;

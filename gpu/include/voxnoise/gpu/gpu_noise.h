@@ -49,9 +49,10 @@ public:
     /// The fractal at @a n points given as n * dims() doubles; returns one value per point.
     std::vector<double> evalPoints(const double* pts, size_t n);
 
-    /// Displace @a mesh along its normals by amplitude * fractal(p * scale [, time]) in the vertex
-    /// shader (dims() must be 3, or 4 with time as w).
-    DisplaceResult displace(const Mesh& mesh, double scale, double time, float amplitude);
+    /// Displace @a mesh along its normals by amplitude * fractal(p * scale + offset [, time + offset_w])
+    /// in the vertex shader (dims() must be 3, or 4 with time as w).
+    DisplaceResult displace(const Mesh& mesh, double scale, double time, float amplitude,
+                            const std::array<double, 4>& offset = {});
 
     /// Adds @a delta to channel @a channel of texel (i, j) of the uploaded table only (tests: a
     /// perturbed texel that the cross-check must catch).  Table mode only.
