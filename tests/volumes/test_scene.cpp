@@ -21,9 +21,9 @@ TEST(Scene, DefaultIsAnAnimatedCumulusOf48Frames)
     EXPECT_GE(s.blobs.size(), 3u);
     EXPECT_EQ(s.grid, "density");
     EXPECT_EQ(s.path, "cloud_####.vdb");
-    // Small enough for a 2-core machine: at most 200 voxels across.
+    // Small enough for a 2-core machine: at most 256 voxels across.
     const IndexBox b = domainIndexBox(s);
-    for (int a = 0; a < 3; ++a) EXPECT_LE(b.hi[size_t(a)] - b.lo[size_t(a)] + 1, 200);
+    for (int a = 0; a < 3; ++a) EXPECT_LE(b.hi[size_t(a)] - b.lo[size_t(a)] + 1, 256);
 }
 
 TEST(Scene, PrintedSceneParsesBackToTheSameScene)
@@ -177,4 +177,32 @@ TEST(SceneCli, PrintSceneFillsEveryDefaultAndRunsAsIs)
     const auto j = nlohmann::json::parse(r2.out);
     EXPECT_EQ(j["outputs"]["half"], true);
     EXPECT_EQ(j["domain"], nlohmann::json::parse(r.out)["domain"]);
+}
+
+TEST(SceneCli, ExampleScenesRunAndMakeSparseClouds)
+{
+    vntest::TempDir dir;
+    for (const char* name : {"cumulus", "stratus", "loop", "wispy"}) {
+        SCOPED_TRACE(name);
+        const std::string path = std::string(VOXNOISE_SOURCE_DIR) + "/examples/" + name + ".json";
+        const Scene s = parseScene(vntest::slurp(path), path);
+        const auto r = vntest::run("cloud " + path + " -o " + (dir / name) + " --frames 1 --quiet", dir);
+        ASSERT_EQ(r.code, 0) << r.err;
+        EXPECT_TRUE(r.out.empty()) << r.out;  // --quiet
+        const auto f = vntest::readVdb(dir / (std::string(name) + "/" + framePath(s.path, 1)));
+        ASSERT_TRUE(f.density);
+        const double active = double(f.density->activeVoxelCount());
+        EXPECT_GT(active, 10000.0);
+        EXPECT_LT(active, 0.5 * double(domainIndexBox(s).voxels()));
+    }
+    // The cumulus example is the default scene spelled out.
+    const std::string cumulus = std::string(VOXNOISE_SOURCE_DIR) + "/examples/cumulus.json";
+    EXPECT_EQ(parseScene(vntest::slurp(cumulus), cumulus).json, defaultScene().json);
+}
+
+TEST(SceneCli, ReferenceDocumentListsEveryKey)
+{
+    const std::string doc = vntest::slurp(std::string(VOXNOISE_SOURCE_DIR) + "/docs/SCENES.md");
+    ASSERT_FALSE(doc.empty());
+    for (const auto& k : sceneReference()) EXPECT_NE(doc.find("`" + k.path + "`"), std::string::npos) << k.path;
 }

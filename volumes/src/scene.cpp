@@ -66,7 +66,7 @@ const std::vector<Field>& fields()
     static const std::vector<Field> kFields = {
         {"domain/min", Type::Vec3, {-4.0, -3.0, 0.0}, -1e7, 1e7, false, false, {}, "world-space minimum corner of the box that holds the volume (Z up, metres)"},
         {"domain/max", Type::Vec3, {4.0, 3.0, 4.0}, -1e7, 1e7, false, false, {}, "world-space maximum corner; must exceed domain/min on every axis"},
-        {"domain/voxelSize", Type::Number, 0.05, 0, 1e6, true, false, {}, "edge of one voxel in world units; voxel (i,j,k) has its centre at (i,j,k) * voxelSize"},
+        {"domain/voxelSize", Type::Number, 0.04, 0, 1e6, true, false, {}, "edge of one voxel in world units; voxel (i,j,k) has its centre at (i,j,k) * voxelSize"},
 
         {"noise/variant", Type::Enum, "modified", 0, 0, false, false, variantList(), "noise function; an animated scene needs one with 4D, a loop one with axis periods (modified, value-*)"},
         {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (spec/noise.md)"},
@@ -243,6 +243,32 @@ void checkField(const Context& cx, const Field& f, const std::string& ptr, const
     }
 }
 
+/// The value in the type of its field (4 -> 4.0 for numbers), so that equal scenes print equal JSON
+/// (the rerun check compares the stored scene text).
+json canonical(const Field& f, const json& v)
+{
+    auto dbl = [](const json& x) { return json(x.get<double>()); };
+    auto vec = [&](const json& a) {
+        json r = json::array();
+        for (const json& x : a) r.push_back(dbl(x));
+        return r;
+    };
+    switch (f.type) {
+        case Type::Number: return dbl(v);
+        case Type::Integer: return json(int64_t(v.get<double>()));
+        case Type::Vec3:
+        case Type::Vec4:
+        case Type::Pair: return vec(v);
+        case Type::Frames: return json::array({int64_t(v[0].get<double>()), int64_t(v[1].get<double>())});
+        case Type::Blobs: {
+            json r = json::array();
+            for (const json& b : v) r.push_back({{"center", vec(b["center"])}, {"radius", dbl(b["radius"])}});
+            return r;
+        }
+        default: return v;
+    }
+}
+
 /// Check the user's object at @a ptr ("" = root, "/shape", ...) against the field table and copy
 /// each value into @a filled (which holds every default).
 void walk(const Context& cx, const json& user, const std::string& ptr, json& filled)
@@ -261,7 +287,7 @@ void walk(const Context& cx, const json& user, const std::string& ptr, json& fil
         }
         if (leaf) {
             checkField(cx, *leaf, childPtr, it.value());
-            filled[json::json_pointer(childPtr)] = it.value();
+            filled[json::json_pointer(childPtr)] = canonical(*leaf, it.value());
         } else if (isSection) {
             walk(cx, it.value(), childPtr, filled);
         } else {
@@ -282,7 +308,7 @@ void walk(const Context& cx, const json& user, const std::string& ptr, json& fil
 json defaultsJson()
 {
     json j = json::object();
-    for (const Field& f : fields()) j[json::json_pointer("/" + f.path)] = f.def;
+    for (const Field& f : fields()) j[json::json_pointer("/" + f.path)] = canonical(f, f.def);
     return j;
 }
 

@@ -30,7 +30,7 @@ struct Blob {
 struct Scene {
     // domain
     Vec3 domainMin{-4, -4, 0}, domainMax{4, 4, 4};
-    double voxelSize = 0.05;
+    double voxelSize = 0.04;
     // noise
     noise::NoiseSpec noise;         ///< period is set by the loop (axis w), not by the user
     uint64_t seed = 0;
