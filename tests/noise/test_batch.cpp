@@ -83,8 +83,13 @@ std::vector<GridSpec> testGrids(int dims)
         grid({-100.5, 50.25, 3.0, 7.7}, {17.3, 9.1, 123.4}, 5, 6, 7),                 // large steps
         grid({2.0, -3.0, 4.0, 1.0}, {1.0, 1.0, 0.5}, 6, 5, 9),                      // on lattice points
         grid({0.3, 0.1, 0.6, 0.2}, {-0.3, 0.2, -0.45}, 6, 7, 17),                   // negative steps
-        grid({5.5, 1.5, 2.5, 0.9}, {0.1, 0.1, 0.1}, 33, 2, 50),                     // a plane larger than the kernel's chunk? no: 100 lanes
+        grid({5.5, 1.5, 2.5, 0.9}, {0.1, 0.1, 0.1}, 33, 2, 50),                     // long x runs, 100 lanes
         grid({-1.0, 2.0, 0.0, 0.0}, {0.05, 0.05, 0.05}, 3, 40, 41),                 // 1640 lanes: more than one chunk
+        // -tiny (p - floor(p) rounds to 1: the lattice point above), 0 and +tiny on one axis at a time
+        grid({-1e-20, 0.3, 0.2, 0.45}, {1e-21, 0.13, 0.07}, 8, 8, 16),
+        grid({0.7, -3e-300, 0.2, 0.45}, {0.11, 1e-301, 0.07}, 8, 8, 16),
+        grid({0.7, 0.3, -8e-17, 0.45}, {0.11, 0.13, 1e-17}, 8, 8, 16),
+        grid({1073741823.5, -1073741824.25, 2147483647.0, 5.0}, {0.25, 0.25, 0.5}, 8, 8, 8),  // around 2^30, 2^31
     };
     for (GridSpec& g : r) g.dims = dims;
     return r;

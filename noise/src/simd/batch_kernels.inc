@@ -445,10 +445,64 @@ void pointsEntry(const PointJob& job) { byHashDims<PointsK>(job); }
 // std::floor becomes one instruction; flatten inlines it, so no out-of-line copy built with this
 // file's -m flags exists for the linker to pick for other files (checked in noise/CMakeLists.txt).
 
+typedef int32_t VecI8 __attribute__((vector_size(32)));
+typedef uint32_t VecU8 __attribute__((vector_size(32)));
+typedef int64_t VecL8 __attribute__((vector_size(64)));
+
+/// floor() of doubles with |x| < 2^30: truncate, step down where that rounded up (exact).
+inline VecD8 floorSmall(VecD8 x)
+{
+    const VecD8 t = __builtin_convertvector(__builtin_convertvector(x, VecI8), VecD8);
+    return t > x ? t - 1.0 : t;
+}
+
+/// Eight coordinates at once where splitAxis() takes its plain path: no period, |q| < 2^30.
+/// The same steps as lattice.h's splitAxis() (floor, f = q - fl, the f >= 1 fix-up to the next
+/// lattice point, the non-negative remainder, i1 = i0 + 1 wrapped) and fadeQuintic(), each exact
+/// or rounded identically; test_batch.cpp compares every result with the scalar evaluator.
+template <uint64_t RingT>
+inline bool splitBlock8(const SplitJob& job, size_t n)
+{
+    VecD8 q;
+    std::memcpy(&q, job.q + n, sizeof q);
+    const VecD8 aq = VecD8(VecL8(q) & 0x7fffffffffffffffll);
+    if (job.period != 0) return false;
+    for (int l = 0; l < 8; ++l)
+        if (!(aq[l] < 1073741824.0)) return false;  // also NaN
+    VecD8 fl = floorSmall(q);
+    VecD8 f = q - fl;
+    const auto over = f >= 1.0;  // p = -tiny: the lattice point fl + 1 with f = 0
+    f = over ? VecD8{} : f;
+    fl = over ? fl + 1.0 : fl;
+    const VecI8 i = __builtin_convertvector(fl, VecI8);
+    VecU8 i0, i1;
+    if constexpr (RingT == (uint64_t(1) << 32)) {
+        i0 = VecU8(i);  // two's complement, as floorMod's power-of-two branch
+        i1 = i0 + 1u;
+    } else {
+        constexpr int32_t kRing = int32_t(RingT);
+        const VecI8 qt = __builtin_convertvector(floorSmall(__builtin_convertvector(i, VecD8) / double(kRing)), VecI8);
+        const VecI8 r = i - qt * kRing;  // in [0, ring): the quotient above is exact
+        i0 = VecU8(r);
+        i1 = VecU8(r + 1 == kRing ? VecI8{} : r + 1);
+    }
+    const VecF8 ff = __builtin_convertvector(f, VecF8);
+    const VecF8 s = ff * ff * ff * (ff * (ff * 6.0f - 15.0f) + 10.0f);  // fadeQuintic
+    const VecF8 fm1 = ff - 1.0f;
+    std::memcpy(job.i0 + n, &i0, sizeof i0);
+    std::memcpy(job.i1 + n, &i1, sizeof i1);
+    std::memcpy(job.f + n, &ff, sizeof ff);
+    std::memcpy(job.fm1 + n, &fm1, sizeof fm1);
+    std::memcpy(job.s + n, &s, sizeof s);
+    return true;
+}
+
 template <uint64_t RingT>
 inline void splitRow(const SplitJob& job)
 {
-    for (size_t n = 0; n < job.count; ++n) {
+    size_t n0 = 0;
+    while (n0 + 8 <= job.count && splitBlock8<RingT>(job, n0)) n0 += 8;
+    for (size_t n = n0; n < job.count; ++n) {
         const AxisSplit sp = splitAxis(job.q[n], job.period, RingT);
         const float f = static_cast<float>(sp.f);
         job.i0[n] = sp.i0;
