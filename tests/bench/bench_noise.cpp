@@ -45,6 +45,10 @@ GridSpec leafGrid(int lx, int ly, int lz, int dims)
     return g;
 }
 
+/// The label: the SIMD level, or that the batch call ran the scalar loop for this configuration.
+std::string batchLabel(const Noise& n) { return batchVectorised(n.spec(), n.dims()) ? batchTarget() : "scalar loop"; }
+std::string batchLabel(const Fractal& f) { return batchLabel(f.noise()); }
+
 template <class EvalT>
 void runBatch(benchmark::State& state, const EvalT& ev, int dims)
 {
@@ -61,7 +65,7 @@ void runBatch(benchmark::State& state, const EvalT& ev, int dims)
         benchmark::ClobberMemory();
     }
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kVoxels));
-    state.SetLabel(batchTarget());
+    state.SetLabel(batchLabel(ev));
 }
 
 template <class EvalT>
@@ -76,7 +80,7 @@ void runWholeGrid(benchmark::State& state, const EvalT& ev, int dims)
         benchmark::ClobberMemory();
     }
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kVoxels));
-    state.SetLabel(batchTarget());
+    state.SetLabel(batchLabel(ev));
 }
 
 template <class EvalT>
