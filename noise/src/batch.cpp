@@ -96,6 +96,7 @@ struct AxisBuf {
 
 struct Scratch {
     AxisBuf axis[4];
+    AxisBuf all;  ///< every axis of one octave, split in one call
     std::vector<uint32_t> kernel;
     std::vector<float> values;
     std::vector<double> sum, prev, q;
@@ -210,6 +211,38 @@ void prepGridAxis(const KernelTable& kt, Scratch& sc, int a, int begin, int coun
     splitInto(kt, sc.axis[a], sc.q.data(), size_t(count), period, hash);
 }
 
+/// Splits every axis of the grid for one octave (x rows [x0, x0 + rows)) and points @a job at
+/// the results; one split call for all axes when they share a period (the usual: none).
+void prepGridAxes(const KernelTable& kt, Scratch& sc, simd::GridJob& job, const GridSpec& g, int dims, int x0,
+                  int rows, const OctaveInfo* o, const uint64_t* basePeriod, const uint64_t* period)
+{
+    bool same = true;
+    for (int a = 1; a < dims; ++a) same = same && period[a] == period[0];
+    if (!same) {
+        prepGridAxis(kt, sc, 0, x0, rows, g, o, basePeriod[0], period[0], job.hash);
+        for (int a = 1; a < dims; ++a)
+            prepGridAxis(kt, sc, a, 0, a == 3 ? 1 : g.count[a], g, o, basePeriod[a], period[a], job.hash);
+        for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
+        return;
+    }
+    size_t offset[4], total = 0;
+    for (int a = 0; a < dims; ++a) {
+        offset[a] = total;
+        total += size_t(a == 0 ? rows : (a == 3 ? 1 : g.count[a]));
+    }
+    if (sc.q.size() < total) sc.q.resize(total);
+    for (int a = 0; a < dims; ++a) {
+        const int begin = a == 0 ? x0 : 0;
+        const size_t n = (a + 1 < dims ? offset[a + 1] : total) - offset[a];
+        for (size_t k = 0; k < n; ++k) {
+            const double p = gridCoord(g, a, begin + int(k));
+            sc.q[offset[a] + k] = o ? octaveCoordinate(p, basePeriod[a], o->freq, o->index, a) : p;
+        }
+    }
+    splitInto(kt, sc.all, sc.q.data(), total, period[0], job.hash);
+    for (int a = 0; a < dims; ++a) job.axis[a] = sc.all.data(offset[a]);
+}
+
 /// Voxels per slab of x rows: the fractal's buffers stay in L2 however large the grid.
 constexpr size_t kSlabVoxels = 1 << 15;
 
@@ -234,9 +267,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
 
     if (!fractal) {
         if (!gridFinite(g, dims, nullptr, ns.period.data())) return false;
-        for (int a = 0; a < dims; ++a)
-            prepGridAxis(kt, sc, a, 0, a == 3 ? 1 : g.count[a], g, nullptr, 0, ns.period[size_t(a)], job.hash);
-        for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
+        prepGridAxes(kt, sc, job, g, dims, 0, g.count[0], nullptr, ns.period.data(), ns.period.data());
         job.n[0] = g.count[0];
         job.out = out;
         kt.grid(job);
@@ -267,10 +298,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
         if (octaves.empty()) std::fill(dst, dst + n, 0.0f);  // every weight 0: the sum stays 0
         for (size_t oi = 0; oi < octaves.size(); ++oi) {
             const OctaveInfo& o = octaves[oi];
-            for (int a = 1; a < dims; ++a)
-                prepGridAxis(kt, sc, a, 0, a == 3 ? 1 : g.count[a], g, &o, ns.period[size_t(a)], o.period[a], job.hash);
-            prepGridAxis(kt, sc, 0, x0, rows, g, &o, ns.period[0], o.period[0], job.hash);
-            for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
+            prepGridAxes(kt, sc, job, g, dims, x0, rows, &o, ns.period.data(), o.period);
             job.n[0] = rows;
             job.out = sc.values.data();
             kt.grid(job);

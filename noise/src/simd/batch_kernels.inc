@@ -481,8 +481,8 @@ inline bool splitBlock8(const SplitJob& job, size_t n)
         i1 = i0 + 1u;
     } else {
         constexpr int32_t kRing = int32_t(RingT);
-        const VecI8 qt = __builtin_convertvector(floorSmall(__builtin_convertvector(i, VecD8) / double(kRing)), VecI8);
-        const VecI8 r = i - qt * kRing;  // in [0, ring): the quotient above is exact
+        VecI8 r = i % kRing;  // C's remainder, then into [0, ring) as floorMod() does
+        r = r < 0 ? r + kRing : r;
         i0 = VecU8(r);
         i1 = VecU8(r + 1 == kRing ? VecI8{} : r + 1);
     }
