@@ -17,11 +17,27 @@ cmake --build "$BUILD_DIR" -j "$JOBS"
 
 case "$what" in
   cloud)
-    if "$BUILD_DIR/tools/voxnoise" --help | grep -q "^  cloud"; then
-      exec "$BUILD_DIR/tools/voxnoise" cloud "$@"
+    vn="$BUILD_DIR/tools/voxnoise"
+    "$vn" cloud "$@"
+    # The pictures, next to the VDB files: the sequence rendered (numbered PNGs, and an MP4 when
+    # ffmpeg is installed) and a slice through the first frame.
+    out=out; prev=""
+    for a in "$@"; do
+      case "$prev" in -o|--output) out=$a ;; esac
+      case "$a" in --output=*) out=${a#--output=} ;; --print-scene|-h|--help) exit 0 ;; esac
+      prev=$a
+    done
+    first=$(ls "$out"/*[0-9].vdb 2>/dev/null | sort | head -n 1 || true)
+    if [ -z "$first" ]; then echo "run.sh: no .vdb files in $out to picture"; exit 0; fi
+    if ! "$vn" --help | grep -q "^  render"; then
+      echo "run.sh: this build has no VTK renderer (VOXNOISE_BUILD_RENDER=OFF): no pictures"; exit 0
     fi
-    echo "run.sh: this build has no cloud command yet; sampling modified noise instead"
-    printf '0.3 1.7 -2.2 5.5\n' | "$BUILD_DIR/tools/voxnoise" sample --noise modified --fractal fbm
+    digits=$(basename "$first" .vdb | grep -o '[0-9]*$')
+    pattern="${first%"$digits.vdb"}$(printf '%*s' ${#digits} '' | tr ' ' '#').vdb"
+    "$vn" render "$pattern" --size 640x480
+    "$vn" slice "$first" --axis y -o "${first%.vdb}_slice_y.png"
+    "$vn" slice "$first" --axis z -o "${first%.vdb}_slice_z.png"
+    echo "run.sh: the cloud and its pictures are in $out/"
     ;;
   test)
     cd "$BUILD_DIR"
