@@ -218,7 +218,8 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     } else {
         rep.notes.push_back("pcg has no period, so it has no table: only the analytic paths were compared");
     }
-    rep.notes.push_back("the VDB displacement-grid pair needs the volumes module, which this build lacks: not compared");
+    rep.notes.push_back("the VDB displacement-grid pair is not implemented: volumes/ has no displacement grid over a box "
+                        "to sample (gpu/README.md)");
 
     if (!cfg.pngPath.empty()) {
         const std::vector<float> normals = vertexNormals(shown->displaced, mesh.indices);
