@@ -35,7 +35,7 @@ double smooth01(double x) { return x <= 0 ? 0.0 : x >= 1 ? 1.0 : x * x * (3.0 - 
 double clamp01(double x) { return x < 0 ? 0.0 : x > 1 ? 1.0 : x; }
 
 /// The density of docs/SCENES.md ("How density is made"), written again from the documentation:
-/// sphere shape only, noise through Fractal::eval (the point evaluator), not through volumes/.
+/// sphere and blob shapes, noise through Fractal::eval (the point evaluator), not through volumes/.
 struct Reference {
     const volumes::Scene& s;
     double t;
@@ -72,8 +72,26 @@ struct Reference {
     double envelope(const openvdb::Coord& c) const
     {
         const double p[3] = {double(c.x()) * s.voxelSize, double(c.y()) * s.voxelSize, double(c.z()) * s.voxelSize};
-        const double dx = p[0] - s.center[0], dy = p[1] - s.center[1], dz = p[2] - s.center[2];
-        const double sd = std::sqrt(dx * dx + dy * dy + dz * dz) - s.radius;
+        auto sphere = [&](const volumes::Vec3& c, double r) {
+            const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+            return std::sqrt(dx * dx + dy * dy + dz * dz) - r;
+        };
+        double sd = 0;
+        if (s.shape == volumes::ShapeType::Sphere) {
+            sd = sphere(s.center, s.radius);
+        } else {
+            // Blobs: the polynomial smooth union, folded in order (docs/SCENES.md).
+            EXPECT_EQ(s.shape, volumes::ShapeType::Blobs);
+            for (size_t i = 0; i < s.blobs.size(); ++i) {
+                const double di = sphere(s.blobs[i].center, s.blobs[i].radius);
+                if (i == 0 || s.blend <= 0) {
+                    sd = i == 0 ? di : std::min(sd, di);
+                    continue;
+                }
+                const double h = std::max(s.blend - std::fabs(sd - di), 0.0) / s.blend;
+                sd = std::min(sd, di) - h * h * s.blend * 0.25;
+            }
+        }
         double e = smooth01(-sd / s.falloff);
         if (s.heightEnabled) e *= smooth01((p[2] - s.heightBase) / s.heightWidth);
         return e;
@@ -237,6 +255,13 @@ TEST(CloudCli, VoxelValuesEqualNoiseAtTheVoxelCentres)
     const auto g = vntest::readVdb(dir / "st/cloud_0005.vdb");
     EXPECT_EQ(g.meta->metaValue<int32_t>("voxnoise_noise_dims"), 3);
     checkAgainstReference(st, 5, *g.density, nullptr);
+
+    // Blobs (the default cumulus's shape, per-leaf blob culling in the fill) at a coarse voxel size.
+    const std::string blobs = R"({"domain": {"voxelSize": 0.1}, "animation": {"frames": [7, 7]}, "outputs": {"temperature": true}})";
+    const volumes::Scene sb = volumes::parseScene(blobs, "blobs.json");
+    ASSERT_EQ(vntest::run("cloud " + dir.write("blobs.json", blobs) + " -o " + (dir / "bl"), dir).code, 0);
+    const auto h = vntest::readVdb(dir / "bl/cloud_0007.vdb");
+    checkAgainstReference(sb, 7, *h.density, gridOf(h, "temperature").get());
 }
 
 TEST(CloudCli, FramesDifferAndChangeContinuouslyInTime)

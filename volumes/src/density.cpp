@@ -53,6 +53,49 @@ double shapeDistance(const Scene& s, const double p[3])
     return HUGE_VAL;
 }
 
+double shapeDistance(const Scene& s, const double p[3], const uint16_t* blobs, int count)
+{
+    if (s.shape != ShapeType::Blobs || !blobs) return shapeDistance(s, p);
+    double d = HUGE_VAL;
+    for (int i = 0; i < count; ++i) {
+        const Blob& b = s.blobs[blobs[i]];
+        const double di = length3(p[0] - b.center[0], p[1] - b.center[1], p[2] - b.center[2]) - b.radius;
+        d = i == 0 ? di : smin(d, di, s.blend);
+    }
+    return d;
+}
+
+int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16_t* out)
+{
+    const size_t n = s.blobs.size();
+    double c[3], h2 = 0;
+    for (int a = 0; a < 3; ++a) {
+        c[a] = 0.5 * (lo[a] + hi[a]);
+        h2 += 0.25 * (hi[a] - lo[a]) * (hi[a] - lo[a]);
+    }
+    const double r = std::sqrt(h2) * (1.0 + 1e-12);
+    // Blob 0 starts the fold and always stays.  Blob k > 0 is a no-op where its distance is at
+    // least blend above the running union, which is <= every earlier blob's distance (smin <= min):
+    // so where its lower bound exceeds the smallest earlier upper bound by blend (plus a margin
+    // for rounding), smin(d, d_k) = min(d, d_k) - 0 = d, bit for bit.
+    int count = 0;
+    double minUpper = HUGE_VAL;
+    for (size_t k = 0; k < n; ++k) {
+        const Blob& b = s.blobs[k];
+        const double dc = length3(c[0] - b.center[0], c[1] - b.center[1], c[2] - b.center[2]) - b.radius;
+        if (k == 0 || dc - r < minUpper + s.blend + 1e-9) out[count++] = uint16_t(k);
+        minUpper = std::min(minUpper, dc + r);
+    }
+    return count;
+}
+
+double shapeEnvelope(const Scene& s, const double p[3], const uint16_t* blobs, int count)
+{
+    double e = smooth01(-shapeDistance(s, p, blobs, count) / s.falloff);
+    if (s.heightEnabled) e *= smooth01((p[2] - s.heightBase) / s.heightWidth);
+    return e;
+}
+
 double shapeEnvelope(const Scene& s, const double p[3])
 {
     double e = smooth01(-shapeDistance(s, p) / s.falloff);
@@ -144,6 +187,14 @@ double DensityModel::densityBound(double envelopeMax) const
     // Every step of compose() is non-decreasing in e and n, and erosion only removes density;
     // the margins cover float rounding of the noise and of the envelope.
     const double d1 = clamp01(std::min(1.0, mBaseUnitMax + 1e-6) - (1.0 - s.coverage * std::min(1.0, envelopeMax + 1e-9)));
+    const double r = clamp01((d1 - s.remap[0]) / (s.remap[1] - s.remap[0]));
+    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+}
+
+double DensityModel::densityBound(double envelopeMax, float n) const
+{
+    const Scene& s = mScene;
+    const double d1 = clamp01(baseUnit(n) - (1.0 - s.coverage * std::min(1.0, envelopeMax + 1e-9)));
     const double r = clamp01((d1 - s.remap[0]) / (s.remap[1] - s.remap[0]));
     return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
 }

@@ -147,22 +147,33 @@ Filled fill(const Scene& s, int frame)
         for (size_t li = r.begin(); li != r.end(); ++li) {
             const openvdb::Coord& c = candidates[li];
             const int64_t origin[3] = {c.x(), c.y(), c.z()};
-            // Envelope at the voxel centres; voxels outside the domain get -1 (never active).
-            for (int i = 0; i < 8; ++i)
-                for (int j = 0; j < 8; ++j)
-                    for (int k = 0; k < 8; ++k) {
-                        const int64_t idx[3] = {origin[0] + i, origin[1] + j, origin[2] + k};
-                        bool inside = true;
-                        for (int a = 0; a < 3; ++a)
-                            inside = inside && idx[a] >= domain.lo[size_t(a)] && idx[a] <= domain.hi[size_t(a)];
-                        const double p[3] = {double(idx[0]) * vs, double(idx[1]) * vs, double(idx[2]) * vs};
-                        e[(i * 8 + j) * 8 + k] = inside ? shapeEnvelope(s, p) : -1.0;
-                    }
             noise::evalGrid(model.base(), model.leafGrid(origin, false), n);
+            // The envelope costs more than the noise (a distance per voxel): compute it only where
+            // the leaf's envelope bound with this voxel's noise can pass the threshold.  Exact: a
+            // voxel skipped here has density <= its bound <= threshold, so it is inactive anyway.
+            int64_t v0[3], v1[3];
+            for (int a = 0; a < 3; ++a) {
+                v0[a] = std::max<int64_t>(origin[a], domain.lo[size_t(a)]);
+                v1[a] = std::min<int64_t>(origin[a] + 7, domain.hi[size_t(a)]);
+            }
+            const double wlo[3] = {double(v0[0]) * vs, double(v0[1]) * vs, double(v0[2]) * vs};
+            const double whi[3] = {double(v1[0]) * vs, double(v1[1]) * vs, double(v1[2]) * vs};
+            const double eLeaf = model.envelopeBound(wlo, whi);
+            uint16_t blobList[64];
+            const int blobCount = s.shape == ShapeType::Blobs ? relevantBlobs(s, wlo, whi, blobList) : 0;
             // Without erosion the density can only be higher: decide what erosion could still change.
             bool any = false;
             for (int v = 0; v < 512; ++v) {
-                d[v] = e[v] < 0 ? 0.0 : model.compose(e[v], n[v], -1.0f);
+                d[v] = 0.0;
+                e[v] = -1.0;
+                if (float(model.densityBound(eLeaf, n[v])) <= threshold) continue;
+                const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
+                bool inside = true;
+                for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[a] && idx[a] <= v1[a];
+                if (!inside) continue;
+                const double p[3] = {double(idx[0]) * vs, double(idx[1]) * vs, double(idx[2]) * vs};
+                e[v] = shapeEnvelope(s, p, s.shape == ShapeType::Blobs ? blobList : nullptr, blobCount);
+                d[v] = model.compose(e[v], n[v], -1.0f);
                 any = any || float(d[v]) > threshold;
             }
             if (!any) continue;

@@ -8,6 +8,7 @@
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/volumes/scene.h>
 
+#include <cstdint>
 #include <memory>
 
 namespace voxnoise::volumes {
@@ -19,8 +20,18 @@ constexpr double kErosionOffset[4] = {19.19, 7.31, 13.71, 3.37};
 /// half-diagonal r around p holds no point deeper than sd(p) - r).
 double shapeDistance(const Scene& s, const double p[3]);
 
+/// As shapeDistance, over the blobs listed in @a blobs only (relevantBlobs): the same bits.
+double shapeDistance(const Scene& s, const double p[3], const uint16_t* blobs, int count);
+
+/// The blobs that can change the smooth union anywhere in the world box [lo, hi], in order; the
+/// others are exact no-ops there (their distance exceeds an earlier blob's by more than blend,
+/// where smin returns min).  Returns the count written to @a out (room for scene.blobs.size()).
+int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16_t* out);
+
 /// Envelope e(p) in [0, 1]: smoothstep(-sd / falloff) times the height gradient smoothstep((z - base) / width).
 double shapeEnvelope(const Scene& s, const double p[3]);
+/// shapeEnvelope with the blob list of relevantBlobs (ignored for other shapes).
+double shapeEnvelope(const Scene& s, const double p[3], const uint16_t* blobs, int count);
 
 /// smoothstep on [0, 1]: 0 below, 1 above, x^2 (3 - 2x) between.
 inline double smooth01(double x) { return x <= 0 ? 0.0 : x >= 1 ? 1.0 : x * x * (3.0 - 2.0 * x); }
@@ -52,6 +63,8 @@ public:
     double compose(double e, float n, float m) const;
     /// An upper bound of compose() for any noise value, given an upper bound of the envelope.
     double densityBound(double envelopeMax) const;
+    /// An upper bound of compose(e, n, m) for any e <= envelopeMax and any m (erosion only removes).
+    double densityBound(double envelopeMax, float n) const;
     /// Upper bound of the envelope over the world box [lo, hi].
     double envelopeBound(const double lo[3], const double hi[3]) const;
 
