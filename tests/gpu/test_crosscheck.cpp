@@ -199,6 +199,8 @@ TEST(CrosscheckCli, BadInputExitsTwoWithMessage)
     EXPECT_EQ(runCli("--mesh /nonexistent/file.obj", &out), 2);
     EXPECT_NE(out.find("/nonexistent/file.obj"), std::string::npos) << out;
     EXPECT_EQ(runCli("--fractal ridged", &out), 2);
+    EXPECT_EQ(runCli("--mesh x.obj --vertices 100", &out), 2);
+    EXPECT_NE(out.find("--vertices"), std::string::npos) << out;
 }
 
 TEST(CrosscheckCli, ObjMesh)

@@ -58,6 +58,9 @@ CommandSetup crosscheckCommand()
                    "displaced positions. Exit 1 if any pair exceeds its tolerance (see gpu/README.md).");
         return [o, &sub]() -> int {
             gpu::CrosscheckConfig cfg;
+            if (!o->mesh.empty())
+                for (const char* opt : {"--shape", "--vertices"})
+                    if (sub.count(opt)) throw UsageError(std::string(opt) + " applies to the generated meshes, not to --mesh");
             auto hash = noise::parseHash(o->hash);
             if (!hash) throw UsageError("unknown hash '" + o->hash + "'; choose one of: " + noise::hashNames());
             cfg.noise.hash = *hash;
