@@ -56,8 +56,8 @@ PairStats comparePair(const std::string& a, const std::string& b, const std::vec
 double toleranceFloat(int dims)
 {
     // Float kernel against double: a few float roundings of values |raw| <= n/2 in a chain of about
-    // 10 n operations; measured up to ~2e-7 (crosscheck default); 2e-6 is the spec's own
-    // "float path" bound for factored == direct.
+    // 10 n operations; measured up to 7.0e-7 (`voxnoise crosscheck --vertices 200000`, 3D fBm);
+    // 2e-6 is the spec's own "float path" bound for factored == direct.
     (void)dims;
     return 2e-6;
 }
