@@ -78,6 +78,21 @@ struct Bbs61 {
         const __m512i lo = _mm512_load_si512(kSquares), hi = _mm512_load_si512(kSquares + 16);
         return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
     }
+    /// ~P(t + x) for t, x < 61, the last step of the chain (only its complement is used):
+    /// e = |t + x - 61| has P(e) = P(t + x) (P(k) = P(k - 61) = P(61 - k)), and the table holds
+    /// the complements.  xm61 = x - 61.
+    static VecU permLastNot(VecU t, int32_t xm61)
+    {
+        alignas(64) static const uint32_t kNotSquares[32] = {
+            ~0u,  ~1u,  ~4u,  ~9u,  ~16u, ~25u, ~36u, ~49u, ~3u,  ~20u, ~39u, ~60u, ~22u, ~47u, ~13u, ~42u,
+            ~12u, ~45u, ~19u, ~56u, ~34u, ~14u, ~57u, ~41u, ~27u, ~15u, ~5u,  ~58u, ~52u, ~48u, ~46u, ~0u};
+        const VecI d = VecI(t) + xm61;
+        const VecU e = VecU(d < 0 ? -d : d);
+        const VecU idx = minU(e, 61u - e);
+        const __m512i lo = _mm512_load_si512(kNotSquares), hi = _mm512_load_si512(kNotSquares + 16);
+        return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
+    }
+    static constexpr bool kHasLastNot = true;
 #else
     static VecU perm(VecU k)
     {
@@ -86,10 +101,14 @@ struct Bbs61 {
         const VecU q = (v * 17190u) >> 20;
         return v - q * 61u;
     }
+    static constexpr bool kHasLastNot = false;
+    static VecU permLastNot(VecU, int32_t) { return VecU{}; }
 #endif
 };
 
 struct Perm289 {
+    static constexpr bool kHasLastNot = false;
+    static VecU permLastNot(VecU, int32_t) { return VecU{}; }
     static uint32_t perm(uint32_t k)
     {
         const uint32_t m = k % 289u;
@@ -111,6 +130,8 @@ struct Perm289 {
 };
 
 struct Pcg {
+    static constexpr bool kHasLastNot = false;
+    static VecU permLastNot(VecU, int32_t) { return VecU{}; }
     static uint32_t perm(uint32_t v)
     {
         const uint32_t state = v * 747796405u + 2891336453u;
@@ -124,6 +145,14 @@ struct Pcg {
         return ((word >> 22u) ^ word) >> 16u;
     }
 };
+
+/// ~H for the last step of the chain, H = P(t + x): the hash's shortcut where it has one.
+template <class HashT>
+inline VecU lastNot(VecU t, uint32_t x)
+{
+    if constexpr (HashT::kHasLastNot) return HashT::permLastNot(t, int32_t(x) - 61);
+    else return ~HashT::perm(t + x);
+}
 
 /// signedTerm(h, a, d) with nh = ~h: bit a of h clear flips the sign of d.
 template <int BitT>
@@ -286,7 +315,7 @@ void gridDirect(const GridJob& job)
                     VecF v[kCorners];
 #pragma GCC unroll 16
                     for (int c = 0; c < kCorners; ++c) {
-                        const VecU nh = ~HashT::perm(loadU(sT + size_t(c >> 1) * kArrayStride + l) + x[c & 1]);
+                        const VecU nh = lastNot<HashT>(loadU(sT + size_t(c >> 1) * kArrayStride + l), x[c & 1]);
                         VecF dot = signedTerm<0>(nh, dx[c & 1]) + signedTerm<1>(nh, dy[(c >> 1) & 1]);
                         dot = dot + signedTerm<2>(nh, dz[(c >> 2) & 1]);
                         if constexpr (N == 4) dot = dot + signedTerm<3>(nh, dw[(c >> 3) & 1]);
@@ -311,8 +340,7 @@ void gridDirect(const GridJob& job)
                     const VecF dz[2] = {loadF(sFz + l), loadF(sFz1 + l)};
 #pragma GCC unroll 16
                     for (int c = 0; c < kCorners; ++c) {
-                        const VecU h = HashT::perm(loadU(sT + size_t(c >> 1) * kArrayStride + l) + x[c & 1]);
-                        const VecU nh = ~h;
+                        const VecU nh = lastNot<HashT>(loadU(sT + size_t(c >> 1) * kArrayStride + l), x[c & 1]);
                         const size_t o = size_t(c) * kArrayStride + l;
                         storeU(cXm + o, nh << 31);
                         storeF(cTy + o, signedTerm<1>(nh, dy[(c >> 1) & 1]));
