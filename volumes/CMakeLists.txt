@@ -16,6 +16,7 @@ add_library(voxnoise_volumes STATIC
   src/fill.cpp
   src/vdb_file.cpp
   src/displace.cpp
+  src/tiles.cpp
 )
 add_library(voxnoise::volumes ALIAS voxnoise_volumes)
 target_include_directories(voxnoise_volumes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -12,3 +12,4 @@ target_include_directories(voxnoise_bench SYSTEM PRIVATE ${LIBNOISE_INCLUDE_DIR}
 target_link_libraries(voxnoise_bench PRIVATE voxnoise::noise benchmark::benchmark ${LIBNOISE_LIBRARY}
                       voxnoise::warnings)
 install(TARGETS voxnoise_bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_volumes.cmake OPTIONAL)

@@ -80,7 +80,7 @@ double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
     return m.densityBound(m.envelopeBound(wlo, whi));
 }
 
-Filled fill(const Scene& s, int frame)
+Filled fill(const Scene& s, int frame, const Tile& tile)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
@@ -127,6 +127,7 @@ Filled fill(const Scene& s, int frame)
                     for (int64_t x = b0[0]; x <= b1[0]; ++x)
                         for (int64_t y = b0[1]; y <= b1[1]; ++y)
                             for (int64_t z = b0[2]; z <= b1[2]; ++z) {
+                                if (!leafInTile(s, tile, x * kLeafDim, y * kLeafDim, z * kLeafDim)) continue;
                                 const int64_t l[3] = {x, y, z};
                                 voxelRange(l, l, v0, v1);
                                 if (boxBound(model, v0, v1) <= s.threshold) continue;
@@ -139,6 +140,7 @@ Filled fill(const Scene& s, int frame)
 
     std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
     std::atomic<uint64_t> erosionVoxels{0};
+    std::atomic<int64_t> noiseNanos{0};
     const double vs = s.voxelSize;
     const float threshold = float(s.threshold);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, candidates.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
@@ -147,7 +149,9 @@ Filled fill(const Scene& s, int frame)
         for (size_t li = r.begin(); li != r.end(); ++li) {
             const openvdb::Coord& c = candidates[li];
             const int64_t origin[3] = {c.x(), c.y(), c.z()};
+            auto tn = std::chrono::steady_clock::now();
             noise::evalGrid(model.base(), model.leafGrid(origin, false), n);
+            noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
             // The envelope costs more than the noise (a distance per voxel): compute it only where
             // the leaf's envelope bound with this voxel's noise can pass the threshold.  Exact: a
             // voxel skipped here has density <= its bound <= threshold, so it is inactive anyway.
@@ -178,7 +182,9 @@ Filled fill(const Scene& s, int frame)
             }
             if (!any) continue;
             if (model.erosion()) {
+                tn = std::chrono::steady_clock::now();
                 noise::evalGrid(*model.erosion(), model.leafGrid(origin, true), m);
+                noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
                 erosionVoxels += 512;
                 for (int v = 0; v < 512; ++v)
                     if (float(d[v]) > threshold) d[v] = model.compose(e[v], n[v], m[v]);
@@ -205,6 +211,7 @@ Filled fill(const Scene& s, int frame)
         }
     });
     st.erosionVoxels = erosionVoxels.load();
+    st.noiseCpuSeconds = double(noiseNanos.load()) * 1e-9;
 
     auto makeGrid = [&](const std::string& name) {
         auto g = openvdb::FloatGrid::create(0.0f);
@@ -270,11 +277,11 @@ MemoryEstimate estimateMemory(const Scene& s)
     return est;
 }
 
-FrameStats fillFrame(const Scene& scene, int frame) { return fill(scene, frame).stats; }
+FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return fill(scene, frame, tile).stats; }
 
-FrameStats writeFrame(const Scene& s, int frame, const std::string& file)
+FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
-    Filled f = fill(s, frame);
+    Filled f = fill(s, frame, tile);
     const auto t0 = std::chrono::steady_clock::now();
     openvdb::GridCPtrVec grids{f.density};
     if (f.temperature) grids.push_back(f.temperature);
@@ -293,6 +300,10 @@ FrameStats writeFrame(const Scene& s, int frame, const std::string& file)
     meta.insertMeta("voxnoise_octaves", openvdb::Int32Metadata(f.stats.octaves));
     meta.insertMeta("voxnoise_octaves_requested", openvdb::Int32Metadata(f.stats.octavesRequested));
     meta.insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(f.stats.activeVoxels)));
+    if (tile.tiled()) {  // voxnoise merge checks and then drops these (tiles.cpp)
+        meta.insertMeta("voxnoise_tile", openvdb::StringMetadata(std::to_string(tile.index) + "/" + std::to_string(tile.count)));
+        meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
+    }
 
     const std::string tmp = tempPathFor(file);
     if (tmp.size() >= sizeof(gTempPath)) throw std::runtime_error("output path too long: " + file);

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <voxnoise/volumes/scene.h>
+#include <voxnoise/volumes/tiles.h>
 
 #include <cstdint>
 #include <memory>
@@ -33,6 +34,7 @@ struct FrameStats {
     uint64_t memoryBytes = 0;                             ///< grids in memory (Grid::memUsage)
     uint64_t fileBytes = 0;
     double fillSeconds = 0, writeSeconds = 0;
+    double noiseCpuSeconds = 0;  ///< evalGrid time summed over the worker threads (part of fill)
 };
 
 /// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches.
@@ -43,12 +45,14 @@ struct MemoryEstimate {
 MemoryEstimate estimateMemory(const Scene& scene);
 
 /// Fill one frame in memory and drop it (benchmarks, tests of the statistics).
-FrameStats fillFrame(const Scene& scene, int frame);
+/// With @a tile, only the leaves of that tile (tiles.h) are filled.
+FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile = Tile{});
 
 /// Fill one frame and write it to @a file: first to a temporary file in the same folder
 /// (".NAME.tmp-PID"), then renamed, so that @a file is either absent or complete.  Throws
 /// std::runtime_error (and leaves no temporary file) when writing fails.
-FrameStats writeFrame(const Scene& scene, int frame, const std::string& file);
+/// A tiled write also stores the tile ("voxnoise_tile" = "I/N") in the file's metadata.
+FrameStats writeFrame(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
 
 /// True when @a file is a readable .vdb written by voxnoise for this scene (same full scene
 /// JSON) and this frame: a rerun skips it.
