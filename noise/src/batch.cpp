@@ -1,10 +1,10 @@
-/// @file batch.cpp  Batch evaluation: lattice set-up per axis in scalar double, SIMD kernels per target, scalar fallback.
+/// @file batch.cpp  Batch evaluation: dispatch to the SIMD kernels of this CPU, per-axis set-up, scalar fallback.
 ///
 /// On a grid, the lattice split of p[a] = origin[a] + idx * step[a] (and of the octave's
-/// q[a] = p[a] freq + index o[a]) depends on one coordinate only, so splitAxis() runs once per
-/// row of each axis, not per voxel: the same calls with the same arguments as Noise::eval
-/// makes, hence the same corners and fractions.  The kernels (simd/batch_kernels.inc) then
-/// reproduce modifiedRawDirect() on 16 lanes.
+/// octaveCoordinate()) depends on one coordinate only, so it runs once per row of each axis,
+/// not per voxel, with the same arguments Noise::eval / Fractal::eval use, hence the same
+/// corners and fractions.  The kernels (simd/batch_kernels.inc) then reproduce
+/// modifiedRawDirect() on 16 lanes; docs/PERFORMANCE.md describes them.
 #include <voxnoise/noise/batch.h>
 
 #include <voxnoise/noise/hash.h>
@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <vector>
@@ -47,8 +48,13 @@ const KernelTable* initialTable()
 {
     const auto tables = supportedTables();
     if (const char* env = std::getenv("VOXNOISE_SIMD")) {
-        for (const KernelTable* t : tables)
+        std::string have;
+        for (const KernelTable* t : tables) {
             if (std::string(env) == t->name) return t;
+            have += std::string(have.empty() ? "" : ", ") + t->name;
+        }
+        std::fprintf(stderr, "voxnoise: VOXNOISE_SIMD=%s is not a SIMD level this CPU runs (%s); using %s\n", env,
+                     have.c_str(), tables.front()->name);
     }
     return tables.front();
 }
@@ -177,15 +183,27 @@ inline double gridCoord(const GridSpec& g, int a, int idx)
 /// some points, and the scalar loop handles the whole grid).
 bool gridFinite(const GridSpec& g, int dims, const std::vector<OctaveInfo>* octaves, const uint64_t* basePeriod)
 {
+    double maxAbs = 0;
     for (int a = 0; a < dims; ++a) {
         const int n = a == 3 ? 1 : g.count[a];
         for (int idx = 0; idx < n; ++idx) {
             const double p = gridCoord(g, a, idx);
             if (!std::isfinite(p)) return false;
-            if (octaves)
-                for (const OctaveInfo& o : *octaves)
-                    if (!std::isfinite(octaveCoordinate(p, basePeriod[a], o.freq, o.index, a))) return false;
+            maxAbs = std::max(maxAbs, std::fabs(p));
         }
+    }
+    if (!octaves) return true;
+    // |L^i p + i o| <= |p| L^i + 64 can only overflow for |p| L^i near DBL_MAX (a periodic axis
+    // first reduces p into [0, K)): below 1e300 every octave coordinate is finite.
+    double maxFreq = 0;
+    for (const OctaveInfo& o : *octaves) maxFreq = std::max(maxFreq, o.freq);
+    if (maxAbs * maxFreq < 1e300) return true;
+    for (int a = 0; a < dims; ++a) {
+        const int n = a == 3 ? 1 : g.count[a];
+        for (int idx = 0; idx < n; ++idx)
+            for (const OctaveInfo& o : *octaves)
+                if (!std::isfinite(octaveCoordinate(gridCoord(g, a, idx), basePeriod[a], o.freq, o.index, a)))
+                    return false;
     }
     return true;
 }
