@@ -30,10 +30,11 @@ void fill(benchmark::State& state, const volumes::Scene& scene)
     auto threads = volumes::limitThreads(int(state.range(0)));
     volumes::FrameStats st;
     int frame = 1;
-    double noise = 0;
+    double noise = 0, alloc = 0;
     for (auto _ : state) {
         st = volumes::fillFrame(scene, frame);
         noise += st.noiseCpuSeconds;
+        alloc += st.allocCpuSeconds;
         frame = frame % 48 + 1;
     }
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(st.activeVoxels));
@@ -42,6 +43,7 @@ void fill(benchmark::State& state, const volumes::Scene& scene)
     state.counters["domain"] = double(st.domainVoxels);
     state.counters["octaves"] = st.octaves;
     state.counters["noise_cpu_s"] = noise / double(state.iterations());
+    state.counters["alloc_cpu_s"] = alloc / double(state.iterations());
 }
 
 void BM_FillDefault(benchmark::State& state) { fill(state, volumes::defaultScene()); }

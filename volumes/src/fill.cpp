@@ -140,7 +140,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
 
     std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
     std::atomic<uint64_t> erosionVoxels{0};
-    std::atomic<int64_t> noiseNanos{0};
+    std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     const double vs = s.voxelSize;
     const float threshold = float(s.threshold);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, candidates.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
@@ -189,7 +189,9 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                 for (int v = 0; v < 512; ++v)
                     if (float(d[v]) > threshold) d[v] = model.compose(e[v], n[v], m[v]);
             }
-            auto* leaf = new FloatLeaf(c, 0.0f, false);
+            const auto ta = std::chrono::steady_clock::now();
+            auto* leaf = new FloatLeaf(c, 0.0f, false);  // allocation and first touch of the buffer
+            allocNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - ta).count();
             bool active = false;
             for (int v = 0; v < 512; ++v) {
                 const float value = float(d[v]);
@@ -212,6 +214,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     });
     st.erosionVoxels = erosionVoxels.load();
     st.noiseCpuSeconds = double(noiseNanos.load()) * 1e-9;
+    st.allocCpuSeconds = double(allocNanos.load()) * 1e-9;
 
     auto makeGrid = [&](const std::string& name) {
         auto g = openvdb::FloatGrid::create(0.0f);

@@ -35,6 +35,7 @@ struct FrameStats {
     uint64_t fileBytes = 0;
     double fillSeconds = 0, writeSeconds = 0;
     double noiseCpuSeconds = 0;  ///< evalGrid time summed over the worker threads (part of fill)
+    double allocCpuSeconds = 0;  ///< density leaf allocation + first touch, summed over the threads
 };
 
 /// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches.
