@@ -10,6 +10,7 @@ CommandSetup sampleCommand();
 #ifdef VOXNOISE_HAVE_VOLUMES
 CommandSetup cloudCommand();
 CommandSetup infoCommand();
+CommandSetup reportCommand();
 #endif
 #ifdef VOXNOISE_HAVE_GPU
 CommandSetup crosscheckCommand();
@@ -27,6 +28,7 @@ const std::vector<Command>& commands()
 #ifdef VOXNOISE_HAVE_VOLUMES
         {"cloud", "Fill sparse OpenVDB grids with an animated cloud scene (the main job)", cloudCommand()},
         {"info", "Describe the grids of a .vdb file", infoCommand()},
+        {"report", "Accuracy against run time of every evaluation path, and the stability suite", reportCommand()},
 #endif
 #ifdef VOXNOISE_HAVE_GPU
         {"crosscheck", "Compare GPU (OSMesa) noise and displacement against the CPU and the voxels", crosscheckCommand()},

@@ -4,7 +4,8 @@ endif()
 # voxnoise-render: the only target that links VTK (and through it libGL). Never link OSMesa here.
 find_package(VTK 9 QUIET COMPONENTS
   CommonCore CommonDataModel FiltersCore IOImage IOGeometry IOPLY ImagingCore
-  RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2 RenderingFreeType InteractionStyle)
+  RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2 RenderingFreeType InteractionStyle
+  ChartsCore RenderingContext2D RenderingContextOpenGL2 ViewsContext2D)
 voxnoise_require(VTK_FOUND "VTK 9 (rendering)" libvtk9-dev VOXNOISE_BUILD_RENDER)
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB QUIET)
@@ -20,6 +21,7 @@ add_executable(voxnoise-render
   vdb_to_image.cpp
   mesh_io.cpp
   displace_cmd.cpp
+  plot.cpp
 )
 target_include_directories(voxnoise-render PRIVATE ${CLI11_INCLUDE_DIR})
 target_link_libraries(voxnoise-render PRIVATE voxnoise::volumes voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}

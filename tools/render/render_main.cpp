@@ -4,6 +4,7 @@
 /// never share a process (ENVIRONMENT.md: GL calls then silently do nothing).
 #include "displace_cmd.h"
 #include "headless.h"
+#include "plot.h"
 #include "scene_render.h"
 #include "slice.h"
 
@@ -138,15 +139,18 @@ int main(int argc, char** argv)
 
     auto* displace = app.add_subcommand("displace", "Displace a mesh along its normals by a scene's fractal noise; EXR maps");
     auto runDisplace = voxnoise::render::setupDisplace(*displace);
+    auto* plot = app.add_subcommand("plot", "Draw accuracy.png (error against run time, log-log) from voxnoise report's accuracy.csv");
+    auto runPlot = voxnoise::render::setupPlot(*plot, argc, argv);
 
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : 2;
     }
-    const std::string cmd = render->parsed() ? "render" : (slice->parsed() ? "slice" : "displace");
+    const std::string cmd = render->parsed() ? "render" : slice->parsed() ? "slice" : plot->parsed() ? "plot" : "displace";
     try {
         if (displace->parsed()) return runDisplace();
+        if (plot->parsed()) return runPlot();
         if (slice->parsed()) {
             if (axis != "x" && axis != "y" && axis != "z") throw BadInput("--axis must be x, y or z, got '" + axis + "'");
             sreq.axis = axis[0];
