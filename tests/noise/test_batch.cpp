@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace voxnoise::noise;
@@ -359,4 +360,35 @@ TEST(Batch, OtherVariantsFallBackWithSameValues)
             evalGrid(noise, g, got.data());
             EXPECT_TRUE(sameBits(scalarGrid(noise, g), got)) << info.name << " " << dims << "d";
         }
+}
+
+TEST(Batch, ConcurrentCallsGiveTheSameBits)
+{
+    // volumes/ fills leaves from several threads at once: the per-thread scratch must not mix.
+    FractalSpec fs;
+    fs.octaves = 5;
+    const Fractal fr(NoiseSpec{}, fs, 3);
+    const Noise noise(NoiseSpec{}, 4);
+    std::vector<GridSpec> grids;
+    for (int n = 0; n < 16; ++n) {
+        GridSpec g = grid({0.37 * n - 3.0, 1.1 * n, -0.6 * n, 0.25 * n}, {1.0 / 16, 0.07, 0.3}, 8, 8, 8);
+        g.dims = n % 2 ? 4 : 3;
+        grids.push_back(g);
+    }
+    std::vector<std::vector<float>> want(grids.size()), got(grids.size());
+    for (size_t n = 0; n < grids.size(); ++n) {
+        want[n] = grids[n].dims == 4 ? scalarGrid(noise, grids[n]) : scalarGrid(fr, grids[n]);
+        got[n].assign(grids[n].size(), 0.0f);
+    }
+    auto work = [&](size_t first) {
+        for (int rep = 0; rep < 20; ++rep)
+            for (size_t n = first; n < grids.size(); n += 2) {
+                if (grids[n].dims == 4) evalGrid(noise, grids[n], got[n].data());
+                else evalGrid(fr, grids[n], got[n].data());
+            }
+    };
+    std::thread a(work, 0), b(work, 1);
+    a.join();
+    b.join();
+    for (size_t n = 0; n < grids.size(); ++n) EXPECT_TRUE(sameBits(want[n], got[n])) << "grid " << n;
 }
