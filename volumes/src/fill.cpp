@@ -272,8 +272,9 @@ MemoryEstimate estimateMemory(const Scene& s)
     if (!activeRegion(s, lo, hi)) return est;
     double leaves = 1;
     for (int a = 0; a < 3; ++a) leaves *= double(floorDiv(hi[a], kLeafDim) - floorDiv(lo[a], kLeafDim) + 1);
-    // A float leaf: 512 values + value mask + origin and buffer bookkeeping (sizeof), plus the
-    // internal nodes' share (measured memUsage()/leafCount() on the default cloud: about 2.2 KiB).
+    // A float leaf: sizeof (masks, origin, buffer bookkeeping) + 512 values, plus 128 bytes for the
+    // internal nodes' share and allocator overhead; every leaf of the bounding box counts, so this
+    // is an upper bound (the default cloud estimates 10.0 MiB, Grid::memUsage gives 2.4 MiB).
     const double perLeaf = double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128) * (s.temperature ? 2.0 : 1.0);
     est.leaves = uint64_t(leaves);
     est.bytes = uint64_t(std::min(leaves * perLeaf, 1.8e19));
