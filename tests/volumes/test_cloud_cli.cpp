@@ -298,6 +298,12 @@ TEST(CloudCli, LoopFrameOneEqualsFrameOnePlusL)
     EXPECT_TRUE(vntest::sameVoxels(*f1, *f4, &why)) << why;
     EXPECT_FALSE(vntest::sameVoxels(*f1, *f2));
     EXPECT_GT(f1->activeVoxelCount(), 1000u);
+    // The last frame of the loop flows into the first: the step 3 -> 4 (= 1) is like any other step.
+    const auto f3 = vntest::readVdb(dir / "out/cloud_0003.vdb").density;
+    const double step12 = meanDifference(*f1, *f2), step34 = meanDifference(*f3, *f4);
+    EXPECT_GT(step34, 0.0);
+    EXPECT_LT(step34, 2.0 * step12);
+    EXPECT_GT(step34, 0.5 * step12);
     // And the frames of the loop are the noise at the wrapped time (frame 4 -> phase 1).
     checkAgainstReference(s, 4, *f4, nullptr);
 }
