@@ -93,13 +93,33 @@ struct Bbs61 {
         return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
     }
     static constexpr bool kHasLastNot = true;
-#else
+#elif defined(__AVX2__)
+    /// k < 122: m = k mod 61 by one conditional subtraction (min of k and k - 61, unsigned);
+    /// m^2 < 3721 and floor(v / 61) = (v * 17190) >> 20 for all v < 3721 (the error
+    /// v (17190 / 2^20 - 1 / 61) < 8e-4 never crosses an integer; the tests check every v).
     static VecU perm(VecU k)
     {
         const VecU m = minU(k, k - 61u);
         const VecU v = m * m;
         const VecU q = (v * 17190u) >> 20;
         return v - q * 61u;
+    }
+    static constexpr bool kHasLastNot = false;
+    static VecU permLastNot(VecU, int32_t) { return VecU{}; }
+#else
+    /// SSE2 has no 32-bit multiply (pmulld is SSE4.1), so instead (3D leaves on the loaded host:
+    /// 145-170 M/s before, 171-253 M/s after):
+    /// k < 122: m = k mod 61 by one conditional subtraction; m^2 and 61 q with 16-bit multiplies
+    /// (the high half of every lane is 0), q = floor(m^2 / 61) from a float product: exact
+    /// because m^2 < 3721 is a multiple of 61 only for m = 0 (61 is prime), so m^2 / 61 is at
+    /// least 1/61 from the next integer, far beyond the float product's error (< 3e-4).
+    static VecU perm(VecU k)
+    {
+        typedef uint16_t VecW __attribute__((vector_size(64)));
+        const VecU m = minU(k, k - 61u);
+        const VecU v = VecU(VecW(m) * VecW(m));
+        const VecU q = VecU(__builtin_convertvector(__builtin_convertvector(VecI(v), VecF) * (1.0f / 61.0f), VecI));
+        return v - VecU(VecW(q) * VecW(splatU(61u)));
     }
     static constexpr bool kHasLastNot = false;
     static VecU permLastNot(VecU, int32_t) { return VecU{}; }
