@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <functional>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -98,7 +99,7 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
 {
     const volumes::Scene& scene = opt.scene;
     AccuracyReport rep;
-    const int reps = opt.quick ? 3 : 5;
+    const int reps = opt.quick ? 3 : 7;
     const int dims = scene.noiseDims();
 
     // The points: a block of the scene's voxel grid around the shape's centre, at the first frame,
@@ -188,6 +189,22 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
                                   " points",
                fdirect.octavesEvaluated(), v, t);
     }
+    // The same batch call on every lower SIMD level this CPU runs, down to the scalar loop: what the
+    // vectorisation itself buys (the values must not change: batch.h promises bit identity).
+    {
+        const std::string best = noise::batchTarget();
+        const std::vector<float> bestValues = buf;
+        for (const std::string& target : noise::batchTargets()) {
+            if (target == best || !noise::setBatchTarget(target)) continue;
+            const double t = batchPath(fdirect);
+            size_t differ = 0;
+            for (size_t i = 0; i < n; ++i) differ += buf[i] != bestValues[i];
+            addRow("float batch " + target, "noise::evalGrid forced to " + target + " (setBatchTarget); differs from " + best +
+                                                " at " + std::to_string(differ) + " points",
+                   fdirect.octavesEvaluated(), v, t);
+        }
+        noise::setBatchTarget(best);
+    }
     // Factored.
     for (Precision p : {Precision::Float, Precision::Double}) {
         const Fractal f(withMode(Mode::Factored, p), fs, dims);
@@ -276,7 +293,7 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
     }
     markPareto(rep.rows);
     rep.notes.push_back(std::string("times: median of ") + std::to_string(reps) +
-                        " runs after one warm-up, process CPU time (CLOCK_PROCESS_CPUTIME_ID, not disturbed by other "
+                        " samples (each at least 30 ms of repeated calls) after one warm-up, process CPU time (CLOCK_PROCESS_CPUTIME_ID, not disturbed by other "
                         "processes on this shared host), one thread, ns per voxel for the whole fractal sum");
     return rep;
 }
@@ -302,6 +319,29 @@ void writeAccuracyFiles(const AccuracyReport& rep, const std::string& dir, const
     md << "\nErrors are against the reference at the same points, in noise units of the fractal (its range is "
           "[-1, 1] for fbm, [0, 1] for turbulence and ridged). Pareto: no other row is at least as fast with a max abs "
           "error at most 1% larger (errors within 1% count as equal), and better in one of the two.\n";
+    // Headline numbers, computed from the rows above.
+    std::map<std::string, const AccuracyRow*> by;
+    for (const auto& r : rep.rows) by[r.path] = &r;
+    md << "\n## Summary (computed from the table)\n\n";
+    if (by.count("float batch") && by.count("float direct"))
+        md << "- SIMD batch against the scalar float point evaluator: " << num(by["float direct"]->nsPerPoint / by["float batch"]->nsPerPoint)
+           << "x faster (" << num(by["float batch"]->nsPerPoint) << " against " << num(by["float direct"]->nsPerPoint)
+           << " ns per voxel), same values up to the final rounding to float.\n";
+    for (const auto& r : rep.rows)
+        if (r.path.rfind("float batch ", 0) == 0 && by.count("float batch"))
+            md << "- " << r.path << ": " << num(r.nsPerPoint / by["float batch"]->nsPerPoint) << "x the time of the best SIMD level.\n";
+    const AccuracyRow* prev = nullptr;
+    int prevR = 0;
+    for (const auto& r : rep.rows) {
+        if (r.path.rfind("table r=", 0) != 0) continue;
+        const int res = std::stoi(r.path.substr(8));
+        if (prev && prevR > 0 && r.maxAbs > 0)
+            md << "- table r=" << prevR << " -> r=" << res << ": max error " << num(prev->maxAbs) << " -> " << num(r.maxAbs)
+               << ", observed order " << num(std::log(prev->maxAbs / r.maxAbs) / std::log(double(res) / prevR), 3)
+               << " (bilinear reconstruction: 2)\n";
+        prev = &r;
+        prevR = res;
+    }
     if (!rep.notes.empty()) {
         md << "\nNotes:\n\n";
         for (const auto& s : rep.notes) md << "- " << s << "\n";

@@ -14,7 +14,7 @@ namespace voxnoise::report {
 
 struct AccuracyOptions {
     volumes::Scene scene = volumes::defaultScene();
-    bool quick = false;   ///< 16 x 16 x 8 voxels and 3 repetitions instead of 64 x 64 x 16 and 5
+    bool quick = false;   ///< 16 x 16 x 8 voxels and 3 timing samples instead of 64 x 64 x 16 and 7
     bool gpu = true;      ///< run the GPU rows (when gpu/ is compiled in)
     std::vector<int> tableRes = {2, 4, 8, 16, 32, 64};
 };

@@ -127,9 +127,17 @@ double medianSeconds(const std::function<void()>& fn, int reps)
     fn();  // warm-up: tables, caches, page faults of the output buffers
     std::vector<double> t;
     for (int r = 0; r < std::max(1, reps); ++r) {
+        // Each sample repeats the call for at least 30 ms of CPU time, so that calls of a
+        // millisecond are not timed at the resolution of the scheduler's interference.
         const double a = cpuSeconds();
-        fn();
-        t.push_back(cpuSeconds() - a);
+        int calls = 0;
+        double b = a;
+        do {
+            fn();
+            ++calls;
+            b = cpuSeconds();
+        } while (b - a < 0.03);
+        t.push_back((b - a) / calls);
     }
     std::sort(t.begin(), t.end());
     return t[t.size() / 2];

@@ -31,7 +31,8 @@ void writeText(const std::string& path, const std::string& text);
 /// shared (PERFORMANCE-NOTES.md: wall-clock medians move by up to 1.6x), and CPU time does not count
 /// the time other processes hold the core.
 double cpuSeconds();
-/// Median CPU seconds (cpuSeconds) of @a reps calls of @a fn, after one untimed warm-up call.
+/// Median CPU seconds (cpuSeconds) per call of @a fn over @a reps samples, each sample repeating the call for
+/// at least 30 ms of CPU time, after one untimed warm-up call.
 double medianSeconds(const std::function<void()>& fn, int reps);
 
 /// Result of running a program: exit code (-1 if it could not run or died), stdout, stderr.
