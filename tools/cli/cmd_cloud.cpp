@@ -22,7 +22,7 @@ namespace voxnoise::tools {
 namespace {
 
 struct CloudOptions {
-    std::string scene, output = "out", frames, maxMemory;
+    std::string scene, output = "out", frames, maxMemory, tile;
     int threads = 0;
     bool half = false, force = false, quiet = false, printScene = false, reference = false;
 };
@@ -190,19 +190,29 @@ int runCloud(const CloudOptions& o)
     }
 
     // Leftovers of runs killed without their signal handlers (SIGKILL) go first.
-    for (int frame = first; frame <= last; ++frame)
-        removeStaleTemporaries((std::filesystem::path(o.output) / framePath(scene.path, frame)).string());
+    Tile tile;
+    if (!o.tile.empty()) {
+        try {
+            tile = parseTile(o.tile);
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(e.what());
+        }
+    }
+    auto outputFile = [&](int frame) {
+        return tilePath((std::filesystem::path(o.output) / framePath(scene.path, frame)).string(), tile);
+    };
+    for (int frame = first; frame <= last; ++frame) removeStaleTemporaries(outputFile(frame));
     int written = 0, skipped = 0;
     double activeSum = 0, fillSum = 0;
     for (int frame = first; frame <= last; ++frame) {
-        const std::string file = (std::filesystem::path(o.output) / framePath(scene.path, frame)).string();
+        const std::string file = outputFile(frame);
         const int done = frame - first;
-        if (!o.force && frameComplete(file, scene, frame)) {
+        if (!o.force && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
             ++skipped;
             progress.line("frame " + std::to_string(frame) + ": " + file + " is complete for this scene, skipped (--force redoes it)");
             continue;
         }
-        const FrameStats st = writeFrame(scene, frame, file);
+        const FrameStats st = writeFrame(scene, frame, file, tile);
         ++written;
         activeSum += double(st.activeVoxels);
         fillSum += st.fillSeconds + st.writeSeconds;
@@ -255,6 +265,9 @@ CommandSetup cloudCommand()
         sub.add_flag("--print-scene", o->printScene, "Print the scene that would run, every default filled in, and exit");
         sub.add_flag("--scene-reference", o->reference, "Print the table of scene keys (Markdown) and exit")->group("");
         sub.add_option("--max-memory", o->maxMemory, "Memory budget per frame, e.g. 8G (default: half the RAM)");
+        sub.add_option("--tile", o->tile,
+                       "I/N: fill only spatial tile I of N (blocks of 128^3 voxels) into NAME.tileIIII-of-NNNN.vdb; "
+                       "join them with voxnoise merge");
         sub.footer("Writes one .vdb per frame (names end in the zero-padded frame number, e.g. out/cloud_0001.vdb),\n"
                    "each to a temporary file renamed when complete; a rerun skips complete frames.\n"
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"

@@ -10,6 +10,8 @@ CommandSetup sampleCommand();
 #ifdef VOXNOISE_HAVE_VOLUMES
 CommandSetup cloudCommand();
 CommandSetup infoCommand();
+CommandSetup mergeCommand();
+CommandSetup farmCommand();
 CommandSetup reportCommand();
 #endif
 #ifdef VOXNOISE_HAVE_GPU
@@ -28,6 +30,10 @@ const std::vector<Command>& commands()
 #ifdef VOXNOISE_HAVE_VOLUMES
         {"cloud", "Fill sparse OpenVDB grids with an animated cloud scene (the main job)", cloudCommand()},
         {"info", "Describe the grids of a .vdb file", infoCommand()},
+        {"merge", "Join the spatial tiles of each frame (voxnoise cloud --tile) into the frame file, bit-identically",
+         mergeCommand()},
+        {"farm", "Run a scene's frames and tiles as a Slurm job array (farm slurm), and follow it (farm status)",
+         farmCommand()},
         {"report", "Accuracy against run time of every evaluation path, and the stability suite", reportCommand()},
 #endif
 #ifdef VOXNOISE_HAVE_GPU

@@ -173,7 +173,8 @@ uint64_t mergeTiles(const TileSet& set)
                 throw std::runtime_error("'" + set.files[i] + "' was made by voxnoise " + v + ", tile 1 by " + version + "; rerun it");
             if (frs != frame) throw std::runtime_error("'" + set.files[i] + "' is frame " + frs + ", tile 1 frame " + frame);
         }
-        for (const auto& base : *f.getGrids()) {
+        const openvdb::GridPtrVecPtr fileGrids = f.getGrids();  // keep the vector alive for the loop
+        for (const auto& base : *fileGrids) {
             auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
             if (!g) continue;
             auto it = merged.find(g->getName());

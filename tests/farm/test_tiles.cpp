@@ -1,0 +1,95 @@
+/// @file test_tiles.cpp  Spatial tiles (volumes/tiles.h): partition, voxnoise cloud --tile and voxnoise merge.
+#include "farm_util.h"
+
+#include <voxnoise/volumes/scene.h>
+#include <voxnoise/volumes/tiles.h>
+
+#include <set>
+
+using namespace farmtest;
+namespace vv = voxnoise::volumes;
+
+TEST(Tiles, PartitionCoversEveryLeafOnceAlignedToInternalNodes)
+{
+    vv::Scene s = vv::defaultScene();
+    const auto box = vv::domainIndexBox(s);
+    for (int n : {1, 2, 3, 8}) {
+        for (int64_t x = box.lo[0] & ~7; x <= box.hi[0]; x += 8)
+            for (int64_t y = box.lo[1] & ~7; y <= box.hi[1]; y += 8)
+                for (int64_t z = box.lo[2] & ~7; z <= box.hi[2]; z += 8) {
+                    int owners = 0, owner = 0;
+                    for (int i = 1; i <= n; ++i)
+                        if (vv::leafInTile(s, {i, n}, x, y, z)) {
+                            ++owners;
+                            owner = i;
+                        }
+                    ASSERT_EQ(owners, 1) << "leaf " << x << "," << y << "," << z << " with " << n << " tiles";
+                    // The whole 128^3 node of this leaf has the same owner.
+                    const int64_t nx = (x >> 7) << 7, ny = (y >> 7) << 7, nz = (z >> 7) << 7;
+                    ASSERT_TRUE(vv::leafInTile(s, {owner, n}, nx, ny, nz));
+                }
+    }
+}
+
+TEST(Tiles, ParseAndNames)
+{
+    EXPECT_EQ(vv::parseTile("3/8").index, 3);
+    EXPECT_THROW(vv::parseTile("0/8"), std::invalid_argument);
+    EXPECT_THROW(vv::parseTile("9/8"), std::invalid_argument);
+    EXPECT_THROW(vv::parseTile("3"), std::invalid_argument);
+    EXPECT_EQ(vv::tilePath("out/cloud_0001.vdb", {3, 8}), "out/cloud_0001.tile0003-of-0008.vdb");
+    EXPECT_EQ(vv::tilePath("out/cloud_0001.vdb", {1, 1}), "out/cloud_0001.vdb");
+}
+
+class TileMerge : public ::testing::TestWithParam<int> {};
+
+TEST_P(TileMerge, MergedTilesEqualTheUntiledFrameBitForBit)
+{
+    const int n = GetParam();
+    const std::string dir = tempDir("merge" + std::to_string(n));
+    // voxel 0.03: 267 x 201 x 134 voxels, 3 x 3 x 2 = 18 partition blocks.
+    const std::string scene = writeScene(dir, 0.03);
+    Result r = run("cloud " + scene + " -o " + dir + "/ref --frames 2 --quiet", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (int i = 1; i <= n; ++i) {
+        r = run("cloud " + scene + " -o " + dir + "/tiles --frames 2 --quiet --tile " + std::to_string(i) + "/" + std::to_string(n), dir);
+        ASSERT_EQ(r.code, 0) << r.err;
+    }
+    r = run("merge " + dir + "/tiles", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    auto ref = readDensity(dir + "/ref/cloud_0002.vdb");
+    auto merged = readDensity(dir + "/tiles/cloud_0002.vdb");
+    EXPECT_GT(ref->activeVoxelCount(), 100000u);
+    EXPECT_TRUE(sameGrid(*ref, *merged));
+    // No tile is the whole frame: each holds a strict part of the active voxels.
+    if (n > 1) {
+        auto t1 = readDensity(dir + "/tiles/cloud_0002.tile0001-of-" + std::string(4 - std::to_string(n).size(), '0') +
+                              std::to_string(n) + ".vdb");
+        EXPECT_LT(t1->activeVoxelCount(), ref->activeVoxelCount());
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Tiles, TileMerge, ::testing::Values(2, 3, 8));
+
+TEST(Tiles, IncompleteOrMismatchedSetIsRefused)
+{
+    const std::string dir = tempDir("incomplete");
+    const std::string scene = writeScene(dir, 0.05);
+    ASSERT_EQ(run("cloud " + scene + " -o " + dir + " --frames 1 --quiet --tile 1/3", dir).code, 0);
+    ASSERT_EQ(run("cloud " + scene + " -o " + dir + " --frames 1 --quiet --tile 3/3", dir).code, 0);
+    Result r = run("merge " + dir, dir);
+    EXPECT_NE(r.code, 0);
+    EXPECT_NE(r.err.find("tile(s) 2 of 3 are missing"), std::string::npos) << r.err;
+    std::ifstream merged(dir + "/cloud_0001.vdb");
+    EXPECT_FALSE(merged.good()) << "an incomplete set must not produce a frame";
+    // Tile 2 from another scene: refused as a mismatch.
+    const std::string other = dir + "/other.json";
+    std::ofstream(other) << "{\"domain\": {\"voxelSize\": 0.05}, \"animation\": {\"frames\": [1, 4]}, \"noise\": {\"seed\": 7}}\n";
+    ASSERT_EQ(run("cloud " + other + " -o " + dir + " --frames 1 --quiet --tile 2/3", dir).code, 0);
+    r = run("merge " + dir, dir);
+    EXPECT_NE(r.code, 0);
+    EXPECT_NE(r.err.find("different scene"), std::string::npos) << r.err;
+    r = run("cloud " + scene + " -o " + dir + " --tile 4/3", dir);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("1 <= I <= N"), std::string::npos) << r.err;
+}
