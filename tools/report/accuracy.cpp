@@ -293,8 +293,9 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
     }
     markPareto(rep.rows);
     rep.notes.push_back(std::string("times: median of ") + std::to_string(reps) +
-                        " samples (each at least 30 ms of repeated calls) after one warm-up, process CPU time (CLOCK_PROCESS_CPUTIME_ID, not disturbed by other "
-                        "processes on this shared host), one thread, ns per voxel for the whole fractal sum");
+                        " samples (each at least 30 ms of repeated calls) after one warm-up, process CPU time (CLOCK_PROCESS_CPUTIME_ID: time the "
+                        "core spends on other processes does not count, but a shared host still moves it), one thread, ns per "
+                        "voxel for the whole fractal sum");
     return rep;
 }
 

@@ -29,7 +29,7 @@ void writeText(const std::string& path, const std::string& text);
 
 /// CPU seconds used by this process so far (all its threads; CLOCK_PROCESS_CPUTIME_ID).  The host is
 /// shared (PERFORMANCE-NOTES.md: wall-clock medians move by up to 1.6x), and CPU time does not count
-/// the time other processes hold the core.
+/// the time other processes hold the core (cache and SMT sharing still show).
 double cpuSeconds();
 /// Median CPU seconds (cpuSeconds) per call of @a fn over @a reps samples, each sample repeating the call for
 /// at least 30 ms of CPU time, after one untimed warm-up call.
