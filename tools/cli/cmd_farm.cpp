@@ -78,7 +78,7 @@ struct Task {
 
 struct FarmOptions {
     std::string scene, output, frames, partition, mem;
-    int tiles = 1, cpus = 1;
+    int tiles = 1, cpus = 1, maxRunning = 0;
     bool dryRun = false;
 };
 
@@ -143,7 +143,9 @@ int runSlurm(const FarmOptions& o)
           << "exec " << shellQuote(exe) << " merge " << shellQuote(dir) << " --frames " << first << "-" << last << "\n";
     std::ofstream(farmDir + "/array.sbatch") << array.str();
     std::ofstream(farmDir + "/merge.sbatch") << merge.str();
-    const std::string arraySpec = "0-" + std::to_string(tasks.size() - 1);
+    if (o.maxRunning < 0) throw UsageError("--max-running must be >= 0 (0 = as many as Slurm allows)");
+    const std::string arraySpec =
+        "0-" + std::to_string(tasks.size() - 1) + (o.maxRunning > 0 ? "%" + std::to_string(o.maxRunning) : "");
     const std::string arrayCmd = "sbatch --parsable --array=" + arraySpec + " " + shellQuote(farmDir + "/array.sbatch");
     std::cout << "farm: " << tasks.size() << " array tasks (" << (last - first + 1) << " frames x " << o.tiles
               << " tiles, complete ones left out)" << (toMerge.empty() ? "" : " and a merge job") << "\n";
@@ -266,6 +268,8 @@ CommandSetup farmCommand()
         slurm->add_option("--partition", o->partition, "Slurm partition");
         slurm->add_option("--cpus-per-task", o->cpus, "CPUs (and voxnoise threads) per task")->capture_default_str();
         slurm->add_option("--mem", o->mem, "Memory per task, as sbatch takes it (e.g. 4G)");
+        slurm->add_option("--max-running", o->maxRunning, "At most this many array tasks at once (sbatch --array=...%K; 0 = no limit)")
+            ->capture_default_str();
         slurm->add_flag("--dry-run", o->dryRun, "Print the scripts and the sbatch commands instead of submitting");
         CLI::App* status = sub.add_subcommand("status", "Frames and tiles done, running, pending and failed");
         status->add_option("dir", *statusDir, "The output folder of a submission")->required();
