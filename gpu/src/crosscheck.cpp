@@ -218,8 +218,9 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     } else {
         rep.notes.push_back("pcg has no period, so it has no table: only the analytic paths were compared");
     }
-    rep.notes.push_back("the VDB displacement-grid pair is not implemented: volumes/ has no displacement grid over a box "
-                        "to sample (gpu/README.md)");
+    rep.basePositions.assign(mesh.positions.begin(), mesh.positions.end());
+    rep.gpuValues = rep.tablePaths ? gpuT.values : gpuA.values;
+    rep.gpuValuesPath = rep.tablePaths ? "gpu-table" : "gpu-analytic";
 
     if (!cfg.pngPath.empty()) {
         const std::vector<float> normals = vertexNormals(shown->displaced, mesh.indices);

@@ -64,3 +64,30 @@ TEST(CrosscheckScene, BadSceneExitsTwo)
     EXPECT_EQ(runScene("{}", "--hash pcg", &rep, &out), 2);
     EXPECT_NE(out.find("conflicts with SCENE"), std::string::npos) << out;
 }
+
+// The VDB pair: the displacement stored in a volumes/ grid over the mesh's box, sampled trilinearly
+// at the vertices, against the GPU; its error must shrink with the voxel (trilinear: like h^2).
+TEST(CrosscheckScene, VdbDisplacementGridMatchesTheGpuAndConverges)
+{
+    double err[2] = {0, 0};
+    const double voxel[2] = {0.08, 0.02};
+    for (int k = 0; k < 2; ++k) {
+        nlohmann::json rep;
+        std::string out;
+        const int code = runScene("{}", "--vdb-voxel " + std::to_string(voxel[k]), &rep, &out);
+        ASSERT_EQ(code, 0) << out;
+        bool found = false;
+        for (const auto& p : rep["pairs"])
+            if (p["a"] == "vdb-trilinear") {
+                found = true;
+                EXPECT_TRUE(p["pass"].get<bool>()) << p.dump();
+                EXPECT_GT(p["max_abs"].get<double>(), 0.0);
+                err[k] = p["rms"].get<double>();
+            }
+        ASSERT_TRUE(found) << out;
+        EXPECT_NE(out.find("voxel sizes"), std::string::npos) << out;
+    }
+    // 4x finer voxels: the trilinear error falls by well over 4 (16 in the limit, less where the
+    // GPU table's own error starts to count).
+    EXPECT_GT(err[0] / err[1], 4.0) << err[0] << " vs " << err[1];
+}

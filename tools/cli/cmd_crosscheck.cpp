@@ -18,15 +18,87 @@
 #include <iostream>
 #include <sstream>
 
+#include <chrono>
+#include <cstdio>
+
 namespace voxnoise::tools {
 
 namespace {
 struct CrosscheckOptions {
-    std::string scene, mesh, shape = "sphere", json, png, hash = "bbs61", fractal = "fbm";
+    std::string scene, mesh, shape = "sphere", json, png, hash = "bbs61", fractal = "fbm", vdb;
+    double vdbVoxel = 0;
     int tableRes = 16, dims = 3, imageSize = 512, frame = 0;
     size_t vertices = 20000;
     double scale = 2.0, time = 0.0, amplitude = 0.15, octaves = 5.0, lacunarity = 2.0, gain = 0.5;
 };
+#ifdef VOXNOISE_HAVE_VOLUMES
+/// The pair the GPU module cannot make on its own: the displacement stored in a VDB grid filled by
+/// volumes/ over the mesh's bounding box, sampled trilinearly at the vertices, against the GPU.
+void addVdbPair(gpu::CrosscheckReport& rep, const gpu::CrosscheckConfig& cfg, double voxelIn, const std::string& vdbOut)
+{
+    volumes::Displacement d;
+    d.noise = cfg.noise;
+    d.noise.mode = noise::Mode::Direct;
+    d.noise.precision = noise::Precision::Double;
+    d.fractal = cfg.fractal;
+    d.frequency = cfg.scale;
+    d.offset = cfg.offset;
+    d.amplitude = double(cfg.amplitude);
+    d.animated = cfg.dims == 4;
+    d.w = cfg.time;
+    const size_t n = rep.basePositions.size() / 3;
+    std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (size_t i = 0; i < n; ++i)
+        for (size_t a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], rep.basePositions[3 * i + a]);
+            hi[a] = std::max(hi[a], rep.basePositions[3 * i + a]);
+        }
+    double extent = 0;
+    for (size_t a = 0; a < 3; ++a) extent = std::max(extent, hi[a] - lo[a]);
+    const double h = voxelIn > 0 ? voxelIn : extent / 128.0;
+    const auto t0 = std::chrono::steady_clock::now();
+    const volumes::DisplacementVolume vol(d, lo, hi, h);
+    const auto t1 = std::chrono::steady_clock::now();
+    std::vector<double> vdbVals(n), gpuDisp(n);
+    for (size_t i = 0; i < n; ++i)
+        vdbVals[i] = vol.sample({rep.basePositions[3 * i], rep.basePositions[3 * i + 1], rep.basePositions[3 * i + 2]});
+    const auto t2 = std::chrono::steady_clock::now();
+    for (size_t i = 0; i < n; ++i) gpuDisp[i] = double(cfg.amplitude) * rep.gpuValues[i];
+    // Tolerance: trilinear interpolation of d errs by at most (h^2 / 8) sum_a max|d_aa| over the cell
+    // (the product-rule bound of tensor linear interpolation); d_aa is estimated at each vertex by
+    // central differences of step h and doubled for the cell's maximum, plus the GPU path's own
+    // tolerance (x amplitude) and the float storage of the voxels.
+    const noise::Fractal f = d.makeFractal();
+    double curvature = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const std::array<double, 3> p{rep.basePositions[3 * i], rep.basePositions[3 * i + 1], rep.basePositions[3 * i + 2]};
+        const double c = d.at(p, f);
+        double sum = 0;
+        for (size_t a = 0; a < 3; ++a) {
+            auto q = p, r = p;
+            q[a] += h;
+            r[a] -= h;
+            sum += std::fabs(d.at(q, f) - 2 * c + d.at(r, f)) / (h * h);
+        }
+        curvature = std::max(curvature, sum);
+    }
+    const double bound = f.amplitudeBound() * std::fabs(double(cfg.amplitude));
+    const double gpuTol = bound * (rep.tablePaths ? gpu::toleranceTable(cfg.noise, cfg.dims) : gpu::toleranceFloat(cfg.dims));
+    const double tol = 2.0 * h * h / 8.0 * curvature + gpuTol + 2.0 * bound * std::ldexp(1.0, -24);
+    gpu::PairStats pair = gpu::comparePair("vdb-trilinear", rep.gpuValuesPath + "-displacement", vdbVals, gpuDisp, tol,
+                                           "2 (h^2/8) max sum|d_aa| (trilinear) + the GPU path's tolerance x amplitude");
+    rep.pairs.push_back(pair);
+    rep.nsPerVertex["vdb-trilinear"] = std::chrono::duration<double, std::nano>(t2 - t1).count() / double(n);
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "VDB pair: %llu voxels of %.4g filled in %.3f s; max abs %.3g = %.3g voxel sizes, rms %.3g = %.3g voxel sizes",
+                  static_cast<unsigned long long>(vol.voxels()), h, std::chrono::duration<double>(t1 - t0).count(),
+                  pair.maxAbs, pair.maxAbs / h, pair.rms, pair.rms / h);
+    rep.notes.push_back(buf);
+    if (!vdbOut.empty()) vol.write(vdbOut);
+}
+#endif
+
 }  // namespace
 
 CommandSetup crosscheckCommand()
@@ -51,6 +123,8 @@ CommandSetup crosscheckCommand()
         sub.add_option("--lacunarity", o->lacunarity, "Frequency ratio between octaves")->capture_default_str();
         sub.add_option("--gain", o->gain, "Amplitude ratio between octaves")->capture_default_str();
         sub.add_option("--json", o->json, "Write the pairs and timings as JSON to this file");
+        sub.add_option("--vdb-voxel", o->vdbVoxel, "Voxel size of the VDB displacement grid (default: mesh extent / 128)");
+        sub.add_option("--vdb", o->vdb, "Also write the VDB displacement grid ('displacement') here");
         sub.add_option("--png", o->png, "Render the displaced, lit mesh (GPU table path) to this PNG");
         sub.add_option("--image-size", o->imageSize, "PNG width and height in pixels")->capture_default_str();
         sub.footer("Pairs: gpu-analytic vs cpu-float, gpu-analytic vs cpu-double, cpu-float vs cpu-double,\n"
@@ -139,6 +213,12 @@ CommandSetup crosscheckCommand()
             } catch (const std::runtime_error& e) {
                 throw UsageError(e.what());
             }
+#ifdef VOXNOISE_HAVE_VOLUMES
+            if (!std::isfinite(o->vdbVoxel) || o->vdbVoxel < 0) throw UsageError("--vdb-voxel must be finite and > 0");
+            addVdbPair(rep, cfg, o->vdbVoxel, o->vdb);
+#else
+            rep.notes.push_back("the VDB displacement-grid pair needs the volumes module, which this build lacks");
+#endif
             std::cout << gpu::reportText(rep);
             if (!o->json.empty()) {
                 std::ofstream f(o->json);

@@ -3,6 +3,7 @@
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/GridOperators.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -241,6 +242,63 @@ VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displaceme
         atomicRename(tmp, vdbOut);
     }
     return r;
+}
+
+struct DisplacementVolume::Impl {
+    openvdb::FloatGrid::Ptr grid;
+};
+
+DisplacementVolume::DisplacementVolume(const Displacement& disp, const std::array<double, 3>& lo,
+                                       const std::array<double, 3>& hi, double voxelSize)
+    : mImpl(std::make_shared<Impl>())
+{
+    if (!(voxelSize > 0) || !std::isfinite(voxelSize)) throw std::invalid_argument("voxel size must be finite and > 0");
+    openvdb::initialize();
+    int64_t i0[3], i1[3];
+    for (int a = 0; a < 3; ++a) {
+        i0[a] = int64_t(std::floor(lo[size_t(a)] / voxelSize)) - 1;
+        i1[a] = int64_t(std::ceil(hi[size_t(a)] / voxelSize)) + 1;
+    }
+    const double count = double(i1[0] - i0[0] + 1) * double(i1[1] - i0[1] + 1) * double(i1[2] - i0[2] + 1);
+    if (count > 2e8) throw std::invalid_argument("displacement grid of " + std::to_string(count) + " voxels is too large; use a larger voxel");
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setName("displacement");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(voxelSize));
+    const noise::Fractal f = disp.makeFractal();
+    // One slab of x per task, each with its own tree; merged in x order (disjoint leaves).
+    const int64_t nx = i1[0] - i0[0] + 1;
+    std::vector<openvdb::FloatTree::Ptr> slabs(static_cast<size_t>(nx));
+    tbb::parallel_for(int64_t(0), nx, [&](int64_t s) {
+        auto tree = std::make_shared<openvdb::FloatTree>(0.0f);
+        openvdb::tree::ValueAccessor<openvdb::FloatTree> acc(*tree);
+        const int64_t x = i0[0] + s;
+        for (int64_t y = i0[1]; y <= i1[1]; ++y)
+            for (int64_t z = i0[2]; z <= i1[2]; ++z)
+                acc.setValueOn(openvdb::Coord(int(x), int(y), int(z)),
+                               float(disp.at({double(x) * voxelSize, double(y) * voxelSize, double(z) * voxelSize}, f)));
+        slabs[size_t(s)] = tree;
+    });
+    for (auto& t : slabs) grid->tree().merge(*t, openvdb::MERGE_ACTIVE_STATES);
+    mImpl->grid = grid;
+}
+
+double DisplacementVolume::sample(const std::array<double, 3>& p) const
+{
+    const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(*mImpl->grid);
+    return sampler.wsSample(openvdb::Vec3d(p[0], p[1], p[2]));
+}
+
+double DisplacementVolume::voxelSize() const { return mImpl->grid->voxelSize()[0]; }
+uint64_t DisplacementVolume::voxels() const { return mImpl->grid->activeVoxelCount(); }
+
+void DisplacementVolume::write(const std::string& path) const
+{
+    const std::string tmp = tempName(path);
+    openvdb::io::File file(tmp);
+    file.write({mImpl->grid});
+    file.close();
+    atomicRename(tmp, path);
 }
 
 void writeDisplacementMap(const Displacement& dispIn, double extent, int width, int height, bool tileable,

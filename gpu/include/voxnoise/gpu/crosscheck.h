@@ -66,6 +66,10 @@ struct CrosscheckReport {
     std::string mesh, scene;
     double imageVariance = -1;  ///< luminance variance of the rendered PNG (-1 = none rendered)
     std::vector<std::string> notes;
+    /// Per vertex, for comparisons made above gpu/ (the VDB pair in tools/): the undisplaced
+    /// positions (3 per vertex) and the GPU's fBm values (table path when there is one, else analytic).
+    std::vector<double> basePositions, gpuValues;
+    std::string gpuValuesPath;
     bool pass() const;
 };
 

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -75,6 +76,25 @@ struct VolumeDisplaceResult {
 ///                   1 inside, ramped over one voxel) are written there, atomically
 VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displacement& disp, double voxelSize,
                                            const std::string& vdbOut);
+
+/// A displacement grid: d(p) stored at the voxel centres of a box (every voxel active), sampled
+/// trilinearly (openvdb::tools::BoxSampler) -- what a renderer reading the VDB would see.
+class DisplacementVolume {
+public:
+    /// Fills the voxels whose centres lie in [lo - voxel, hi + voxel] (so the box's points have all
+    /// eight neighbours), in parallel, with the values of Displacement::at.
+    DisplacementVolume(const Displacement& disp, const std::array<double, 3>& lo, const std::array<double, 3>& hi,
+                       double voxelSize);
+    double sample(const std::array<double, 3>& p) const;
+    double voxelSize() const;
+    uint64_t voxels() const;
+    /// Write as grid "displacement" (fog class, world transform = voxel size), atomically.
+    void write(const std::string& path) const;
+
+private:
+    struct Impl;
+    std::shared_ptr<Impl> mImpl;
+};
 
 /// A 32-bit float EXR displacement map (channel "Y", value d in world units) over the planar domain
 /// [0, extent]^2 of the xy plane at z = 0, @a width x @a height pixels, pixel (i, j) at its centre.
