@@ -4,14 +4,14 @@ include(GoogleTest)
 # voxnoise_add_test(<name> LABEL <label> SOURCES <files...> LIBS <targets...>)
 # One executable per module's test folder, tests discovered individually, labelled by module.
 function(voxnoise_add_test name)
-  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main voxnoise::warnings)
   target_compile_definitions(${name} PRIVATE
     VOXNOISE_EXE="$<TARGET_FILE:voxnoise>"
     VOXNOISE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${name} voxnoise)
-  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} ${T_PROPERTIES} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(noise)
