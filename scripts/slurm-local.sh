@@ -26,6 +26,7 @@ case "$cmd" in
       command -v "$exe" >/dev/null || { echo "slurm-local.sh: $exe is missing; run 'sudo apt-get install slurm-wlm munge' (or scripts/setup.sh)" >&2; exit 1; }
     done
     mkdir -p "$dir"/{munge,state,spool,log,run}
+    chmod 755 "$dir"  # munged runs as the munge user and must reach its folder
     chown munge:munge "$dir/munge" 2>/dev/null || true
     chmod 700 "$dir/munge"
     if [ ! -f "$dir/munge/munge.key" ]; then

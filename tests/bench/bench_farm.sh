@@ -9,7 +9,9 @@ build=${1:-build}
 vn=$(cd "$build/tools" && pwd)/voxnoise
 work=$(mktemp -d /tmp/voxnoise_bench_farm.XXXX)
 trap 'scancel -u root 2>/dev/null || true; bash scripts/slurm-local.sh stop "$work/cluster" >/dev/null 2>&1 || true' EXIT
-eval "$(bash scripts/slurm-local.sh start "$work/cluster")"
+chmod 755 "$work"   # munged runs as the munge user and must reach the cluster folder
+conf=$(bash scripts/slurm-local.sh start "$work/cluster")
+eval "$conf"
 printf '{ "animation": {"frames": [1, 8]} }\n' > "$work/scene.json"   # the default cumulus, 8 frames
 
 now() { date +%s.%N; }
@@ -24,7 +26,9 @@ for slots in 1 2; do
   wait_queue
   t1=$(now)
   eval "slurm_$slots=$(calc "$t1 - $t0")"
-  for f in "$work/local"/cloud_*.vdb; do cmp -s "$f" "$work/slurm$slots/$(basename "$f")" || echo "warning: $(basename "$f") differs"; done
+  # (the outputs equal the local run voxel for voxel: tests/farm checks that; the files' bytes differ
+  # by the random UUID OpenVDB writes into every header)
+  n=$(ls "$work/slurm$slots"/cloud_*.vdb | wc -l); [ "$n" -eq 8 ] || echo "warning: $n of 8 frames written with $slots slots"
 done
 overhead=$(calc "($slurm_1 - $local_s) / 8")
 printf 'local, 1 thread, 8 frames:   %.2f s\n' "$local_s"
