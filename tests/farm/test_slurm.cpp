@@ -122,7 +122,7 @@ TEST(Farm, DryRunPrintsTheScriptsAndBadInputIsRefused)
     EXPECT_EQ(r.code, 2);
     r = run("farm slurm " + dir + "/missing.json -o " + dir + "/o --dry-run", dir);
     EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("cannot read scene"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("scene file not found"), std::string::npos) << r.err;
     r = run("farm status " + dir + "/nowhere", dir);
     EXPECT_EQ(r.code, 2);
 }

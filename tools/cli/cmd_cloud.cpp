@@ -78,19 +78,6 @@ void parseFrames(const std::string& text, int& a, int& b)
     if (b < a) throw UsageError("--frames: first frame " + std::to_string(a) + " is after last frame " + std::to_string(b));
 }
 
-std::string readText(const std::string& path)
-{
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw UsageError("scene file not found: " + path);
-    if (std::filesystem::is_directory(path, ec)) throw UsageError("scene file is a folder: " + path);
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw UsageError("cannot read scene file " + path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) throw UsageError("cannot read scene file " + path);
-    return ss.str();
-}
-
 class Progress {
 public:
     Progress(bool tty, bool quiet, int total) : mTty(tty && !quiet), mQuiet(quiet), mTotal(total) {}
@@ -137,7 +124,7 @@ int runCloud(const CloudOptions& o)
     }
     Scene scene;
     try {
-        scene = o.scene.empty() ? defaultScene() : parseScene(readText(o.scene), o.scene);
+        scene = loadSceneFile(o.scene);
     } catch (const SceneError& e) {
         throw UsageError(e.what());
     }

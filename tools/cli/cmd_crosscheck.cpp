@@ -168,13 +168,9 @@ CommandSetup crosscheckCommand()
                     if (sub.count(opt))
                         throw UsageError(std::string(opt) + " conflicts with SCENE: the scene sets the noise (only "
                                          "--table-res, --amplitude, --frame and the mesh options apply)");
-                std::ifstream f(o->scene);
-                if (!f) throw UsageError("cannot open scene file '" + o->scene + "'");
-                std::stringstream text;
-                text << f.rdbuf();
                 volumes::Scene sc;
                 try {
-                    sc = volumes::parseScene(text.str(), o->scene);
+                    sc = volumes::loadSceneFile(o->scene);
                 } catch (const volumes::SceneError& e) {
                     throw UsageError(e.what());
                 }

@@ -61,12 +61,8 @@ int capture(const std::string& cmd, std::string& out)
 
 volumes::Scene loadScene(const std::string& path)
 {
-    std::ifstream in(path);
-    if (!in) throw UsageError("cannot read scene '" + path + "'");
-    std::stringstream ss;
-    ss << in.rdbuf();
     try {
-        return volumes::parseScene(ss.str(), path);
+        return volumes::loadSceneFile(path);
     } catch (const volumes::SceneError& e) {
         throw UsageError(e.what());
     }

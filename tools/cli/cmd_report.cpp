@@ -56,13 +56,8 @@ std::string header(const std::string& title)
 
 volumes::Scene loadScene(const std::string& path)
 {
-    if (path.empty()) return volumes::defaultScene();
-    std::ifstream f(path);
-    if (!f) throw UsageError("cannot read scene '" + path + "'");
-    std::stringstream ss;
-    ss << f.rdbuf();
     try {
-        return volumes::parseScene(ss.str(), path);
+        return volumes::loadSceneFile(path);
     } catch (const volumes::SceneError& e) {
         throw UsageError(e.what());
     }

@@ -29,13 +29,8 @@ struct BadInput : std::invalid_argument {
 
 volumes::Scene loadScene(const std::string& path)
 {
-    if (path.empty()) return volumes::defaultScene();
-    std::ifstream in(path);
-    if (!in) throw BadInput("cannot read scene '" + path + "'");
-    std::stringstream ss;
-    ss << in.rdbuf();
     try {
-        return volumes::parseScene(ss.str(), path);
+        return volumes::loadSceneFile(path);
     } catch (const volumes::SceneError& e) {
         throw BadInput(e.what());
     }

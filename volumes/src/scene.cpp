@@ -6,6 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <sstream>
+#include <fstream>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -523,6 +526,19 @@ Scene parseScene(const std::string& text, const std::string& source)
 }
 
 Scene defaultScene() { return parseScene("{}", "(default scene)"); }
+
+Scene loadSceneFile(const std::string& path)
+{
+    if (path.empty()) return defaultScene();
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw std::invalid_argument("scene file not found: " + path);
+    if (std::filesystem::is_directory(path, ec)) throw std::invalid_argument("scene file is a folder: " + path);
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (!in || in.bad()) throw std::invalid_argument("cannot read scene file " + path);
+    return parseScene(ss.str(), path);
+}
 
 void setHalf(Scene& s, bool half)
 {

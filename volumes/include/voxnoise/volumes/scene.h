@@ -90,6 +90,10 @@ struct SceneError : std::runtime_error {
 Scene parseScene(const std::string& text, const std::string& source);
 /// The default scene (an animated cumulus), as parseScene("{}") gives it.
 Scene defaultScene();
+/// Read and parse a scene file (empty path: the default scene).  Throws std::invalid_argument when
+/// the file is missing, a folder or unreadable ("scene file not found: PATH", ...), SceneError when
+/// its content is bad.  The one loader every command uses.
+Scene loadSceneFile(const std::string& path);
 /// Set outputs/half (the --half flag), keeping Scene::json in step.
 void setHalf(Scene& s, bool half);
 
