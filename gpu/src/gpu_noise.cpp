@@ -136,6 +136,21 @@ void GpuNoise::setUniforms(const Program& prog) const
     checkGl("setting the noise uniforms");
 }
 
+/// One transform-feedback pass over @a n points with rasterisation off; GPU seconds between two
+/// glFinish calls (upload and read-back excluded).
+static double feedbackPass(size_t n)
+{
+    glFinish();
+    const double t0 = now();
+    glEnable(GL_RASTERIZER_DISCARD);
+    glBeginTransformFeedback(GL_POINTS);
+    glDrawArrays(GL_POINTS, 0, GLsizei(n));
+    glEndTransformFeedback();
+    glDisable(GL_RASTERIZER_DISCARD);
+    glFinish();
+    return now() - t0;
+}
+
 std::vector<double> GpuNoise::evalPoints(const double* pts, size_t n)
 {
     mCtx.makeCurrent();
@@ -155,15 +170,7 @@ std::vector<double> GpuNoise::evalPoints(const double* pts, size_t n)
     glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, GLsizeiptr(n * sizeof(double)), nullptr, GL_STREAM_READ);
     glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, tfb);
     setUniforms(*mPoints);
-    glFinish();
-    const double t0 = now();
-    glEnable(GL_RASTERIZER_DISCARD);
-    glBeginTransformFeedback(GL_POINTS);
-    glDrawArrays(GL_POINTS, 0, GLsizei(n));
-    glEndTransformFeedback();
-    glDisable(GL_RASTERIZER_DISCARD);
-    glFinish();
-    mLastSeconds = now() - t0;
+    mLastSeconds = feedbackPass(n);
     std::vector<double> out(n);
     glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(n * sizeof(double)), out.data());
     checkGl("evaluating noise at points (transform feedback)");
@@ -202,16 +209,8 @@ DisplaceResult GpuNoise::displace(const Mesh& mesh, double scale, double time, f
     glUniform1d(mDisplace->uniform("uTime"), time);
     glUniform4dv(mDisplace->uniform("uOffset"), 1, offset.data());
     glUniform1f(mDisplace->uniform("uAmplitude", true), amplitude);
-    glFinish();
-    const double t0 = now();
-    glEnable(GL_RASTERIZER_DISCARD);
-    glBeginTransformFeedback(GL_POINTS);
-    glDrawArrays(GL_POINTS, 0, GLsizei(n));
-    glEndTransformFeedback();
-    glDisable(GL_RASTERIZER_DISCARD);
-    glFinish();
     DisplaceResult r;
-    r.seconds = mLastSeconds = now() - t0;
+    r.seconds = mLastSeconds = feedbackPass(n);
     std::vector<unsigned char> raw(n * stride);
     glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(raw.size()), raw.data());
     checkGl("displacing the mesh (transform feedback)");
