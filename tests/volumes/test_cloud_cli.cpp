@@ -72,8 +72,8 @@ struct Reference {
     double envelope(const openvdb::Coord& c) const
     {
         const double p[3] = {double(c.x()) * s.voxelSize, double(c.y()) * s.voxelSize, double(c.z()) * s.voxelSize};
-        auto sphere = [&](const volumes::Vec3& c, double r) {
-            const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+        auto sphere = [&](const volumes::Vec3& centre, double r) {
+            const double dx = p[0] - centre[0], dy = p[1] - centre[1], dz = p[2] - centre[2];
             return std::sqrt(dx * dx + dy * dy + dz * dz) - r;
         };
         double sd = 0;

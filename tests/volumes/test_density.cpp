@@ -46,7 +46,9 @@ TEST(Density, ShapeDistancesHaveTheRightSignAndAreOneLipschitz)
             const double p[3] = {u(rng), u(rng), u(rng)};
             bool in = true;
             for (int a = 0; a < 3; ++a) in = in && p[a] >= lo[a] && p[a] <= hi[a];
-            if (!in) ASSERT_EQ(shapeEnvelope(s, p), 0.0);
+            if (!in) {
+                ASSERT_EQ(shapeEnvelope(s, p), 0.0);
+            }
         }
     }
 }
