@@ -156,6 +156,20 @@ int accumKind(FractalKind k)
     return 0;
 }
 
+/// The accumulate job of a fractal over the scratch buffers (n is set per use).
+simd::AccumJob accumJob(const FractalSpec& fs, Scratch& sc)
+{
+    simd::AccumJob acc{};
+    acc.kind = accumKind(fs.kind);
+    acc.v = sc.values.data();
+    acc.sum = sc.sum.data();
+    acc.prev = sc.prev.data();
+    acc.ridgeOffset = fs.ridgeOffset;
+    acc.ridgeGain = fs.ridgeGain;
+    acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
+    return acc;
+}
+
 template <class EvalT>
 void gridLoop(const EvalT& ev, const GridSpec& g, float* out)
 {
@@ -301,14 +315,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
         sc.sum.resize(slabMax);
         sc.prev.resize(slabMax);
     }
-    simd::AccumJob acc{};
-    acc.kind = accumKind(fs.kind);
-    acc.v = sc.values.data();
-    acc.sum = sc.sum.data();
-    acc.prev = sc.prev.data();
-    acc.ridgeOffset = fs.ridgeOffset;
-    acc.ridgeGain = fs.ridgeGain;
-    acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
+    simd::AccumJob acc = accumJob(fs, sc);
     for (int x0 = 0; x0 < g.count[0]; x0 += slabRows) {
         const int rows = std::min(slabRows, g.count[0] - x0);
         const size_t n = size_t(rows) * plane;
@@ -382,15 +389,8 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
             continue;
         }
         const FractalSpec& fs = fractal->spec();
-        simd::AccumJob acc{};
-        acc.kind = accumKind(fs.kind);
+        simd::AccumJob acc = accumJob(fs, sc);
         acc.n = m;
-        acc.v = sc.values.data();
-        acc.sum = sc.sum.data();
-        acc.prev = sc.prev.data();
-        acc.ridgeOffset = fs.ridgeOffset;
-        acc.ridgeGain = fs.ridgeGain;
-        acc.ridgeNorm = fs.kind == FractalKind::Ridged && fs.normalize ? 1.0 / (fs.ridgeOffset * fs.ridgeOffset) : 1.0;
         if (octaves.empty()) std::fill(out + c0, out + c0 + m, 0.0f);
         for (size_t oi = 0; oi < octaves.size(); ++oi) {
             const OctaveInfo& o = octaves[oi];
