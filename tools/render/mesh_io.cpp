@@ -1,6 +1,8 @@
 /// @file mesh_io.cpp  VTK mesh readers and writers to and from volumes::TriMesh.
 #include "mesh_io.h"
 
+#include <voxnoise/volumes/fill.h>
+
 #include <vtkCellArray.h>
 #include <vtkIdList.h>
 #include <vtkNew.h>
@@ -108,10 +110,8 @@ void writeMesh(const volumes::TriMesh& mesh, const std::string& path)
     vtkNew<vtkPolyData> poly;
     poly->SetPoints(pts);
     poly->SetPolys(cells);
-    const size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
-    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
-    const std::string tmp = dir + "." + name + ".tmp-" + std::to_string(getpid()) + lowerExt(path);
+    // The writers pick nothing from the name, but keep the extension for anyone looking at the folder.
+    const std::string tmp = volumes::temporaryPath(path) + lowerExt(path);
     const std::string e = lowerExt(path);
     int ok = 0;
     if (e == ".obj") {

@@ -1,6 +1,8 @@
 /// @file displace.cpp  Vertex displacement, the level-set path for large amplitudes, and EXR displacement maps.
 #include <voxnoise/volumes/displace.h>
 
+#include <voxnoise/volumes/fill.h>
+
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/GridOperators.h>
 #include <openvdb/tools/Interpolation.h>
@@ -70,13 +72,6 @@ void atomicRename(const std::string& tmp, const std::string& path)
     }
 }
 
-std::string tempName(const std::string& path)
-{
-    const size_t slash = path.rfind('/');
-    const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
-    const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
-    return dir + "." + name + ".tmp-" + std::to_string(getpid());
-}
 
 }  // namespace
 
@@ -234,7 +229,7 @@ VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displaceme
         auto fog = rebuilt->deepCopy();
         openvdb::tools::sdfToFogVolume(*fog);
         fog->setName("density");
-        const std::string tmp = tempName(vdbOut);
+        const std::string tmp = temporaryPath(vdbOut);
         openvdb::GridPtrVec grids{rebuilt, fog};
         openvdb::io::File file(tmp);
         file.write(grids);
@@ -294,7 +289,7 @@ uint64_t DisplacementVolume::voxels() const { return mImpl->grid->activeVoxelCou
 
 void DisplacementVolume::write(const std::string& path) const
 {
-    const std::string tmp = tempName(path);
+    const std::string tmp = temporaryPath(path);
     openvdb::io::File file(tmp);
     file.write({mImpl->grid});
     file.close();
@@ -330,7 +325,7 @@ void writeDisplacementMap(const Displacement& dispIn, double extent, int width, 
     });
     Imf::Header header(width, height);
     header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
-    const std::string tmp = tempName(exrPath);
+    const std::string tmp = temporaryPath(exrPath);
     {
         Imf::OutputFile out(tmp.c_str(), header);
         Imf::FrameBuffer fb;

@@ -256,12 +256,6 @@ extern "C" void onInterrupt(int sig)
     ::_exit(128 + sig);
 }
 
-std::string tempPathFor(const std::string& file)
-{
-    const std::filesystem::path p(file);
-    const std::string name = "." + p.filename().string() + ".tmp-" + std::to_string(::getpid());
-    return (p.parent_path() / name).string();
-}
 
 }  // namespace
 
@@ -309,7 +303,7 @@ FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const 
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
     }
 
-    const std::string tmp = tempPathFor(file);
+    const std::string tmp = temporaryPath(file);
     if (tmp.size() >= sizeof(gTempPath)) throw std::runtime_error("output path too long: " + file);
     std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
     gTempActive = true;
@@ -331,6 +325,13 @@ FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const 
     f.stats.fileBytes = uint64_t(std::filesystem::file_size(file, ec));
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
+}
+
+std::string temporaryPath(const std::string& file)
+{
+    const std::filesystem::path p(file);
+    const std::string name = "." + p.filename().string() + ".tmp-" + std::to_string(::getpid());
+    return (p.parent_path() / name).string();
 }
 
 int removeStaleTemporaries(const std::string& file)

@@ -199,10 +199,7 @@ uint64_t mergeTiles(const TileSet& set)
     const uint64_t active = grids.empty() ? 0 : openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0])->activeVoxelCount();
     fileMeta->removeMeta("voxnoise_active_voxels");
     fileMeta->insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(active)));
-    const size_t slash = set.framePath.rfind('/');
-    const std::string dir = slash == std::string::npos ? "" : set.framePath.substr(0, slash + 1);
-    const std::string tmp = dir + "." + set.framePath.substr(slash == std::string::npos ? 0 : slash + 1) + ".tmp-" +
-                            std::to_string(getpid());
+    const std::string tmp = temporaryPath(set.framePath);
     try {
         openvdb::io::File out(tmp);
         // The same codec as the untiled write (fill.cpp), from the scene the tiles carry.

@@ -62,6 +62,10 @@ bool frameComplete(const std::string& file, const Scene& scene, int frame);
 /// Remove leftovers ".NAME.tmp-*" of @a file from a run that was killed without its handlers.
 int removeStaleTemporaries(const std::string& file);
 
+/// The temporary file every atomic write of @a file goes through (".NAME.tmp-PID" in the same
+/// folder, so the rename stays on one file system and removeStaleTemporaries finds leftovers).
+std::string temporaryPath(const std::string& file);
+
 /// On SIGINT, SIGTERM and SIGHUP: remove the temporary file being written, then exit 130 / 143.
 void installInterruptCleanup();
 
