@@ -19,6 +19,9 @@ add_library(voxnoise_volumes STATIC
   src/tiles.cpp
 )
 add_library(voxnoise::volumes ALIAS voxnoise_volumes)
+# The leaf loops of density.cpp call sqrt: without errno (no value changes, sqrt is exact either
+# way) GCC can vectorise them.
+set_source_files_properties(src/density.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 target_include_directories(voxnoise_volumes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(voxnoise_volumes
   PUBLIC voxnoise::noise

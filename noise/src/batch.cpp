@@ -176,11 +176,11 @@ void gridLoop(const EvalT& ev, const GridSpec& g, float* out)
     double p[4] = {0, 0, 0, g.origin[3]};
     size_t o = 0;
     for (int i = 0; i < g.count[0]; ++i) {
-        p[0] = g.origin[0] + double(i) * g.step[0];
+        p[0] = g.origin[0] + double(g.first[0] + i) * g.step[0];
         for (int j = 0; j < g.count[1]; ++j) {
-            p[1] = g.origin[1] + double(j) * g.step[1];
+            p[1] = g.origin[1] + double(g.first[1] + j) * g.step[1];
             for (int k = 0; k < g.count[2]; ++k) {
-                p[2] = g.origin[2] + double(k) * g.step[2];
+                p[2] = g.origin[2] + double(g.first[2] + k) * g.step[2];
                 out[o++] = float(ev.eval(p));
             }
         }
@@ -190,7 +190,7 @@ void gridLoop(const EvalT& ev, const GridSpec& g, float* out)
 /// Grid coordinate idx on axis a (a = 3: the time slice), exactly as gridLoop() forms it.
 inline double gridCoord(const GridSpec& g, int a, int idx)
 {
-    return a == 3 ? g.origin[3] : g.origin[a] + double(idx) * g.step[a];
+    return a == 3 ? g.origin[3] : g.origin[a] + double(g.first[a] + idx) * g.step[a];
 }
 
 /// Whether every coordinate the point evaluator would split is finite (else it returns 0 for

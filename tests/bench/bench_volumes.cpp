@@ -28,6 +28,7 @@ volumes::Scene denseScene()
 void fill(benchmark::State& state, const volumes::Scene& scene)
 {
     auto threads = volumes::limitThreads(int(state.range(0)));
+    volumes::keepFreedMemory();  // as `voxnoise cloud` does
     volumes::FrameStats st;
     int frame = 1;
     double noise = 0, alloc = 0;
@@ -57,7 +58,7 @@ void BM_NoiseLeaf(benchmark::State& state)
     float out[512];
     int64_t o[3] = {0, 0, 40};
     for (auto _ : state) {
-        noise::evalGrid(m.base(), m.leafGrid(o, false), out);
+        noise::evalGrid(m.base(), m.runGrid(o, 1, false), out);
         benchmark::DoNotOptimize(out);
         o[0] = (o[0] + 8) % 160;
     }

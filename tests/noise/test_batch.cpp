@@ -26,9 +26,9 @@ std::vector<float> scalarGrid(const EvalT& ev, const GridSpec& g)
     for (int i = 0; i < g.count[0]; ++i)
         for (int j = 0; j < g.count[1]; ++j)
             for (int k = 0; k < g.count[2]; ++k) {
-                p[0] = g.origin[0] + double(i) * g.step[0];
-                p[1] = g.origin[1] + double(j) * g.step[1];
-                p[2] = g.origin[2] + double(k) * g.step[2];
+                p[0] = g.origin[0] + double(g.first[0] + i) * g.step[0];
+                p[1] = g.origin[1] + double(g.first[1] + j) * g.step[1];
+                p[2] = g.origin[2] + double(g.first[2] + k) * g.step[2];
                 r.push_back(float(ev.eval(p)));
             }
     return r;
@@ -92,6 +92,17 @@ std::vector<GridSpec> testGrids(int dims)
         grid({0.7, 0.3, -8e-17, 0.45}, {0.11, 0.13, 1e-17}, 8, 8, 16),
         grid({1073741823.5, -1073741824.25, 2147483647.0, 5.0}, {0.25, 0.25, 0.5}, 8, 8, 8),  // around 2^30, 2^31
     };
+    // Windows of a larger lattice (first != 0): a run of 3 leaves at voxel (-1000, 24, 8) of a
+    // 1/25 lattice, and one at 2^40 (the coordinate is formed from the whole index, not the window).
+    GridSpec w = grid({0.37, -1.3, 2.2, 0.6}, {0.04, 0.04, 0.04}, 24, 8, 8);
+    w.first[0] = -1000;
+    w.first[1] = 24;
+    w.first[2] = 8;
+    r.push_back(w);
+    GridSpec big = grid({-0.5, 0.25, 0.125, 3.0}, {1e-9, 0.5, 0.25}, 8, 8, 8);
+    big.first[0] = int64_t(1) << 40;
+    big.first[2] = -7;
+    r.push_back(big);
     for (GridSpec& g : r) g.dims = dims;
     return r;
 }

@@ -61,10 +61,8 @@ struct Reference {
         const int64_t x[3] = {c.x(), c.y(), c.z()};
         double q[4];
         const double step = s.voxelSize * freq;
-        for (int a = 0; a < 3; ++a) {
-            const int64_t x0 = int64_t(std::floor(double(x[a]) / 8.0)) * 8;  // the leaf's first voxel
-            q[a] = ((s.offset[size_t(a)] + extra[a]) - (s.wind[size_t(a)] * t) * freq + double(x0) * step) + double(x[a] - x0) * step;
-        }
+        for (int a = 0; a < 3; ++a)  // docs/SCENES.md: the voxel's own index, whatever leaf or run it is in
+            q[a] = ((s.offset[size_t(a)] + extra[a]) - (s.wind[size_t(a)] * t) * freq) + double(x[a]) * step;
         q[3] = (s.offset[3] + extra[3]) + s.evolutionUsed * t;
         return float(f.eval(q));
     }

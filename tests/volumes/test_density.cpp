@@ -6,6 +6,7 @@
 #include <voxnoise/volumes/scene.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 using namespace voxnoise::volumes;
@@ -102,4 +103,56 @@ TEST(Density, ErosionOffComputesNoErosionNoise)
     EXPECT_EQ(st.erosionVoxels, 0u);
     EXPECT_EQ(st.erosionOctavesRequested, 0);
     EXPECT_GT(st.activeVoxels, 0u);
+}
+
+TEST(Density, LeafLoopsGiveTheScalarBits)
+{
+    // The vectorised leaf loops (leafEnvelope, composeMany) against the point functions, bit for
+    // bit, for every shape, with and without the height gradient, blend 0, contrast and erosion.
+    const std::vector<Scene> scenes = {
+        sceneWith(R"({"type": "sphere", "center": [0.2, 0, 1], "radius": 1.1})"),
+        sceneWith(R"({"type": "ellipsoid", "center": [0, 0.3, 1], "radii": [1.5, 0.7, 0.9], "height": {"enabled": false}})"),
+        sceneWith(R"({"type": "box", "center": [0, 0, 1], "size": [1.2, 2.0, 0.8], "falloff": 0.3})"),
+        sceneWith(R"({"type": "blobs", "blend": 0, "blobs": [{"center": [0, 0, 1], "radius": 0.7}, {"center": [0.5, 0.2, 1.2], "radius": 0.5}]})"),
+        defaultScene(),
+        parseScene(R"({"density": {"contrast": 1.7, "erosion": 0.6}, "fractal": {"kind": "fbm"}})", "c.json"),
+    };
+    std::mt19937_64 rng(7);
+    for (const Scene& s : scenes) {
+        const DensityModel m(s, 3);
+        for (int leaf = 0; leaf < 40; ++leaf) {
+            const int64_t origin[3] = {int64_t(rng() % 80) - 40, int64_t(rng() % 80) - 40, int64_t(rng() % 60)};
+            double e[512], d[512], dm[512];
+            leafEnvelope(s, origin, nullptr, 0, e);
+            float n[512], mm[512];
+            std::uniform_real_distribution<float> u(-1.2f, 1.2f);
+            for (int v = 0; v < 512; ++v) {
+                n[v] = u(rng);
+                mm[v] = u(rng);
+            }
+            m.composeMany(e, n, nullptr, 512, d);
+            m.composeMany(e, n, mm, 512, dm);
+            for (int v = 0; v < 512; ++v) {
+                const double p[3] = {double(origin[0] + (v >> 6)) * s.voxelSize, double(origin[1] + ((v >> 3) & 7)) * s.voxelSize,
+                                     double(origin[2] + (v & 7)) * s.voxelSize};
+                const double want = shapeEnvelope(s, p);
+                ASSERT_EQ(std::memcmp(&e[v], &want, sizeof want), 0) << "envelope at voxel " << v << ": " << e[v] << " vs " << want;
+                const double wd = m.compose(want, n[v], -1.0f), wm = m.compose(want, n[v], mm[v]);
+                ASSERT_EQ(std::memcmp(&d[v], &wd, sizeof wd), 0) << d[v] << " vs " << wd;
+                ASSERT_EQ(std::memcmp(&dm[v], &wm, sizeof wm), 0) << dm[v] << " vs " << wm;
+            }
+        }
+        // The blob list of relevantBlobs gives the same bits as all blobs.
+        if (s.shape == ShapeType::Blobs) {
+            const int64_t origin[3] = {8, -16, 40};
+            const double lo[3] = {8 * s.voxelSize, -16 * s.voxelSize, 40 * s.voxelSize};
+            const double hi[3] = {15 * s.voxelSize, -9 * s.voxelSize, 47 * s.voxelSize};
+            uint16_t list[64];
+            const int count = relevantBlobs(s, lo, hi, list);
+            double all[512], some[512];
+            leafEnvelope(s, origin, nullptr, 0, all);
+            leafEnvelope(s, origin, list, count, some);
+            EXPECT_EQ(std::memcmp(all, some, sizeof all), 0);
+        }
+    }
 }

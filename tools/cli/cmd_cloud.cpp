@@ -14,7 +14,6 @@
 #include <sstream>
 #include <string>
 
-#include <malloc.h>
 #include <unistd.h>
 
 namespace voxnoise::tools {
@@ -156,9 +155,7 @@ int runCloud(const CloudOptions& o)
 
     auto threads = limitThreads(o.threads);
     installInterruptCleanup();
-    // Keep freed leaf memory in the process between frames: fresh pages cost ~10 us each here.
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    mallopt(M_TOP_PAD, 64 << 20);
+    keepFreedMemory();
 
     const int total = last - first + 1;
     Progress progress(::isatty(STDERR_FILENO) != 0, o.quiet, total);
@@ -190,26 +187,20 @@ int runCloud(const CloudOptions& o)
     };
     for (int frame = first; frame <= last; ++frame) removeStaleTemporaries(outputFile(frame));
     int written = 0, skipped = 0;
-    double activeSum = 0, fillSum = 0;
-    for (int frame = first; frame <= last; ++frame) {
-        const std::string file = outputFile(frame);
-        const int done = frame - first;
-        if (!o.force && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
-            ++skipped;
-            progress.line("frame " + std::to_string(frame) + ": " + file + " is complete for this scene, skipped (--force redoes it)");
-            continue;
-        }
-        const FrameStats st = writeFrame(scene, frame, file, tile);
+    double activeSum = 0;
+    const auto loopStart = std::chrono::steady_clock::now();
+    // Frame k's file is written in the background while frame k + 1 fills; this reports each
+    // frame once its file is complete, in order.
+    auto report = [&](const FrameStats& st, const std::string& file) {
         ++written;
         activeSum += double(st.activeVoxels);
-        fillSum += st.fillSeconds + st.writeSeconds;
         const double secs = st.fillSeconds + st.writeSeconds;
         char buf[640];
         std::snprintf(buf, sizeof buf,
                       "frame %d (%d/%d, t=%.4g s): %llu active voxels (%.1f%% of the domain), noise at %llu of %llu domain "
                       "voxels (%.1f%%; %d of %d octaves, %d dropped by the band limit%s), %s, fill %.3f s + write %.3f s, "
                       "%sactive voxels/s, value %.3g..%.3g -> %s (%s)",
-                      frame, done + 1, total, st.time, static_cast<unsigned long long>(st.activeVoxels),
+                      st.frame, st.frame - first + 1, total, st.time, static_cast<unsigned long long>(st.activeVoxels),
                       100.0 * double(st.activeVoxels) / double(std::max<uint64_t>(1, st.domainVoxels)),
                       static_cast<unsigned long long>(st.voxelsEvaluated), static_cast<unsigned long long>(st.domainVoxels),
                       100.0 * double(st.voxelsEvaluated) / double(std::max<uint64_t>(1, st.domainVoxels)), st.octaves,
@@ -223,9 +214,22 @@ int runCloud(const CloudOptions& o)
                       rate(double(st.activeVoxels) / std::max(1e-9, secs)).c_str(), st.minValue, st.maxValue, file.c_str(),
                       mib(st.fileBytes).c_str());
         progress.line(buf);
-        const double perFrame = fillSum / written;
-        progress.bar(done + 1, activeSum / std::max(1e-9, fillSum), perFrame * double(last - frame));
+        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - loopStart).count();
+        const int processed = written + skipped;
+        progress.bar(processed, activeSum / std::max(1e-9, elapsed), elapsed / written * double(total - processed));
+    };
+    FrameSequenceWriter writer(report);
+    for (int frame = first; frame <= last; ++frame) {
+        const std::string file = outputFile(frame);
+        if (!o.force && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
+            writer.finish();  // the frame before reports first
+            ++skipped;
+            progress.line("frame " + std::to_string(frame) + ": " + file + " is complete for this scene, skipped (--force redoes it)");
+            continue;
+        }
+        writer.submit(scene, frame, file, tile);
     }
+    writer.finish();
     progress.done();
     const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     char buf[256];
@@ -244,7 +248,7 @@ CommandSetup cloudCommand()
         sub.add_option("SCENE", o->scene, "Scene JSON file (comments allowed); without it, the default animated cumulus");
         sub.add_option("-o,--output", o->output, "Output folder (created if needed)")->capture_default_str();
         sub.add_option("--frames", o->frames, "Frame range A-B (or one frame A); default: the scene's /animation/frames");
-        sub.add_option("--threads", o->threads, "Worker threads, 0 = all cores (the voxels are the same for any count)")
+        sub.add_option("--threads", o->threads, "Worker threads of the fill, 0 = all cores (the voxels are the same for any count); the previous frame's file is written on one more thread beside them")
             ->capture_default_str();
         sub.add_flag("--half", o->half, "Store 16-bit floats (sets /outputs/half)");
         sub.add_flag("--force", o->force, "Redo frames whose file is already complete");

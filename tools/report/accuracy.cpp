@@ -60,9 +60,9 @@ std::vector<double> gridPoints(const GridSpec& g)
     for (int i = 0; i < g.count[0]; ++i)
         for (int j = 0; j < g.count[1]; ++j)
             for (int k = 0; k < g.count[2]; ++k) {
-                pts.push_back(g.origin[0] + double(i) * g.step[0]);
-                pts.push_back(g.origin[1] + double(j) * g.step[1]);
-                pts.push_back(g.origin[2] + double(k) * g.step[2]);
+                pts.push_back(g.origin[0] + double(g.first[0] + i) * g.step[0]);
+                pts.push_back(g.origin[1] + double(g.first[1] + j) * g.step[1]);
+                pts.push_back(g.origin[2] + double(g.first[2] + k) * g.step[2]);
                 if (g.dims == 4) pts.push_back(g.origin[3]);
             }
     return pts;
@@ -103,7 +103,7 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
     const int dims = scene.noiseDims();
 
     // The points: a block of the scene's voxel grid around the shape's centre, at the first frame,
-    // in noise coordinates as the fill computes them (DensityModel::leafGrid).
+    // in noise coordinates as the fill computes them (DensityModel::runGrid).
     const volumes::DensityModel model(scene, scene.frameStart);
     const volumes::IndexBox box = volumes::domainIndexBox(scene);
     int64_t origin[3];
@@ -112,7 +112,7 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
         const int64_t mid = (box.lo[size_t(a)] + box.hi[size_t(a)]) / 2;
         origin[a] = std::max(box.lo[size_t(a)], mid - count[a] / 2);
     }
-    GridSpec grid = model.leafGrid(origin, false);
+    GridSpec grid = model.runGrid(origin, 1, false);
     for (int a = 0; a < 3; ++a) grid.count[a] = count[a];
     const std::vector<double> pts = gridPoints(grid);
     const size_t n = grid.size();

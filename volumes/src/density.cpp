@@ -89,6 +89,144 @@ int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16
     return count;
 }
 
+namespace {
+
+// The leaf loops are compiled for AVX-512, AVX2 and the baseline, picked at load time (GCC
+// function multi-versioning).  The same operations in the same order as the scalar functions
+// above, no FMA contraction (-ffp-contract=off): every clone gives the scalar bits.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define VOXNOISE_LEAF_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define VOXNOISE_LEAF_CLONES
+#endif
+
+constexpr int kLeafVoxels = 512;
+
+/// |q|, with q_a = c_a - center_a, as length3 forms it.
+inline double len3(double x, double y, double z) { return std::sqrt(x * x + y * y + z * z); }
+/// std::min / std::max as the standard defines them ((b < a) ? b : a and (a < b) ? b : a).
+inline double minD(double a, double b) { return b < a ? b : a; }
+inline double maxD(double a, double b) { return a < b ? b : a; }
+
+VOXNOISE_LEAF_CLONES
+void distanceKernel(const Scene& s, const double* X, const double* Y, const double* Z, const uint16_t* blobs, int count,
+                    double* d)
+{
+    const double cx = s.center[0], cy = s.center[1], cz = s.center[2];
+    switch (s.shape) {
+        case ShapeType::Sphere:
+            for (int v = 0; v < kLeafVoxels; ++v) d[v] = len3(X[v] - cx, Y[v] - cy, Z[v] - cz) - s.radius;
+            return;
+        case ShapeType::Ellipsoid: {
+            const double r0 = s.radii[0], r1 = s.radii[1], r2 = s.radii[2];
+            const double rmin = std::min({r0, r1, r2});
+            for (int v = 0; v < kLeafVoxels; ++v)
+                d[v] = (len3((X[v] - cx) / r0, (Y[v] - cy) / r1, (Z[v] - cz) / r2) - 1.0) * rmin;
+            return;
+        }
+        case ShapeType::Box: {
+            const double hx = 0.5 * s.size[0], hy = 0.5 * s.size[1], hz = 0.5 * s.size[2];
+            for (int v = 0; v < kLeafVoxels; ++v) {
+                const double qx = std::fabs(X[v] - cx) - hx, qy = std::fabs(Y[v] - cy) - hy, qz = std::fabs(Z[v] - cz) - hz;
+                double m = qx;  // std::max({qx, qy, qz}): the first largest
+                m = maxD(m, qy);
+                m = maxD(m, qz);
+                d[v] = len3(maxD(qx, 0.0), maxD(qy, 0.0), maxD(qz, 0.0)) + minD(m, 0.0);
+            }
+            return;
+        }
+        case ShapeType::Blobs: {
+            const double k = s.blend;
+            for (int i = 0; i < count; ++i) {
+                const Blob& b = s.blobs[blobs ? blobs[i] : size_t(i)];
+                const double bx = b.center[0], by = b.center[1], bz = b.center[2], r = b.radius;
+                if (i == 0) {
+                    for (int v = 0; v < kLeafVoxels; ++v) d[v] = len3(X[v] - bx, Y[v] - by, Z[v] - bz) - r;
+                } else if (k <= 0) {
+                    for (int v = 0; v < kLeafVoxels; ++v) d[v] = minD(d[v], len3(X[v] - bx, Y[v] - by, Z[v] - bz) - r);
+                } else {
+                    for (int v = 0; v < kLeafVoxels; ++v) {  // smin(d, di, k)
+                        const double a = d[v], di = len3(X[v] - bx, Y[v] - by, Z[v] - bz) - r;
+                        const double h = maxD(k - std::fabs(a - di), 0.0) / k;
+                        d[v] = minD(a, di) - h * h * k * 0.25;
+                    }
+                }
+            }
+            return;
+        }
+    }
+}
+
+VOXNOISE_LEAF_CLONES
+void envelopeKernel(const Scene& s, const double* Z, const double* d, double* e)
+{
+    const double falloff = s.falloff;
+    for (int v = 0; v < kLeafVoxels; ++v) e[v] = smooth01(-d[v] / falloff);
+    if (s.heightEnabled) {
+        const double base = s.heightBase, width = s.heightWidth;
+        for (int v = 0; v < kLeafVoxels; ++v) e[v] *= smooth01((Z[v] - base) / width);
+    }
+}
+
+struct ComposeConsts {
+    bool signedSum, erosion;
+    double amp, coverage, erosionAmount, remap0, remap1, scale, contrast;
+};
+
+/// compose() over arrays; m == nullptr: the value with m = -1 (erosion term exactly 0).
+/// One loop per case (no loop-carried branch, no aliasing), so each vectorises.
+template <bool Signed, bool Erode>
+inline void composeLoop(const ComposeConsts& c, const double* __restrict e, const float* __restrict n,
+                        const float* __restrict m, size_t count, double* __restrict out)
+{
+    const double amp = c.amp, cov = c.coverage, ero = c.erosionAmount, r0 = c.remap0, r1 = c.remap1, scale = c.scale;
+    const bool unit = c.contrast == 1.0;
+    for (size_t i = 0; i < count; ++i) {
+        const double bu = clamp01(Signed ? 0.5 + 0.5 * (amp * double(n[i])) : amp * double(n[i]));
+        const double d1 = clamp01(bu - (1.0 - cov * e[i]));
+        double d2 = d1;
+        if (Erode) d2 = clamp01(d1 - ero * clamp01(0.5 * (double(m[i]) + 1.0)) * (1.0 - d1));
+        const double r = clamp01((d2 - r0) / (r1 - r0));
+        out[i] = unit ? scale * r : r;
+    }
+    if (!unit)
+        for (size_t i = 0; i < count; ++i) out[i] = scale * std::pow(out[i], c.contrast);
+}
+
+VOXNOISE_LEAF_CLONES
+void composeKernel(const ComposeConsts& c, const double* e, const float* n, const float* m, size_t count, double* out)
+{
+    const bool erode = c.erosion && m;
+    if (c.signedSum) {
+        if (erode) composeLoop<true, true>(c, e, n, m, count, out);
+        else composeLoop<true, false>(c, e, n, m, count, out);
+    } else {
+        if (erode) composeLoop<false, true>(c, e, n, m, count, out);
+        else composeLoop<false, false>(c, e, n, m, count, out);
+    }
+}
+
+}  // namespace
+
+void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs, int count, double* e)
+{
+    alignas(64) double X[kLeafVoxels], Y[kLeafVoxels], Z[kLeafVoxels], d[kLeafVoxels];
+    const double vs = s.voxelSize;
+    double c[3][8];
+    for (int a = 0; a < 3; ++a)
+        for (int i = 0; i < 8; ++i) c[a][i] = double(origin[a] + i) * vs;
+    for (int i = 0, v = 0; i < 8; ++i)
+        for (int j = 0; j < 8; ++j)
+            for (int k = 0; k < 8; ++k, ++v) {
+                X[v] = c[0][i];
+                Y[v] = c[1][j];
+                Z[v] = c[2][k];
+            }
+    if (s.shape == ShapeType::Blobs && !blobs) count = int(s.blobs.size());
+    distanceKernel(s, X, Y, Z, blobs, count, d);
+    envelopeKernel(s, Z, d, e);
+}
+
 double shapeEnvelope(const Scene& s, const double p[3], const uint16_t* blobs, int count)
 {
     double e = smooth01(-shapeDistance(s, p, blobs, count) / s.falloff);
@@ -146,7 +284,7 @@ DensityModel::DensityModel(const Scene& scene, int frame) : mScene(scene), mFram
     }
 }
 
-noise::GridSpec DensityModel::leafGrid(const int64_t origin[3], bool erosion) const
+noise::GridSpec DensityModel::runGrid(const int64_t origin[3], int leaves, bool erosion) const
 {
     const Scene& s = mScene;
     const double f = erosion ? s.frequency * s.erosionFrequency : s.frequency;
@@ -154,9 +292,10 @@ noise::GridSpec DensityModel::leafGrid(const int64_t origin[3], bool erosion) co
     noise::GridSpec g;
     for (int a = 0; a < 3; ++a) {
         const double off = s.offset[size_t(a)] + (erosion ? kErosionOffset[a] : 0.0);
-        g.origin[a] = (off - (s.wind[size_t(a)] * mTime) * f) + double(origin[a]) * step;
+        g.origin[a] = off - (s.wind[size_t(a)] * mTime) * f;
+        g.first[a] = origin[a];
         g.step[a] = step;
-        g.count[a] = 8;
+        g.count[a] = a == 0 ? 8 * leaves : 8;
     }
     g.origin[3] = (s.offset[3] + (erosion ? kErosionOffset[3] : 0.0)) + s.evolutionUsed * mTime;
     g.dims = s.noiseDims();
@@ -179,6 +318,23 @@ double DensityModel::compose(double e, float n, float m) const
     if (mErosion) d2 = clamp01(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - d1));
     const double r = clamp01((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
     return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+}
+
+void DensityModel::composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const
+{
+    const Scene& s = mScene;
+    const auto k = s.fractal.kind;
+    ComposeConsts c;
+    c.signedSum = k == noise::FractalKind::Fbm || k == noise::FractalKind::None;
+    c.erosion = mErosion != nullptr;
+    c.amp = s.amplitude;
+    c.coverage = s.coverage;
+    c.erosionAmount = s.erosion;
+    c.remap0 = s.remap[0];
+    c.remap1 = s.remap[1];
+    c.scale = s.scale;
+    c.contrast = s.contrast;
+    composeKernel(c, e, n, m, count, out);
 }
 
 double DensityModel::densityBound(double envelopeMax) const

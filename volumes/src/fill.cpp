@@ -4,6 +4,7 @@
 
 #include <voxnoise/version.h>
 
+#include <openvdb/io/Archive.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
@@ -21,12 +22,19 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <future>
+#include <ostream>
+#include <streambuf>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <vector>
 
+#include <fcntl.h>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace voxnoise::volumes {
 
@@ -35,6 +43,8 @@ namespace {
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 constexpr int kLeafDim = 8;
 constexpr int kBlockLeaves = 8;  ///< a block of 8^3 leaves (64^3 voxels) is tested before its leaves
+constexpr int kRunLeaves = 8;    ///< leaves per evalGrid call (a run along x)
+constexpr int kMaxBlobs = 64;    ///< scene.cpp allows 1 to 64 blobs
 
 int64_t floorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
@@ -138,77 +148,153 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     st.leavesEvaluated = candidates.size();
     st.voxelsEvaluated = uint64_t(candidates.size()) * 512u;
 
+    // Runs of up to kRunLeaves leaves along x: one evalGrid call per run amortises the per-call
+    // set-up of the noise kernels (lattice splits, the first row's hashes) over up to 64 x rows.
+    // A voxel's noise coordinate depends on its index only (runGrid), so how the leaves are grouped
+    // changes no value: any tile, thread count or grouping gives the same bits.
+    std::sort(candidates.begin(), candidates.end(), [](const openvdb::Coord& a, const openvdb::Coord& b) {
+        if (a.y() != b.y()) return a.y() < b.y();
+        if (a.z() != b.z()) return a.z() < b.z();
+        return a.x() < b.x();
+    });
+    struct Run {
+        size_t first;
+        int leaves;
+    };
+    std::vector<Run> runs;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+        const openvdb::Coord& c = candidates[i];
+        if (!runs.empty()) {
+            Run& r = runs.back();
+            const openvdb::Coord& p = candidates[r.first + size_t(r.leaves) - 1];
+            if (r.leaves < kRunLeaves && p.y() == c.y() && p.z() == c.z() && p.x() + kLeafDim == c.x()) {
+                ++r.leaves;
+                continue;
+            }
+        }
+        runs.push_back(Run{i, 1});
+    }
+
     std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
     std::atomic<uint64_t> erosionVoxels{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     const double vs = s.voxelSize;
     const float threshold = float(s.threshold);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, candidates.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
-        float n[512], m[512];
-        double e[512], d[512];
-        for (size_t li = r.begin(); li != r.end(); ++li) {
-            const openvdb::Coord& c = candidates[li];
-            const int64_t origin[3] = {c.x(), c.y(), c.z()};
+    const bool blobs = s.shape == ShapeType::Blobs;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+        constexpr size_t kMax = size_t(kRunLeaves) * 512;
+        thread_local std::vector<float> nBuf(kMax), mBuf(kMax);
+        thread_local std::vector<double> eBuf(kMax), dBuf(kMax), tmp(512);
+        float* const n = nBuf.data();
+        float* const m = mBuf.data();
+        for (size_t ri = r.begin(); ri != r.end(); ++ri) {
+            const Run& run = runs[ri];
+            const openvdb::Coord& c0 = candidates[run.first];
+            const int64_t runOrigin[3] = {c0.x(), c0.y(), c0.z()};
             auto tn = std::chrono::steady_clock::now();
-            noise::evalGrid(model.base(), model.leafGrid(origin, false), n);
+            noise::evalGrid(model.base(), model.runGrid(runOrigin, run.leaves, false), n);
             noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
-            // The envelope costs more than the noise (a distance per voxel): compute it only where
-            // the leaf's envelope bound with this voxel's noise can pass the threshold.  Exact: a
-            // voxel skipped here has density <= its bound <= threshold, so it is inactive anyway.
-            int64_t v0[3], v1[3];
-            for (int a = 0; a < 3; ++a) {
-                v0[a] = std::max<int64_t>(origin[a], domain.lo[size_t(a)]);
-                v1[a] = std::min<int64_t>(origin[a] + 7, domain.hi[size_t(a)]);
+
+            // Pass 1, per leaf: the envelope and the density without erosion (an upper bound, since
+            // erosion only removes density); voxels outside the domain get 0.
+            bool needErosion[kRunLeaves] = {};
+            for (int l = 0; l < run.leaves; ++l) {
+                const openvdb::Coord& c = candidates[run.first + size_t(l)];
+                const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                double* e = eBuf.data() + size_t(l) * 512;
+                double* d = dBuf.data() + size_t(l) * 512;
+                int64_t v0[3], v1[3];
+                bool whole = true;
+                for (int a = 0; a < 3; ++a) {
+                    v0[a] = std::max<int64_t>(origin[a], domain.lo[size_t(a)]);
+                    v1[a] = std::min<int64_t>(origin[a] + 7, domain.hi[size_t(a)]);
+                    whole = whole && v0[a] == origin[a] && v1[a] == origin[a] + 7;
+                }
+                uint16_t blobList[kMaxBlobs];
+                int blobCount = 0;
+                if (blobs) {
+                    const double wlo[3] = {double(v0[0]) * vs, double(v0[1]) * vs, double(v0[2]) * vs};
+                    const double whi[3] = {double(v1[0]) * vs, double(v1[1]) * vs, double(v1[2]) * vs};
+                    blobCount = relevantBlobs(s, wlo, whi, blobList);
+                }
+                leafEnvelope(s, origin, blobs ? blobList : nullptr, blobCount, e);
+                model.composeMany(e, n + size_t(l) * 512, nullptr, 512, d);
+                if (!whole)
+                    for (int v = 0; v < 512; ++v) {
+                        const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
+                        bool inside = true;
+                        for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[a] && idx[a] <= v1[a];
+                        if (!inside) d[v] = 0.0;
+                    }
+                int above = 0;
+                for (int v = 0; v < 512; ++v) above += float(d[v]) > threshold ? 1 : 0;
+                needErosion[l] = above > 0;
             }
-            const double wlo[3] = {double(v0[0]) * vs, double(v0[1]) * vs, double(v0[2]) * vs};
-            const double whi[3] = {double(v1[0]) * vs, double(v1[1]) * vs, double(v1[2]) * vs};
-            const double eLeaf = model.envelopeBound(wlo, whi);
-            uint16_t blobList[64];
-            const int blobCount = s.shape == ShapeType::Blobs ? relevantBlobs(s, wlo, whi, blobList) : 0;
-            // Without erosion the density can only be higher: decide what erosion could still change.
-            bool any = false;
-            for (int v = 0; v < 512; ++v) {
-                d[v] = 0.0;
-                e[v] = -1.0;
-                if (float(model.densityBound(eLeaf, n[v])) <= threshold) continue;
-                const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
-                bool inside = true;
-                for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[a] && idx[a] <= v1[a];
-                if (!inside) continue;
-                const double p[3] = {double(idx[0]) * vs, double(idx[1]) * vs, double(idx[2]) * vs};
-                e[v] = shapeEnvelope(s, p, s.shape == ShapeType::Blobs ? blobList : nullptr, blobCount);
-                d[v] = model.compose(e[v], n[v], -1.0f);
-                any = any || float(d[v]) > threshold;
-            }
-            if (!any) continue;
+
+            // Pass 2: the erosion noise, one evalGrid per stretch of leaves that still hold density,
+            // applied where the voxel is above the threshold without it.
             if (model.erosion()) {
-                tn = std::chrono::steady_clock::now();
-                noise::evalGrid(*model.erosion(), model.leafGrid(origin, true), m);
-                noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
-                erosionVoxels += 512;
-                for (int v = 0; v < 512; ++v)
-                    if (float(d[v]) > threshold) d[v] = model.compose(e[v], n[v], m[v]);
-            }
-            const auto ta = std::chrono::steady_clock::now();
-            auto* leaf = new FloatLeaf(c, 0.0f, false);  // allocation and first touch of the buffer
-            allocNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - ta).count();
-            bool active = false;
-            for (int v = 0; v < 512; ++v) {
-                const float value = float(d[v]);
-                if (value > threshold) {
-                    leaf->setValueOn(openvdb::Index(v), value);
-                    active = true;
+                for (int l = 0; l < run.leaves;) {
+                    if (!needErosion[l]) {
+                        ++l;
+                        continue;
+                    }
+                    int l1 = l;
+                    while (l1 < run.leaves && needErosion[l1]) ++l1;
+                    const openvdb::Coord& c = candidates[run.first + size_t(l)];
+                    const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                    tn = std::chrono::steady_clock::now();
+                    noise::evalGrid(*model.erosion(), model.runGrid(origin, l1 - l, true), m + size_t(l) * 512);
+                    noiseNanos +=
+                        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
+                    erosionVoxels += uint64_t(l1 - l) * 512u;
+                    for (int k = l; k < l1; ++k) {
+                        const size_t off = size_t(k) * 512;
+                        double* d = dBuf.data() + off;
+                        model.composeMany(eBuf.data() + off, n + off, m + off, 512, tmp.data());
+                        for (int v = 0; v < 512; ++v)
+                            if (float(d[v]) > threshold) d[v] = tmp[size_t(v)];
+                    }
+                    l = l1;
                 }
             }
-            if (!active) {
-                delete leaf;
-                continue;
-            }
-            leaves[li] = leaf;
-            if (s.temperature) {
-                auto* t = new FloatLeaf(c, 0.0f, false);
-                for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
-                temps[li] = t;
+
+            // The leaves: only those with an active voxel are kept.
+            for (int l = 0; l < run.leaves; ++l) {
+                if (!needErosion[l]) continue;
+                const size_t li = run.first + size_t(l);
+                const openvdb::Coord& c = candidates[li];
+                const double* d = dBuf.data() + size_t(l) * 512;
+                const double* e = eBuf.data() + size_t(l) * 512;
+                // The values (0, the background, where inactive) and the active mask, word by word.
+                alignas(64) float values[512];
+                uint64_t words[8];
+                uint64_t any = 0;
+                for (int w = 0; w < 8; ++w) {
+                    uint64_t bitsOn = 0;
+                    for (int b = 0; b < 64; ++b) {
+                        const float value = float(d[w * 64 + b]);
+                        const bool on = value > threshold;
+                        values[w * 64 + b] = on ? value : 0.0f;
+                        bitsOn |= uint64_t(on) << b;
+                    }
+                    words[w] = bitsOn;
+                    any |= bitsOn;
+                }
+                if (!any) continue;
+                const auto ta = std::chrono::steady_clock::now();
+                auto* leaf = new FloatLeaf(c, 0.0f, false);  // allocation and first touch of the buffer
+                allocNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - ta).count();
+                std::memcpy(leaf->buffer().data(), values, sizeof values);
+                FloatLeaf::NodeMaskType mask;
+                for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+                leaf->setValueMask(mask);
+                leaves[li] = leaf;
+                if (s.temperature) {
+                    auto* t = new FloatLeaf(c, 0.0f, false);
+                    for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
+                    temps[li] = t;
+                }
             }
         }
     });
@@ -277,9 +363,77 @@ MemoryEstimate estimateMemory(const Scene& s)
 
 FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return fill(scene, frame, tile).stats; }
 
-FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
+namespace {
+
+/// A seekable std::streambuf over a byte vector that outlives it (its capacity is kept from one
+/// frame to the next: no fresh pages per frame).
+class VectorBuf : public std::streambuf {
+public:
+    explicit VectorBuf(std::vector<char>& bytes) : mBytes(bytes) { mBytes.clear(); }
+
+protected:
+    std::streamsize xsputn(const char* data, std::streamsize n) override
+    {
+        const size_t end = mPos + size_t(n);
+        if (end > mBytes.size()) mBytes.resize(end);
+        std::memcpy(mBytes.data() + mPos, data, size_t(n));
+        mPos = end;
+        return n;
+    }
+    int_type overflow(int_type c) override
+    {
+        if (!traits_type::eq_int_type(c, traits_type::eof())) {
+            const char ch = traits_type::to_char_type(c);
+            xsputn(&ch, 1);
+        }
+        return traits_type::not_eof(c);
+    }
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
+    {
+        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes.size());
+        if (base + off < 0) return pos_type(off_type(-1));
+        mPos = size_t(base + off);
+        return pos_type(off_type(mPos));
+    }
+    pos_type seekpos(pos_type p, std::ios_base::openmode mode) override { return seekoff(off_type(p), std::ios_base::beg, mode); }
+
+private:
+    std::vector<char>& mBytes;
+    size_t mPos = 0;
+};
+
+/// io::File::write's bytes (the same Archive::write, seekable, so every grid descriptor holds
+/// its offsets), into memory: one write(2) for the file instead of several per leaf.
+class MemoryArchive : public openvdb::io::Archive {
+public:
+    void writeTo(std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const
+    {
+        Archive::write(os, grids, /*seekable=*/true, meta);
+    }
+};
+
+void writeBytes(const std::string& path, const std::vector<char>& bytes)
 {
-    Filled f = fill(s, frame, tile);
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) throw std::runtime_error(std::string("cannot create: ") + std::strerror(errno));
+    size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) {
+            const int e = errno;
+            ::close(fd);
+            throw std::runtime_error(std::string("write failed: ") + std::strerror(e));
+        }
+        done += size_t(w);
+    }
+    if (::close(fd) != 0) throw std::runtime_error(std::string("close failed: ") + std::strerror(errno));
+}
+
+/// Write a filled frame to @a file through its temporary file; @a buffer is the caller's scratch.
+FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
+                       std::vector<char>& buffer)
+{
     const auto t0 = std::chrono::steady_clock::now();
     openvdb::GridCPtrVec grids{f.density};
     if (f.temperature) grids.push_back(f.temperature);
@@ -305,14 +459,19 @@ FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const 
 
     const std::string tmp = temporaryPath(file);
     if (tmp.size() >= sizeof(gTempPath)) throw std::runtime_error("output path too long: " + file);
-    std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
-    gTempActive = true;
     try {
-        openvdb::io::File out(tmp);
-        out.setCompression(s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
-                                                   : openvdb::io::COMPRESS_NONE);
-        out.write(grids, meta);
-        out.close();
+        {
+            VectorBuf sb(buffer);
+            std::ostream os(&sb);
+            MemoryArchive archive;
+            archive.setCompression(s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
+                                                           : openvdb::io::COMPRESS_NONE);
+            archive.writeTo(os, grids, meta);
+            if (!os) throw std::runtime_error("serialising the grids failed");
+        }
+        std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
+        gTempActive = true;
+        writeBytes(tmp, buffer);
         if (std::rename(tmp.c_str(), file.c_str()) != 0)
             throw std::runtime_error("cannot rename " + tmp + " to " + file + ": " + std::strerror(errno));
     } catch (const std::exception& e) {
@@ -321,11 +480,57 @@ FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const 
         throw std::runtime_error("cannot write " + file + ": " + e.what());
     }
     gTempActive = false;
-    std::error_code ec;
-    f.stats.fileBytes = uint64_t(std::filesystem::file_size(file, ec));
+    f.stats.fileBytes = uint64_t(buffer.size());
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
 }
+
+}  // namespace
+
+FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
+{
+    Filled f = fill(s, frame, tile);
+    std::vector<char> buffer;
+    return writeFilled(s, frame, file, tile, f, buffer);
+}
+
+struct FrameSequenceWriter::Impl {
+    Done done;
+    std::future<FrameStats> pending;
+    std::string pendingFile;
+    std::vector<char> buffer;  ///< used by one write at a time, kept across the frames
+
+    void collect()
+    {
+        if (!pending.valid()) return;
+        const FrameStats st = pending.get();  // rethrows the write's error
+        done(st, pendingFile);
+    }
+};
+
+FrameSequenceWriter::FrameSequenceWriter(Done done) : mImpl(std::make_unique<Impl>())
+{
+    mImpl->done = std::move(done);
+}
+
+FrameSequenceWriter::~FrameSequenceWriter()
+{
+    if (mImpl->pending.valid()) mImpl->pending.wait();  // the write removes its own temporary on failure
+}
+
+void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::string& file, const Tile& tile)
+{
+    auto filled = std::make_shared<Filled>(fill(scene, frame, tile));
+    mImpl->collect();
+    Impl* impl = mImpl.get();
+    const Scene* s = &scene;
+    mImpl->pendingFile = file;
+    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, filled] {
+        return writeFilled(*s, frame, file, tile, *filled, impl->buffer);
+    });
+}
+
+void FrameSequenceWriter::finish() { mImpl->collect(); }
 
 std::string temporaryPath(const std::string& file)
 {
@@ -346,6 +551,15 @@ int removeStaleTemporaries(const std::string& file)
         if (name.compare(0, prefix.size(), prefix) == 0 && std::filesystem::remove(entry.path(), ec)) ++removed;
     }
     return removed;
+}
+
+void keepFreedMemory()
+{
+#if defined(__GLIBC__)
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);  // the largest glibc accepts (DEFAULT_MMAP_THRESHOLD_MAX)
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_TOP_PAD, 64 << 20);  // grow the heap in large steps
+#endif
 }
 
 std::shared_ptr<void> limitThreads(int threads)

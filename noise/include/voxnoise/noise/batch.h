@@ -12,13 +12,14 @@
 #include <voxnoise/noise/noise.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace voxnoise::noise {
 
 /// A regular grid of points.  Point (i, j, k), 0 <= i < count[0] etc., has coordinates
-///     p[a] = origin[a] + double(idx_a) * step[a]   for a = 0, 1, 2 (idx = i, j, k),
+///     p[a] = origin[a] + double(first[a] + idx_a) * step[a]   for a = 0, 1, 2 (idx = i, j, k),
 ///     p[3] = origin[3]                             when dims == 4 (one time slice),
 /// computed in double exactly as written.  Output index (i * count[1] + j) * count[2] + k:
 /// z fastest, the memory order of an OpenVDB leaf buffer (offset = (x << 6) | (y << 3) | z).
@@ -26,6 +27,9 @@ struct GridSpec {
     double origin[4] = {0, 0, 0, 0};
     double step[3] = {1, 1, 1};
     int count[3] = {8, 8, 8};
+    /// Index of the first point on each axis: a grid that is a window of a larger lattice (a VDB
+    /// leaf, or a run of leaves, of a volume) gives each point the coordinate it has in the whole.
+    int64_t first[3] = {0, 0, 0};
     int dims = 3;  ///< 3 or 4
     size_t size() const { return size_t(count[0]) * size_t(count[1]) * size_t(count[2]); }
 };

@@ -33,9 +33,24 @@ double shapeEnvelope(const Scene& s, const double p[3]);
 /// shapeEnvelope with the blob list of relevantBlobs (ignored for other shapes).
 double shapeEnvelope(const Scene& s, const double p[3], const uint16_t* blobs, int count);
 
-/// smoothstep on [0, 1]: 0 below, 1 above, x^2 (3 - 2x) between.
-inline double smooth01(double x) { return x <= 0 ? 0.0 : x >= 1 ? 1.0 : x * x * (3.0 - 2.0 * x); }
-inline double clamp01(double x) { return x < 0 ? 0.0 : x > 1 ? 1.0 : x; }
+/// x clamped to [0, 1] (NaN stays NaN, -0 stays -0).  Written as max then min, the form that
+/// compilers turn into vector min / max instructions, so the leaf loops vectorise.
+inline double clamp01(double x)
+{
+    const double lo = x < 0.0 ? 0.0 : x;
+    return 1.0 < lo ? 1.0 : lo;
+}
+/// smoothstep on [0, 1]: 0 below, 1 above, x^2 (3 - 2x) between (t = clamp01(x): the same bits).
+inline double smooth01(double x)
+{
+    const double t = clamp01(x);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+/// The envelope of the 512 voxels of the 8^3 leaf whose first voxel is @a origin, in leaf buffer
+/// order (offset = (x << 6) | (y << 3) | z): e[v] == shapeEnvelope(s, p_v, blobs, count) bit for
+/// bit, with p_v = double(index) * voxelSize.  Vectorised (one loop over the leaf per blob).
+void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs, int count, double* e);
 
 /// World-space box outside of which the envelope is 0 (shape bounds, height base), clipped to nothing else.
 void shapeBounds(const Scene& s, double lo[3], double hi[3]);
@@ -52,15 +67,20 @@ public:
     /// Null when density/erosion is 0 (the erosion noise is not computed at all).
     const noise::Fractal* erosion() const { return mErosion.get(); }
 
-    /// The noise grid of the 8^3 leaf whose first voxel is index @a origin:
-    ///   step = voxelSize * F,  q_a = (offset_a - (wind_a * t) * F + double(origin_a) * step) + double(i_a) * step,
-    ///   w = offset_w + evolution * t  (4D only when animated); F = frequency (x erosionFrequency for erosion).
-    noise::GridSpec leafGrid(const int64_t origin[3], bool erosion) const;
+    /// The noise grid of a run of @a leaves 8^3 leaves along x whose first voxel is index @a origin
+    /// (output: the leaves' buffers one after the other).  Voxel X gets
+    ///   step = voxelSize * F,  q_a = (offset_a - (wind_a * t) * F) + double(X_a) * step,
+    ///   w = offset_w + evolution * t  (4D only when animated); F = frequency (x erosionFrequency for erosion),
+    /// whatever run it belongs to.
+    noise::GridSpec runGrid(const int64_t origin[3], int leaves, bool erosion) const;
 
     /// Base noise value mapped to [0, 1]: fbm / none 0.5 (n + 1), turbulence and ridged n; clamped.
     double baseUnit(float n) const;
     /// density = compose(e, n, m) with n the base and m the erosion fBm (ignored when erosion is off).
     double compose(double e, float n, float m) const;
+    /// out[i] = compose(e[i], n[i], m ? m[i] : -1) for i < count, bit for bit (m = -1: no erosion
+    /// at all, an upper bound); vectorised.
+    void composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const;
     /// An upper bound of compose() for any noise value, given an upper bound of the envelope.
     double densityBound(double envelopeMax) const;
     /// An upper bound of compose(e, n, m) for any e <= envelopeMax and any m (erosion only removes).

@@ -11,6 +11,7 @@
 #include <voxnoise/volumes/tiles.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -55,6 +56,29 @@ FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile = Tile{});
 /// A tiled write also stores the tile ("voxnoise_tile" = "I/N") in the file's metadata.
 FrameStats writeFrame(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
 
+/// Writes a sequence of frames: each frame is filled on the calling thread (TBB inside) while
+/// the previous one is compressed and written on a background thread, so that the file writing
+/// of frame k overlaps the noise of frame k+1.  The files are writeFrame's, byte for byte, and as
+/// atomic.  @a done runs on the calling thread (inside submit / finish), in frame order, once a
+/// file is complete; a write's error is rethrown by the next submit or by finish.  The scene
+/// must outlive finish().
+class FrameSequenceWriter {
+public:
+    using Done = std::function<void(const FrameStats& stats, const std::string& file)>;
+    explicit FrameSequenceWriter(Done done);
+    ~FrameSequenceWriter();  ///< waits for a write still running (call finish() for its result)
+    FrameSequenceWriter(const FrameSequenceWriter&) = delete;
+    FrameSequenceWriter& operator=(const FrameSequenceWriter&) = delete;
+
+    void submit(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
+    /// Wait for the write in flight, if any (its done() runs here); submit may follow.
+    void finish();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> mImpl;
+};
+
 /// True when @a file is a readable .vdb written by voxnoise for this scene (same full scene
 /// JSON) and this frame: a rerun skips it.
 bool frameComplete(const std::string& file, const Scene& scene, int frame);
@@ -74,6 +98,12 @@ void installInterruptCleanup();
 void describeVdb(const std::string& file, std::ostream& out);
 /// The scene JSON stored in a voxnoise .vdb file ("" when it has none).
 std::string sceneOfVdb(const std::string& file);
+
+/// Keep memory that a frame frees for the next one (glibc: no mmap per large block, no trimming
+/// of the heap).  First touch of fresh memory costs about 10 us a page on these machines, and a
+/// frame's tree nodes alone (a 32^3 internal node is 256 KiB) are fresh pages every frame
+/// otherwise.  Process-wide; `voxnoise cloud` calls it once before the first frame.
+void keepFreedMemory();
 
 /// Limit the fill to @a threads worker threads (0 = all cores) while the handle lives.
 std::shared_ptr<void> limitThreads(int threads);
