@@ -33,10 +33,20 @@ bool loads(const std::string& lddOut, const std::string& lib)
 
 }  // namespace
 
-TEST(Link, VoxnoiseLoadsOsmesaAndNotLibGL)
+TEST(Link, VoxnoiseGpuLoadsOsmesaAndNotLibGL)
 {
+    // crosscheck and report live in voxnoise-gpu, beside voxnoise (tools/CMakeLists.txt).
+    const std::string exe = (std::filesystem::path(VOXNOISE_EXE).parent_path() / "voxnoise-gpu").string();
+    const std::string out = ldd(exe);
+    EXPECT_TRUE(loads(out, "libOSMesa")) << out;
+    EXPECT_FALSE(loads(out, "libGL")) << out;
+}
+
+TEST(Link, VoxnoiseLoadsNeitherGlLibrary)
+{
+    // The main command starts without OSMesa / LLVM (0.1 s) or VTK's libGL: it forwards to the others.
     const std::string out = ldd(VOXNOISE_EXE);
-    EXPECT_TRUE(loads(out, "libOSMesa")) << out;  // the crosscheck command is in this build
+    EXPECT_FALSE(loads(out, "libOSMesa")) << out;
     EXPECT_FALSE(loads(out, "libGL")) << out;
 }
 

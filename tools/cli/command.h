@@ -21,6 +21,10 @@ struct UsageError : std::runtime_error {
 /// A command adds its options to @a sub and returns the function that runs it.
 using CommandSetup = std::function<std::function<int()>(CLI::App& sub)>;
 
+/// A subcommand that runs @a sub of the sibling executable @a exe (same folder) with the remaining
+/// arguments (--help included); @a missing says what to do when that executable is not there.
+CommandSetup forwardCommand(const char* exe, const char* sub, const char* missing);
+
 struct Command {
     const char* name;
     const char* summary;

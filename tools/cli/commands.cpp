@@ -17,6 +17,14 @@ CommandSetup reportCommand();
 #ifdef VOXNOISE_HAVE_GPU
 CommandSetup crosscheckCommand();
 #endif
+
+// voxnoise-gpu (VOXNOISE_GPU_EXE) holds the commands that link gpu/ (OSMesa); voxnoise forwards to it.
+#if defined(VOXNOISE_HAVE_GPU) && !defined(VOXNOISE_GPU_EXE)
+#define VOXNOISE_FORWARD_GPU 1
+namespace {
+constexpr const char* kNoGpu = "this build has no GPU executable (package libosmesa6-dev, -DVOXNOISE_BUILD_GPU=ON)";
+}
+#endif
 #ifdef VOXNOISE_HAVE_RENDER
 CommandSetup renderCommand();
 CommandSetup sliceCommand();
@@ -26,6 +34,12 @@ CommandSetup displaceCommand();
 const std::vector<Command>& commands()
 {
     static const std::vector<Command> kCommands = {
+#ifdef VOXNOISE_GPU_EXE
+#ifdef VOXNOISE_HAVE_VOLUMES
+        {"report", "Accuracy against run time of every evaluation path, and the stability suite", reportCommand()},
+#endif
+        {"crosscheck", "Compare GPU (OSMesa) noise and displacement against the CPU and the voxels", crosscheckCommand()},
+#else
         {"sample", "Evaluate a noise at points read from standard input, one value per line", sampleCommand()},
 #ifdef VOXNOISE_HAVE_VOLUMES
         {"cloud", "Fill sparse OpenVDB grids with an animated cloud scene (the main job)", cloudCommand()},
@@ -34,10 +48,16 @@ const std::vector<Command>& commands()
          mergeCommand()},
         {"farm", "Run a scene's frames and tiles as a Slurm job array (farm slurm), and follow it (farm status)",
          farmCommand()},
+#ifdef VOXNOISE_FORWARD_GPU
+        {"report", "Accuracy against run time of every evaluation path, and the stability suite (runs voxnoise-gpu)",
+         forwardCommand("voxnoise-gpu", "report", kNoGpu)},
+#else
         {"report", "Accuracy against run time of every evaluation path, and the stability suite", reportCommand()},
 #endif
-#ifdef VOXNOISE_HAVE_GPU
-        {"crosscheck", "Compare GPU (OSMesa) noise and displacement against the CPU and the voxels", crosscheckCommand()},
+#endif
+#ifdef VOXNOISE_FORWARD_GPU
+        {"crosscheck", "Compare GPU (OSMesa) noise and displacement against the CPU and the voxels (runs voxnoise-gpu)",
+         forwardCommand("voxnoise-gpu", "crosscheck", kNoGpu)},
 #endif
 #ifdef VOXNOISE_HAVE_RENDER
         {"render", "Volume-render a .vdb (or a cloud_####.vdb sequence) or a mesh to PNG (runs voxnoise-render)",
@@ -46,6 +66,7 @@ const std::vector<Command>& commands()
         {"displace", "Displace a mesh by fractal noise (vertex or volume path), or write an EXR map (runs voxnoise-render)",
          displaceCommand()},
 #endif
+#endif  // VOXNOISE_GPU_EXE
     };
     return kCommands;
 }
