@@ -1,10 +1,12 @@
 /// @file fill.h  Fill one frame of a scene into sparse OpenVDB grids and write it as one .vdb file.
 ///
 /// The fill visits only the leaves that the shape envelope, with the noise at its amplitude bound,
-/// can lift above the threshold: first 64^3 blocks, then 8^3 leaves; each surviving leaf is one
-/// noise::evalGrid call (plus one for the erosion noise, only where the base noise leaves a voxel
-/// that erosion can still decide).  Leaves are independent, so the grid is bit-identical for any
-/// number of threads.  OpenVDB stays inside the .cpp files.
+/// can lift above the threshold: first 64^3 blocks, then 8^3 leaves.  Surviving leaves are grouped
+/// in runs of up to 8 along x, one noise::evalGrid call per run (plus one for the erosion noise per
+/// stretch of leaves where the base noise leaves a voxel that erosion can still decide); envelope
+/// and composition run as vectorised loops over each leaf.  A voxel's value depends on its own
+/// index only, so the grid is bit-identical for any number of threads, tile or grouping.
+/// OpenVDB stays inside the .cpp files.
 #pragma once
 
 #include <voxnoise/volumes/scene.h>
