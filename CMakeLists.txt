@@ -14,6 +14,7 @@ option(VOXNOISE_BUILD_VOLUMES "Build volumes/ (OpenVDB, TBB) and the cloud comma
 option(VOXNOISE_BUILD_GPU "Build gpu/ (OSMesa offscreen GL)" ON)
 option(VOXNOISE_BUILD_RENDER "Build tools/render (VTK)" ON)
 option(VOXNOISE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(VOXNOISE_TEST_BLENDER "Test the cloud files in Blender (tests/blender, package blender)" ON)
 option(VOXNOISE_BUILD_BENCHMARKS "Build voxnoise_bench (Google Benchmark)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

@@ -11,7 +11,7 @@ PACKAGES=(
   libosmesa6-dev python3-glad zlib1g-dev
   libvtk9-dev xvfb xauth
   libgtest-dev libbenchmark-dev libnoise-dev
-  slurm-wlm munge libopenvdb-ax-tools
+  slurm-wlm munge libopenvdb-ax-tools blender
 )
 
 missing=()
