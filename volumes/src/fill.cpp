@@ -145,8 +145,6 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                             }
                 }
     }
-    st.leavesEvaluated = candidates.size();
-    st.voxelsEvaluated = uint64_t(candidates.size()) * 512u;
 
     // Runs of up to kRunLeaves leaves along x: one evalGrid call per run amortises the per-call
     // set-up of the noise kernels (lattice splits, the first row's hashes) over up to 64 x rows.
@@ -176,7 +174,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     }
 
     std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
-    std::atomic<uint64_t> erosionVoxels{0};
+    std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     const double vs = s.voxelSize;
     const float threshold = float(s.threshold);
@@ -189,41 +187,75 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
         float* const m = mBuf.data();
         for (size_t ri = r.begin(); ri != r.end(); ++ri) {
             const Run& run = runs[ri];
-            const openvdb::Coord& c0 = candidates[run.first];
-            const int64_t runOrigin[3] = {c0.x(), c0.y(), c0.z()};
-            auto tn = std::chrono::steady_clock::now();
-            noise::evalGrid(model.base(), model.runGrid(runOrigin, run.leaves, false), n);
-            noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
 
-            // Pass 1, per leaf: the envelope and the density without erosion (an upper bound, since
-            // erosion only removes density); voxels outside the domain get 0.
-            bool needErosion[kRunLeaves] = {};
+            // Pass 0, per leaf: the envelope, and whether any voxel of the leaf can pass the
+            // threshold with the noise at its bound (exact per voxel, where the candidate test
+            // above bounded the whole leaf by its bounding sphere).
+            bool support[kRunLeaves] = {}, whole[kRunLeaves] = {};
+            int64_t v0[kRunLeaves][3], v1[kRunLeaves][3];
             for (int l = 0; l < run.leaves; ++l) {
                 const openvdb::Coord& c = candidates[run.first + size_t(l)];
                 const int64_t origin[3] = {c.x(), c.y(), c.z()};
                 double* e = eBuf.data() + size_t(l) * 512;
-                double* d = dBuf.data() + size_t(l) * 512;
-                int64_t v0[3], v1[3];
-                bool whole = true;
+                whole[l] = true;
                 for (int a = 0; a < 3; ++a) {
-                    v0[a] = std::max<int64_t>(origin[a], domain.lo[size_t(a)]);
-                    v1[a] = std::min<int64_t>(origin[a] + 7, domain.hi[size_t(a)]);
-                    whole = whole && v0[a] == origin[a] && v1[a] == origin[a] + 7;
+                    v0[l][a] = std::max<int64_t>(origin[a], domain.lo[size_t(a)]);
+                    v1[l][a] = std::min<int64_t>(origin[a] + 7, domain.hi[size_t(a)]);
+                    whole[l] = whole[l] && v0[l][a] == origin[a] && v1[l][a] == origin[a] + 7;
                 }
                 uint16_t blobList[kMaxBlobs];
                 int blobCount = 0;
                 if (blobs) {
-                    const double wlo[3] = {double(v0[0]) * vs, double(v0[1]) * vs, double(v0[2]) * vs};
-                    const double whi[3] = {double(v1[0]) * vs, double(v1[1]) * vs, double(v1[2]) * vs};
+                    const double wlo[3] = {double(v0[l][0]) * vs, double(v0[l][1]) * vs, double(v0[l][2]) * vs};
+                    const double whi[3] = {double(v1[l][0]) * vs, double(v1[l][1]) * vs, double(v1[l][2]) * vs};
                     blobCount = relevantBlobs(s, wlo, whi, blobList);
                 }
                 leafEnvelope(s, origin, blobs ? blobList : nullptr, blobCount, e);
-                model.composeMany(e, n + size_t(l) * 512, nullptr, 512, d);
-                if (!whole)
+                double eMax = 0.0;
+                if (whole[l]) {
+                    for (int v = 0; v < 512; ++v) eMax = eMax < e[v] ? e[v] : eMax;
+                } else {
                     for (int v = 0; v < 512; ++v) {
                         const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
                         bool inside = true;
-                        for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[a] && idx[a] <= v1[a];
+                        for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
+                        if (inside) eMax = std::max(eMax, e[v]);
+                    }
+                }
+                support[l] = model.densityBound(eMax) > s.threshold;
+            }
+
+            // Pass 1: the base noise, one evalGrid per stretch of leaves with support, then the
+            // density without erosion (an upper bound, since erosion only removes density);
+            // voxels outside the domain get 0.
+            bool needErosion[kRunLeaves] = {};
+            for (int l = 0; l < run.leaves;) {
+                if (!support[l]) {
+                    ++l;
+                    continue;
+                }
+                int l1 = l;
+                while (l1 < run.leaves && support[l1]) ++l1;
+                const openvdb::Coord& c = candidates[run.first + size_t(l)];
+                const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                auto tn = std::chrono::steady_clock::now();
+                noise::evalGrid(model.base(), model.runGrid(origin, l1 - l, false), n + size_t(l) * 512);
+                noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
+                baseLeaves += uint64_t(l1 - l);
+                l = l1;
+            }
+            for (int l = 0; l < run.leaves; ++l) {
+                if (!support[l]) continue;
+                const openvdb::Coord& c = candidates[run.first + size_t(l)];
+                const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                const double* e = eBuf.data() + size_t(l) * 512;
+                double* d = dBuf.data() + size_t(l) * 512;
+                model.composeMany(e, n + size_t(l) * 512, nullptr, 512, d);
+                if (!whole[l])
+                    for (int v = 0; v < 512; ++v) {
+                        const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
+                        bool inside = true;
+                        for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
                         if (!inside) d[v] = 0.0;
                     }
                 int above = 0;
@@ -243,7 +275,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                     while (l1 < run.leaves && needErosion[l1]) ++l1;
                     const openvdb::Coord& c = candidates[run.first + size_t(l)];
                     const int64_t origin[3] = {c.x(), c.y(), c.z()};
-                    tn = std::chrono::steady_clock::now();
+                    const auto tn = std::chrono::steady_clock::now();
                     noise::evalGrid(*model.erosion(), model.runGrid(origin, l1 - l, true), m + size_t(l) * 512);
                     noiseNanos +=
                         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
@@ -299,6 +331,8 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
         }
     });
     st.erosionVoxels = erosionVoxels.load();
+    st.leavesEvaluated = baseLeaves.load();
+    st.voxelsEvaluated = baseLeaves.load() * 512u;
     st.noiseCpuSeconds = double(noiseNanos.load()) * 1e-9;
     st.allocCpuSeconds = double(allocNanos.load()) * 1e-9;
 
