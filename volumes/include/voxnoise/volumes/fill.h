@@ -26,7 +26,7 @@ struct FrameStats {
     int noiseDims = 3;
     uint64_t domainVoxels = 0;     ///< voxels whose centres lie in the domain
     uint64_t leavesTested = 0;     ///< leaves inside the shape's bounding box
-    uint64_t leavesEvaluated = 0;  ///< leaves whose envelope bound passed: base noise evaluated
+    uint64_t leavesEvaluated = 0;  ///< leaves where some voxel's envelope lets the noise pass: base noise evaluated
     uint64_t voxelsEvaluated = 0;  ///< base-noise evaluations (512 per evaluated leaf)
     uint64_t erosionVoxels = 0;    ///< erosion-noise evaluations
     uint64_t activeVoxels = 0;
