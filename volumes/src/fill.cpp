@@ -228,7 +228,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
             // Pass 1: the base noise, one evalGrid per stretch of leaves with support, then the
             // density without erosion (an upper bound, since erosion only removes density);
             // voxels outside the domain get 0.
-            bool needErosion[kRunLeaves] = {};
+            bool holdsDensity[kRunLeaves] = {};
             for (int l = 0; l < run.leaves;) {
                 if (!support[l]) {
                     ++l;
@@ -260,19 +260,19 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                     }
                 int above = 0;
                 for (int v = 0; v < 512; ++v) above += float(d[v]) > threshold ? 1 : 0;
-                needErosion[l] = above > 0;
+                holdsDensity[l] = above > 0;
             }
 
             // Pass 2: the erosion noise, one evalGrid per stretch of leaves that still hold density,
             // applied where the voxel is above the threshold without it.
             if (model.erosion()) {
                 for (int l = 0; l < run.leaves;) {
-                    if (!needErosion[l]) {
+                    if (!holdsDensity[l]) {
                         ++l;
                         continue;
                     }
                     int l1 = l;
-                    while (l1 < run.leaves && needErosion[l1]) ++l1;
+                    while (l1 < run.leaves && holdsDensity[l1]) ++l1;
                     const openvdb::Coord& c = candidates[run.first + size_t(l)];
                     const int64_t origin[3] = {c.x(), c.y(), c.z()};
                     const auto tn = std::chrono::steady_clock::now();
@@ -293,7 +293,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
 
             // The leaves: only those with an active voxel are kept.
             for (int l = 0; l < run.leaves; ++l) {
-                if (!needErosion[l]) continue;
+                if (!holdsDensity[l]) continue;
                 const size_t li = run.first + size_t(l);
                 const openvdb::Coord& c = candidates[li];
                 const double* d = dBuf.data() + size_t(l) * 512;
