@@ -73,6 +73,22 @@ bool activeRegion(const Scene& s, int64_t lo[3], int64_t hi[3])
     return true;
 }
 
+/// fn(l0, l1) for each maximal stretch [l0, l1) of the @a count leaves whose flag is set.
+template <class Fn>
+void forEachStretch(const bool* flags, int count, Fn&& fn)
+{
+    for (int l = 0; l < count;) {
+        if (!flags[l]) {
+            ++l;
+            continue;
+        }
+        int l1 = l;
+        while (l1 < count && flags[l1]) ++l1;
+        fn(l, l1);
+        l = l1;
+    }
+}
+
 struct Filled {
     openvdb::FloatGrid::Ptr density, temperature;
     FrameStats stats;
@@ -229,21 +245,14 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
             // density without erosion (an upper bound, since erosion only removes density);
             // voxels outside the domain get 0.
             bool holdsDensity[kRunLeaves] = {};
-            for (int l = 0; l < run.leaves;) {
-                if (!support[l]) {
-                    ++l;
-                    continue;
-                }
-                int l1 = l;
-                while (l1 < run.leaves && support[l1]) ++l1;
+            forEachStretch(support, run.leaves, [&](int l, int l1) {
                 const openvdb::Coord& c = candidates[run.first + size_t(l)];
                 const int64_t origin[3] = {c.x(), c.y(), c.z()};
-                auto tn = std::chrono::steady_clock::now();
+                const auto tn = std::chrono::steady_clock::now();
                 noise::evalGrid(model.base(), model.runGrid(origin, l1 - l, false), n + size_t(l) * 512);
                 noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
                 baseLeaves += uint64_t(l1 - l);
-                l = l1;
-            }
+            });
             for (int l = 0; l < run.leaves; ++l) {
                 if (!support[l]) continue;
                 const openvdb::Coord& c = candidates[run.first + size_t(l)];
@@ -266,13 +275,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
             // Pass 2: the erosion noise, one evalGrid per stretch of leaves that still hold density,
             // applied where the voxel is above the threshold without it.
             if (model.erosion()) {
-                for (int l = 0; l < run.leaves;) {
-                    if (!holdsDensity[l]) {
-                        ++l;
-                        continue;
-                    }
-                    int l1 = l;
-                    while (l1 < run.leaves && holdsDensity[l1]) ++l1;
+                forEachStretch(holdsDensity, run.leaves, [&](int l, int l1) {
                     const openvdb::Coord& c = candidates[run.first + size_t(l)];
                     const int64_t origin[3] = {c.x(), c.y(), c.z()};
                     const auto tn = std::chrono::steady_clock::now();
@@ -287,8 +290,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                         for (int v = 0; v < 512; ++v)
                             if (float(d[v]) > threshold) d[v] = tmp[size_t(v)];
                     }
-                    l = l1;
-                }
+                });
             }
 
             // The leaves: only those with an active voxel are kept.
