@@ -199,6 +199,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
         constexpr size_t kMax = size_t(kRunLeaves) * 512;
         thread_local std::vector<float> nBuf(kMax), mBuf(kMax);
         thread_local std::vector<double> eBuf(kMax), dBuf(kMax), tmp(512);
+        thread_local std::vector<uint8_t> inBuf(kMax);
         float* const n = nBuf.data();
         float* const m = mBuf.data();
         for (size_t ri = r.begin(); ri != r.end(); ++ri) {
@@ -230,11 +231,13 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                 double eMax = 0.0;
                 if (whole[l]) {
                     for (int v = 0; v < 512; ++v) eMax = eMax < e[v] ? e[v] : eMax;
-                } else {
+                } else {  // a leaf on the domain's border: its voxels outside stay inactive
+                    uint8_t* in = inBuf.data() + size_t(l) * 512;
                     for (int v = 0; v < 512; ++v) {
                         const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
                         bool inside = true;
                         for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
+                        in[v] = inside;
                         if (inside) eMax = std::max(eMax, e[v]);
                     }
                 }
@@ -255,18 +258,14 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
             });
             for (int l = 0; l < run.leaves; ++l) {
                 if (!support[l]) continue;
-                const openvdb::Coord& c = candidates[run.first + size_t(l)];
-                const int64_t origin[3] = {c.x(), c.y(), c.z()};
                 const double* e = eBuf.data() + size_t(l) * 512;
                 double* d = dBuf.data() + size_t(l) * 512;
                 model.composeMany(e, n + size_t(l) * 512, nullptr, 512, d);
-                if (!whole[l])
-                    for (int v = 0; v < 512; ++v) {
-                        const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
-                        bool inside = true;
-                        for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
-                        if (!inside) d[v] = 0.0;
-                    }
+                if (!whole[l]) {
+                    const uint8_t* in = inBuf.data() + size_t(l) * 512;
+                    for (int v = 0; v < 512; ++v)
+                        if (!in[v]) d[v] = 0.0;
+                }
                 int above = 0;
                 for (int v = 0; v < 512; ++v) above += float(d[v]) > threshold ? 1 : 0;
                 holdsDensity[l] = above > 0;
