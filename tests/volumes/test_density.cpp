@@ -105,10 +105,23 @@ TEST(Density, ErosionOffComputesNoErosionNoise)
     EXPECT_GT(st.activeVoxels, 0u);
 }
 
+/// docs/SCENES.md "How density is made", written out here independently of volumes/.
+static double refCompose(const Scene& s, double e, float n, float m)
+{
+    const bool signedSum = s.fractal.kind == voxnoise::noise::FractalKind::Fbm || s.fractal.kind == voxnoise::noise::FractalKind::None;
+    const double nb = clamp01(signedSum ? 0.5 + 0.5 * (s.amplitude * double(n)) : s.amplitude * double(n));
+    const double d1 = clamp01(nb - (1.0 - s.coverage * e));
+    double d2 = d1;
+    if (s.erosion > 0) d2 = clamp01(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - d1));
+    const double r = clamp01((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
+    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+}
+
 TEST(Density, LeafLoopsGiveTheScalarBits)
 {
-    // The vectorised leaf loops (leafEnvelope, composeMany) against the point functions, bit for
-    // bit, for every shape, with and without the height gradient, blend 0, contrast and erosion.
+    // The vectorised leaf loops against the point function (leafEnvelope vs shapeEnvelope) and
+    // against the documented formula (composeMany), bit for bit, for every shape, with and without
+    // the height gradient, blend 0, contrast and erosion.
     const std::vector<Scene> scenes = {
         sceneWith(R"({"type": "sphere", "center": [0.2, 0, 1], "radius": 1.1})"),
         sceneWith(R"({"type": "ellipsoid", "center": [0, 0.3, 1], "radii": [1.5, 0.7, 0.9], "height": {"enabled": false}})"),
@@ -137,7 +150,7 @@ TEST(Density, LeafLoopsGiveTheScalarBits)
                                      double(origin[2] + (v & 7)) * s.voxelSize};
                 const double want = shapeEnvelope(s, p);
                 ASSERT_EQ(std::memcmp(&e[v], &want, sizeof want), 0) << "envelope at voxel " << v << ": " << e[v] << " vs " << want;
-                const double wd = m.compose(want, n[v], -1.0f), wm = m.compose(want, n[v], mm[v]);
+                const double wd = refCompose(s, want, n[v], -1.0f), wm = refCompose(s, want, n[v], mm[v]);
                 ASSERT_EQ(std::memcmp(&d[v], &wd, sizeof wd), 0) << d[v] << " vs " << wd;
                 ASSERT_EQ(std::memcmp(&dm[v], &wm, sizeof wm), 0) << dm[v] << " vs " << wm;
             }

@@ -53,18 +53,6 @@ double shapeDistance(const Scene& s, const double p[3])
     return HUGE_VAL;
 }
 
-double shapeDistance(const Scene& s, const double p[3], const uint16_t* blobs, int count)
-{
-    if (s.shape != ShapeType::Blobs || !blobs) return shapeDistance(s, p);
-    double d = HUGE_VAL;
-    for (int i = 0; i < count; ++i) {
-        const Blob& b = s.blobs[blobs[i]];
-        const double di = length3(p[0] - b.center[0], p[1] - b.center[1], p[2] - b.center[2]) - b.radius;
-        d = i == 0 ? di : smin(d, di, s.blend);
-    }
-    return d;
-}
-
 int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16_t* out)
 {
     const size_t n = s.blobs.size();
@@ -92,8 +80,10 @@ int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16
 namespace {
 
 // The leaf loops are compiled for AVX-512, AVX2 and the baseline, picked at load time (GCC
-// function multi-versioning).  The same operations in the same order as the scalar functions
-// above, no FMA contraction (-ffp-contract=off): every clone gives the scalar bits.
+// function multi-versioning).  The distance and envelope loops do the operations of the scalar
+// shapeDistance / shapeEnvelope above in the same order, with no FMA contraction
+// (-ffp-contract=off): every clone gives the scalar bits.  The composition has one definition,
+// composeKernel, which compose() calls for a single value.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define VOXNOISE_LEAF_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
@@ -173,7 +163,8 @@ struct ComposeConsts {
     double amp, coverage, erosionAmount, remap0, remap1, scale, contrast;
 };
 
-/// compose() over arrays; m == nullptr: the value with m = -1 (erosion term exactly 0).
+/// The density composition (docs/SCENES.md) over arrays; m == nullptr: the value with m = -1
+/// (erosion term exactly 0).
 /// One loop per case (no loop-carried branch, no aliasing), so each vectorises.
 template <bool Signed, bool Erode>
 inline void composeLoop(const ComposeConsts& c, const double* __restrict e, const float* __restrict n,
@@ -225,13 +216,6 @@ void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs
     if (s.shape == ShapeType::Blobs && !blobs) count = int(s.blobs.size());
     distanceKernel(s, X, Y, Z, blobs, count, d);
     envelopeKernel(s, Z, d, e);
-}
-
-double shapeEnvelope(const Scene& s, const double p[3], const uint16_t* blobs, int count)
-{
-    double e = smooth01(-shapeDistance(s, p, blobs, count) / s.falloff);
-    if (s.heightEnabled) e *= smooth01((p[2] - s.heightBase) / s.heightWidth);
-    return e;
 }
 
 double shapeEnvelope(const Scene& s, const double p[3])
@@ -302,22 +286,11 @@ noise::GridSpec DensityModel::runGrid(const int64_t origin[3], int leaves, bool 
     return g;
 }
 
-double DensityModel::baseUnit(float n) const
-{
-    const auto k = mScene.fractal.kind;
-    const bool signedSum = k == noise::FractalKind::Fbm || k == noise::FractalKind::None;
-    const double a = mScene.amplitude;
-    return clamp01(signedSum ? 0.5 + 0.5 * (a * double(n)) : a * double(n));
-}
-
 double DensityModel::compose(double e, float n, float m) const
 {
-    const Scene& s = mScene;
-    const double d1 = clamp01(baseUnit(n) - (1.0 - s.coverage * e));
-    double d2 = d1;
-    if (mErosion) d2 = clamp01(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - d1));
-    const double r = clamp01((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
-    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+    double out;
+    composeMany(&e, &n, &m, 1, &out);
+    return out;
 }
 
 void DensityModel::composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const
@@ -343,14 +316,6 @@ double DensityModel::densityBound(double envelopeMax) const
     // Every step of compose() is non-decreasing in e and n, and erosion only removes density;
     // the margins cover float rounding of the noise and of the envelope.
     const double d1 = clamp01(std::min(1.0, mBaseUnitMax + 1e-6) - (1.0 - s.coverage * std::min(1.0, envelopeMax + 1e-9)));
-    const double r = clamp01((d1 - s.remap[0]) / (s.remap[1] - s.remap[0]));
-    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
-}
-
-double DensityModel::densityBound(double envelopeMax, float n) const
-{
-    const Scene& s = mScene;
-    const double d1 = clamp01(baseUnit(n) - (1.0 - s.coverage * std::min(1.0, envelopeMax + 1e-9)));
     const double r = clamp01((d1 - s.remap[0]) / (s.remap[1] - s.remap[0]));
     return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
 }

@@ -20,9 +20,6 @@ constexpr double kErosionOffset[4] = {19.19, 7.31, 13.71, 3.37};
 /// half-diagonal r around p holds no point deeper than sd(p) - r).
 double shapeDistance(const Scene& s, const double p[3]);
 
-/// As shapeDistance, over the blobs listed in @a blobs only (relevantBlobs): the same bits.
-double shapeDistance(const Scene& s, const double p[3], const uint16_t* blobs, int count);
-
 /// The blobs that can change the smooth union anywhere in the world box [lo, hi], in order; the
 /// others are exact no-ops there (their distance exceeds an earlier blob's by more than blend,
 /// where smin returns min).  Returns the count written to @a out (room for scene.blobs.size()).
@@ -30,8 +27,6 @@ int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16
 
 /// Envelope e(p) in [0, 1]: smoothstep(-sd / falloff) times the height gradient smoothstep((z - base) / width).
 double shapeEnvelope(const Scene& s, const double p[3]);
-/// shapeEnvelope with the blob list of relevantBlobs (ignored for other shapes).
-double shapeEnvelope(const Scene& s, const double p[3], const uint16_t* blobs, int count);
 
 /// x clamped to [0, 1] (NaN stays NaN, -0 stays -0).  Written as max then min, the form that
 /// compilers turn into vector min / max instructions, so the leaf loops vectorise.
@@ -48,8 +43,10 @@ inline double smooth01(double x)
 }
 
 /// The envelope of the 512 voxels of the 8^3 leaf whose first voxel is @a origin, in leaf buffer
-/// order (offset = (x << 6) | (y << 3) | z): e[v] == shapeEnvelope(s, p_v, blobs, count) bit for
-/// bit, with p_v = double(index) * voxelSize.  Vectorised (one loop over the leaf per blob).
+/// order (offset = (x << 6) | (y << 3) | z): e[v] == shapeEnvelope(s, p_v) bit for bit, with
+/// p_v = double(index) * voxelSize.  @a blobs / @a count: the leaf's list from relevantBlobs (the
+/// same bits, fewer blobs), or nullptr for all; ignored for other shapes.  Vectorised (one loop
+/// over the leaf per blob).
 void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs, int count, double* e);
 
 /// World-space box outside of which the envelope is 0 (shape bounds, height base), clipped to nothing else.
@@ -74,17 +71,14 @@ public:
     /// whatever run it belongs to.
     noise::GridSpec runGrid(const int64_t origin[3], int leaves, bool erosion) const;
 
-    /// Base noise value mapped to [0, 1]: fbm / none 0.5 (n + 1), turbulence and ridged n; clamped.
-    double baseUnit(float n) const;
-    /// density = compose(e, n, m) with n the base and m the erosion fBm (ignored when erosion is off).
+    /// density = compose(e, n, m) with n the base and m the erosion fBm (ignored when erosion is off):
+    /// docs/SCENES.md, "How density is made" (one value of composeMany).
     double compose(double e, float n, float m) const;
     /// out[i] = compose(e[i], n[i], m ? m[i] : -1) for i < count, bit for bit (m = -1: no erosion
     /// at all, an upper bound); vectorised.
     void composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const;
     /// An upper bound of compose() for any noise value, given an upper bound of the envelope.
     double densityBound(double envelopeMax) const;
-    /// An upper bound of compose(e, n, m) for any e <= envelopeMax and any m (erosion only removes).
-    double densityBound(double envelopeMax, float n) const;
     /// Upper bound of the envelope over the world box [lo, hi].
     double envelopeBound(const double lo[3], const double hi[3]) const;
 
