@@ -188,38 +188,21 @@ void registerAll()
         runWholeGrid(st, f, 3);
     });
 
-    // Peers from Debian: libnoise 1.0 on the same 64^3 points.
+    // Peers from Debian: libnoise 1.0 on the same 64^3 points, through the same loop as the
+    // scalar point evaluators (runScalar).
     benchmark::RegisterBenchmark("peer/libnoise/gradient3d", [](benchmark::State& st) {
-        float* out = outBuffer().data();
-        for (auto _ : st) {
-            size_t o = 0;
-            for (int i = 0; i < kSide; ++i)
-                for (int j = 0; j < kSide; ++j)
-                    for (int k = 0; k < kSide; ++k)
-                        out[o++] = float(noise::GradientCoherentNoise3D(
-                            kOrigin[0] + double(i) * kStep, kOrigin[1] + double(j) * kStep,
-                            kOrigin[2] + double(k) * kStep, 0, noise::QUALITY_STD));
-            benchmark::DoNotOptimize(out);
-            benchmark::ClobberMemory();
-        }
-        st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(kVoxels));
+        struct {
+            double eval(const double* p) const { return noise::GradientCoherentNoise3D(p[0], p[1], p[2], 0, noise::QUALITY_STD); }
+        } gradient;
+        runScalar(st, gradient);
     });
     benchmark::RegisterBenchmark("peer/libnoise/perlin6", [](benchmark::State& st) {
-        noise::module::Perlin perlin;
-        perlin.SetOctaveCount(6);
-        float* out = outBuffer().data();
-        for (auto _ : st) {
-            size_t o = 0;
-            for (int i = 0; i < kSide; ++i)
-                for (int j = 0; j < kSide; ++j)
-                    for (int k = 0; k < kSide; ++k)
-                        out[o++] = float(perlin.GetValue(kOrigin[0] + double(i) * kStep,
-                                                         kOrigin[1] + double(j) * kStep,
-                                                         kOrigin[2] + double(k) * kStep));
-            benchmark::DoNotOptimize(out);
-            benchmark::ClobberMemory();
-        }
-        st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(kVoxels));
+        struct {
+            noise::module::Perlin perlin;
+            double eval(const double* p) const { return perlin.GetValue(p[0], p[1], p[2]); }
+        } perlin6;
+        perlin6.perlin.SetOctaveCount(6);
+        runScalar(st, perlin6);
     });
 }
 
