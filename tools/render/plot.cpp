@@ -246,26 +246,19 @@ int drawPlot(const std::string& csv, const std::string& png, int width, int heig
         line->SetWidth(2.0);
         line->SetLabel("Pareto front");
     }
-    {
+    auto points = [&](vtkTable* t, unsigned char r, unsigned char g, unsigned char b, const char* label, int marker,
+                      float size) {
         vtkPlot* p = chart->AddPlot(vtkChart::POINTS);
-        p->SetInputData(tAll, 0, 1);
-        p->SetColor(40, 90, 200, 255);
-        p->SetLabel("paths");
+        p->SetInputData(t, 0, 1);
+        p->SetColor(r, g, b, 255);
+        p->SetLabel(label);
         if (auto* pp = vtkPlotPoints::SafeDownCast(p)) {
-            pp->SetMarkerStyle(vtkPlotPoints::CIRCLE);
-            pp->SetMarkerSize(8);
+            pp->SetMarkerStyle(marker);
+            pp->SetMarkerSize(size);
         }
-    }
-    if (!front.empty()) {
-        vtkPlot* p = chart->AddPlot(vtkChart::POINTS);
-        p->SetInputData(tFront, 0, 1);
-        p->SetColor(220, 60, 40, 255);
-        p->SetLabel("on the Pareto front");
-        if (auto* pp = vtkPlotPoints::SafeDownCast(p)) {
-            pp->SetMarkerStyle(vtkPlotPoints::DIAMOND);
-            pp->SetMarkerSize(14);
-        }
-    }
+    };
+    points(tAll, 40, 90, 200, "paths", vtkPlotPoints::CIRCLE, 8);
+    if (!front.empty()) points(tFront, 220, 60, 40, "on the Pareto front", vtkPlotPoints::DIAMOND, 14);
     vtkAxis* xAxis = chart->GetAxis(vtkAxis::BOTTOM);
     vtkAxis* yAxis = chart->GetAxis(vtkAxis::LEFT);
     xAxis->SetTitle("ns per voxel (one thread, whole fractal sum)");
