@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "render_test_util.h"
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -20,29 +22,12 @@ namespace {
 
 std::string dir()
 {
-    static const std::string d = [] {
-        std::string p = ::testing::TempDir() + "/voxnoise_displace_test";
-        std::system(("mkdir -p " + p).c_str());
-        return p;
-    }();
+    static const std::string d = vrtest::testDir("voxnoise_displace_test");
     return d;
 }
 
-struct Result {
-    int code;
-    std::string out, err;
-};
-
-Result run(const std::string& args)
-{
-    const std::string out = dir() + "/stdout.txt", err = dir() + "/stderr.txt";
-    const int status = std::system((std::string(VOXNOISE_EXE) + " " + args + " > " + out + " 2> " + err).c_str());
-    auto slurp = [](const std::string& f) {
-        std::ifstream s(f);
-        return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
-    };
-    return {WEXITSTATUS(status), slurp(out), slurp(err)};
-}
+using vrtest::Result;
+Result run(const std::string& args) { return vrtest::run(args, dir()); }
 
 /// A unit sphere: an octahedron subdivided and projected, written with unique points.
 TriMesh sphere(int levels)

@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include "render_test_util.h"
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -20,31 +22,14 @@
 
 namespace {
 
-struct Result {
-    int code;
-    std::string out, err;
-};
-
 std::string tmpDir()
 {
-    static const std::string dir = [] {
-        std::string d = ::testing::TempDir() + "/voxnoise_render_test";
-        std::system(("mkdir -p " + d).c_str());
-        return d;
-    }();
+    static const std::string dir = vrtest::testDir("voxnoise_render_test");
     return dir;
 }
 
-Result run(const std::string& args)
-{
-    const std::string out = tmpDir() + "/stdout.txt", err = tmpDir() + "/stderr.txt";
-    const int status = std::system((std::string(VOXNOISE_EXE) + " " + args + " > " + out + " 2> " + err).c_str());
-    auto slurp = [](const std::string& f) {
-        std::ifstream s(f);
-        return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
-    };
-    return {WEXITSTATUS(status), slurp(out), slurp(err)};
-}
+using vrtest::Result;
+Result run(const std::string& args) { return vrtest::run(args, tmpDir()); }
 
 /// A fog ball with structured values, written once; returns its path.
 const std::string& ballFile()
