@@ -10,6 +10,7 @@ function(voxnoise_add_test name)
   target_compile_definitions(${name} PRIVATE
     VOXNOISE_EXE="$<TARGET_FILE:voxnoise>"
     VOXNOISE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/common)
   add_dependencies(${name} voxnoise)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} ${T_PROPERTIES} DISCOVERY_TIMEOUT 60)
 endfunction()

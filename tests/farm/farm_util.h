@@ -1,6 +1,8 @@
 /// @file farm_util.h  Helpers of the scale-out tests: running the CLI, scenes, comparing grids voxel for voxel.
 #pragma once
 
+#include "cli_test_util.h"
+
 #include <openvdb/openvdb.h>
 
 #include <gtest/gtest.h>
@@ -10,16 +12,8 @@
 
 namespace farmtest {
 
-struct Result {
-    int code;
-    std::string out, err;
-};
-
-inline std::string slurp(const std::string& f)
-{
-    std::ifstream s(f);
-    return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
-}
+using vtest::Result;
+using vtest::slurp;
 
 inline std::string tempDir(const std::string& name)
 {
@@ -28,12 +22,7 @@ inline std::string tempDir(const std::string& name)
     return d;
 }
 
-inline Result run(const std::string& args, const std::string& dir)
-{
-    const std::string out = dir + "/.stdout", err = dir + "/.stderr";
-    const int st = std::system((std::string(VOXNOISE_EXE) + " " + args + " > '" + out + "' 2> '" + err + "'").c_str());
-    return {WEXITSTATUS(st), slurp(out), slurp(err)};
-}
+inline Result run(const std::string& args, const std::string& dir) { return vtest::runVoxnoise(args, dir + "/."); }
 
 /// A small animated scene: the default cumulus at a coarse voxel, frames 1-4.
 inline std::string writeScene(const std::string& dir, double voxel)

@@ -6,6 +6,8 @@
 #include <voxnoise/noise/noise.h>
 #include <voxnoise/version.h>
 
+#include "cli_test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -39,11 +41,7 @@ Result run(const std::string& args, const std::string& input)
     std::ofstream(in) << input;
     const std::string cmd = std::string(VOXNOISE_EXE) + " " + args + " < " + in + " > " + out + " 2> " + err;
     const int status = std::system(cmd.c_str());
-    auto slurp = [](const std::string& f) {
-        std::ifstream s(f);
-        return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
-    };
-    Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+    Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, vtest::slurp(out), vtest::slurp(err)};
     std::remove(in.c_str());
     std::remove(out.c_str());
     std::remove(err.c_str());

@@ -4,8 +4,6 @@
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
-#include <openvdb/tools/Count.h>
-
 #include <vector>
 
 using namespace voxnoise;
@@ -14,27 +12,6 @@ namespace {
 
 const char* kSmall = R"({"domain": {"min": [-1.2, -1.2, 0], "max": [1.2, 1.2, 2.4], "voxelSize": 0.06},
   "shape": {"type": "sphere", "center": [0, 0, 1.2], "radius": 1.0}, "animation": {"frames": [1, 4]}})";
-
-openvdb::FloatGrid::Ptr density(const std::string& file)
-{
-    openvdb::initialize();
-    openvdb::io::File f(file);
-    f.open(false);
-    auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid("density"));
-    f.close();
-    return g;
-}
-
-bool sameVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b)
-{
-    if (a.activeVoxelCount() != b.activeVoxelCount()) return false;
-    auto acc = b.getConstAccessor();
-    for (auto it = a.cbeginValueOn(); it; ++it) {
-        float v;
-        if (!acc.probeValue(it.getCoord(), v) || v != *it) return false;
-    }
-    return true;
-}
 
 }  // namespace
 
@@ -57,7 +34,10 @@ TEST(Writer, SequenceGivesWriteFrameFilesInOrder)
     for (int f = 1; f <= 4; ++f) {
         const std::string one = dir / ("one_" + std::to_string(f) + ".vdb");
         volumes::writeFrame(s, f, one);
-        EXPECT_TRUE(sameVoxels(*density(one), *density(dir / ("seq_" + std::to_string(f) + ".vdb")))) << "frame " << f;
+        std::string why;
+        EXPECT_TRUE(vntest::sameVoxels(*vntest::readVdb(one).density,
+                                       *vntest::readVdb(dir / ("seq_" + std::to_string(f) + ".vdb")).density, &why))
+            << "frame " << f << ": " << why;
         EXPECT_TRUE(volumes::frameComplete(dir / ("seq_" + std::to_string(f) + ".vdb"), s, f));
     }
     // No temporary file is left.

@@ -1,6 +1,8 @@
 /// @file volumes_test_util.h  Running the voxnoise command line from tests, temporary folders, reading .vdb files back.
 #pragma once
 
+#include "cli_test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <openvdb/io/File.h>
@@ -19,16 +21,8 @@
 
 namespace vntest {
 
-struct Result {
-    int code;
-    std::string out, err;
-};
-
-inline std::string slurp(const std::string& f)
-{
-    std::ifstream s(f, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
-}
+using vtest::Result;
+using vtest::slurp;
 
 /// A fresh folder for one test, removed at the end.
 struct TempDir {
@@ -51,13 +45,7 @@ struct TempDir {
 };
 
 /// Run `voxnoise ARGS` (no TTY: plain output lines).
-inline Result run(const std::string& args, const TempDir& dir)
-{
-    const std::string out = dir / "_stdout.txt", err = dir / "_stderr.txt";
-    const std::string cmd = std::string(VOXNOISE_EXE) + " " + args + " > " + out + " 2> " + err + " < /dev/null";
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+inline Result run(const std::string& args, const TempDir& dir) { return vtest::runVoxnoise(args, dir / "_"); }
 
 struct VdbFile {
     openvdb::FloatGrid::Ptr density;
