@@ -15,6 +15,7 @@ add_library(voxnoise_volumes STATIC
   src/density.cpp
   src/fill.cpp
   src/vdb_file.cpp
+  src/vdb_serialize.cpp
   src/displace.cpp
   src/tiles.cpp
 )

@@ -4,6 +4,10 @@
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
+#include <openvdb/io/File.h>
+
+#include <fstream>
+#include <iterator>
 #include <vector>
 
 using namespace voxnoise;
@@ -13,7 +17,58 @@ namespace {
 const char* kSmall = R"({"domain": {"min": [-1.2, -1.2, 0], "max": [1.2, 1.2, 2.4], "voxelSize": 0.06},
   "shape": {"type": "sphere", "center": [0, 0, 1.2], "radius": 1.0}, "animation": {"frames": [1, 4]}})";
 
+std::vector<char> fileBytes(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return std::vector<char>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 }  // namespace
+
+// The writer builds the file itself (leaf data compressed once, in parallel: vdb_serialize.cpp);
+// its bytes must be those OpenVDB's io::File writes for the same grids and metadata, the delayed-load
+// sizes and the statistics included, all but the header's random UUID.
+TEST(Writer, FilesHaveTheBytesOfOpenVdbsWriter)
+{
+    const vntest::TempDir dir;
+    const std::string small = kSmall;
+    const std::string body = small.substr(1, small.size() - 2);
+    const std::pair<const char*, std::string> cases[] = {
+        {"blosc", small},
+        {"temperature, half", "{" + body + R"(, "outputs": {"temperature": true, "half": true}})"},
+        {"codec none, temperature", "{" + body + R"(, "outputs": {"codec": "none", "temperature": true}})"},
+        {"default cumulus", "{}"},
+    };
+    for (const auto& [name, json] : cases) {
+        SCOPED_TRACE(name);
+        const volumes::Scene s = volumes::parseScene(json, "case.json");
+        const std::string ours = dir / "ours.vdb", theirs = dir / "theirs.vdb";
+        const volumes::FrameStats st = volumes::writeFrame(s, 1, ours);
+        ASSERT_GT(st.activeLeaves, 1u);
+
+        openvdb::io::File in(ours);
+        in.open(/*delayLoad=*/false);
+        const openvdb::GridPtrVecPtr grids = in.getGrids();
+        const openvdb::MetaMap::Ptr meta = in.getMetadata();
+        in.close();
+        ASSERT_EQ(grids->size(), s.temperature ? 2u : 1u);
+        openvdb::io::File out(theirs);
+        out.setCompression(s.codec == volumes::Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
+                                                            : openvdb::io::COMPRESS_NONE);
+        out.write(*grids, *meta);
+        out.close();
+
+        const std::vector<char> a = fileBytes(ours);
+        std::vector<char> b = fileBytes(theirs);
+        ASSERT_EQ(a.size(), b.size());
+        constexpr size_t kUuidAt = 8 + 4 + 4 + 4 + 1, kUuidBytes = 36;  // Archive::writeHeader
+        ASSERT_GT(a.size(), kUuidAt + kUuidBytes);
+        std::copy(a.begin() + kUuidAt, a.begin() + kUuidAt + kUuidBytes, b.begin() + kUuidAt);
+        const auto diff = std::mismatch(a.begin(), a.end(), b.begin());
+        EXPECT_TRUE(diff.first == a.end()) << "first differing byte at offset " << (diff.first - a.begin()) << " of "
+                                           << a.size();
+    }
+}
 
 TEST(Writer, SequenceGivesWriteFrameFilesInOrder)
 {

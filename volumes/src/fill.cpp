@@ -4,6 +4,8 @@
 
 #include <voxnoise/version.h>
 
+#include "vdb_serialize.h"
+
 #include <openvdb/io/Archive.h>
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
@@ -400,53 +402,6 @@ FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return f
 
 namespace {
 
-/// A seekable std::streambuf over a byte vector that outlives it (its capacity is kept from one
-/// frame to the next: no fresh pages per frame).
-class VectorBuf : public std::streambuf {
-public:
-    explicit VectorBuf(std::vector<char>& bytes) : mBytes(bytes) { mBytes.clear(); }
-
-protected:
-    std::streamsize xsputn(const char* data, std::streamsize n) override
-    {
-        const size_t end = mPos + size_t(n);
-        if (end > mBytes.size()) mBytes.resize(end);
-        std::memcpy(mBytes.data() + mPos, data, size_t(n));
-        mPos = end;
-        return n;
-    }
-    int_type overflow(int_type c) override
-    {
-        if (!traits_type::eq_int_type(c, traits_type::eof())) {
-            const char ch = traits_type::to_char_type(c);
-            xsputn(&ch, 1);
-        }
-        return traits_type::not_eof(c);
-    }
-    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
-    {
-        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes.size());
-        if (base + off < 0) return pos_type(off_type(-1));
-        mPos = size_t(base + off);
-        return pos_type(off_type(mPos));
-    }
-    pos_type seekpos(pos_type p, std::ios_base::openmode mode) override { return seekoff(off_type(p), std::ios_base::beg, mode); }
-
-private:
-    std::vector<char>& mBytes;
-    size_t mPos = 0;
-};
-
-/// io::File::write's bytes (the same Archive::write, seekable, so every grid descriptor holds
-/// its offsets), into memory: one write(2) for the file instead of several per leaf.
-class MemoryArchive : public openvdb::io::Archive {
-public:
-    void writeTo(std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const
-    {
-        Archive::write(os, grids, /*seekable=*/true, meta);
-    }
-};
-
 void writeBytes(const std::string& path, const std::vector<char>& bytes)
 {
     const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
@@ -467,7 +422,7 @@ void writeBytes(const std::string& path, const std::vector<char>& bytes)
 
 /// Write a filled frame to @a file through its temporary file; @a buffer is the caller's scratch.
 FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
-                       std::vector<char>& buffer)
+                       VdbScratch& scratch)
 {
     const auto t0 = std::chrono::steady_clock::now();
     openvdb::GridCPtrVec grids{f.density};
@@ -495,18 +450,14 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     const std::string tmp = temporaryPath(file);
     if (tmp.size() >= sizeof(gTempPath)) throw std::runtime_error("output path too long: " + file);
     try {
-        {
-            VectorBuf sb(buffer);
-            std::ostream os(&sb);
-            MemoryArchive archive;
-            archive.setCompression(s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
-                                                           : openvdb::io::COMPRESS_NONE);
-            archive.writeTo(os, grids, meta);
-            if (!os) throw std::runtime_error("serialising the grids failed");
-        }
+        // io::File::write's bytes (Archive::write, seekable), built in memory with each leaf
+        // compressed once and in parallel (vdb_serialize.cpp); one write(2) for the file.
+        serializeVdb(scratch, grids, meta,
+                     s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
+                                             : openvdb::io::COMPRESS_NONE);
         std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
         gTempActive = true;
-        writeBytes(tmp, buffer);
+        writeBytes(tmp, scratch.file);
         if (std::rename(tmp.c_str(), file.c_str()) != 0)
             throw std::runtime_error("cannot rename " + tmp + " to " + file + ": " + std::strerror(errno));
     } catch (const std::exception& e) {
@@ -515,7 +466,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         throw std::runtime_error("cannot write " + file + ": " + e.what());
     }
     gTempActive = false;
-    f.stats.fileBytes = uint64_t(buffer.size());
+    f.stats.fileBytes = uint64_t(scratch.file.size());
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
 }
@@ -525,15 +476,15 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
     Filled f = fill(s, frame, tile);
-    std::vector<char> buffer;
-    return writeFilled(s, frame, file, tile, f, buffer);
+    VdbScratch scratch;
+    return writeFilled(s, frame, file, tile, f, scratch);
 }
 
 struct FrameSequenceWriter::Impl {
     Done done;
     std::future<FrameStats> pending;
     std::string pendingFile;
-    std::vector<char> buffer;  ///< used by one write at a time, kept across the frames
+    VdbScratch scratch;  ///< used by one write at a time, kept across the frames
 
     void collect()
     {
@@ -561,7 +512,7 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
     const Scene* s = &scene;
     mImpl->pendingFile = file;
     mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, filled] {
-        return writeFilled(*s, frame, file, tile, *filled, impl->buffer);
+        return writeFilled(*s, frame, file, tile, *filled, impl->scratch);
     });
 }
 

@@ -1,0 +1,228 @@
+/// @file vdb_serialize.cpp  Archive::write's bytes with each leaf compressed once, in parallel.
+///
+/// The layout follows OpenVDB 10's io/Archive.cc (Archive::write, Archive::writeGrid and
+/// populateDelayedLoadMetadata): header, file metadata, grid count, then per grid its descriptor,
+/// stream offsets, compression flags, metadata (with the delayed-load sizes and the grid statistics),
+/// transform, topology and leaf buffers. Everything but the leaf buffers and the delayed-load
+/// metadata is written by OpenVDB's own functions; the leaf buffers by OpenVDB's
+/// io::writeCompressedValues, leaf by leaf as LeafNode::writeBuffers does, only in parallel.
+/// tests/volumes/test_writer.cpp checks the bytes against io::Archive's.
+#include "vdb_serialize.h"
+
+#include <openvdb/io/Archive.h>
+#include <openvdb/io/Compression.h>
+#include <openvdb/io/DelayedLoadMetadata.h>
+#include <openvdb/io/GridDescriptor.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cstring>
+#include <ostream>
+#include <set>
+#include <stdexcept>
+#include <streambuf>
+#include <string>
+
+namespace voxnoise::volumes {
+
+namespace {
+
+namespace io = openvdb::io;
+using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+using LeafMask = FloatLeaf::NodeMaskType;
+constexpr size_t kLeavesPerBlock = 64;
+
+/// A seekable std::streambuf over a byte vector that outlives it (its capacity is kept).
+class VectorBuf : public std::streambuf {
+public:
+    explicit VectorBuf(std::vector<char>& bytes) : mBytes(bytes) { mBytes.clear(); }
+    size_t size() const { return mBytes.size(); }
+
+protected:
+    std::streamsize xsputn(const char* data, std::streamsize n) override
+    {
+        const size_t end = mPos + size_t(n);
+        if (end > mBytes.size()) mBytes.resize(end);
+        std::memcpy(mBytes.data() + mPos, data, size_t(n));
+        mPos = end;
+        return n;
+    }
+    int_type overflow(int_type c) override
+    {
+        if (!traits_type::eq_int_type(c, traits_type::eof())) {
+            const char ch = traits_type::to_char_type(c);
+            xsputn(&ch, 1);
+        }
+        return traits_type::not_eof(c);
+    }
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
+    {
+        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes.size());
+        if (base + off < 0) return pos_type(off_type(-1));
+        mPos = size_t(base + off);
+        return pos_type(off_type(mPos));
+    }
+    pos_type seekpos(pos_type p, std::ios_base::openmode mode) override { return seekoff(off_type(p), std::ios_base::beg, mode); }
+
+private:
+    std::vector<char>& mBytes;
+    size_t mPos = 0;
+};
+
+/// Bytes io::writeCompressedValues writes before the value data for a leaf whose mask-compression
+/// metadata is @a meta (Compression.h: the metadata byte, up to two inactive values, and the
+/// selection mask of the MASK_AND_* cases).
+size_t valueHeaderBytes(int8_t meta, bool maskCompressed)
+{
+    if (!maskCompressed) return 1;
+    switch (meta) {
+    case io::NO_MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float);
+    case io::MASK_AND_NO_INACTIVE_VALS: return 1 + sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
+    case io::MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float) + sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
+    case io::MASK_AND_TWO_INACTIVE_VALS: return 1 + 2 * sizeof(float) + sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
+    default: return 1;
+    }
+}
+
+class ParallelArchive : public io::Archive {
+public:
+    explicit ParallelArchive(uint32_t compression) { setCompression(compression); }
+
+    void writeAll(VdbScratch& scratch, std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const
+    {
+        io::StreamMetadata::Ptr fileMeta(new io::StreamMetadata);
+        io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
+        io::setDataCompression(os, compression());
+        io::setWriteGridStatsMetadata(os, isGridStatsMetadataEnabled());
+        writeHeader(os, /*seekable=*/true);
+        meta.writeMeta(os);
+        const int32_t count = int32_t(grids.size());
+        os.write(reinterpret_cast<const char*>(&count), sizeof count);
+        for (const auto& grid : grids) {
+            io::GridDescriptor gd(grid->getName(), grid->type(), grid->saveFloatAsHalf());
+            if (auto floatGrid = openvdb::GridBase::constGrid<openvdb::FloatGrid>(grid)) {
+                writeFloatGrid(scratch, gd, *floatGrid, os, fileMeta);
+            } else {
+                writeGrid(gd, grid, os, /*seekable=*/true);
+            }
+            io::setDataCompression(os, compression());  // as Archive::write: per-grid flags reset
+        }
+        io::clearStreamMetadataPtr(os);
+    }
+
+private:
+    void writeFloatGrid(VdbScratch& scratch, io::GridDescriptor& gd, const openvdb::FloatGrid& grid, std::ostream& os,
+                        io::StreamMetadata::Ptr& fileMeta) const
+    {
+        // Archive::writeGrid: a grid-level copy of the stream metadata while this grid is written.
+        io::StreamMetadata::Ptr gridMeta(new io::StreamMetadata(*fileMeta));
+        gridMeta->setHalfFloat(grid.saveFloatAsHalf());
+        gridMeta->gridMetadata() = static_cast<const openvdb::MetaMap&>(grid);
+        io::setStreamMetadataPtr(os, gridMeta, /*transfer=*/false);
+
+        gd.writeHeader(os);
+        const int64_t offsetPos = int64_t(os.tellp());
+        gd.writeStreamPos(os);  // placeholder, rewritten below
+        gd.setGridPos(os.tellp());
+        setGridCompression(os, grid);
+        const uint32_t gridCompression = io::getDataCompression(os);
+
+        // The leaf buffers, a block of leaves per task, in LeafManager order (the order of
+        // Tree::writeBuffers and of the delayed-load metadata).
+        const openvdb::FloatTree& tree = grid.tree();
+        openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(tree);
+        const size_t leafCount = leaves.leafCount();
+        const size_t blockCount = (leafCount + kLeavesPerBlock - 1) / kLeavesPerBlock;
+        if (scratch.blocks.size() < blockCount) scratch.blocks.resize(blockCount);
+        io::DelayedLoadMetadata delayed;
+        const bool sizes = (compression() & (io::COMPRESS_BLOSC | io::COMPRESS_ZIP)) != 0;
+        if (leafCount > 0) {
+            delayed.resizeMask(leafCount);
+            if (sizes) delayed.resizeCompressedSize(leafCount);
+        }
+        const float background = tree.background();
+        const bool toHalf = grid.saveFloatAsHalf();
+        const bool maskCompressed = (gridCompression & io::COMPRESS_ACTIVE_MASK) != 0;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t b = r.begin(); b != r.end(); ++b) {
+                VectorBuf sb(scratch.blocks[b]);
+                std::ostream bos(&sb);
+                io::setDataCompression(bos, gridCompression);
+                io::setGridBackgroundValuePtr(bos, &background);
+                const size_t end = std::min(leafCount, (b + 1) * kLeavesPerBlock);
+                for (size_t i = b * kLeavesPerBlock; i < end; ++i) {
+                    const FloatLeaf& leaf = leaves.leaf(i);
+                    leaf.valueMask().save(bos);  // LeafNode::writeBuffers
+                    const size_t valuesAt = sb.size();
+                    io::writeCompressedValues(bos, const_cast<float*>(leaf.buffer().data()), FloatLeaf::SIZE, leaf.valueMask(),
+                                              LeafMask(), toHalf);
+                    // populateDelayedLoadMetadata: the leaf's mask-compression metadata, and the bytes
+                    // its compressed values take (the size word and the data).
+                    int8_t maskMeta = scratch.blocks[b][valuesAt];
+                    if (!maskCompressed)
+                        maskMeta = io::MaskCompress<float, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), background).metadata;
+                    delayed.setMask(i, maskMeta);
+                    if (sizes) {
+                        size_t bytes = sb.size() - valuesAt - valueHeaderBytes(maskMeta, maskCompressed);
+                        if (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS) {
+                            // No values written; Archive records what writeCompressedValuesSize says.
+                            bytes = 8 + io::writeCompressedValuesSize(leaf.buffer().data(), FloatLeaf::SIZE, leaf.valueMask(),
+                                                                      uint8_t(maskMeta), toHalf, compression());
+                        }
+                        delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(bytes));
+                    }
+                }
+                if (!bos) throw std::runtime_error("serialising the leaf buffers failed");
+            }
+        });
+
+        // Metadata (with the delayed-load sizes and the statistics), transform and topology.
+        const auto copy = openvdb::ConstPtrCast<openvdb::GridBase>(grid.copyGrid());  // shallow
+        copy->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, delayed);
+        if (io::getWriteGridStatsMetadata(os)) {
+            copy->addStatsMetadata();
+            copy->insertMeta(openvdb::GridBase::META_FILE_COMPRESSION,
+                             openvdb::StringMetadata(io::compressionToString(io::getDataCompression(os))));
+        }
+        copy->writeMeta(os);
+        grid.writeTransform(os);
+        grid.writeTopology(os);
+        gd.setBlockPos(os.tellp());
+        for (size_t b = 0; b < blockCount; ++b) os.write(scratch.blocks[b].data(), std::streamsize(scratch.blocks[b].size()));
+        gd.setEndPos(os.tellp());
+        os.seekp(offsetPos, std::ios_base::beg);
+        gd.writeStreamPos(os);
+        gd.seekToEnd(os);
+        io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
+    }
+};
+
+}  // namespace
+
+void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
+{
+    // Archive::write renames duplicate or empty grid names and writes a grid that shares another's
+    // tree as an instance; those cases (never a cloud's) keep Archive's own code.
+    std::set<std::string> names;
+    std::set<const openvdb::TreeBase*> trees;
+    bool plain = true;
+    for (const auto& g : grids) {
+        plain = plain && g && !g->getName().empty() && names.insert(g->getName()).second && trees.insert(&g->baseTree()).second;
+    }
+    VectorBuf sb(scratch.file);
+    std::ostream os(&sb);
+    if (plain) {
+        ParallelArchive(compression).writeAll(scratch, os, grids, meta);
+    } else {
+        struct Plain : io::Archive {
+            void writeTo(std::ostream& o, const openvdb::GridCPtrVec& g, const openvdb::MetaMap& m) const { write(o, g, true, m); }
+        } archive;
+        archive.setCompression(compression);
+        archive.writeTo(os, grids, meta);
+    }
+    if (!os) throw std::runtime_error("serialising the grids failed");
+}
+
+}  // namespace voxnoise::volumes

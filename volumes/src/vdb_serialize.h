@@ -1,0 +1,29 @@
+/// @file vdb_serialize.h  A .vdb in memory, as openvdb::io::Archive writes it, with the leaf data
+/// compressed once per leaf and in parallel (volumes-internal).
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace voxnoise::volumes {
+
+/// Scratch kept from one frame to the next (no fresh pages per frame).
+struct VdbScratch {
+    std::vector<char> file;                 ///< the serialised file
+    std::vector<std::vector<char>> blocks;  ///< the leaf data of one block of leaves each
+};
+
+/// Serialise @a grids with file metadata @a meta into @a scratch.file: the same bytes as
+/// openvdb::io::Archive::write(os, grids, seekable = true, meta) with @a compression and grid
+/// statistics on (what io::File::write does), except the header's random UUID.
+///
+/// Archive::writeGrid compresses every leaf twice, one after the other: once for the sizes of the
+/// delayed-load metadata (io::writeCompressedValuesSize), once for the data. Here each float grid's
+/// leaves are written once, in blocks on TBB, and the delayed-load sizes are read off those
+/// bytes. Grids of other types, and grids that share a tree, go through Archive's own code.
+void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
+                  uint32_t compression);
+
+}  // namespace voxnoise::volumes
