@@ -5,6 +5,7 @@
 #include <voxnoise/volumes/scene.h>
 
 #include <openvdb/io/File.h>
+#include <openvdb/tools/Count.h>
 
 #include <fstream>
 #include <iterator>
@@ -67,6 +68,26 @@ TEST(Writer, FilesHaveTheBytesOfOpenVdbsWriter)
         const auto diff = std::mismatch(a.begin(), a.end(), b.begin());
         EXPECT_TRUE(diff.first == a.end()) << "first differing byte at offset " << (diff.first - a.begin()) << " of "
                                            << a.size();
+    }
+}
+
+// The per-frame summary (active voxels, leaves, value range) is gathered in the leaf loop; it must
+// be what OpenVDB computes on the written grid.
+TEST(Writer, FrameStatsAreThoseOfTheWrittenGrid)
+{
+    const vntest::TempDir dir;
+    for (const char* json : {kSmall, "{}"}) {
+        const volumes::Scene s = volumes::parseScene(json, "case.json");
+        const std::string file = dir / "stats.vdb";
+        const volumes::FrameStats st = volumes::writeFrame(s, 2, file);
+        const auto grid = vntest::readVdb(file).density;
+        ASSERT_TRUE(grid);
+        const auto mm = openvdb::tools::minMax(grid->tree());
+        EXPECT_EQ(st.activeVoxels, grid->activeVoxelCount());
+        EXPECT_EQ(st.activeLeaves, grid->tree().leafCount());
+        EXPECT_EQ(st.minValue, double(mm.min()));
+        EXPECT_EQ(st.maxValue, double(mm.max()));
+        EXPECT_GT(st.maxValue, st.minValue);
     }
 }
 

@@ -13,6 +13,7 @@
 #include <openvdb/tools/Prune.h>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
@@ -25,6 +26,7 @@
 #include <cstring>
 #include <filesystem>
 #include <future>
+#include <limits>
 #include <ostream>
 #include <streambuf>
 #include <memory>
@@ -89,6 +91,73 @@ void forEachStretch(const bool* flags, int count, Fn&& fn)
         fn(l, l1);
         l = l1;
     }
+}
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define VOXNOISE_FILL_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define VOXNOISE_FILL_CLONES
+#endif
+
+// Leaf loops written so that GCC vectorises them (lanes kept apart; selects, not branches).
+// Each gives the bits of the plain loop: max, comparisons and float conversions are exact.
+
+/// max(0, the largest e[v]) over the 512 voxels of a leaf, or over those with in[v] set.
+VOXNOISE_FILL_CLONES double leafMax(const double* e, const uint8_t* in)
+{
+    double m[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    if (in) {
+        for (int v = 0; v < 512; v += 8)
+            for (int k = 0; k < 8; ++k) {
+                const double x = in[v + k] ? e[v + k] : 0.0;
+                m[k] = m[k] < x ? x : m[k];
+            }
+    } else {
+        for (int v = 0; v < 512; v += 8)
+            for (int k = 0; k < 8; ++k) m[k] = m[k] < e[v + k] ? e[v + k] : m[k];
+    }
+    double r = 0.0;
+    for (double x : m) r = r < x ? x : r;
+    return r;
+}
+
+/// How many of a leaf's 512 densities are above the threshold as floats.
+VOXNOISE_FILL_CLONES int countAbove(const double* d, float threshold)
+{
+    int n = 0;
+    for (int v = 0; v < 512; ++v) n += float(d[v]) > threshold ? 1 : 0;
+    return n;
+}
+
+/// d[v] = eroded[v] where float(d[v]) is above the threshold.
+VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float threshold)
+{
+    for (int v = 0; v < 512; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
+}
+
+/// A leaf's float values (0, the background, where not above the threshold) and its active flags.
+VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* values, uint8_t* on)
+{
+    for (int v = 0; v < 512; ++v) {
+        const float x = float(d[v]);
+        const bool above = x > threshold;
+        values[v] = above ? x : 0.0f;
+        on[v] = above ? 1 : 0;
+    }
+}
+
+/// 64 flags (bytes 0 or 1) as the bits of a word, flag b at bit b: for 8 bytes at a time the
+/// multiply by 0x0102040810204080 moves byte i's low bit to bit 56 + i, with no two partial
+/// products on the same bit (8i + 56 - 7j is distinct for each i, j in 0..7), so no carries.
+uint64_t packFlags(const uint8_t* on)
+{
+    uint64_t bits = 0;
+    for (int b = 0; b < 64; b += 8) {
+        uint64_t x;
+        std::memcpy(&x, on + b, 8);  // little-endian: byte i of x is on[b + i]
+        bits |= ((x * 0x0102040810204080ULL) >> 56) << b;
+    }
+    return bits;
 }
 
 struct Filled {
@@ -194,6 +263,10 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
+    struct RangeAcc {
+        float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+    };
+    tbb::enumerable_thread_specific<RangeAcc> range;
     const double vs = s.voxelSize;
     const float threshold = float(s.threshold);
     const bool blobs = s.shape == ShapeType::Blobs;
@@ -230,20 +303,18 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                     blobCount = relevantBlobs(s, wlo, whi, blobList);
                 }
                 leafEnvelope(s, origin, blobs ? blobList : nullptr, blobCount, e);
-                double eMax = 0.0;
-                if (whole[l]) {
-                    for (int v = 0; v < 512; ++v) eMax = eMax < e[v] ? e[v] : eMax;
-                } else {  // a leaf on the domain's border: its voxels outside stay inactive
+                const uint8_t* inside = nullptr;
+                if (!whole[l]) {  // a leaf on the domain's border: its voxels outside stay inactive
                     uint8_t* in = inBuf.data() + size_t(l) * 512;
                     for (int v = 0; v < 512; ++v) {
                         const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
-                        bool inside = true;
-                        for (int a = 0; a < 3; ++a) inside = inside && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
-                        in[v] = inside;
-                        if (inside) eMax = std::max(eMax, e[v]);
+                        bool ok = true;
+                        for (int a = 0; a < 3; ++a) ok = ok && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
+                        in[v] = ok;
                     }
+                    inside = in;
                 }
-                support[l] = model.densityBound(eMax) > s.threshold;
+                support[l] = model.densityBound(leafMax(e, inside)) > s.threshold;
             }
 
             // Pass 1: the base noise, one evalGrid per stretch of leaves with support, then the
@@ -268,9 +339,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                     for (int v = 0; v < 512; ++v)
                         if (!in[v]) d[v] = 0.0;
                 }
-                int above = 0;
-                for (int v = 0; v < 512; ++v) above += float(d[v]) > threshold ? 1 : 0;
-                holdsDensity[l] = above > 0;
+                holdsDensity[l] = countAbove(d, threshold) > 0;
             }
 
             // Pass 2: the erosion noise, one evalGrid per stretch of leaves that still hold density,
@@ -288,8 +357,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                         const size_t off = size_t(k) * 512;
                         double* d = dBuf.data() + off;
                         model.composeMany(eBuf.data() + off, n + off, m + off, 512, tmp.data());
-                        for (int v = 0; v < 512; ++v)
-                            if (float(d[v]) > threshold) d[v] = tmp[size_t(v)];
+                        applyErosion(d, tmp.data(), threshold);
                     }
                 });
             }
@@ -303,20 +371,25 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                 const double* e = eBuf.data() + size_t(l) * 512;
                 // The values (0, the background, where inactive) and the active mask, word by word.
                 alignas(64) float values[512];
+                alignas(64) uint8_t on[512];
+                leafValues(d, threshold, values, on);
                 uint64_t words[8];
                 uint64_t any = 0;
                 for (int w = 0; w < 8; ++w) {
-                    uint64_t bitsOn = 0;
-                    for (int b = 0; b < 64; ++b) {
-                        const float value = float(d[w * 64 + b]);
-                        const bool on = value > threshold;
-                        values[w * 64 + b] = on ? value : 0.0f;
-                        bitsOn |= uint64_t(on) << b;
-                    }
-                    words[w] = bitsOn;
-                    any |= bitsOn;
+                    words[w] = packFlags(on + w * 64);
+                    any |= words[w];
                 }
                 if (!any) continue;
+                {  // the frame's value range, combined over the threads below (min/max: any order)
+                    float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
+                    for (int v = 0; v < 512; ++v) {
+                        vlo = on[v] && values[v] < vlo ? values[v] : vlo;
+                        vhi = on[v] && vhi < values[v] ? values[v] : vhi;
+                    }
+                    RangeAcc& acc = range.local();
+                    acc.lo = std::min(acc.lo, vlo);
+                    acc.hi = std::max(acc.hi, vhi);
+                }
                 const auto ta = std::chrono::steady_clock::now();
                 auto* leaf = new FloatLeaf(c, 0.0f, false);  // allocation and first touch of the buffer
                 allocNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - ta).count();
@@ -359,10 +432,14 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     }
     st.activeVoxels = out.density->activeVoxelCount();
     st.activeLeaves = out.density->tree().leafCount();
-    if (st.activeVoxels > 0) {
-        const auto mm = openvdb::tools::minMax(out.density->tree());
-        st.minValue = mm.min();
-        st.maxValue = mm.max();
+    if (st.activeVoxels > 0) {  // what tools::minMax of the tree gives, from the leaf loop
+        float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
+        for (const RangeAcc& acc : range) {
+            vlo = std::min(vlo, acc.lo);
+            vhi = std::max(vhi, acc.hi);
+        }
+        st.minValue = vlo;
+        st.maxValue = vhi;
     }
     st.memoryBytes = out.density->memUsage() + (out.temperature ? out.temperature->memUsage() : 0);
     st.fillSeconds = seconds(t0);

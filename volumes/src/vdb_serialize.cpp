@@ -86,6 +86,39 @@ size_t valueHeaderBytes(int8_t meta, bool maskCompressed)
     }
 }
 
+/// True when every inactive value of @a leaf equals @a background (MaskCompress::eq), the case
+/// MaskCompress encodes as NO_MASK_OR_INACTIVE_VALS: only the active values are written.
+bool inactiveValuesAreBackground(const FloatLeaf& leaf, float background)
+{
+    const float* v = leaf.buffer().data();
+    bool ok = true;
+    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        const uint64_t on = leaf.valueMask().template getWord<uint64_t>(w);
+        for (int b = 0; b < 64; ++b) ok &= ((on >> b) & 1u) != 0 || v[w * 64 + openvdb::Index(b)] == background;
+    }
+    return ok;
+}
+
+/// A leaf's values as io::writeCompressedValues writes them for a mask-compressed float leaf
+/// with metadata NO_MASK_OR_INACTIVE_VALS and without half floats: the metadata byte, then the
+/// active values in mask order through the stream's codec. Returns the bytes after the metadata
+/// byte (the delayed-load size).
+size_t writeActiveValues(std::ostream& os, VectorBuf& sb, const FloatLeaf& leaf, uint32_t compression)
+{
+    const int8_t meta = io::NO_MASK_OR_INACTIVE_VALS;
+    os.write(reinterpret_cast<const char*>(&meta), 1);
+    alignas(64) float active[FloatLeaf::SIZE];
+    openvdb::Index n = 0;
+    const float* v = leaf.buffer().data();
+    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        for (uint64_t on = leaf.valueMask().template getWord<uint64_t>(w); on != 0; on &= on - 1)
+            active[n++] = v[w * 64 + openvdb::Index(__builtin_ctzll(on))];
+    }
+    const size_t before = sb.size();
+    io::writeData(os, active, n, compression);
+    return sb.size() - before;
+}
+
 class ParallelArchive : public io::Archive {
 public:
     explicit ParallelArchive(uint32_t compression) { setCompression(compression); }
@@ -145,6 +178,9 @@ private:
         const float background = tree.background();
         const bool toHalf = grid.saveFloatAsHalf();
         const bool maskCompressed = (gridCompression & io::COMPRESS_ACTIVE_MASK) != 0;
+        // The short path below needs the delayed-load sizes of the archive's flags to be those of
+        // the grid's (they differ only by ZIP, dropped for fog volumes and level sets).
+        const bool fast = maskCompressed && !toHalf && gridCompression == compression();
         tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
                 VectorBuf sb(scratch.blocks[b]);
@@ -155,6 +191,14 @@ private:
                 for (size_t i = b * kLeavesPerBlock; i < end; ++i) {
                     const FloatLeaf& leaf = leaves.leaf(i);
                     leaf.valueMask().save(bos);  // LeafNode::writeBuffers
+                    if (fast && !leaf.valueMask().isOff() && inactiveValuesAreBackground(leaf, background)) {
+                        // What writeCompressedValues would write, without its per-leaf MaskCompress
+                        // pass and heap buffer.
+                        const size_t bytes = writeActiveValues(bos, sb, leaf, gridCompression);
+                        delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                        if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(bytes));
+                        continue;
+                    }
                     const size_t valuesAt = sb.size();
                     io::writeCompressedValues(bos, const_cast<float*>(leaf.buffer().data()), FloatLeaf::SIZE, leaf.valueMask(),
                                               LeafMask(), toHalf);
