@@ -231,10 +231,16 @@ int runCloud(const CloudOptions& o)
     }
     writer.finish();
     progress.done();
-    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "%d frame%s written, %d skipped, into %s in %.2f s", written, written == 1 ? "" : "s",
-                  skipped, o.output.c_str(), total_s);
+    const auto end = std::chrono::steady_clock::now();
+    const double total_s = std::chrono::duration<double>(end - t0).count();
+    const double frames_s = std::chrono::duration<double>(end - loopStart).count();
+    // The frame loop alone (fill, allocation, compression and file writing of every frame, from
+    // the first fill to the last rename) is what tests/bench/bench_ax.sh compares with vdb_ax.
+    char perFrame[64] = "";
+    if (written > 0) std::snprintf(perFrame, sizeof perFrame, ", %.2f ms per frame written", frames_s * 1e3 / written);
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "%d frame%s written, %d skipped, into %s in %.2f s (frame loop %.3f s%s)", written,
+                  written == 1 ? "" : "s", skipped, o.output.c_str(), total_s, frames_s, perFrame);
     progress.line(buf);
     return kExitOk;
 }

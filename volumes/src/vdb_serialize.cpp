@@ -91,12 +91,19 @@ size_t valueHeaderBytes(int8_t meta, bool maskCompressed)
 bool inactiveValuesAreBackground(const FloatLeaf& leaf, float background)
 {
     const float* v = leaf.buffer().data();
-    bool ok = true;
+    alignas(64) uint8_t eq[FloatLeaf::SIZE];
+    for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) eq[i] = v[i] == background ? 1 : 0;  // vectorises
     for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
-        const uint64_t on = leaf.valueMask().template getWord<uint64_t>(w);
-        for (int b = 0; b < 64; ++b) ok &= ((on >> b) & 1u) != 0 || v[w * 64 + openvdb::Index(b)] == background;
+        // Bit b of the word set where value b is active or equals the background.
+        uint64_t ok = leaf.valueMask().template getWord<uint64_t>(w);
+        for (int b = 0; b < 64; b += 8) {
+            uint64_t x;
+            std::memcpy(&x, eq + w * 64 + openvdb::Index(b), 8);
+            ok |= ((x * 0x0102040810204080ULL) >> 56) << b;  // the 8 flags as 8 bits (fill.cpp, packFlags)
+        }
+        if (ok != ~uint64_t(0)) return false;
     }
-    return ok;
+    return true;
 }
 
 /// A leaf's values as io::writeCompressedValues writes them for a mask-compressed float leaf
@@ -210,8 +217,10 @@ private:
                     delayed.setMask(i, maskMeta);
                     if (sizes) {
                         size_t bytes = sb.size() - valuesAt - valueHeaderBytes(maskMeta, maskCompressed);
-                        if (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS) {
-                            // No values written; Archive records what writeCompressedValuesSize says.
+                        if (gridCompression != compression() || (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS)) {
+                            // Archive sizes the leaf with the archive's flags, not the grid's (a fog
+                            // volume or level set drops ZIP: the sizes are then those of ZIP data that
+                            // is not written), and records a size also where no values are written.
                             bytes = 8 + io::writeCompressedValuesSize(leaf.buffer().data(), FloatLeaf::SIZE, leaf.valueMask(),
                                                                       uint8_t(maskMeta), toHalf, compression());
                         }

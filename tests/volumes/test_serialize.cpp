@@ -1,0 +1,106 @@
+/// @file test_serialize.cpp  vdb_serialize.cpp against io::Archive on grids no cloud makes: every
+/// mask-compression case of OpenVDB's Compression.h, every codec, half floats, a grid type without
+/// the parallel path, and grids whose names Archive has to make unique.
+#include "vdb_serialize.h"
+
+#include <gtest/gtest.h>
+
+#include <openvdb/io/Archive.h>
+#include <openvdb/openvdb.h>
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace voxnoise;
+
+namespace {
+
+namespace io = openvdb::io;
+
+std::vector<char> archiveBytes(const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
+{
+    struct Writer : io::Archive {
+        void writeTo(std::ostream& os, const openvdb::GridCPtrVec& g, const openvdb::MetaMap& m) const
+        {
+            write(os, g, /*seekable=*/true, m);
+        }
+    } archive;
+    archive.setCompression(compression);
+    std::ostringstream os(std::ios::binary);
+    archive.writeTo(os, grids, meta);
+    const std::string s = os.str();
+    return std::vector<char>(s.begin(), s.end());
+}
+
+/// Fills leaf @a l of @a grid with active values on a pattern and the given inactive values.
+void makeLeaf(openvdb::FloatGrid& grid, int l, const std::vector<float>& inactive, int activeEvery)
+{
+    auto* leaf = grid.tree().touchLeaf(openvdb::Coord(8 * l, -8 * (l % 3), 16 * (l % 2)));
+    for (openvdb::Index i = 0; i < 512; ++i) {
+        const bool active = activeEvery > 0 && i % openvdb::Index(activeEvery) == 0;
+        if (active) {
+            leaf->setValueOn(i, 0.001f * float((i * 37 + openvdb::Index(l) * 11) % 1000));
+        } else {
+            leaf->setValueOff(i, inactive.empty() ? grid.background() : inactive[i % inactive.size()]);
+        }
+    }
+}
+
+}  // namespace
+
+TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
+{
+    openvdb::initialize();
+    auto fog = openvdb::FloatGrid::create(0.0f);
+    fog->setName("density");
+    fog->setGridClass(openvdb::GRID_FOG_VOLUME);
+    fog->setTransform(openvdb::math::Transform::createLinearTransform(0.1));
+    makeLeaf(*fog, 0, {}, 3);              // inactive = background: NO_MASK_OR_INACTIVE_VALS
+    makeLeaf(*fog, 1, {0.5f}, 5);          // NO_MASK_AND_ONE_INACTIVE_VAL
+    makeLeaf(*fog, 2, {0.5f, 0.25f}, 7);   // MASK_AND_TWO_INACTIVE_VALS
+    makeLeaf(*fog, 3, {0.0f, 0.5f}, 2);    // MASK_AND_ONE_INACTIVE_VAL
+    makeLeaf(*fog, 4, {}, 1);              // every voxel active
+    makeLeaf(*fog, 5, {0.1f, 0.2f, 0.3f}, 4);  // NO_MASK_AND_ALL_VALS
+    makeLeaf(*fog, 6, {}, 0);              // no active voxel
+    makeLeaf(*fog, 7, {-0.0f}, 9);         // -0 == background 0
+    auto levelSet = openvdb::FloatGrid::create(0.3f);
+    levelSet->setName("surface");
+    levelSet->setGridClass(openvdb::GRID_LEVEL_SET);
+    makeLeaf(*levelSet, 0, {-0.3f}, 6);        // NO_MASK_AND_MINUS_BG
+    makeLeaf(*levelSet, 1, {0.3f, -0.3f}, 6);  // MASK_AND_NO_INACTIVE_VALS
+    auto vectors = openvdb::Vec3SGrid::create();
+    vectors->setName("velocity");
+    vectors->tree().setValueOn(openvdb::Coord(3, 4, 5), openvdb::Vec3s(1, 2, 3));
+
+    openvdb::MetaMap meta;
+    meta.insertMeta("creator", openvdb::StringMetadata("test_serialize"));
+    const uint32_t codecs[] = {io::COMPRESS_BLOSC | io::COMPRESS_ACTIVE_MASK, io::COMPRESS_NONE, io::COMPRESS_ACTIVE_MASK,
+                               io::COMPRESS_ZIP | io::COMPRESS_ACTIVE_MASK, io::COMPRESS_BLOSC};
+    for (const bool half : {false, true}) {
+        fog->setSaveFloatAsHalf(half);
+        const std::vector<openvdb::GridCPtrVec> sets = {
+            {fog}, {fog, levelSet, vectors}, {levelSet, fog}, {fog, fog->deepCopy()} /* same name twice */};
+        for (uint32_t c : codecs) {
+            for (size_t k = 0; k < sets.size(); ++k) {
+                SCOPED_TRACE("half " + std::to_string(half) + ", compression " + io::compressionToString(c) + ", set " +
+                             std::to_string(k));
+                volumes::VdbScratch scratch;
+                volumes::serializeVdb(scratch, sets[k], meta, c);
+                const std::vector<char> ours = scratch.file;
+                std::vector<char> theirs = archiveBytes(sets[k], meta, c);
+                ASSERT_EQ(ours.size(), theirs.size());
+                constexpr size_t kUuidAt = 21, kUuidBytes = 36;  // Archive::writeHeader
+                std::copy(ours.begin() + kUuidAt, ours.begin() + kUuidAt + kUuidBytes, theirs.begin() + kUuidAt);
+                const auto diff = std::mismatch(ours.begin(), ours.end(), theirs.begin());
+                EXPECT_TRUE(diff.first == ours.end()) << "first differing byte at " << (diff.first - ours.begin());
+
+                // Written again into the same scratch (as each frame is): the same bytes.
+                volumes::serializeVdb(scratch, sets[k], meta, c);
+                ASSERT_EQ(scratch.file.size(), ours.size());
+                EXPECT_TRUE(std::equal(ours.begin() + kUuidAt + kUuidBytes, ours.end(),
+                                       scratch.file.begin() + kUuidAt + kUuidBytes));
+            }
+        }
+    }
+}
