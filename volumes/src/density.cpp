@@ -151,10 +151,20 @@ VOXNOISE_LEAF_CLONES
 void envelopeKernel(const Scene& s, const double* Z, const double* d, double* e)
 {
     const double falloff = s.falloff;
-    for (int v = 0; v < kLeafVoxels; ++v) e[v] = smooth01(-d[v] / falloff);
+    int exponent = 0;
+    if (std::frexp(falloff, &exponent) == 0.5) {
+        // A power of two: x / f and x * (1 / f) are both x * 2^-k rounded once, the same bits.
+        const double inv = 1.0 / falloff;
+        for (int v = 0; v < kLeafVoxels; ++v) e[v] = smooth01(-d[v] * inv);
+    } else {
+        for (int v = 0; v < kLeafVoxels; ++v) e[v] = smooth01(-d[v] / falloff);
+    }
     if (s.heightEnabled) {
+        // The height factor depends on z only: 8 values per leaf (Z[v] = Z[v & 7]).
         const double base = s.heightBase, width = s.heightWidth;
-        for (int v = 0; v < kLeafVoxels; ++v) e[v] *= smooth01((Z[v] - base) / width);
+        double h[8];
+        for (int a = 0; a < 8; ++a) h[a] = smooth01((Z[a] - base) / width);
+        for (int v = 0; v < kLeafVoxels; ++v) e[v] *= h[v & 7];
     }
 }
 
