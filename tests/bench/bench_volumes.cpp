@@ -1,4 +1,4 @@
-/// @file bench_volumes.cpp  The cloud fill: the default frame, the same domain dense, the noise part alone, and the write.
+/// @file bench_volumes.cpp  The cloud fill: the default frame, the same domain dense, the noise part alone, and fill + write.
 ///
 /// Run: voxnoise_bench_volumes --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 /// Items are active voxels (fill) or voxel-octaves (noise), so items_per_second reads off directly.
@@ -74,9 +74,16 @@ void BM_WriteDefault(benchmark::State& state)
     std::filesystem::create_directories(dir);
     volumes::FrameStats st;
     double write = 0;
+    volumes::keepFreedMemory();  // as `voxnoise cloud` does, which also keeps the writer's buffers:
+    volumes::FrameSequenceWriter writer([&](const volumes::FrameStats& done, const std::string&) {
+        st = done;
+        write += done.writeSeconds;
+    });
+    int frame = 1;
     for (auto _ : state) {
-        st = volumes::writeFrame(s, 1, dir + "/cloud_0001.vdb");
-        write += st.writeSeconds;
+        writer.submit(s, frame, dir + "/cloud_0001.vdb");
+        writer.finish();  // one frame at a time: fill, then write (no overlap, unlike the command)
+        frame = frame % 48 + 1;
     }
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(st.activeVoxels));
     state.counters["write_s"] = write / double(state.iterations());

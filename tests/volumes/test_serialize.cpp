@@ -87,7 +87,7 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                              std::to_string(k));
                 volumes::VdbScratch scratch;
                 volumes::serializeVdb(scratch, sets[k], meta, c);
-                const std::vector<char> ours = scratch.file;
+                const std::vector<char> ours(scratch.file.data(), scratch.file.data() + scratch.file.size());
                 std::vector<char> theirs = archiveBytes(sets[k], meta, c);
                 ASSERT_EQ(ours.size(), theirs.size());
                 constexpr size_t kUuidAt = 21, kUuidBytes = 36;  // Archive::writeHeader
@@ -99,7 +99,7 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                 volumes::serializeVdb(scratch, sets[k], meta, c);
                 ASSERT_EQ(scratch.file.size(), ours.size());
                 EXPECT_TRUE(std::equal(ours.begin() + kUuidAt + kUuidBytes, ours.end(),
-                                       scratch.file.begin() + kUuidAt + kUuidBytes));
+                                       scratch.file.data() + kUuidAt + kUuidBytes));
             }
         }
     }

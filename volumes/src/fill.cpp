@@ -479,7 +479,7 @@ FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return f
 
 namespace {
 
-void writeBytes(const std::string& path, const std::vector<char>& bytes)
+void writeBytes(const std::string& path, const Bytes& bytes)
 {
     const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) throw std::runtime_error(std::string("cannot create: ") + std::strerror(errno));
@@ -497,7 +497,7 @@ void writeBytes(const std::string& path, const std::vector<char>& bytes)
     if (::close(fd) != 0) throw std::runtime_error(std::string("close failed: ") + std::strerror(errno));
 }
 
-/// Write a filled frame to @a file through its temporary file; @a buffer is the caller's scratch.
+/// Write a filled frame to @a file through its temporary file; @a scratch is the caller's.
 FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
                        VdbScratch& scratch)
 {

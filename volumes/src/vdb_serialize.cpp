@@ -18,6 +18,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cstring>
 #include <ostream>
 #include <set>
@@ -34,10 +35,10 @@ using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 using LeafMask = FloatLeaf::NodeMaskType;
 constexpr size_t kLeavesPerBlock = 64;
 
-/// A seekable std::streambuf over a byte vector that outlives it (its capacity is kept).
+/// A seekable std::streambuf over a byte buffer that outlives it (its capacity is kept).
 class VectorBuf : public std::streambuf {
 public:
-    explicit VectorBuf(std::vector<char>& bytes) : mBytes(bytes) { mBytes.clear(); }
+    explicit VectorBuf(Bytes& bytes) : mBytes(bytes) { mBytes.clear(); }
     size_t size() const { return mBytes.size(); }
 
 protected:
@@ -67,7 +68,7 @@ protected:
     pos_type seekpos(pos_type p, std::ios_base::openmode mode) override { return seekoff(off_type(p), std::ios_base::beg, mode); }
 
 private:
-    std::vector<char>& mBytes;
+    Bytes& mBytes;
     size_t mPos = 0;
 };
 
@@ -211,7 +212,7 @@ private:
                                               LeafMask(), toHalf);
                     // populateDelayedLoadMetadata: the leaf's mask-compression metadata, and the bytes
                     // its compressed values take (the size word and the data).
-                    int8_t maskMeta = scratch.blocks[b][valuesAt];
+                    int8_t maskMeta = int8_t(scratch.blocks[b].data()[valuesAt]);
                     if (!maskCompressed)
                         maskMeta = io::MaskCompress<float, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), background).metadata;
                     delayed.setMask(i, maskMeta);
@@ -253,6 +254,18 @@ private:
 };
 
 }  // namespace
+
+void Bytes::resize(size_t n)
+{
+    if (n > mCapacity) {
+        const size_t cap = std::max(n, 2 * mCapacity);
+        std::unique_ptr<char[]> grown(new char[cap]);
+        if (mSize > 0) std::memcpy(grown.get(), mData.get(), mSize);
+        mData = std::move(grown);
+        mCapacity = cap;
+    }
+    mSize = n;
+}
 
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
 {

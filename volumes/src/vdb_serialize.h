@@ -5,14 +5,31 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace voxnoise::volumes {
 
+/// A growable byte buffer that keeps its memory when emptied and, unlike std::vector<char>, does
+/// not zero what it is about to overwrite.
+class Bytes {
+public:
+    const char* data() const { return mData.get(); }
+    char* data() { return mData.get(); }
+    size_t size() const { return mSize; }
+    void clear() { mSize = 0; }
+    /// Makes the size @a n, keeping the first min(size, n) bytes; new bytes are indeterminate.
+    void resize(size_t n);
+
+private:
+    std::unique_ptr<char[]> mData;
+    size_t mSize = 0, mCapacity = 0;
+};
+
 /// Scratch kept from one frame to the next (no fresh pages per frame).
 struct VdbScratch {
-    std::vector<char> file;                 ///< the serialised file
-    std::vector<std::vector<char>> blocks;  ///< the leaf data of one block of leaves each
+    Bytes file;                 ///< the serialised file
+    std::vector<Bytes> blocks;  ///< the leaf data of one block of leaves each
 };
 
 /// Serialise @a grids with file metadata @a meta into @a scratch.file: the same bytes as
