@@ -102,38 +102,50 @@ void forEachStretch(const bool* flags, int count, Fn&& fn)
 // Leaf loops written so that GCC vectorises them (lanes kept apart; selects, not branches).
 // Each gives the bits of the plain loop: max, comparisons and float conversions are exact.
 
-/// max(0, the largest e[v]) over the 512 voxels of a leaf, or over those with in[v] set.
-VOXNOISE_FILL_CLONES double leafMax(const double* e, const uint8_t* in)
+/// Per x slice of a leaf (the 64 voxels v = 64 x + 8 y + z), max(0, the largest e[v]), over
+/// every voxel or over those with in[v] set.
+VOXNOISE_FILL_CLONES void sliceMaxima(const double* e, const uint8_t* in, double out[8])
 {
-    double m[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    if (in) {
-        for (int v = 0; v < 512; v += 8)
-            for (int k = 0; k < 8; ++k) {
-                const double x = in[v + k] ? e[v + k] : 0.0;
-                m[k] = m[k] < x ? x : m[k];
-            }
-    } else {
-        for (int v = 0; v < 512; v += 8)
-            for (int k = 0; k < 8; ++k) m[k] = m[k] < e[v + k] ? e[v + k] : m[k];
+    for (int x = 0; x < 8; ++x) {
+        double m[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+        const double* ex = e + x * 64;
+        if (in) {
+            const uint8_t* ix = in + x * 64;
+            for (int v = 0; v < 64; v += 8)
+                for (int k = 0; k < 8; ++k) {
+                    const double y = ix[v + k] ? ex[v + k] : 0.0;
+                    m[k] = m[k] < y ? y : m[k];
+                }
+        } else {
+            for (int v = 0; v < 64; v += 8)
+                for (int k = 0; k < 8; ++k) m[k] = m[k] < ex[v + k] ? ex[v + k] : m[k];
+        }
+        double r = 0.0;
+        for (double y : m) r = r < y ? y : r;
+        out[x] = r;
     }
-    double r = 0.0;
-    for (double x : m) r = r < x ? x : r;
-    return r;
 }
 
-/// How many of a leaf's 512 densities are above the threshold as floats.
-VOXNOISE_FILL_CLONES int countAbove(const double* d, float threshold)
+/// Bit x set where x slice x of a leaf holds a density above the threshold as a float.
+VOXNOISE_FILL_CLONES unsigned slicesAbove(const double* d, float threshold)
 {
-    int n = 0;
-    for (int v = 0; v < 512; ++v) n += float(d[v]) > threshold ? 1 : 0;
-    return n;
+    unsigned bits = 0;
+    for (int x = 0; x < 8; ++x) {
+        int n = 0;
+        for (int v = 0; v < 64; ++v) n += float(d[x * 64 + v]) > threshold ? 1 : 0;
+        bits |= unsigned(n > 0) << x;
+    }
+    return bits;
 }
 
-/// d[v] = eroded[v] where float(d[v]) is above the threshold.
-VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float threshold)
+/// d[v] = eroded[v] where float(d[v]) is above the threshold, for v < count.
+VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float threshold, size_t count)
 {
-    for (int v = 0; v < 512; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
+    for (size_t v = 0; v < count; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
 }
+
+int lowestSlice(unsigned bits) { return __builtin_ctz(bits); }
+int highestSlice(unsigned bits) { return 31 - __builtin_clz(bits); }
 
 /// A leaf's float values (0, the background, where not above the threshold) and its active flags.
 VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* values, uint8_t* on)
@@ -261,7 +273,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     }
 
     std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
-    std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0};
+    std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     struct RangeAcc {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
@@ -280,10 +292,12 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
         for (size_t ri = r.begin(); ri != r.end(); ++ri) {
             const Run& run = runs[ri];
 
-            // Pass 0, per leaf: the envelope, and whether any voxel of the leaf can pass the
-            // threshold with the noise at its bound (exact per voxel, where the candidate test
-            // above bounded the whole leaf by its bounding sphere).
+            // Pass 0, per leaf: the envelope, and which x slices of the leaf hold a voxel that can
+            // pass the threshold with the noise at its bound (exact per voxel: densityBound is
+            // non-decreasing, so a slice passes iff the bound of its largest envelope does; the
+            // candidate test above bounded the whole leaf by its bounding sphere).
             bool support[kRunLeaves] = {}, whole[kRunLeaves] = {};
+            unsigned supportSlices[kRunLeaves] = {};
             int64_t v0[kRunLeaves][3], v1[kRunLeaves][3];
             for (int l = 0; l < run.leaves; ++l) {
                 const openvdb::Coord& c = candidates[run.first + size_t(l)];
@@ -314,50 +328,75 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                     }
                     inside = in;
                 }
-                support[l] = model.densityBound(leafMax(e, inside)) > s.threshold;
+                double sliceMax[8];
+                sliceMaxima(e, inside, sliceMax);
+                for (int x = 0; x < 8; ++x) supportSlices[l] |= unsigned(model.densityBound(sliceMax[x]) > s.threshold) << x;
+                support[l] = supportSlices[l] != 0;
             }
+
+            // A stretch of leaves [l, l1) is evaluated from the first wanted x slice of leaf l to
+            // the last of leaf l1 - 1 (a voxel's value depends on its index only, so trimming the
+            // grid changes no value); sliceLo / sliceHi: each leaf's evaluated slices.
+            int sliceLo[kRunLeaves], sliceHi[kRunLeaves];
+            auto trimmedGrid = [&](int l, int l1, const unsigned* slices, bool erosion) {
+                const openvdb::Coord& c = candidates[run.first + size_t(l)];
+                const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                const int x0 = lowestSlice(slices[l]), x1 = (l1 - 1 - l) * 8 + highestSlice(slices[l1 - 1]);
+                for (int k = l; k < l1; ++k) {
+                    sliceLo[k] = k == l ? x0 : 0;
+                    sliceHi[k] = k == l1 - 1 ? highestSlice(slices[l1 - 1]) : 7;
+                }
+                noise::GridSpec g = model.runGrid(origin, l1 - l, erosion);
+                g.first[0] += x0;
+                g.count[0] = x1 - x0 + 1;
+                return g;
+            };
 
             // Pass 1: the base noise, one evalGrid per stretch of leaves with support, then the
             // density without erosion (an upper bound, since erosion only removes density);
             // voxels outside the domain get 0.
             bool holdsDensity[kRunLeaves] = {};
+            unsigned aboveSlices[kRunLeaves] = {};
             forEachStretch(support, run.leaves, [&](int l, int l1) {
-                const openvdb::Coord& c = candidates[run.first + size_t(l)];
-                const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                const noise::GridSpec g = trimmedGrid(l, l1, supportSlices, false);
                 const auto tn = std::chrono::steady_clock::now();
-                noise::evalGrid(model.base(), model.runGrid(origin, l1 - l, false), n + size_t(l) * 512);
+                noise::evalGrid(model.base(), g, n + size_t(l) * 512 + size_t(sliceLo[l]) * 64);
                 noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
                 baseLeaves += uint64_t(l1 - l);
-            });
-            for (int l = 0; l < run.leaves; ++l) {
-                if (!support[l]) continue;
-                const double* e = eBuf.data() + size_t(l) * 512;
-                double* d = dBuf.data() + size_t(l) * 512;
-                model.composeMany(e, n + size_t(l) * 512, nullptr, 512, d);
-                if (!whole[l]) {
-                    const uint8_t* in = inBuf.data() + size_t(l) * 512;
-                    for (int v = 0; v < 512; ++v)
-                        if (!in[v]) d[v] = 0.0;
+                baseVoxels += uint64_t(g.count[0]) * 64u;
+                // The density without erosion (an upper bound: erosion only removes density) on
+                // the evaluated slices; 0 (inactive) on the others and outside the domain.
+                for (int k = l; k < l1; ++k) {
+                    const size_t off = size_t(k) * 512, v0k = size_t(sliceLo[k]) * 64, v1k = size_t(sliceHi[k] + 1) * 64;
+                    double* d = dBuf.data() + off;
+                    std::fill(d, d + v0k, 0.0);
+                    std::fill(d + v1k, d + 512, 0.0);
+                    model.composeMany(eBuf.data() + off + v0k, n + off + v0k, nullptr, v1k - v0k, d + v0k);
+                    if (!whole[k]) {
+                        const uint8_t* in = inBuf.data() + off;
+                        for (int v = 0; v < 512; ++v)
+                            if (!in[v]) d[v] = 0.0;
+                    }
+                    aboveSlices[k] = slicesAbove(d, threshold);
+                    holdsDensity[k] = aboveSlices[k] != 0;
                 }
-                holdsDensity[l] = countAbove(d, threshold) > 0;
-            }
+            });
 
             // Pass 2: the erosion noise, one evalGrid per stretch of leaves that still hold density,
             // applied where the voxel is above the threshold without it.
             if (model.erosion()) {
                 forEachStretch(holdsDensity, run.leaves, [&](int l, int l1) {
-                    const openvdb::Coord& c = candidates[run.first + size_t(l)];
-                    const int64_t origin[3] = {c.x(), c.y(), c.z()};
+                    // From the first slice above the threshold to the last: no voxel outside needs it.
+                    const noise::GridSpec g = trimmedGrid(l, l1, aboveSlices, true);
                     const auto tn = std::chrono::steady_clock::now();
-                    noise::evalGrid(*model.erosion(), model.runGrid(origin, l1 - l, true), m + size_t(l) * 512);
+                    noise::evalGrid(*model.erosion(), g, m + size_t(l) * 512 + size_t(sliceLo[l]) * 64);
                     noiseNanos +=
                         std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
-                    erosionVoxels += uint64_t(l1 - l) * 512u;
+                    erosionVoxels += uint64_t(g.count[0]) * 64u;
                     for (int k = l; k < l1; ++k) {
-                        const size_t off = size_t(k) * 512;
-                        double* d = dBuf.data() + off;
-                        model.composeMany(eBuf.data() + off, n + off, m + off, 512, tmp.data());
-                        applyErosion(d, tmp.data(), threshold);
+                        const size_t off = size_t(k) * 512, v0k = size_t(sliceLo[k]) * 64, v1k = size_t(sliceHi[k] + 1) * 64;
+                        model.composeMany(eBuf.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, tmp.data());
+                        applyErosion(dBuf.data() + off + v0k, tmp.data(), threshold, v1k - v0k);
                     }
                 });
             }
@@ -408,7 +447,7 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     });
     st.erosionVoxels = erosionVoxels.load();
     st.leavesEvaluated = baseLeaves.load();
-    st.voxelsEvaluated = baseLeaves.load() * 512u;
+    st.voxelsEvaluated = baseVoxels.load();
     st.noiseCpuSeconds = double(noiseNanos.load()) * 1e-9;
     st.allocCpuSeconds = double(allocNanos.load()) * 1e-9;
 

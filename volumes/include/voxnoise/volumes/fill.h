@@ -27,7 +27,7 @@ struct FrameStats {
     uint64_t domainVoxels = 0;     ///< voxels whose centres lie in the domain
     uint64_t leavesTested = 0;     ///< leaves inside the shape's bounding box
     uint64_t leavesEvaluated = 0;  ///< leaves where some voxel's envelope lets the noise pass: base noise evaluated
-    uint64_t voxelsEvaluated = 0;  ///< base-noise evaluations (512 per evaluated leaf)
+    uint64_t voxelsEvaluated = 0;  ///< base-noise evaluations (the evaluated x slices of those leaves, 64 voxels each)
     uint64_t erosionVoxels = 0;    ///< erosion-noise evaluations
     uint64_t activeVoxels = 0;
     uint64_t activeLeaves = 0;
