@@ -405,6 +405,33 @@ TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
     EXPECT_FALSE(std::filesystem::exists(out + "/.cloud_0001.vdb.tmp-999999"));
 }
 
+TEST(CloudCli, VoxnoiseAllocatesWithTbbmalloc)
+{
+    // tools/CMakeLists.txt links oneTBB's malloc proxy into voxnoise: every library's malloc and
+    // free (OpenVDB's leaves, Blosc's buffers, libc's own) must bind to it, not to glibc.
+    const vntest::TempDir dir;
+    const std::string log = dir / "bindings.txt";
+    const std::string cmd = "LD_DEBUG=bindings LD_DEBUG_OUTPUT='" + log + "' " + VOXNOISE_EXE + " --version > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    std::string bindings;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path))  // LD_DEBUG_OUTPUT appends .PID
+        if (e.path().filename().string().rfind("bindings.txt", 0) == 0) bindings += vtest::slurp(e.path().string());
+    int toProxy = 0, toGlibc = 0;
+    size_t pos = 0;
+    while ((pos = bindings.find('\n', pos + 1)) != std::string::npos) {
+        const size_t start = bindings.rfind('\n', pos - 1) + 1;
+        const std::string line = bindings.substr(start, pos - start);
+        if (line.find("normal symbol `malloc'") == std::string::npos && line.find("normal symbol `free'") == std::string::npos)
+            continue;
+        const size_t to = line.find(" to ");
+        if (line.substr(0, to).find("libtbbmalloc") != std::string::npos) continue;  // the proxy reaching glibc's free
+        if (line.find("libtbbmalloc_proxy", to) != std::string::npos) ++toProxy;
+        else if (line.find("libc.so", to) != std::string::npos) ++toGlibc;
+    }
+    EXPECT_GT(toProxy, 4) << bindings.substr(0, 2000);
+    EXPECT_EQ(toGlibc, 0) << bindings.substr(0, 2000);
+}
+
 TEST(CloudCli, HalfFloatsAndNoCompression)
 {
     vntest::TempDir dir;
