@@ -177,6 +177,13 @@ struct Filled {
     FrameStats stats;
 };
 
+/// The leaves of a frame before they go into a tree (fillLeaves), owned until then.
+struct FilledLeaves {
+    std::vector<std::unique_ptr<FloatLeaf>> density, temperature;  ///< in candidate order, null where empty
+    FrameStats stats;
+    float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
+};
+
 /// Upper bound of the density over the voxels [lo, hi] (index space, inclusive).
 double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
 {
@@ -189,12 +196,12 @@ double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
     return m.densityBound(m.envelopeBound(wlo, whi));
 }
 
-Filled fill(const Scene& s, int frame, const Tile& tile)
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
     const DensityModel model(s, frame);
-    Filled out;
+    FilledLeaves out;
     FrameStats& st = out.stats;
     st.frame = frame;
     st.time = model.time();
@@ -272,7 +279,10 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
         runs.push_back(Run{i, 1});
     }
 
-    std::vector<FloatLeaf*> leaves(candidates.size(), nullptr), temps(candidates.size(), nullptr);
+    std::vector<std::unique_ptr<FloatLeaf>>& leaves = out.density;
+    std::vector<std::unique_ptr<FloatLeaf>>& temps = out.temperature;
+    leaves.resize(candidates.size());
+    if (s.temperature) temps.resize(candidates.size());
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     struct RangeAcc {
@@ -430,18 +440,18 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
                     acc.hi = std::max(acc.hi, vhi);
                 }
                 const auto ta = std::chrono::steady_clock::now();
-                auto* leaf = new FloatLeaf(c, 0.0f, false);  // allocation and first touch of the buffer
+                auto leaf = std::make_unique<FloatLeaf>(c, 0.0f, false);  // allocation and first touch of the buffer
                 allocNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - ta).count();
                 std::memcpy(leaf->buffer().data(), values, sizeof values);
                 FloatLeaf::NodeMaskType mask;
                 for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
                 leaf->setValueMask(mask);
-                leaves[li] = leaf;
                 if (s.temperature) {
-                    auto* t = new FloatLeaf(c, 0.0f, false);
+                    auto t = std::make_unique<FloatLeaf>(c, 0.0f, false);
                     for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
-                    temps[li] = t;
+                    temps[li] = std::move(t);
                 }
+                leaves[li] = std::move(leaf);
             }
         }
     });
@@ -450,7 +460,23 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
     st.voxelsEvaluated = baseVoxels.load();
     st.noiseCpuSeconds = double(noiseNanos.load()) * 1e-9;
     st.allocCpuSeconds = double(allocNanos.load()) * 1e-9;
+    for (const RangeAcc& acc : range) {  // what tools::minMax of the tree gives, from the leaf loop
+        out.minValue = std::min(out.minValue, acc.lo);
+        out.maxValue = std::max(out.maxValue, acc.hi);
+    }
+    st.fillSeconds = seconds(t0);
+    return out;
+}
 
+/// The grids of a frame from its leaves: a tree each, pruned, and the frame's summary completed.
+/// `voxnoise cloud` runs this on the writer thread, beside the next frame's fillLeaves.
+Filled buildGrids(const Scene& s, FilledLeaves&& in)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    Filled out;
+    out.stats = in.stats;
+    FrameStats& st = out.stats;
+    const double vs = s.voxelSize;
     auto makeGrid = [&](const std::string& name) {
         auto g = openvdb::FloatGrid::create(0.0f);
         g->setName(name);
@@ -460,30 +486,27 @@ Filled fill(const Scene& s, int frame, const Tile& tile)
         return g;
     };
     out.density = makeGrid(s.grid);
-    for (FloatLeaf* l : leaves)
-        if (l) out.density->tree().addLeaf(l);
+    for (auto& l : in.density)
+        if (l) out.density->tree().addLeaf(l.release());
     openvdb::tools::prune(out.density->tree());
     if (s.temperature) {
         out.temperature = makeGrid("temperature");
-        for (FloatLeaf* l : temps)
-            if (l) out.temperature->tree().addLeaf(l);
+        for (auto& l : in.temperature)
+            if (l) out.temperature->tree().addLeaf(l.release());
         openvdb::tools::prune(out.temperature->tree());
     }
     st.activeVoxels = out.density->activeVoxelCount();
     st.activeLeaves = out.density->tree().leafCount();
-    if (st.activeVoxels > 0) {  // what tools::minMax of the tree gives, from the leaf loop
-        float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
-        for (const RangeAcc& acc : range) {
-            vlo = std::min(vlo, acc.lo);
-            vhi = std::max(vhi, acc.hi);
-        }
-        st.minValue = vlo;
-        st.maxValue = vhi;
+    if (st.activeVoxels > 0) {
+        st.minValue = in.minValue;
+        st.maxValue = in.maxValue;
     }
     st.memoryBytes = out.density->memUsage() + (out.temperature ? out.temperature->memUsage() : 0);
-    st.fillSeconds = seconds(t0);
+    st.fillSeconds += seconds(t0);
     return out;
 }
+
+Filled fill(const Scene& s, int frame, const Tile& tile) { return buildGrids(s, fillLeaves(s, frame, tile)); }
 
 // ---- interrupt cleanup: the path of the temporary file being written, for the signal handler ----
 char gTempPath[4096] = {0};
@@ -622,13 +645,17 @@ FrameSequenceWriter::~FrameSequenceWriter()
 
 void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::string& file, const Tile& tile)
 {
-    auto filled = std::make_shared<Filled>(fill(scene, frame, tile));
+    // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
+    // next frame's leaves.
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;
     mImpl->pendingFile = file;
-    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, filled] {
-        return writeFilled(*s, frame, file, tile, *filled, impl->scratch);
+    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves]() mutable {
+        Filled filled = buildGrids(*s, std::move(*leaves));
+        leaves.reset();
+        return writeFilled(*s, frame, file, tile, filled, impl->scratch);  // filled is freed here, on this thread
     });
 }
 
