@@ -180,6 +180,10 @@ struct Filled {
 /// The leaves of a frame before they go into a tree (fillLeaves), owned until then.
 struct FilledLeaves {
     std::vector<std::unique_ptr<FloatLeaf>> density, temperature;  ///< in candidate order, null where empty
+    /// Each leaf's file bytes (serializeLeaf, made in the parallel loop with the frame's flags), or
+    /// empty where the writer makes them.
+    std::vector<Bytes> densityBytes, temperatureBytes;
+    uint32_t compression = 0;
     FrameStats stats;
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
 };
@@ -194,6 +198,12 @@ double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
         whi[a] = double(hi[a]) * vs;
     }
     return m.densityBound(m.envelopeBound(wlo, whi));
+}
+
+/// The .vdb compression flags of a scene.
+uint32_t fileCompression(const Scene& s)
+{
+    return s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK : openvdb::io::COMPRESS_NONE;
 }
 
 FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
@@ -283,6 +293,12 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
     std::vector<std::unique_ptr<FloatLeaf>>& temps = out.temperature;
     leaves.resize(candidates.size());
     if (s.temperature) temps.resize(candidates.size());
+    out.compression = fileCompression(s);
+    const bool leafBytes = !s.half;  // serializeLeaf writes no half floats
+    if (leafBytes) {
+        out.densityBytes.resize(candidates.size());
+        if (s.temperature) out.temperatureBytes.resize(candidates.size());
+    }
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     struct RangeAcc {
@@ -449,8 +465,11 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
                 if (s.temperature) {
                     auto t = std::make_unique<FloatLeaf>(c, 0.0f, false);
                     for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
+                    if (leafBytes) serializeLeaf(*t, 0.0f, out.compression, out.temperatureBytes[li]);
                     temps[li] = std::move(t);
                 }
+                // The leaf's bytes in the file, here where the work is spread over the threads.
+                if (leafBytes) serializeLeaf(*leaf, 0.0f, out.compression, out.densityBytes[li]);
                 leaves[li] = std::move(leaf);
             }
         }
@@ -561,7 +580,7 @@ void writeBytes(const std::string& path, const Bytes& bytes)
 
 /// Write a filled frame to @a file through its temporary file; @a scratch is the caller's.
 FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
-                       VdbScratch& scratch)
+                       VdbScratch& scratch, const PrecomputedLeaves* pre)
 {
     const auto t0 = std::chrono::steady_clock::now();
     openvdb::GridCPtrVec grids{f.density};
@@ -591,9 +610,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     try {
         // io::File::write's bytes (Archive::write, seekable), built in memory with each leaf
         // compressed once and in parallel (vdb_serialize.cpp); one write(2) for the file.
-        serializeVdb(scratch, grids, meta,
-                     s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
-                                             : openvdb::io::COMPRESS_NONE);
+        serializeVdb(scratch, grids, meta, fileCompression(s), pre);
         std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
         gTempActive = true;
         writeBytes(tmp, scratch.file);
@@ -610,13 +627,29 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     return f.stats;
 }
 
+/// The trees of @a leaves, written to @a file with the leaf bytes made in the fill.
+FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, const Tile& tile, FilledLeaves& leaves,
+                         VdbScratch& scratch)
+{
+    PrecomputedLeaves pre;
+    pre.compression = leaves.compression;
+    auto index = [&](const std::vector<std::unique_ptr<FloatLeaf>>& ls, const std::vector<Bytes>& bytes) {
+        for (size_t i = 0; i < bytes.size(); ++i)
+            if (ls[i] && bytes[i].size() > 0) pre.leaves.emplace(ls[i].get(), &bytes[i]);
+    };
+    index(leaves.density, leaves.densityBytes);
+    index(leaves.temperature, leaves.temperatureBytes);
+    Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees; their bytes stay
+    return writeFilled(s, frame, file, tile, filled, scratch, &pre);
+}
+
 }  // namespace
 
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
-    Filled f = fill(s, frame, tile);
+    FilledLeaves leaves = fillLeaves(s, frame, tile);
     VdbScratch scratch;
-    return writeFilled(s, frame, file, tile, f, scratch);
+    return buildAndWrite(s, frame, file, tile, leaves, scratch);
 }
 
 struct FrameSequenceWriter::Impl {
@@ -653,9 +686,9 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
     const Scene* s = &scene;
     mImpl->pendingFile = file;
     mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves]() mutable {
-        Filled filled = buildGrids(*s, std::move(*leaves));
-        leaves.reset();
-        return writeFilled(*s, frame, file, tile, filled, impl->scratch);  // filled is freed here, on this thread
+        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, impl->scratch);  // the trees are freed in there
+        leaves.reset();  // and the leaf bytes here, on this thread
+        return st;
     });
 }
 

@@ -38,15 +38,22 @@ constexpr size_t kLeavesPerBlock = 64;
 /// A seekable std::streambuf over a byte buffer that outlives it (its capacity is kept).
 class VectorBuf : public std::streambuf {
 public:
-    explicit VectorBuf(Bytes& bytes) : mBytes(bytes) { mBytes.clear(); }
-    size_t size() const { return mBytes.size(); }
+    VectorBuf() = default;
+    explicit VectorBuf(Bytes& bytes) : mBytes(&bytes) { mBytes->clear(); }
+    /// Writes go to the end of @a bytes from now on (nothing is cleared).
+    void appendTo(Bytes& bytes)
+    {
+        mBytes = &bytes;
+        mPos = bytes.size();
+    }
+    size_t size() const { return mBytes->size(); }
 
 protected:
     std::streamsize xsputn(const char* data, std::streamsize n) override
     {
         const size_t end = mPos + size_t(n);
-        if (end > mBytes.size()) mBytes.resize(end);
-        std::memcpy(mBytes.data() + mPos, data, size_t(n));
+        if (end > mBytes->size()) mBytes->resize(end);
+        std::memcpy(mBytes->data() + mPos, data, size_t(n));
         mPos = end;
         return n;
     }
@@ -60,7 +67,7 @@ protected:
     }
     pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
     {
-        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes.size());
+        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes->size());
         if (base + off < 0) return pos_type(off_type(-1));
         mPos = size_t(base + off);
         return pos_type(off_type(mPos));
@@ -68,7 +75,7 @@ protected:
     pos_type seekpos(pos_type p, std::ios_base::openmode mode) override { return seekoff(off_type(p), std::ios_base::beg, mode); }
 
 private:
-    Bytes& mBytes;
+    Bytes* mBytes = nullptr;
     size_t mPos = 0;
 };
 
@@ -127,9 +134,16 @@ size_t writeActiveValues(std::ostream& os, VectorBuf& sb, const FloatLeaf& leaf,
     return sb.size() - before;
 }
 
+/// The short path's conditions on the flags: mask compression, and no ZIP (which a fog volume or
+/// level set drops, so that Archive's delayed-load sizes would be those of data not written).
+bool shortPathFlags(uint32_t compression)
+{
+    return (compression & io::COMPRESS_ACTIVE_MASK) != 0 && (compression & io::COMPRESS_ZIP) == 0;
+}
+
 class ParallelArchive : public io::Archive {
 public:
-    explicit ParallelArchive(uint32_t compression) { setCompression(compression); }
+    ParallelArchive(uint32_t compression, const PrecomputedLeaves* pre) : mPre(pre) { setCompression(compression); }
 
     void writeAll(VdbScratch& scratch, std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const
     {
@@ -189,6 +203,8 @@ private:
         // The short path below needs the delayed-load sizes of the archive's flags to be those of
         // the grid's (they differ only by ZIP, dropped for fog volumes and level sets).
         const bool fast = maskCompressed && !toHalf && gridCompression == compression();
+        const PrecomputedLeaves* pre = fast && mPre && mPre->compression == gridCompression && shortPathFlags(gridCompression)
+                                           ? mPre : nullptr;
         tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
                 VectorBuf sb(scratch.blocks[b]);
@@ -198,6 +214,19 @@ private:
                 const size_t end = std::min(leafCount, (b + 1) * kLeavesPerBlock);
                 for (size_t i = b * kLeavesPerBlock; i < end; ++i) {
                     const FloatLeaf& leaf = leaves.leaf(i);
+                    if (pre) {
+                        const auto it = pre->leaves.find(&leaf);
+                        if (it != pre->leaves.end()) {  // serializeLeaf's bytes: mask, metadata byte, values
+                            const Bytes& made = *it->second;
+                            bos.write(made.data(), std::streamsize(made.size()));
+                            delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                            if (sizes) {
+                                delayed.setCompressedSize(
+                                    i, io::DelayedLoadMetadata::CompressedSizeType(made.size() - sizeof(LeafMask::Word) * LeafMask::WORD_COUNT - 1));
+                            }
+                            continue;
+                        }
+                    }
                     leaf.valueMask().save(bos);  // LeafNode::writeBuffers
                     if (fast && !leaf.valueMask().isOff() && inactiveValuesAreBackground(leaf, background)) {
                         // What writeCompressedValues would write, without its per-leaf MaskCompress
@@ -251,6 +280,8 @@ private:
         gd.seekToEnd(os);
         io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
     }
+
+    const PrecomputedLeaves* mPre;
 };
 
 }  // namespace
@@ -267,7 +298,25 @@ void Bytes::resize(size_t n)
     mSize = n;
 }
 
-void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
+bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
+{
+    if (!shortPathFlags(compression) || leaf.valueMask().isOff() || !inactiveValuesAreBackground(leaf, background)) return false;
+    struct LeafStream {
+        VectorBuf sb;
+        std::ostream os{&sb};
+    };
+    thread_local LeafStream ls;  // one stream per thread: constructing one costs more than a leaf
+    ls.sb.appendTo(out);
+    ls.os.clear();
+    io::setDataCompression(ls.os, compression);
+    leaf.valueMask().save(ls.os);
+    writeActiveValues(ls.os, ls.sb, leaf, compression);
+    if (!ls.os) throw std::runtime_error("serialising a leaf failed");
+    return true;
+}
+
+void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,
+                  const PrecomputedLeaves* pre)
 {
     // Archive::write renames duplicate or empty grid names and writes a grid that shares another's
     // tree as an instance; those cases (never a cloud's) keep Archive's own code.
@@ -280,7 +329,7 @@ void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const 
     VectorBuf sb(scratch.file);
     std::ostream os(&sb);
     if (plain) {
-        ParallelArchive(compression).writeAll(scratch, os, grids, meta);
+        ParallelArchive(compression, pre).writeAll(scratch, os, grids, meta);
     } else {
         struct Plain : io::Archive {
             void writeTo(std::ostream& o, const openvdb::GridCPtrVec& g, const openvdb::MetaMap& m) const { write(o, g, true, m); }

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 namespace voxnoise::volumes {
@@ -32,6 +33,19 @@ struct VdbScratch {
     std::vector<Bytes> blocks;  ///< the leaf data of one block of leaves each
 };
 
+/// Leaf bytes made ahead of serializeVdb (by the fill, in its parallel loop), by leaf address.
+struct PrecomputedLeaves {
+    uint32_t compression = 0;                               ///< the flags they were made with
+    std::unordered_map<const void*, const Bytes*> leaves;  ///< leaf -> its serializeLeaf bytes
+};
+
+/// The bytes Tree::writeBuffers writes for @a leaf (its value mask, then its values as
+/// io::writeCompressedValues writes them) in a float grid of background @a background written
+/// with @a compression and without half floats, appended to @a out; false, and nothing appended,
+/// for a leaf whose bytes need OpenVDB's general path (inactive values other than the background,
+/// no active value, no mask compression, ZIP).
+bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float background, uint32_t compression, Bytes& out);
+
 /// Serialise @a grids with file metadata @a meta into @a scratch.file: the same bytes as
 /// openvdb::io::Archive::write(os, grids, seekable = true, meta) with @a compression and grid
 /// statistics on (what io::File::write does), except the header's random UUID.
@@ -40,7 +54,8 @@ struct VdbScratch {
 /// delayed-load metadata (io::writeCompressedValuesSize), once for the data. Here each float grid's
 /// leaves are written once, in blocks on TBB, and the delayed-load sizes are read off those
 /// bytes. Grids of other types, and grids that share a tree, go through Archive's own code.
+/// Leaves found in @a pre (made with the grid's flags) are copied from there.
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
-                  uint32_t compression);
+                  uint32_t compression, const PrecomputedLeaves* pre = nullptr);
 
 }  // namespace voxnoise::volumes
