@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <vector>
 
 namespace voxnoise::noise {
@@ -81,10 +82,37 @@ int hashId(Hash h)
     return simd::kHashBbs61;
 }
 
+/// std::allocator with 64-byte (cache-line) alignment: the kernels' arrays are laid out in
+/// whole cache lines (kArrayStride), so a 512-bit load never straddles two lines. glibc's malloc
+/// aligns to 16 bytes only; measured: the 4D batch 10-20% slower on AVX-512 with it.
+template <class T>
+struct CacheLineAllocator {
+    using value_type = T;
+    CacheLineAllocator() = default;
+    template <class U>
+    CacheLineAllocator(const CacheLineAllocator<U>&) noexcept
+    {
+    }
+    T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+    void deallocate(T* p, size_t) noexcept { ::operator delete(p, std::align_val_t(64)); }
+    template <class U>
+    bool operator==(const CacheLineAllocator<U>&) const noexcept
+    {
+        return true;
+    }
+    template <class U>
+    bool operator!=(const CacheLineAllocator<U>&) const noexcept
+    {
+        return false;
+    }
+};
+template <class T>
+using AlignedVector = std::vector<T, CacheLineAllocator<T>>;
+
 /// Per-thread buffers, kept across calls (volumes/ calls evalGrid once per leaf).
 struct AxisBuf {
-    std::vector<uint32_t> i0, i1;
-    std::vector<float> f, fm1, s;
+    AlignedVector<uint32_t> i0, i1;
+    AlignedVector<float> f, fm1, s;
     void resize(size_t n)
     {
         if (i0.size() >= n) return;
@@ -103,9 +131,9 @@ struct AxisBuf {
 struct Scratch {
     AxisBuf axis[4];
     AxisBuf all;  ///< every axis of one octave, split in one call
-    std::vector<uint32_t> kernel;
-    std::vector<float> values;
-    std::vector<double> sum, prev, q;
+    AlignedVector<uint32_t> kernel;
+    AlignedVector<float> values;
+    AlignedVector<double> sum, prev, q;
 };
 
 Scratch& scratch()
