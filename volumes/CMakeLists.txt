@@ -4,6 +4,11 @@ find_package(OpenVDB QUIET)
 voxnoise_require(OpenVDB_FOUND "OpenVDB (FindOpenVDB.cmake, libopenvdb)" libopenvdb-dev VOXNOISE_BUILD_VOLUMES)
 find_package(TBB QUIET)
 voxnoise_require(TBB_FOUND "oneTBB" libtbb-dev VOXNOISE_BUILD_VOLUMES)
+# Blosc directly: vdb_serialize.cpp compresses the leaves with the call OpenVDB's io makes.
+find_path(BLOSC_INCLUDE_DIR blosc.h)
+find_library(BLOSC_LIBRARY blosc)
+voxnoise_require(BLOSC_INCLUDE_DIR "Blosc (blosc.h)" libblosc-dev VOXNOISE_BUILD_VOLUMES)
+voxnoise_require(BLOSC_LIBRARY "Blosc (libblosc)" libblosc-dev VOXNOISE_BUILD_VOLUMES)
 find_package(nlohmann_json QUIET)
 find_package(OpenEXR QUIET CONFIG)
 voxnoise_require(OpenEXR_FOUND "OpenEXR" libopenexr-dev VOXNOISE_BUILD_VOLUMES)
@@ -26,4 +31,5 @@ set_source_files_properties(src/density.cpp PROPERTIES COMPILE_OPTIONS "-fno-mat
 target_include_directories(voxnoise_volumes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(voxnoise_volumes
   PUBLIC voxnoise::noise
-  PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json voxnoise::warnings)
+  PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json ${BLOSC_LIBRARY} voxnoise::warnings)
+target_include_directories(voxnoise_volumes SYSTEM PRIVATE ${BLOSC_INCLUDE_DIR})

@@ -95,6 +95,27 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                 const auto diff = std::mismatch(ours.begin(), ours.end(), theirs.begin());
                 EXPECT_TRUE(diff.first == ours.end()) << "first differing byte at " << (diff.first - ours.begin());
 
+                // With the leaves made ahead by serializeLeaf (as the fill does), where it takes them.
+                volumes::PrecomputedLeaves pre;
+                pre.compression = c;
+                std::vector<volumes::Bytes> made(64);
+                size_t k2 = 0, taken = 0;
+                for (auto leaf = fog->tree().cbeginLeaf(); leaf; ++leaf, ++k2) {
+                    if (volumes::serializeLeaf(*leaf, fog->background(), c, made[k2])) {
+                        pre.leaves.emplace(&*leaf, &made[k2]);
+                        ++taken;
+                    }
+                }
+                if ((c & io::COMPRESS_ACTIVE_MASK) && !(c & io::COMPRESS_ZIP)) {
+                    EXPECT_EQ(taken, 3u);  // leaves 0 and 7 (inactive 0 and -0) and 4 (all active)
+                } else {
+                    EXPECT_EQ(taken, 0u);
+                }
+                volumes::VdbScratch withPre;
+                volumes::serializeVdb(withPre, sets[k], meta, c, &pre);
+                ASSERT_EQ(withPre.file.size(), ours.size());
+                EXPECT_TRUE(std::equal(ours.begin() + kUuidAt + kUuidBytes, ours.end(), withPre.file.data() + kUuidAt + kUuidBytes));
+
                 // Written again into the same scratch (as each frame is): the same bytes.
                 volumes::serializeVdb(scratch, sets[k], meta, c);
                 ASSERT_EQ(scratch.file.size(), ours.size());

@@ -16,6 +16,7 @@
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/blocked_range.h>
+#include <blosc.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -301,17 +302,48 @@ void Bytes::resize(size_t n)
 bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
 {
     if (!shortPathFlags(compression) || leaf.valueMask().isOff() || !inactiveValuesAreBackground(leaf, background)) return false;
-    struct LeafStream {
-        VectorBuf sb;
-        std::ostream os{&sb};
-    };
-    thread_local LeafStream ls;  // one stream per thread: constructing one costs more than a leaf
-    ls.sb.appendTo(out);
-    ls.os.clear();
-    io::setDataCompression(ls.os, compression);
-    leaf.valueMask().save(ls.os);
-    writeActiveValues(ls.os, ls.sb, leaf, compression);
-    if (!ls.os) throw std::runtime_error("serialising a leaf failed");
+    // The bytes of LeafNode::writeBuffers -> io::writeCompressedValues -> io::writeData for this
+    // case, built in a per-thread buffer without a stream: the value mask (NodeMask::save: its
+    // words), the metadata byte, then the active values, through io::bloscToStream's Blosc call
+    // (OpenVDB 10 io/Compression.cc: clevel 9, byte shuffle, typesize 4, LZ4, one block, one
+    // thread; int64 size first, negative with the raw bytes where Blosc cannot compress) or raw.
+    constexpr size_t kMaskBytes = sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
+    alignas(64) static thread_local char buf[kMaskBytes + 1 + 8 + FloatLeaf::SIZE * sizeof(float) + BLOSC_MAX_OVERHEAD];
+    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        const LeafMask::Word word = leaf.valueMask().template getWord<LeafMask::Word>(w);
+        std::memcpy(buf + w * sizeof word, &word, sizeof word);
+    }
+    buf[kMaskBytes] = char(io::NO_MASK_OR_INACTIVE_VALS);
+    alignas(64) float active[FloatLeaf::SIZE];
+    openvdb::Index n = 0;
+    const float* v = leaf.buffer().data();
+    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        for (uint64_t on = leaf.valueMask().template getWord<uint64_t>(w); on != 0; on &= on - 1)
+            active[n++] = v[w * 64 + openvdb::Index(__builtin_ctzll(on))];
+    }
+    const size_t inBytes = size_t(n) * sizeof(float);
+    char* p = buf + kMaskBytes + 1;
+    size_t size = 0;
+    if (compression & io::COMPRESS_BLOSC) {
+        const int outBytes = blosc_compress_ctx(9, 1, sizeof(float), inBytes, active, p + 8, inBytes + BLOSC_MAX_OVERHEAD,
+                                                BLOSC_LZ4_COMPNAME, inBytes, 1);
+        int64_t word;
+        if (outBytes <= 0) {
+            word = -int64_t(inBytes);
+            std::memcpy(p + 8, active, inBytes);
+            size = 8 + inBytes;
+        } else {
+            word = int64_t(outBytes);
+            size = 8 + size_t(outBytes);
+        }
+        std::memcpy(p, &word, 8);
+    } else {
+        std::memcpy(p, active, inBytes);
+        size = inBytes;
+    }
+    const size_t total = kMaskBytes + 1 + size, at = out.size();
+    out.resize(at + total);  // one allocation of the exact size for an empty buffer
+    std::memcpy(out.data() + at, buf, total);
     return true;
 }
 
