@@ -35,6 +35,7 @@ namespace io = openvdb::io;
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
 using LeafMask = FloatLeaf::NodeMaskType;
 constexpr size_t kLeavesPerBlock = 64;
+constexpr size_t kMaskBytes = sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;  ///< NodeMask::save of a leaf
 
 /// A seekable std::streambuf over a byte buffer that outlives it (its capacity is kept).
 class VectorBuf : public std::streambuf {
@@ -113,26 +114,6 @@ bool inactiveValuesAreBackground(const FloatLeaf& leaf, float background)
         if (ok != ~uint64_t(0)) return false;
     }
     return true;
-}
-
-/// A leaf's values as io::writeCompressedValues writes them for a mask-compressed float leaf
-/// with metadata NO_MASK_OR_INACTIVE_VALS and without half floats: the metadata byte, then the
-/// active values in mask order through the stream's codec. Returns the bytes after the metadata
-/// byte (the delayed-load size).
-size_t writeActiveValues(std::ostream& os, VectorBuf& sb, const FloatLeaf& leaf, uint32_t compression)
-{
-    const int8_t meta = io::NO_MASK_OR_INACTIVE_VALS;
-    os.write(reinterpret_cast<const char*>(&meta), 1);
-    alignas(64) float active[FloatLeaf::SIZE];
-    openvdb::Index n = 0;
-    const float* v = leaf.buffer().data();
-    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
-        for (uint64_t on = leaf.valueMask().template getWord<uint64_t>(w); on != 0; on &= on - 1)
-            active[n++] = v[w * 64 + openvdb::Index(__builtin_ctzll(on))];
-    }
-    const size_t before = sb.size();
-    io::writeData(os, active, n, compression);
-    return sb.size() - before;
 }
 
 /// The short path's conditions on the flags: mask compression, and no ZIP (which a fog volume or
@@ -222,21 +203,24 @@ private:
                             bos.write(made.data(), std::streamsize(made.size()));
                             delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
                             if (sizes) {
-                                delayed.setCompressedSize(
-                                    i, io::DelayedLoadMetadata::CompressedSizeType(made.size() - sizeof(LeafMask::Word) * LeafMask::WORD_COUNT - 1));
+                                delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size() - kMaskBytes - 1));
                             }
                             continue;
                         }
                     }
-                    leaf.valueMask().save(bos);  // LeafNode::writeBuffers
-                    if (fast && !leaf.valueMask().isOff() && inactiveValuesAreBackground(leaf, background)) {
-                        // What writeCompressedValues would write, without its per-leaf MaskCompress
-                        // pass and heap buffer.
-                        const size_t bytes = writeActiveValues(bos, sb, leaf, gridCompression);
-                        delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                        if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(bytes));
-                        continue;
+                    if (fast) {
+                        // What writeBuffers would write, without writeCompressedValues' per-leaf
+                        // MaskCompress pass and heap buffers.
+                        thread_local Bytes made;
+                        made.clear();
+                        if (serializeLeaf(leaf, background, gridCompression, made)) {
+                            bos.write(made.data(), std::streamsize(made.size()));
+                            delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                            if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size() - kMaskBytes - 1));
+                            continue;
+                        }
                     }
+                    leaf.valueMask().save(bos);  // LeafNode::writeBuffers
                     const size_t valuesAt = sb.size();
                     io::writeCompressedValues(bos, const_cast<float*>(leaf.buffer().data()), FloatLeaf::SIZE, leaf.valueMask(),
                                               LeafMask(), toHalf);
@@ -307,7 +291,6 @@ bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression
     // words), the metadata byte, then the active values, through io::bloscToStream's Blosc call
     // (OpenVDB 10 io/Compression.cc: clevel 9, byte shuffle, typesize 4, LZ4, one block, one
     // thread; int64 size first, negative with the raw bytes where Blosc cannot compress) or raw.
-    constexpr size_t kMaskBytes = sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
     alignas(64) static thread_local char buf[kMaskBytes + 1 + 8 + FloatLeaf::SIZE * sizeof(float) + BLOSC_MAX_OVERHEAD];
     for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
         const LeafMask::Word word = leaf.valueMask().template getWord<LeafMask::Word>(w);
