@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <voxnoise/volumes/density.h>
+#include <voxnoise/volumes/displace.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
@@ -167,5 +168,37 @@ TEST(Density, LeafLoopsGiveTheScalarBits)
             leafEnvelope(s, origin, list, count, some);
             EXPECT_EQ(std::memcmp(all, some, sizeof all), 0);
         }
+    }
+}
+
+// DisplacementVolume (the grid `voxnoise crosscheck` compares the GPU displacement with): the
+// batch sample gives the single-point bits, at a voxel centre the stored float of Displacement::at
+// (up to the index transform's rounding),
+// and everywhere a value within the amplitude.
+
+TEST(Displacement, VolumeSamplesInBatchAsOneByOne)
+{
+    Displacement d;
+    d.amplitude = 0.2;
+    d.frequency = 2.0;
+    const double h = 0.05;
+    const DisplacementVolume vol(d, {-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}, h);
+    const voxnoise::noise::Fractal f = d.makeFractal();
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    std::vector<double> xyz(3 * 5000), batch(5000);
+    for (double& v : xyz) v = u(rng);
+    for (int i = 0; i < 100; ++i) {  // voxel centres among them
+        for (int a = 0; a < 3; ++a) xyz[size_t(3 * i + a)] = std::round(xyz[size_t(3 * i + a)] / h) * h;
+    }
+    vol.sample(xyz.data(), 5000, batch.data());
+    for (size_t i = 0; i < 5000; ++i) {
+        const std::array<double, 3> p{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+        const double one = vol.sample(p);
+        ASSERT_EQ(std::memcmp(&one, &batch[i], sizeof one), 0) << i;
+        if (i < 100) {
+            EXPECT_NEAR(batch[i], double(float(d.at(p, f))), 1e-6) << i;
+        }
+        EXPECT_LE(std::fabs(batch[i]), d.amplitude * 1.0001);
     }
 }

@@ -60,8 +60,7 @@ void addVdbPair(gpu::CrosscheckReport& rep, const gpu::CrosscheckConfig& cfg, do
     const volumes::DisplacementVolume vol(d, lo, hi, h);
     const auto t1 = std::chrono::steady_clock::now();
     std::vector<double> vdbVals(n), gpuDisp(n);
-    for (size_t i = 0; i < n; ++i)
-        vdbVals[i] = vol.sample({rep.basePositions[3 * i], rep.basePositions[3 * i + 1], rep.basePositions[3 * i + 2]});
+    vol.sample(rep.basePositions.data(), n, vdbVals.data());
     const auto t2 = std::chrono::steady_clock::now();
     for (size_t i = 0; i < n; ++i) gpuDisp[i] = double(cfg.amplitude) * rep.gpuValues[i];
     // Tolerance: trilinear interpolation of d errs by at most (h^2 / 8) sum_a max|d_aa| over the cell

@@ -17,6 +17,7 @@
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -280,8 +281,23 @@ DisplacementVolume::DisplacementVolume(const Displacement& disp, const std::arra
 
 double DisplacementVolume::sample(const std::array<double, 3>& p) const
 {
-    const openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(*mImpl->grid);
-    return sampler.wsSample(openvdb::Vec3d(p[0], p[1], p[2]));
+    double out;
+    sample(p.data(), 1, &out);
+    return out;
+}
+
+void DisplacementVolume::sample(const double* xyz, size_t count, double* out) const
+{
+    // One sampler per chunk of points: its value accessor caches the path to the last leaf, which
+    // neighbouring points (a mesh's vertex order) mostly share.
+    using Sampler = openvdb::tools::GridSampler<openvdb::tree::ValueAccessor<const openvdb::FloatTree>, openvdb::tools::BoxSampler>;
+    const openvdb::FloatGrid& grid = *mImpl->grid;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 1024), [&](const tbb::blocked_range<size_t>& r) {
+        openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(grid.tree());
+        const Sampler sampler(acc, grid.transform());
+        for (size_t i = r.begin(); i != r.end(); ++i)
+            out[i] = sampler.wsSample(openvdb::Vec3d(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
+    });
 }
 
 double DisplacementVolume::voxelSize() const { return mImpl->grid->voxelSize()[0]; }

@@ -86,6 +86,8 @@ public:
     DisplacementVolume(const Displacement& disp, const std::array<double, 3>& lo, const std::array<double, 3>& hi,
                        double voxelSize);
     double sample(const std::array<double, 3>& p) const;
+    /// The same at @a count points (x, y, z interleaved), in parallel, into @a out.
+    void sample(const double* xyz, size_t count, double* out) const;
     double voxelSize() const;
     uint64_t voxels() const;
     /// Write as grid "displacement" (fog class, world transform = voxel size), atomically.
