@@ -34,7 +34,6 @@
 #include <stdexcept>
 #include <vector>
 
-#include <fcntl.h>
 #include <unistd.h>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -560,24 +559,6 @@ FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return f
 
 namespace {
 
-void writeBytes(const std::string& path, const Bytes& bytes)
-{
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (fd < 0) throw std::runtime_error(std::string("cannot create: ") + std::strerror(errno));
-    size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) {
-            const int e = errno;
-            ::close(fd);
-            throw std::runtime_error(std::string("write failed: ") + std::strerror(e));
-        }
-        done += size_t(w);
-    }
-    if (::close(fd) != 0) throw std::runtime_error(std::string("close failed: ") + std::strerror(errno));
-}
-
 /// Write a filled frame to @a file through its temporary file; @a scratch is the caller's.
 FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
                        VdbScratch& scratch, const PrecomputedLeaves* pre)
@@ -613,7 +594,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         serializeVdb(scratch, grids, meta, fileCompression(s), pre);
         std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
         gTempActive = true;
-        writeBytes(tmp, scratch.file);
+        writeFileBytes(tmp, scratch.file);
         if (std::rename(tmp.c_str(), file.c_str()) != 0)
             throw std::runtime_error("cannot rename " + tmp + " to " + file + ": " + std::strerror(errno));
     } catch (const std::exception& e) {

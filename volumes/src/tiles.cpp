@@ -3,6 +3,8 @@
 
 #include <voxnoise/volumes/fill.h>
 
+#include "vdb_serialize.h"
+
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Prune.h>
 
@@ -201,13 +203,14 @@ uint64_t mergeTiles(const TileSet& set)
     fileMeta->insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(active)));
     const std::string tmp = temporaryPath(set.framePath);
     try {
-        openvdb::io::File out(tmp);
-        // The same codec as the untiled write (fill.cpp), from the scene the tiles carry.
+        // The same codec and writer as the untiled write (fill.cpp), from the scene the tiles carry:
+        // the merged file has the untiled file's bytes (tests/farm).
         const Scene sc = parseScene(scene, set.framePath);
-        out.setCompression(sc.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
-                                                    : openvdb::io::COMPRESS_NONE);
-        out.write(grids, *fileMeta);
-        out.close();
+        VdbScratch scratch;
+        serializeVdb(scratch, openvdb::GridCPtrVec(grids.begin(), grids.end()), *fileMeta,
+                     sc.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
+                                              : openvdb::io::COMPRESS_NONE);
+        writeFileBytes(tmp, scratch.file);
     } catch (const std::exception& e) {
         std::remove(tmp.c_str());
         throw std::runtime_error("cannot write '" + set.framePath + "': " + e.what());
