@@ -8,3 +8,13 @@ function(voxnoise_require found what package option)
       "  Or build without: -D${option}=OFF")
   endif()
 endfunction()
+
+# voxnoise_use_tbbmalloc(<target>): run the executable on oneTBB's scalable allocator in place of
+# glibc malloc (the proxy library replaces malloc/free when it is loaded; nothing references it,
+# hence --no-as-needed). The cloud frames allocate and free thousands of leaves and compression
+# buffers on three threads, and glibc's arenas lock against each other: the default 48 frames take
+# 12% less time (docs/PERFORMANCE.md). Package libtbbmalloc2 (scripts/setup.sh).
+function(voxnoise_use_tbbmalloc target)
+  find_package(TBB REQUIRED COMPONENTS tbbmalloc_proxy)
+  target_link_libraries(${target} PRIVATE "-Wl,--push-state,--no-as-needed" TBB::tbbmalloc_proxy "-Wl,--pop-state")
+endfunction()

@@ -14,13 +14,7 @@ if(TARGET voxnoise::volumes)
   find_package(nlohmann_json REQUIRED)
   target_link_libraries(voxnoise PRIVATE voxnoise::volumes nlohmann_json::nlohmann_json)
   target_compile_definitions(voxnoise PRIVATE VOXNOISE_HAVE_VOLUMES=1)
-  # oneTBB's scalable allocator in place of glibc malloc for the whole process (the proxy library
-  # replaces malloc/free when loaded; nothing references it, hence --no-as-needed). The cloud
-  # frames allocate and free thousands of leaves and compression buffers on three threads, and
-  # glibc's arenas lock against each other: the default 48 frames take 13% less time
-  # (docs/PERFORMANCE.md). Package libtbbmalloc2 (scripts/setup.sh).
-  find_package(TBB REQUIRED COMPONENTS tbbmalloc_proxy)
-  target_link_libraries(voxnoise PRIVATE "-Wl,--push-state,--no-as-needed" TBB::tbbmalloc_proxy "-Wl,--pop-state")
+  voxnoise_use_tbbmalloc(voxnoise)  # cmake/VoxnoiseDependency.cmake says why
 endif()
 if(TARGET voxnoise::volumes)
   # tools/report: `voxnoise report accuracy|stability` (issue 6); a library so tests/reports runs the suite too.

@@ -10,6 +10,20 @@
 
 namespace vtest {
 
+/// Where two .vdb files' bytes differ, leaving out the header's random UUID (Archive::writeHeader:
+/// 36 characters after the magic, the versions and the offsets flag); empty when they do not.
+inline std::string vdbDifference(const std::string& a, const std::string& b)
+{
+    constexpr size_t kUuidAt = 8 + 4 + 4 + 4 + 1, kUuidBytes = 36;
+    if (a.size() != b.size()) return "sizes " + std::to_string(a.size()) + " and " + std::to_string(b.size());
+    if (a.size() < kUuidAt + kUuidBytes) return "shorter than a header: " + std::to_string(a.size()) + " bytes";
+    for (size_t i = 0; i < a.size(); ++i) {
+        if (i == kUuidAt) i += kUuidBytes;
+        if (a[i] != b[i]) return "first differing byte at offset " + std::to_string(i) + " of " + std::to_string(a.size());
+    }
+    return "";
+}
+
 struct Result {
     int code;  ///< exit status; -1 when the command did not exit (killed by a signal)
     std::string out, err;

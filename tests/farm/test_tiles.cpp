@@ -62,11 +62,8 @@ TEST_P(TileMerge, MergedTilesEqualTheUntiledFrameBitForBit)
     EXPECT_GT(ref->activeVoxelCount(), 100000u);
     EXPECT_TRUE(sameGrid(*ref, *merged));
     // Merge and cloud write through the same serialiser: the files are the same bytes, but the
-    // header's random UUID (36 characters after magic, versions and the offsets flag).
-    const std::string a = slurp(dir + "/ref/cloud_0002.vdb"), b = slurp(dir + "/tiles/cloud_0002.vdb");
-    ASSERT_EQ(a.size(), b.size());
-    ASSERT_GT(a.size(), 57u);
-    EXPECT_TRUE(a.compare(0, 21, b, 0, 21) == 0 && a.compare(57, std::string::npos, b, 57, std::string::npos) == 0);
+    // header's random UUID.
+    EXPECT_EQ(vtest::vdbDifference(slurp(dir + "/ref/cloud_0002.vdb"), slurp(dir + "/tiles/cloud_0002.vdb")), "");
     // No tile is the whole frame: each holds a strict part of the active voxels.
     if (n > 1) {
         auto t1 = readDensity(dir + "/tiles/cloud_0002.tile0001-of-" + std::string(4 - std::to_string(n).size(), '0') +

@@ -3,6 +3,8 @@
 /// the parallel path, and grids whose names Archive has to make unique.
 #include "vdb_serialize.h"
 
+#include "cli_test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <openvdb/io/Archive.h>
@@ -18,7 +20,7 @@ namespace {
 
 namespace io = openvdb::io;
 
-std::vector<char> archiveBytes(const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
+std::string archiveBytes(const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
 {
     struct Writer : io::Archive {
         void writeTo(std::ostream& os, const openvdb::GridCPtrVec& g, const openvdb::MetaMap& m) const
@@ -29,8 +31,7 @@ std::vector<char> archiveBytes(const openvdb::GridCPtrVec& grids, const openvdb:
     archive.setCompression(compression);
     std::ostringstream os(std::ios::binary);
     archive.writeTo(os, grids, meta);
-    const std::string s = os.str();
-    return std::vector<char>(s.begin(), s.end());
+    return os.str();
 }
 
 /// Fills leaf @a l of @a grid with active values on a pattern and the given inactive values.
@@ -87,13 +88,8 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                              std::to_string(k));
                 volumes::VdbScratch scratch;
                 volumes::serializeVdb(scratch, sets[k], meta, c);
-                const std::vector<char> ours(scratch.file.data(), scratch.file.data() + scratch.file.size());
-                std::vector<char> theirs = archiveBytes(sets[k], meta, c);
-                ASSERT_EQ(ours.size(), theirs.size());
-                constexpr size_t kUuidAt = 21, kUuidBytes = 36;  // Archive::writeHeader
-                std::copy(ours.begin() + kUuidAt, ours.begin() + kUuidAt + kUuidBytes, theirs.begin() + kUuidAt);
-                const auto diff = std::mismatch(ours.begin(), ours.end(), theirs.begin());
-                EXPECT_TRUE(diff.first == ours.end()) << "first differing byte at " << (diff.first - ours.begin());
+                const std::string ours(scratch.file.data(), scratch.file.size());
+                EXPECT_EQ(vtest::vdbDifference(ours, archiveBytes(sets[k], meta, c)), "");
 
                 // With the leaves made ahead by serializeLeaf (as the fill does), where it takes them.
                 volumes::PrecomputedLeaves pre;
@@ -113,14 +109,11 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                 }
                 volumes::VdbScratch withPre;
                 volumes::serializeVdb(withPre, sets[k], meta, c, &pre);
-                ASSERT_EQ(withPre.file.size(), ours.size());
-                EXPECT_TRUE(std::equal(ours.begin() + kUuidAt + kUuidBytes, ours.end(), withPre.file.data() + kUuidAt + kUuidBytes));
+                EXPECT_EQ(vtest::vdbDifference(ours, std::string(withPre.file.data(), withPre.file.size())), "");
 
                 // Written again into the same scratch (as each frame is): the same bytes.
                 volumes::serializeVdb(scratch, sets[k], meta, c);
-                ASSERT_EQ(scratch.file.size(), ours.size());
-                EXPECT_TRUE(std::equal(ours.begin() + kUuidAt + kUuidBytes, ours.end(),
-                                       scratch.file.data() + kUuidAt + kUuidBytes));
+                EXPECT_EQ(vtest::vdbDifference(ours, std::string(scratch.file.data(), scratch.file.size())), "");
             }
         }
     }

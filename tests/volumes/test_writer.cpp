@@ -7,8 +7,6 @@
 #include <openvdb/io/File.h>
 #include <openvdb/tools/Count.h>
 
-#include <fstream>
-#include <iterator>
 #include <vector>
 
 using namespace voxnoise;
@@ -17,12 +15,6 @@ namespace {
 
 const char* kSmall = R"({"domain": {"min": [-1.2, -1.2, 0], "max": [1.2, 1.2, 2.4], "voxelSize": 0.06},
   "shape": {"type": "sphere", "center": [0, 0, 1.2], "radius": 1.0}, "animation": {"frames": [1, 4]}})";
-
-std::vector<char> fileBytes(const std::string& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return std::vector<char>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 }  // namespace
 
@@ -59,15 +51,7 @@ TEST(Writer, FilesHaveTheBytesOfOpenVdbsWriter)
         out.write(*grids, *meta);
         out.close();
 
-        const std::vector<char> a = fileBytes(ours);
-        std::vector<char> b = fileBytes(theirs);
-        ASSERT_EQ(a.size(), b.size());
-        constexpr size_t kUuidAt = 8 + 4 + 4 + 4 + 1, kUuidBytes = 36;  // Archive::writeHeader
-        ASSERT_GT(a.size(), kUuidAt + kUuidBytes);
-        std::copy(a.begin() + kUuidAt, a.begin() + kUuidAt + kUuidBytes, b.begin() + kUuidAt);
-        const auto diff = std::mismatch(a.begin(), a.end(), b.begin());
-        EXPECT_TRUE(diff.first == a.end()) << "first differing byte at offset " << (diff.first - a.begin()) << " of "
-                                           << a.size();
+        EXPECT_EQ(vtest::vdbDifference(vtest::slurp(ours), vtest::slurp(theirs)), "");
     }
 }
 

@@ -157,20 +157,6 @@ VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* va
     }
 }
 
-/// 64 flags (bytes 0 or 1) as the bits of a word, flag b at bit b: for 8 bytes at a time the
-/// multiply by 0x0102040810204080 moves byte i's low bit to bit 56 + i, with no two partial
-/// products on the same bit (8i + 56 - 7j is distinct for each i, j in 0..7), so no carries.
-uint64_t packFlags(const uint8_t* on)
-{
-    uint64_t bits = 0;
-    for (int b = 0; b < 64; b += 8) {
-        uint64_t x;
-        std::memcpy(&x, on + b, 8);  // little-endian: byte i of x is on[b + i]
-        bits |= ((x * 0x0102040810204080ULL) >> 56) << b;
-    }
-    return bits;
-}
-
 struct Filled {
     openvdb::FloatGrid::Ptr density, temperature;
     FrameStats stats;
@@ -182,7 +168,6 @@ struct FilledLeaves {
     /// Each leaf's file bytes (serializeLeaf, made in the parallel loop with the frame's flags), or
     /// empty where the writer makes them.
     std::vector<Bytes> densityBytes, temperatureBytes;
-    uint32_t compression = 0;
     FrameStats stats;
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
 };
@@ -292,7 +277,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
     std::vector<std::unique_ptr<FloatLeaf>>& temps = out.temperature;
     leaves.resize(candidates.size());
     if (s.temperature) temps.resize(candidates.size());
-    out.compression = fileCompression(s);
+    const uint32_t compression = fileCompression(s);
     const bool leafBytes = !s.half;  // serializeLeaf writes no half floats
     if (leafBytes) {
         out.densityBytes.resize(candidates.size());
@@ -464,11 +449,11 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
                 if (s.temperature) {
                     auto t = std::make_unique<FloatLeaf>(c, 0.0f, false);
                     for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
-                    if (leafBytes) serializeLeaf(*t, 0.0f, out.compression, out.temperatureBytes[li]);
+                    if (leafBytes) serializeLeaf(*t, 0.0f, compression, out.temperatureBytes[li]);
                     temps[li] = std::move(t);
                 }
                 // The leaf's bytes in the file, here where the work is spread over the threads.
-                if (leafBytes) serializeLeaf(*leaf, 0.0f, out.compression, out.densityBytes[li]);
+                if (leafBytes) serializeLeaf(*leaf, 0.0f, compression, out.densityBytes[li]);
                 leaves[li] = std::move(leaf);
             }
         }
@@ -613,7 +598,7 @@ FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, con
                          VdbScratch& scratch)
 {
     PrecomputedLeaves pre;
-    pre.compression = leaves.compression;
+    pre.compression = fileCompression(s);  // the flags fillLeaves made the bytes with
     auto index = [&](const std::vector<std::unique_ptr<FloatLeaf>>& ls, const std::vector<Bytes>& bytes) {
         for (size_t i = 0; i < bytes.size(); ++i)
             if (ls[i] && bytes[i].size() > 0) pre.leaves.emplace(ls[i].get(), &bytes[i]);

@@ -4,9 +4,10 @@
 /// populateDelayedLoadMetadata): header, file metadata, grid count, then per grid its descriptor,
 /// stream offsets, compression flags, metadata (with the delayed-load sizes and the grid statistics),
 /// transform, topology and leaf buffers. Everything but the leaf buffers and the delayed-load
-/// metadata is written by OpenVDB's own functions; the leaf buffers by OpenVDB's
-/// io::writeCompressedValues, leaf by leaf as LeafNode::writeBuffers does, only in parallel.
-/// tests/volumes/test_writer.cpp checks the bytes against io::Archive's.
+/// metadata is written by OpenVDB's own functions; the leaf buffers by serializeLeaf where a leaf
+/// stores only its active values (every cloud leaf), by OpenVDB's io::writeCompressedValues
+/// otherwise, leaf by leaf as LeafNode::writeBuffers does, only in parallel.
+/// tests/volumes/test_writer.cpp and test_serialize.cpp check the bytes against io::Archive's.
 #include "vdb_serialize.h"
 
 #include <openvdb/io/Archive.h>
@@ -93,9 +94,9 @@ size_t valueHeaderBytes(int8_t meta, bool maskCompressed)
     if (!maskCompressed) return 1;
     switch (meta) {
     case io::NO_MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float);
-    case io::MASK_AND_NO_INACTIVE_VALS: return 1 + sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
-    case io::MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float) + sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
-    case io::MASK_AND_TWO_INACTIVE_VALS: return 1 + 2 * sizeof(float) + sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;
+    case io::MASK_AND_NO_INACTIVE_VALS: return 1 + kMaskBytes;
+    case io::MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float) + kMaskBytes;
+    case io::MASK_AND_TWO_INACTIVE_VALS: return 1 + 2 * sizeof(float) + kMaskBytes;
     default: return 1;
     }
 }
@@ -109,13 +110,7 @@ bool inactiveValuesAreBackground(const FloatLeaf& leaf, float background)
     for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) eq[i] = v[i] == background ? 1 : 0;  // vectorises
     for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
         // Bit b of the word set where value b is active or equals the background.
-        uint64_t ok = leaf.valueMask().template getWord<uint64_t>(w);
-        for (int b = 0; b < 64; b += 8) {
-            uint64_t x;
-            std::memcpy(&x, eq + w * 64 + openvdb::Index(b), 8);
-            ok |= ((x * 0x0102040810204080ULL) >> 56) << b;  // the 8 flags as 8 bits (fill.cpp, packFlags)
-        }
-        if (ok != ~uint64_t(0)) return false;
+        if ((leaf.valueMask().template getWord<uint64_t>(w) | packFlags(eq + w * 64)) != ~uint64_t(0)) return false;
     }
     return true;
 }
@@ -186,11 +181,11 @@ private:
         const float background = tree.background();
         const bool toHalf = grid.saveFloatAsHalf();
         const bool maskCompressed = (gridCompression & io::COMPRESS_ACTIVE_MASK) != 0;
-        // The short path below needs the delayed-load sizes of the archive's flags to be those of
-        // the grid's (they differ only by ZIP, dropped for fog volumes and level sets).
-        const bool fast = maskCompressed && !toHalf && gridCompression == compression();
-        const PrecomputedLeaves* pre = fast && mPre && mPre->compression == gridCompression && shortPathFlags(gridCompression)
-                                           ? mPre : nullptr;
+        // The short path (serializeLeaf, which checks the rest) needs the delayed-load sizes of the
+        // archive's flags to be those of the grid's (they differ only by ZIP, dropped for fog
+        // volumes and level sets).
+        const bool fast = !toHalf && gridCompression == compression();
+        const PrecomputedLeaves* pre = fast && mPre && mPre->compression == gridCompression ? mPre : nullptr;
         tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
                 VectorBuf sb(scratch.blocks[b]);
@@ -200,29 +195,22 @@ private:
                 const size_t end = std::min(leafCount, (b + 1) * kLeavesPerBlock);
                 for (size_t i = b * kLeavesPerBlock; i < end; ++i) {
                     const FloatLeaf& leaf = leaves.leaf(i);
+                    // The short path: serializeLeaf's bytes (mask, metadata byte, values), made ahead
+                    // in the fill or here, without writeCompressedValues' per-leaf MaskCompress pass
+                    // and heap buffers.
+                    const Bytes* made = nullptr;
                     if (pre) {
                         const auto it = pre->leaves.find(&leaf);
-                        if (it != pre->leaves.end()) {  // serializeLeaf's bytes: mask, metadata byte, values
-                            const Bytes& made = *it->second;
-                            bos.write(made.data(), std::streamsize(made.size()));
-                            delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                            if (sizes) {
-                                delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size() - kMaskBytes - 1));
-                            }
-                            continue;
-                        }
+                        if (it != pre->leaves.end()) made = it->second;
                     }
-                    if (fast) {
-                        // What writeBuffers would write, without writeCompressedValues' per-leaf
-                        // MaskCompress pass and heap buffers.
-                        thread_local Bytes made;
-                        made.clear();
-                        if (serializeLeaf(leaf, background, gridCompression, made)) {
-                            bos.write(made.data(), std::streamsize(made.size()));
-                            delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                            if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size() - kMaskBytes - 1));
-                            continue;
-                        }
+                    thread_local Bytes here;
+                    here.clear();
+                    if (!made && fast && serializeLeaf(leaf, background, gridCompression, here)) made = &here;
+                    if (made) {
+                        bos.write(made->data(), std::streamsize(made->size()));
+                        delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                        if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made->size() - kMaskBytes - 1));
+                        continue;
                     }
                     leaf.valueMask().save(bos);  // LeafNode::writeBuffers
                     const size_t valuesAt = sb.size();

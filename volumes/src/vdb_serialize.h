@@ -5,6 +5,7 @@
 #include <openvdb/openvdb.h>
 
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -27,6 +28,20 @@ private:
     std::unique_ptr<char[]> mData;
     size_t mSize = 0, mCapacity = 0;
 };
+
+/// 64 flags (bytes 0 or 1) as the bits of a word, flag b at bit b: for 8 bytes at a time the
+/// multiply by 0x0102040810204080 moves byte i's low bit to bit 56 + i, with no two partial
+/// products on the same bit (8i + 56 - 7j is distinct for each i, j in 0..7), so no carries.
+inline uint64_t packFlags(const uint8_t* flags)
+{
+    uint64_t bits = 0;
+    for (int b = 0; b < 64; b += 8) {
+        uint64_t x;
+        std::memcpy(&x, flags + b, 8);  // little-endian: byte i of x is flags[b + i]
+        bits |= ((x * 0x0102040810204080ULL) >> 56) << b;
+    }
+    return bits;
+}
 
 /// Scratch kept from one frame to the next (no fresh pages per frame).
 struct VdbScratch {
@@ -54,8 +69,8 @@ bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float backgroun
 /// Archive::writeGrid compresses every leaf twice, one after the other: once for the sizes of the
 /// delayed-load metadata (io::writeCompressedValuesSize), once for the data. Here each float grid's
 /// leaves are written once, in blocks on TBB, and the delayed-load sizes are read off those
-/// bytes. Grids of other types, and grids that share a tree, go through Archive's own code.
-/// Leaves found in @a pre (made with the grid's flags) are copied from there.
+/// bytes; leaves found in @a pre (made with the grid's flags) are copied from there. Grids of
+/// other types, and grids that share a tree, go through Archive's own code.
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
                   uint32_t compression, const PrecomputedLeaves* pre = nullptr);
 
