@@ -254,7 +254,7 @@ CommandSetup cloudCommand()
         sub.add_option("SCENE", o->scene, "Scene JSON file (comments allowed); without it, the default animated cumulus");
         sub.add_option("-o,--output", o->output, "Output folder (created if needed)")->capture_default_str();
         sub.add_option("--frames", o->frames, "Frame range A-B (or one frame A); default: the scene's /animation/frames");
-        sub.add_option("--threads", o->threads, "Worker threads of the fill, 0 = all cores (the voxels are the same for any count); the previous frame's file is written on one more thread beside them")
+        sub.add_option("--threads", o->threads, "Worker threads of the fill, 0 = all cores (the voxels are the same for any count); the previous frame's tree and file are made on one more thread beside them")
             ->capture_default_str();
         sub.add_flag("--half", o->half, "Store 16-bit floats (sets /outputs/half)");
         sub.add_flag("--force", o->force, "Redo frames whose file is already complete");
