@@ -23,6 +23,7 @@ include(VoxnoiseDependency)
 include(GNUInstallDirs)
 
 add_subdirectory(noise)
+add_subdirectory(io)
 if(VOXNOISE_BUILD_VOLUMES AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/volumes/CMakeLists.txt)
   add_subdirectory(volumes)
 endif()

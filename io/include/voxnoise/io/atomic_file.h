@@ -1,0 +1,92 @@
+/// @file atomic_file.h  Every output file of the project: written whole, or not at all.
+///
+/// An AtomicFile writes to a temporary file in the target's folder (".NAME.tmp-PID", so the rename
+/// stays on one file system and a later run finds leftovers), checks every write and the close,
+/// fsyncs the file, renames it over the target and fsyncs the folder.  On any failure, on
+/// destruction without commit() and on SIGINT / SIGTERM / SIGHUP (installInterruptCleanup) the
+/// temporary file is removed, so a target is either absent, its previous content, or complete.
+///
+/// Libraries that write by file name (OpenEXR, Assimp, VTK) write to tempPath() and the caller
+/// then calls commit(), which checks that the library left a non-empty file before renaming it.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace voxnoise::io {
+
+class AtomicFile {
+public:
+    /// Creates the temporary file (throws IoError naming @a path and the cause when it cannot:
+    /// missing or read-only folder, permission, full disk).  @a keepExtension: the temporary name
+    /// ends in the target's extension, for libraries that choose the format by it.
+    explicit AtomicFile(std::string path, bool keepExtension = false);
+    ~AtomicFile();  ///< removes the temporary file unless committed
+    AtomicFile(const AtomicFile&) = delete;
+    AtomicFile& operator=(const AtomicFile&) = delete;
+
+    /// Appends @a n bytes; throws IoError (and removes the temporary) on a short or failed write.
+    void write(const void* data, size_t n);
+    void write(const std::string& text) { write(text.data(), text.size()); }
+
+    /// Flush, fsync, close, rename over the target, fsync the folder.  Throws IoError (and removes
+    /// the temporary) when any of them fails, or when the file is empty and @a allowEmpty is false.
+    void commit(bool allowEmpty = false);
+
+    /// Remove the temporary file now (also what the destructor does without commit).
+    void discard();
+
+    const std::string& path() const { return mPath; }
+    const std::string& tempPath() const { return mTemp; }
+    /// Bytes written through write() so far.
+    size_t size() const { return mSize; }
+
+private:
+    void fail(const std::string& what, int err);
+    std::string mPath, mTemp;
+    int mFd = -1;
+    int mSlot = -1;  ///< index in the interrupt-cleanup table
+    size_t mSize = 0;
+    bool mDone = false;
+};
+
+/// Writes @a n bytes to @a path through an AtomicFile.
+void writeFileAtomically(const std::string& path, const void* data, size_t n);
+inline void writeFileAtomically(const std::string& path, const std::string& text)
+{
+    writeFileAtomically(path, text.data(), text.size());
+}
+
+/// The temporary name an AtomicFile of @a path uses in this process.
+std::string temporaryPath(const std::string& path, bool keepExtension = false);
+
+/// Remove leftovers ".NAME.tmp-*" of @a path from a run killed without its handlers (kill -9);
+/// returns how many were removed.
+int removeStaleTemporaries(const std::string& path);
+
+/// On SIGINT, SIGTERM and SIGHUP: remove every temporary file being written, then exit 128 + sig.
+/// Idempotent; the executables call it once at start.
+void installInterruptCleanup();
+
+/// Reads a whole file; throws InputError naming it when it is missing, a folder or unreadable.
+/// @a maxBytes: refuse larger files (InputError) before reading them.
+std::string readFile(const std::string& path, size_t maxBytes = size_t(1) << 34);
+
+/// An advisory lock on @a dir (a file ".voxnoise.lock" in it, flock: the kernel drops it when the
+/// process ends, so a crash cannot leave it stuck).  tryLock() is false when another process holds it.
+class DirectoryLock {
+public:
+    explicit DirectoryLock(const std::string& dir);
+    ~DirectoryLock();
+    DirectoryLock(const DirectoryLock&) = delete;
+    DirectoryLock& operator=(const DirectoryLock&) = delete;
+    /// Throws IoError when the lock file cannot be opened (read-only folder, ...).
+    bool tryLock();
+    const std::string& lockPath() const { return mLockPath; }
+
+private:
+    std::string mLockPath;
+    int mFd = -1;
+};
+
+}  // namespace voxnoise::io

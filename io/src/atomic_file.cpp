@@ -1,0 +1,267 @@
+/// @file atomic_file.cpp  Temporary file, checked writes, fsync, rename; cleanup on failure and on signals.
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace voxnoise::io {
+
+namespace {
+
+// The temporary files being written, for the signal handler: fixed storage, claimed with an atomic
+// flag, so that the handler only reads plain memory and calls unlink (async-signal-safe).
+constexpr int kSlots = 256;
+constexpr size_t kPathMax = 4096;
+char gPaths[kSlots][kPathMax];
+std::atomic<int> gState[kSlots];  // 0 free, 1 being set, 2 active
+
+int claimSlot(const std::string& path)
+{
+    if (path.size() >= kPathMax) return -1;
+    for (int i = 0; i < kSlots; ++i) {
+        int expected = 0;
+        if (gState[i].compare_exchange_strong(expected, 1)) {
+            std::memcpy(gPaths[i], path.c_str(), path.size() + 1);
+            gState[i].store(2);
+            return i;
+        }
+    }
+    return -1;  // more than kSlots files at once: still removed on failure, not on a signal
+}
+
+void releaseSlot(int slot)
+{
+    if (slot >= 0) gState[slot].store(0);
+}
+
+extern "C" void onInterruptSignal(int sig)
+{
+    for (int i = 0; i < kSlots; ++i)
+        if (gState[i].load() == 2) ::unlink(gPaths[i]);
+    ::_exit(128 + sig);
+}
+
+std::string folderOf(const std::string& path)
+{
+    const std::filesystem::path p(path);
+    return p.parent_path().empty() ? std::string(".") : p.parent_path().string();
+}
+
+std::string extensionOf(const std::string& path)
+{
+    const std::filesystem::path p(path);
+    return p.extension().string();
+}
+
+}  // namespace
+
+std::string errnoText(int err)
+{
+    std::string t = std::strerror(err);
+    switch (err) {
+    case ENOSPC: t += " (the disk is full: free space or write elsewhere)"; break;
+    case EDQUOT: t += " (disk quota exceeded)"; break;
+    case EFBIG: t += " (the file size limit was reached: see 'ulimit -f')"; break;
+    case EROFS: t += " (the file system is read-only: write elsewhere)"; break;
+    case EACCES:
+    case EPERM: t += " (no permission: check the folder's owner and mode, or write elsewhere)"; break;
+    case ENOENT: t += " (the folder does not exist: create it first)"; break;
+    case ENOTDIR: t += " (a part of the path is not a folder)"; break;
+    default: break;
+    }
+    return t;
+}
+
+std::string fileMessage(const std::string& path, const std::string& what, int err)
+{
+    std::string m = "'" + path + "': " + what;
+    if (err) m += ": " + errnoText(err);
+    return m;
+}
+
+std::string temporaryPath(const std::string& path, bool keepExtension)
+{
+    const std::filesystem::path p(path);
+    std::string name = "." + p.filename().string() + ".tmp-" + std::to_string(::getpid());
+    if (keepExtension) name += extensionOf(path);
+    return (p.parent_path() / name).string();
+}
+
+AtomicFile::AtomicFile(std::string path, bool keepExtension) : mPath(std::move(path))
+{
+    if (mPath.empty()) throw InputError("an output file name is empty");
+    std::error_code ec;
+    if (std::filesystem::is_directory(mPath, ec)) throw InputError(fileMessage(mPath, "is a folder, not a file name"));
+    mTemp = temporaryPath(mPath, keepExtension);
+    mSlot = claimSlot(mTemp);
+    mFd = ::open(mTemp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (mFd < 0) {
+        const int err = errno;
+        releaseSlot(mSlot);
+        mSlot = -1;
+        mDone = true;
+        throw IoError(fileMessage(mPath, "cannot create the file in '" + folderOf(mPath) + "'", err));
+    }
+}
+
+AtomicFile::~AtomicFile()
+{
+    if (!mDone) discard();
+}
+
+void AtomicFile::discard()
+{
+    if (mFd >= 0) ::close(mFd);
+    mFd = -1;
+    if (!mDone) ::unlink(mTemp.c_str());
+    releaseSlot(mSlot);
+    mSlot = -1;
+    mDone = true;
+}
+
+void AtomicFile::fail(const std::string& what, int err)
+{
+    discard();
+    throw IoError(fileMessage(mPath, what, err));
+}
+
+void AtomicFile::write(const void* data, size_t n)
+{
+    if (mDone) throw IoError(fileMessage(mPath, "write after the file was finished"));
+    const char* p = static_cast<const char*>(data);
+    while (n > 0) {
+        const ssize_t w = ::write(mFd, p, n > (size_t(1) << 30) ? (size_t(1) << 30) : n);
+        if (w < 0) {
+            if (errno == EINTR) continue;
+            fail("cannot write", errno);
+        }
+        if (w == 0) fail("cannot write", ENOSPC);
+        p += w;
+        n -= size_t(w);
+        mSize += size_t(w);
+    }
+}
+
+void AtomicFile::commit(bool allowEmpty)
+{
+    if (mDone) throw IoError(fileMessage(mPath, "commit after the file was finished"));
+    struct stat st;
+    if (::fstat(mFd, &st) != 0) fail("cannot check the written file", errno);
+    if (st.st_size == 0 && !allowEmpty) fail("nothing was written (an empty file is not kept)", 0);
+    if (::fsync(mFd) != 0) fail("cannot sync the file to disk", errno);
+    const int fd = mFd;
+    mFd = -1;
+    if (::close(fd) != 0) fail("cannot close the file", errno);
+    if (std::rename(mTemp.c_str(), mPath.c_str()) != 0) fail("cannot rename '" + mTemp + "' to it", errno);
+    mDone = true;
+    releaseSlot(mSlot);
+    mSlot = -1;
+    // The rename is durable once the folder is synced; a failure here loses nothing already written.
+    const int dfd = ::open(folderOf(mPath).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+        ::fsync(dfd);
+        ::close(dfd);
+    }
+}
+
+void writeFileAtomically(const std::string& path, const void* data, size_t n)
+{
+    AtomicFile f(path);
+    f.write(data, n);
+    f.commit();
+}
+
+int removeStaleTemporaries(const std::string& path)
+{
+    const std::filesystem::path p(path);
+    const std::string prefix = "." + p.filename().string() + ".tmp-";
+    std::error_code ec;
+    const auto dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
+    int removed = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (name.compare(0, prefix.size(), prefix) == 0 && std::filesystem::remove(entry.path(), ec)) ++removed;
+    }
+    return removed;
+}
+
+void installInterruptCleanup()
+{
+    struct sigaction sa;
+    std::memset(&sa, 0, sizeof sa);
+    sa.sa_handler = onInterruptSignal;
+    sigemptyset(&sa.sa_mask);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
+}
+
+std::string readFile(const std::string& path, size_t maxBytes)
+{
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw InputError(fileMessage(path, "no such file"));
+    if (std::filesystem::is_directory(path, ec)) throw InputError(fileMessage(path, "is a folder, not a file"));
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(fileMessage(path, "cannot open", errno));
+    struct stat st;
+    if (::fstat(fd, &st) != 0) {
+        const int err = errno;
+        ::close(fd);
+        throw InputError(fileMessage(path, "cannot read", err));
+    }
+    if (uint64_t(st.st_size) > maxBytes) {
+        ::close(fd);
+        throw InputError(fileMessage(path, "is " + std::to_string(st.st_size) + " bytes, more than the " +
+                                               std::to_string(maxBytes) + " this reader accepts"));
+    }
+    std::string out;
+    char buf[1 << 16];
+    for (;;) {
+        const ssize_t r = ::read(fd, buf, sizeof buf);
+        if (r < 0) {
+            if (errno == EINTR) continue;
+            const int err = errno;
+            ::close(fd);
+            throw InputError(fileMessage(path, "cannot read", err));
+        }
+        if (r == 0) break;
+        out.append(buf, size_t(r));
+        if (out.size() > maxBytes) {
+            ::close(fd);
+            throw InputError(fileMessage(path, "is larger than the " + std::to_string(maxBytes) + " bytes this reader accepts"));
+        }
+    }
+    ::close(fd);
+    return out;
+}
+
+DirectoryLock::DirectoryLock(const std::string& dir)
+    : mLockPath((std::filesystem::path(dir.empty() ? "." : dir) / ".voxnoise.lock").string())
+{
+}
+
+DirectoryLock::~DirectoryLock()
+{
+    if (mFd >= 0) ::close(mFd);  // closing drops the flock; the file stays (removing it would race)
+}
+
+bool DirectoryLock::tryLock()
+{
+    if (mFd < 0) {
+        mFd = ::open(mLockPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (mFd < 0) throw IoError(fileMessage(mLockPath, "cannot create the lock file", errno));
+    }
+    if (::flock(mFd, LOCK_EX | LOCK_NB) == 0) return true;
+    if (errno == EWOULDBLOCK) return false;
+    throw IoError(fileMessage(mLockPath, "cannot lock", errno));
+}
+
+}  // namespace voxnoise::io
