@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -162,14 +163,24 @@ struct Filled {
     FrameStats stats;
 };
 
-/// The leaves of a frame before they go into a tree (fillLeaves), owned until then.
+/// The leaves of a frame before they go into a tree (fillLeaves), owned until then: the fill's
+/// whole output, with no file format in it.
 struct FilledLeaves {
     std::vector<std::unique_ptr<FloatLeaf>> density, temperature;  ///< in candidate order, null where empty
-    /// Each leaf's file bytes (serializeLeaf, made in the parallel loop with the frame's flags), or
-    /// empty where the writer makes them.
-    std::vector<Bytes> densityBytes, temperatureBytes;
     FrameStats stats;
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
+};
+
+/// Told of every leaf the fill keeps, on the fill's threads, as soon as the leaf is complete (the
+/// writer hands one in to compress leaves while they are in cache); the fill knows no format.
+class LeafSink {
+public:
+    virtual ~LeafSink() = default;
+    /// Before the first leaf: leaves are numbered 0 .. @a candidates - 1 (candidate order).
+    virtual void begin(size_t candidates, bool temperature) = 0;
+    /// Leaf @a index of the density (@a temperature false) or the temperature grid; called once
+    /// per leaf, from any thread, never twice for one (grid, index).
+    virtual void leaf(bool temperature, size_t index, const FloatLeaf& leaf) = 0;
 };
 
 /// Upper bound of the density over the voxels [lo, hi] (index space, inclusive).
@@ -190,13 +201,10 @@ uint32_t fileCompression(const Scene& s)
     return s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK : openvdb::io::COMPRESS_NONE;
 }
 
-FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
+/// The frame's statistics known before any voxel is filled.
+FrameStats frameHeader(const Scene& s, const DensityModel& model, int frame)
 {
-    initOpenVdb();
-    const auto t0 = std::chrono::steady_clock::now();
-    const DensityModel model(s, frame);
-    FilledLeaves out;
-    FrameStats& st = out.stats;
+    FrameStats st;
     st.frame = frame;
     st.time = model.time();
     st.noiseDims = s.noiseDims();
@@ -207,58 +215,70 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
         st.erosionOctaves = model.erosion()->octavesEvaluated();
         st.erosionOctavesRequested = model.erosion()->octavesRequested();
     }
+    return st;
+}
 
-    const IndexBox domain = domainIndexBox(s);
-    int64_t lo[3], hi[3];
+/// Pass "candidates": the origins of the leaves that the envelope, with the noise at its bound,
+/// can lift above the threshold; first 64^3 blocks are tested, then the leaves of those that pass.
+/// @a leavesTested counts the leaves of the region the shape's bounds clip the domain to.
+std::vector<openvdb::Coord> candidateLeaves(const Scene& s, const DensityModel& model, const Tile& tile, uint64_t& leavesTested)
+{
     std::vector<openvdb::Coord> candidates;
-    if (activeRegion(s, lo, hi)) {
-        int64_t llo[3], lhi[3];  // leaf coordinates
-        for (int a = 0; a < 3; ++a) {
-            llo[a] = floorDiv(lo[a], kLeafDim);
-            lhi[a] = floorDiv(hi[a], kLeafDim);
-        }
-        // Voxel range of a run of leaves, clipped to the region.
-        auto voxelRange = [&](const int64_t l0[3], const int64_t l1[3], int64_t v0[3], int64_t v1[3]) {
-            for (int a = 0; a < 3; ++a) {
-                v0[a] = std::max(lo[a], l0[a] * kLeafDim);
-                v1[a] = std::min(hi[a], l1[a] * kLeafDim + kLeafDim - 1);
-            }
-        };
-        for (int64_t bx = llo[0]; bx <= lhi[0]; bx += kBlockLeaves)
-            for (int64_t by = llo[1]; by <= lhi[1]; by += kBlockLeaves)
-                for (int64_t bz = llo[2]; bz <= lhi[2]; bz += kBlockLeaves) {
-                    const int64_t b0[3] = {bx, by, bz};
-                    const int64_t b1[3] = {std::min(bx + kBlockLeaves - 1, lhi[0]), std::min(by + kBlockLeaves - 1, lhi[1]),
-                                           std::min(bz + kBlockLeaves - 1, lhi[2])};
-                    int64_t v0[3], v1[3];
-                    voxelRange(b0, b1, v0, v1);
-                    st.leavesTested += uint64_t((b1[0] - b0[0] + 1) * (b1[1] - b0[1] + 1) * (b1[2] - b0[2] + 1));
-                    if (boxBound(model, v0, v1) <= s.threshold) continue;
-                    for (int64_t x = b0[0]; x <= b1[0]; ++x)
-                        for (int64_t y = b0[1]; y <= b1[1]; ++y)
-                            for (int64_t z = b0[2]; z <= b1[2]; ++z) {
-                                if (!leafInTile(s, tile, x * kLeafDim, y * kLeafDim, z * kLeafDim)) continue;
-                                const int64_t l[3] = {x, y, z};
-                                voxelRange(l, l, v0, v1);
-                                if (boxBound(model, v0, v1) <= s.threshold) continue;
-                                candidates.emplace_back(int(x * kLeafDim), int(y * kLeafDim), int(z * kLeafDim));
-                            }
-                }
+    int64_t lo[3], hi[3];
+    if (!activeRegion(s, lo, hi)) return candidates;
+    int64_t llo[3], lhi[3];  // leaf coordinates
+    for (int a = 0; a < 3; ++a) {
+        llo[a] = floorDiv(lo[a], kLeafDim);
+        lhi[a] = floorDiv(hi[a], kLeafDim);
     }
+    // Voxel range of a box of leaves, clipped to the region.
+    auto voxelRange = [&](const int64_t l0[3], const int64_t l1[3], int64_t v0[3], int64_t v1[3]) {
+        for (int a = 0; a < 3; ++a) {
+            v0[a] = std::max(lo[a], l0[a] * kLeafDim);
+            v1[a] = std::min(hi[a], l1[a] * kLeafDim + kLeafDim - 1);
+        }
+    };
+    for (int64_t bx = llo[0]; bx <= lhi[0]; bx += kBlockLeaves)
+        for (int64_t by = llo[1]; by <= lhi[1]; by += kBlockLeaves)
+            for (int64_t bz = llo[2]; bz <= lhi[2]; bz += kBlockLeaves) {
+                const int64_t b0[3] = {bx, by, bz};
+                const int64_t b1[3] = {std::min(bx + kBlockLeaves - 1, lhi[0]), std::min(by + kBlockLeaves - 1, lhi[1]),
+                                       std::min(bz + kBlockLeaves - 1, lhi[2])};
+                int64_t v0[3], v1[3];
+                voxelRange(b0, b1, v0, v1);
+                leavesTested += uint64_t((b1[0] - b0[0] + 1) * (b1[1] - b0[1] + 1) * (b1[2] - b0[2] + 1));
+                if (boxBound(model, v0, v1) <= s.threshold) continue;
+                for (int64_t x = b0[0]; x <= b1[0]; ++x)
+                    for (int64_t y = b0[1]; y <= b1[1]; ++y)
+                        for (int64_t z = b0[2]; z <= b1[2]; ++z) {
+                            if (!leafInTile(s, tile, x * kLeafDim, y * kLeafDim, z * kLeafDim)) continue;
+                            const int64_t l[3] = {x, y, z};
+                            voxelRange(l, l, v0, v1);
+                            if (boxBound(model, v0, v1) <= s.threshold) continue;
+                            candidates.emplace_back(int(x * kLeafDim), int(y * kLeafDim), int(z * kLeafDim));
+                        }
+            }
+    return candidates;
+}
 
-    // Runs of up to kRunLeaves leaves along x: one evalGrid call per run amortises the per-call
-    // set-up of the noise kernels (lattice splits, the first row's hashes) over up to 64 x rows.
-    // A voxel's noise coordinate depends on its index only (runGrid), so how the leaves are grouped
-    // changes no value: any tile, thread count or grouping gives the same bits.
+/// Up to kRunLeaves candidate leaves side by side along x, candidates[first .. first + leaves).
+struct Run {
+    size_t first;
+    int leaves;
+};
+
+/// Pass "runs": sorts @a candidates (y, z, then x) and groups them in runs along x. One evalGrid
+/// call per run amortises the per-call set-up of the noise kernels (lattice splits, the first
+/// row's hashes) over up to 64 x rows. A voxel's noise coordinate depends on its index only
+/// (runGrid), so how the leaves are grouped changes no value: any tile, thread count or grouping
+/// gives the same bits.
+std::vector<Run> leafRuns(std::vector<openvdb::Coord>& candidates)
+{
     std::sort(candidates.begin(), candidates.end(), [](const openvdb::Coord& a, const openvdb::Coord& b) {
         if (a.y() != b.y()) return a.y() < b.y();
         if (a.z() != b.z()) return a.z() < b.z();
         return a.x() < b.x();
     });
-    struct Run {
-        size_t first;
-        int leaves;
-    };
     std::vector<Run> runs;
     for (size_t i = 0; i < candidates.size(); ++i) {
         const openvdb::Coord& c = candidates[i];
@@ -272,202 +292,270 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
         }
         runs.push_back(Run{i, 1});
     }
+    return runs;
+}
 
-    std::vector<std::unique_ptr<FloatLeaf>>& leaves = out.density;
-    std::vector<std::unique_ptr<FloatLeaf>>& temps = out.temperature;
-    leaves.resize(candidates.size());
-    if (s.temperature) temps.resize(candidates.size());
-    const uint32_t compression = fileCompression(s);
-    const bool leafBytes = !s.half;  // serializeLeaf writes no half floats
-    if (leafBytes) {
-        out.densityBytes.resize(candidates.size());
-        if (s.temperature) out.temperatureBytes.resize(candidates.size());
-    }
+/// What every run of a frame shares: inputs, and the outputs the threads add to.
+struct FrameFill {
+    const Scene& scene;
+    const DensityModel& model;
+    const IndexBox domain;
+    const std::vector<openvdb::Coord>& candidates;
+    FilledLeaves& out;
+    LeafSink* sink;
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
-    struct RangeAcc {
+    struct Range {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     };
-    tbb::enumerable_thread_specific<RangeAcc> range;
-    const double vs = s.voxelSize;
-    const float threshold = float(s.threshold);
-    const bool blobs = s.shape == ShapeType::Blobs;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-        constexpr size_t kMax = size_t(kRunLeaves) * 512;
-        thread_local std::vector<float> nBuf(kMax), mBuf(kMax);
-        thread_local std::vector<double> eBuf(kMax), dBuf(kMax), tmp(512);
-        thread_local std::vector<uint8_t> inBuf(kMax);
-        float* const n = nBuf.data();
-        float* const m = mBuf.data();
-        for (size_t ri = r.begin(); ri != r.end(); ++ri) {
-            const Run& run = runs[ri];
+    tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
 
-            // Pass 0, per leaf: the envelope, and which x slices of the leaf hold a voxel that can
-            // pass the threshold with the noise at its bound (exact per voxel: densityBound is
-            // non-decreasing, so a slice passes iff the bound of its largest envelope does; the
-            // candidate test above bounded the whole leaf by its bounding sphere).
-            bool support[kRunLeaves] = {}, whole[kRunLeaves] = {};
-            unsigned supportSlices[kRunLeaves] = {};
-            int64_t v0[kRunLeaves][3], v1[kRunLeaves][3];
-            for (int l = 0; l < run.leaves; ++l) {
-                const openvdb::Coord& c = candidates[run.first + size_t(l)];
-                const int64_t origin[3] = {c.x(), c.y(), c.z()};
-                double* e = eBuf.data() + size_t(l) * 512;
-                whole[l] = true;
-                for (int a = 0; a < 3; ++a) {
-                    v0[l][a] = std::max<int64_t>(origin[a], domain.lo[size_t(a)]);
-                    v1[l][a] = std::min<int64_t>(origin[a] + 7, domain.hi[size_t(a)]);
-                    whole[l] = whole[l] && v0[l][a] == origin[a] && v1[l][a] == origin[a] + 7;
-                }
-                uint16_t blobList[kMaxBlobs];
-                int blobCount = 0;
-                if (blobs) {
-                    const double wlo[3] = {double(v0[l][0]) * vs, double(v0[l][1]) * vs, double(v0[l][2]) * vs};
-                    const double whi[3] = {double(v1[l][0]) * vs, double(v1[l][1]) * vs, double(v1[l][2]) * vs};
-                    blobCount = relevantBlobs(s, wlo, whi, blobList);
-                }
-                leafEnvelope(s, origin, blobs ? blobList : nullptr, blobCount, e);
-                const uint8_t* inside = nullptr;
-                if (!whole[l]) {  // a leaf on the domain's border: its voxels outside stay inactive
-                    uint8_t* in = inBuf.data() + size_t(l) * 512;
-                    for (int v = 0; v < 512; ++v) {
-                        const int64_t idx[3] = {origin[0] + (v >> 6), origin[1] + ((v >> 3) & 7), origin[2] + (v & 7)};
-                        bool ok = true;
-                        for (int a = 0; a < 3; ++a) ok = ok && idx[a] >= v0[l][a] && idx[a] <= v1[l][a];
-                        in[v] = ok;
-                    }
-                    inside = in;
-                }
-                double sliceMax[8];
-                sliceMaxima(e, inside, sliceMax);
-                for (int x = 0; x < 8; ++x) supportSlices[l] |= unsigned(model.densityBound(sliceMax[x]) > s.threshold) << x;
-                support[l] = supportSlices[l] != 0;
+    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o, LeafSink* k)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), sink(k)
+    {
+    }
+};
+
+/// A thread's buffers for one run (kept from run to run: no allocation in the loop).
+struct RunBuffers {
+    static constexpr size_t kMax = size_t(kRunLeaves) * 512;
+    std::vector<float> n = std::vector<float>(kMax), m = std::vector<float>(kMax);  ///< base / erosion noise
+    std::vector<double> e = std::vector<double>(kMax), d = std::vector<double>(kMax), tmp = std::vector<double>(512);
+    std::vector<uint8_t> in = std::vector<uint8_t>(kMax);  ///< inside the domain, for border leaves
+};
+
+int64_t nanosSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// One run through the passes, in order: envelope, base noise, erosion, leaves. Leaf l of the run
+/// has its 512 values at l * 512 in each buffer (v = 64 x + 8 y + z).
+class RunFill {
+public:
+    RunFill(FrameFill& f, const Run& run, RunBuffers& b) : mF(f), mS(f.scene), mRun(run), mB(b) {}
+
+    void fill()
+    {
+        envelopePass();
+        baseNoisePass();
+        if (mF.model.erosion()) erosionPass();
+        for (int l = 0; l < mRun.leaves; ++l)
+            if (mHoldsDensity[l]) keepLeaf(l);
+    }
+
+private:
+    const openvdb::Coord& origin(int l) const { return mF.candidates[mRun.first + size_t(l)]; }
+
+    /// Pass "envelope", per leaf: the envelope, and which x slices of the leaf hold a voxel that can
+    /// pass the threshold with the noise at its bound (exact per voxel: densityBound is
+    /// non-decreasing, so a slice passes iff the bound of its largest envelope does; the candidate
+    /// test bounded the whole leaf by its bounding box).
+    void envelopePass()
+    {
+        const double vs = mS.voxelSize;
+        const bool blobs = mS.shape == ShapeType::Blobs;
+        for (int l = 0; l < mRun.leaves; ++l) {
+            const openvdb::Coord& c = origin(l);
+            const int64_t o[3] = {c.x(), c.y(), c.z()};
+            double* e = mB.e.data() + size_t(l) * 512;
+            int64_t v0[3], v1[3];
+            mWhole[l] = true;
+            for (int a = 0; a < 3; ++a) {
+                v0[a] = std::max<int64_t>(o[a], mF.domain.lo[size_t(a)]);
+                v1[a] = std::min<int64_t>(o[a] + 7, mF.domain.hi[size_t(a)]);
+                mWhole[l] = mWhole[l] && v0[a] == o[a] && v1[a] == o[a] + 7;
             }
-
-            // A stretch of leaves [l, l1) is evaluated from the first wanted x slice of leaf l to
-            // the last of leaf l1 - 1 (a voxel's value depends on its index only, so trimming the
-            // grid changes no value); sliceLo / sliceHi: each leaf's evaluated slices.
-            int sliceLo[kRunLeaves], sliceHi[kRunLeaves];
-            auto trimmedGrid = [&](int l, int l1, const unsigned* slices, bool erosion) {
-                const openvdb::Coord& c = candidates[run.first + size_t(l)];
-                const int64_t origin[3] = {c.x(), c.y(), c.z()};
-                const int x0 = lowestSlice(slices[l]), x1 = (l1 - 1 - l) * 8 + highestSlice(slices[l1 - 1]);
-                for (int k = l; k < l1; ++k) {
-                    sliceLo[k] = k == l ? x0 : 0;
-                    sliceHi[k] = k == l1 - 1 ? highestSlice(slices[l1 - 1]) : 7;
-                }
-                noise::GridSpec g = model.runGrid(origin, l1 - l, erosion);
-                g.first[0] += x0;
-                g.count[0] = x1 - x0 + 1;
-                return g;
-            };
-
-            // Pass 1: the base noise, one evalGrid per stretch of leaves with support, then the
-            // density without erosion (an upper bound, since erosion only removes density);
-            // voxels outside the domain get 0.
-            bool holdsDensity[kRunLeaves] = {};
-            unsigned aboveSlices[kRunLeaves] = {};
-            forEachStretch(support, run.leaves, [&](int l, int l1) {
-                const noise::GridSpec g = trimmedGrid(l, l1, supportSlices, false);
-                const auto tn = std::chrono::steady_clock::now();
-                noise::evalGrid(model.base(), g, n + size_t(l) * 512 + size_t(sliceLo[l]) * 64);
-                noiseNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
-                baseLeaves += uint64_t(l1 - l);
-                baseVoxels += uint64_t(g.count[0]) * 64u;
-                // The density without erosion (an upper bound: erosion only removes density) on
-                // the evaluated slices; 0 (inactive) on the others and outside the domain.
-                for (int k = l; k < l1; ++k) {
-                    const size_t off = size_t(k) * 512, v0k = size_t(sliceLo[k]) * 64, v1k = size_t(sliceHi[k] + 1) * 64;
-                    double* d = dBuf.data() + off;
-                    std::fill(d, d + v0k, 0.0);
-                    std::fill(d + v1k, d + 512, 0.0);
-                    model.composeMany(eBuf.data() + off + v0k, n + off + v0k, nullptr, v1k - v0k, d + v0k);
-                    if (!whole[k]) {
-                        const uint8_t* in = inBuf.data() + off;
-                        for (int v = 0; v < 512; ++v)
-                            if (!in[v]) d[v] = 0.0;
-                    }
-                    aboveSlices[k] = slicesAbove(d, threshold);
-                    holdsDensity[k] = aboveSlices[k] != 0;
-                }
-            });
-
-            // Pass 2: the erosion noise, one evalGrid per stretch of leaves that still hold density,
-            // applied where the voxel is above the threshold without it.
-            if (model.erosion()) {
-                forEachStretch(holdsDensity, run.leaves, [&](int l, int l1) {
-                    // From the first slice above the threshold to the last: no voxel outside needs it.
-                    const noise::GridSpec g = trimmedGrid(l, l1, aboveSlices, true);
-                    const auto tn = std::chrono::steady_clock::now();
-                    noise::evalGrid(*model.erosion(), g, m + size_t(l) * 512 + size_t(sliceLo[l]) * 64);
-                    noiseNanos +=
-                        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - tn).count();
-                    erosionVoxels += uint64_t(g.count[0]) * 64u;
-                    for (int k = l; k < l1; ++k) {
-                        const size_t off = size_t(k) * 512, v0k = size_t(sliceLo[k]) * 64, v1k = size_t(sliceHi[k] + 1) * 64;
-                        model.composeMany(eBuf.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, tmp.data());
-                        applyErosion(dBuf.data() + off + v0k, tmp.data(), threshold, v1k - v0k);
-                    }
-                });
+            uint16_t blobList[kMaxBlobs];
+            int blobCount = 0;
+            if (blobs) {
+                const double wlo[3] = {double(v0[0]) * vs, double(v0[1]) * vs, double(v0[2]) * vs};
+                const double whi[3] = {double(v1[0]) * vs, double(v1[1]) * vs, double(v1[2]) * vs};
+                blobCount = relevantBlobs(mS, wlo, whi, blobList);
             }
-
-            // The leaves: only those with an active voxel are kept.
-            for (int l = 0; l < run.leaves; ++l) {
-                if (!holdsDensity[l]) continue;
-                const size_t li = run.first + size_t(l);
-                const openvdb::Coord& c = candidates[li];
-                const double* d = dBuf.data() + size_t(l) * 512;
-                const double* e = eBuf.data() + size_t(l) * 512;
-                // The values (0, the background, where inactive) and the active mask, word by word.
-                alignas(64) float values[512];
-                alignas(64) uint8_t on[512];
-                leafValues(d, threshold, values, on);
-                uint64_t words[8];
-                uint64_t any = 0;
-                for (int w = 0; w < 8; ++w) {
-                    words[w] = packFlags(on + w * 64);
-                    any |= words[w];
+            leafEnvelope(mS, o, blobs ? blobList : nullptr, blobCount, e);
+            const uint8_t* inside = nullptr;
+            if (!mWhole[l]) {  // a leaf on the domain's border: its voxels outside stay inactive
+                uint8_t* in = mB.in.data() + size_t(l) * 512;
+                for (int v = 0; v < 512; ++v) {
+                    const int64_t idx[3] = {o[0] + (v >> 6), o[1] + ((v >> 3) & 7), o[2] + (v & 7)};
+                    bool ok = true;
+                    for (int a = 0; a < 3; ++a) ok = ok && idx[a] >= v0[a] && idx[a] <= v1[a];
+                    in[v] = ok;
                 }
-                if (!any) continue;
-                {  // the frame's value range, combined over the threads below (min/max: any order)
-                    float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
-                    for (int v = 0; v < 512; ++v) {
-                        vlo = on[v] && values[v] < vlo ? values[v] : vlo;
-                        vhi = on[v] && vhi < values[v] ? values[v] : vhi;
-                    }
-                    RangeAcc& acc = range.local();
-                    acc.lo = std::min(acc.lo, vlo);
-                    acc.hi = std::max(acc.hi, vhi);
-                }
-                const auto ta = std::chrono::steady_clock::now();
-                auto leaf = std::make_unique<FloatLeaf>(c, 0.0f, false);  // allocation and first touch of the buffer
-                allocNanos += std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - ta).count();
-                std::memcpy(leaf->buffer().data(), values, sizeof values);
-                FloatLeaf::NodeMaskType mask;
-                for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
-                leaf->setValueMask(mask);
-                if (s.temperature) {
-                    auto t = std::make_unique<FloatLeaf>(c, 0.0f, false);
-                    for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
-                    if (leafBytes) serializeLeaf(*t, 0.0f, compression, out.temperatureBytes[li]);
-                    temps[li] = std::move(t);
-                }
-                // The leaf's bytes in the file, here where the work is spread over the threads.
-                if (leafBytes) serializeLeaf(*leaf, 0.0f, compression, out.densityBytes[li]);
-                leaves[li] = std::move(leaf);
+                inside = in;
             }
+            double sliceMax[8];
+            sliceMaxima(e, inside, sliceMax);
+            mSupportSlices[l] = 0;
+            for (int x = 0; x < 8; ++x) mSupportSlices[l] |= unsigned(mF.model.densityBound(sliceMax[x]) > mS.threshold) << x;
+            mSupport[l] = mSupportSlices[l] != 0;
         }
-    });
-    st.erosionVoxels = erosionVoxels.load();
-    st.leavesEvaluated = baseLeaves.load();
-    st.voxelsEvaluated = baseVoxels.load();
-    st.noiseCpuSeconds = double(noiseNanos.load()) * 1e-9;
-    st.allocCpuSeconds = double(allocNanos.load()) * 1e-9;
-    for (const RangeAcc& acc : range) {  // what tools::minMax of the tree gives, from the leaf loop
+    }
+
+    /// The grid of the stretch of leaves [l, l1), from the first wanted x slice of leaf l to the
+    /// last of leaf l1 - 1 (a voxel's value depends on its index only, so trimming the grid changes
+    /// no value); sets mSliceLo / mSliceHi, each leaf's evaluated slices.
+    noise::GridSpec trimmedGrid(int l, int l1, const unsigned* slices, bool erosion)
+    {
+        const openvdb::Coord& c = origin(l);
+        const int64_t o[3] = {c.x(), c.y(), c.z()};
+        const int x0 = lowestSlice(slices[l]), x1 = (l1 - 1 - l) * 8 + highestSlice(slices[l1 - 1]);
+        for (int k = l; k < l1; ++k) {
+            mSliceLo[k] = k == l ? x0 : 0;
+            mSliceHi[k] = k == l1 - 1 ? highestSlice(slices[l1 - 1]) : 7;
+        }
+        noise::GridSpec g = mF.model.runGrid(o, l1 - l, erosion);
+        g.first[0] += x0;
+        g.count[0] = x1 - x0 + 1;
+        return g;
+    }
+
+    /// Pass "base noise": one evalGrid per stretch of leaves with support, then the density without
+    /// erosion (an upper bound: erosion only removes density) on the evaluated slices; 0 (inactive)
+    /// on the other slices and outside the domain.
+    void baseNoisePass()
+    {
+        const float threshold = float(mS.threshold);
+        float* const n = mB.n.data();
+        forEachStretch(mSupport, mRun.leaves, [&](int l, int l1) {
+            const noise::GridSpec g = trimmedGrid(l, l1, mSupportSlices, false);
+            const auto tn = std::chrono::steady_clock::now();
+            noise::evalGrid(mF.model.base(), g, n + size_t(l) * 512 + size_t(mSliceLo[l]) * 64);
+            mF.noiseNanos += nanosSince(tn);
+            mF.baseLeaves += uint64_t(l1 - l);
+            mF.baseVoxels += uint64_t(g.count[0]) * 64u;
+            for (int k = l; k < l1; ++k) {
+                const size_t off = size_t(k) * 512, v0k = size_t(mSliceLo[k]) * 64, v1k = size_t(mSliceHi[k] + 1) * 64;
+                double* d = mB.d.data() + off;
+                std::fill(d, d + v0k, 0.0);
+                std::fill(d + v1k, d + 512, 0.0);
+                mF.model.composeMany(mB.e.data() + off + v0k, n + off + v0k, nullptr, v1k - v0k, d + v0k);
+                if (!mWhole[k]) {
+                    const uint8_t* in = mB.in.data() + off;
+                    for (int v = 0; v < 512; ++v)
+                        if (!in[v]) d[v] = 0.0;
+                }
+                mAboveSlices[k] = slicesAbove(d, threshold);
+                mHoldsDensity[k] = mAboveSlices[k] != 0;
+            }
+        });
+    }
+
+    /// Pass "erosion": the erosion noise, one evalGrid per stretch of leaves that still hold
+    /// density, from the first slice above the threshold to the last (no voxel outside needs it),
+    /// applied where the voxel is above the threshold without it.
+    void erosionPass()
+    {
+        const float threshold = float(mS.threshold);
+        float* const n = mB.n.data();
+        float* const m = mB.m.data();
+        forEachStretch(mHoldsDensity, mRun.leaves, [&](int l, int l1) {
+            const noise::GridSpec g = trimmedGrid(l, l1, mAboveSlices, true);
+            const auto tn = std::chrono::steady_clock::now();
+            noise::evalGrid(*mF.model.erosion(), g, m + size_t(l) * 512 + size_t(mSliceLo[l]) * 64);
+            mF.noiseNanos += nanosSince(tn);
+            mF.erosionVoxels += uint64_t(g.count[0]) * 64u;
+            for (int k = l; k < l1; ++k) {
+                const size_t off = size_t(k) * 512, v0k = size_t(mSliceLo[k]) * 64, v1k = size_t(mSliceHi[k] + 1) * 64;
+                mF.model.composeMany(mB.e.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, mB.tmp.data());
+                applyErosion(mB.d.data() + off + v0k, mB.tmp.data(), float(threshold), v1k - v0k);
+            }
+        });
+    }
+
+    /// Pass "leaves": leaf l's values (0, the background, where inactive) and active mask into a
+    /// new leaf, kept when a voxel is active, with its temperature twin; the frame's value range.
+    void keepLeaf(int l)
+    {
+        const size_t li = mRun.first + size_t(l);
+        const double* d = mB.d.data() + size_t(l) * 512;
+        alignas(64) float values[512];
+        alignas(64) uint8_t on[512];
+        leafValues(d, float(mS.threshold), values, on);
+        uint64_t words[8];
+        uint64_t any = 0;
+        for (int w = 0; w < 8; ++w) {
+            words[w] = packFlags(on + w * 64);
+            any |= words[w];
+        }
+        if (!any) return;
+        addToRange(values, on);
+        const auto ta = std::chrono::steady_clock::now();
+        auto leaf = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);  // allocation and first touch of the buffer
+        mF.allocNanos += nanosSince(ta);
+        std::memcpy(leaf->buffer().data(), values, sizeof values);
+        FloatLeaf::NodeMaskType mask;
+        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+        leaf->setValueMask(mask);
+        if (mS.temperature) {
+            const double* e = mB.e.data() + size_t(l) * 512;
+            auto t = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);
+            for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
+            if (mF.sink) mF.sink->leaf(true, li, *t);
+            mF.out.temperature[li] = std::move(t);
+        }
+        if (mF.sink) mF.sink->leaf(false, li, *leaf);
+        mF.out.density[li] = std::move(leaf);
+    }
+
+    void addToRange(const float* values, const uint8_t* on)
+    {
+        float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
+        for (int v = 0; v < 512; ++v) {
+            vlo = on[v] && values[v] < vlo ? values[v] : vlo;
+            vhi = on[v] && vhi < values[v] ? values[v] : vhi;
+        }
+        FrameFill::Range& acc = mF.range.local();
+        acc.lo = std::min(acc.lo, vlo);
+        acc.hi = std::max(acc.hi, vhi);
+    }
+
+    FrameFill& mF;
+    const Scene& mS;
+    const Run& mRun;
+    RunBuffers& mB;
+    bool mSupport[kRunLeaves] = {}, mWhole[kRunLeaves] = {}, mHoldsDensity[kRunLeaves] = {};
+    unsigned mSupportSlices[kRunLeaves] = {}, mAboveSlices[kRunLeaves] = {};
+    int mSliceLo[kRunLeaves] = {}, mSliceHi[kRunLeaves] = {};
+};
+
+/// Pass "statistics": the threads' counters and value ranges into the frame's summary.
+void collectStatistics(FrameFill& f, FilledLeaves& out)
+{
+    FrameStats& st = out.stats;
+    st.erosionVoxels = f.erosionVoxels.load();
+    st.leavesEvaluated = f.baseLeaves.load();
+    st.voxelsEvaluated = f.baseVoxels.load();
+    st.noiseCpuSeconds = double(f.noiseNanos.load()) * 1e-9;
+    st.allocCpuSeconds = double(f.allocNanos.load()) * 1e-9;
+    for (const FrameFill::Range& acc : f.range) {  // what tools::minMax of the tree gives, from the leaf loop
         out.minValue = std::min(out.minValue, acc.lo);
         out.maxValue = std::max(out.maxValue, acc.hi);
     }
-    st.fillSeconds = seconds(t0);
+}
+
+/// The fill: a scene and a frame (and optionally a tile) into leaves and statistics. @a sink, if
+/// any, sees each leaf as it is made.
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, LeafSink* sink = nullptr)
+{
+    initOpenVdb();
+    const auto t0 = std::chrono::steady_clock::now();
+    const DensityModel model(s, frame);
+    FilledLeaves out;
+    out.stats = frameHeader(s, model, frame);
+    std::vector<openvdb::Coord> candidates = candidateLeaves(s, model, tile, out.stats.leavesTested);
+    const std::vector<Run> runs = leafRuns(candidates);
+    out.density.resize(candidates.size());
+    if (s.temperature) out.temperature.resize(candidates.size());
+    if (sink) sink->begin(candidates.size(), s.temperature);
+    FrameFill f(s, model, candidates, out, sink);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+        thread_local RunBuffers buffers;
+        for (size_t ri = r.begin(); ri != r.end(); ++ri) RunFill(f, runs[ri], buffers).fill();
+    });
+    collectStatistics(f, out);
+    out.stats.fillSeconds = seconds(t0);
     return out;
 }
 
@@ -593,29 +681,70 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     return f.stats;
 }
 
-/// The trees of @a leaves, written to @a file with the leaf bytes made in the fill.
-FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, const Tile& tile, FilledLeaves& leaves,
-                         VdbScratch& scratch)
+/// The writer's LeafSink: each leaf's file bytes (serializeLeaf, with the frame's flags), made on
+/// the fill's threads while the leaf is in cache; serializeVdb copies them instead of compressing.
+class LeafBytes final : public LeafSink {
+public:
+    explicit LeafBytes(uint32_t compression) { mPre.compression = compression; }
+    void begin(size_t candidates, bool temperature) override
+    {
+        mDensity.resize(candidates);
+        if (temperature) mTemperature.resize(candidates);
+    }
+    void leaf(bool temperature, size_t index, const FloatLeaf& leaf) override
+    {
+        serializeLeaf(leaf, 0.0f, mPre.compression, (temperature ? mTemperature : mDensity)[index]);
+    }
+    /// The bytes by leaf address, for serializeVdb; call before the leaves move into the trees.
+    const PrecomputedLeaves& index(const FilledLeaves& leaves)
+    {
+        auto add = [&](const std::vector<std::unique_ptr<FloatLeaf>>& ls, const std::vector<Bytes>& bytes) {
+            for (size_t i = 0; i < bytes.size(); ++i)
+                if (ls[i] && bytes[i].size() > 0) mPre.leaves.emplace(ls[i].get(), &bytes[i]);
+        };
+        add(leaves.density, mDensity);
+        add(leaves.temperature, mTemperature);
+        return mPre;
+    }
+
+private:
+    std::vector<Bytes> mDensity, mTemperature;  ///< in candidate order; empty where serializeVdb makes them
+    PrecomputedLeaves mPre;
+};
+
+/// Leaf bytes made in the fill's loop (a LeafBytes sink) or in the writer's (serializeVdb's
+/// parallel loop over the leaves): VOXNOISE_LEAF_BYTES=writer picks the writer's (measurement).
+bool compressInFill(const Scene& s)
 {
-    PrecomputedLeaves pre;
-    pre.compression = fileCompression(s);  // the flags fillLeaves made the bytes with
-    auto index = [&](const std::vector<std::unique_ptr<FloatLeaf>>& ls, const std::vector<Bytes>& bytes) {
-        for (size_t i = 0; i < bytes.size(); ++i)
-            if (ls[i] && bytes[i].size() > 0) pre.leaves.emplace(ls[i].get(), &bytes[i]);
-    };
-    index(leaves.density, leaves.densityBytes);
-    index(leaves.temperature, leaves.temperatureBytes);
+    static const bool writer = [] {
+        const char* v = std::getenv("VOXNOISE_LEAF_BYTES");
+        return v && std::string(v) == "writer";
+    }();
+    return !s.half && !writer;  // serializeLeaf writes no half floats
+}
+
+std::unique_ptr<LeafBytes> leafSinkFor(const Scene& s)
+{
+    return compressInFill(s) ? std::make_unique<LeafBytes>(fileCompression(s)) : nullptr;
+}
+
+/// The trees of @a leaves, written to @a file; @a bytes: the leaf bytes made in the fill, if any.
+FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, const Tile& tile, FilledLeaves& leaves,
+                         LeafBytes* bytes, VdbScratch& scratch)
+{
+    const PrecomputedLeaves* pre = bytes ? &bytes->index(leaves) : nullptr;
     Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees; their bytes stay
-    return writeFilled(s, frame, file, tile, filled, scratch, &pre);
+    return writeFilled(s, frame, file, tile, filled, scratch, pre);
 }
 
 }  // namespace
 
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
-    FilledLeaves leaves = fillLeaves(s, frame, tile);
+    const auto bytes = leafSinkFor(s);
+    FilledLeaves leaves = fillLeaves(s, frame, tile, bytes.get());
     VdbScratch scratch;
-    return buildAndWrite(s, frame, file, tile, leaves, scratch);
+    return buildAndWrite(s, frame, file, tile, leaves, bytes.get(), scratch);
 }
 
 struct FrameSequenceWriter::Impl {
@@ -646,14 +775,16 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 {
     // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
     // next frame's leaves.
-    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile));
+    std::shared_ptr<LeafBytes> bytes = leafSinkFor(scene);
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, bytes.get()));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;
     mImpl->pendingFile = file;
-    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves]() mutable {
-        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, impl->scratch);  // the trees are freed in there
-        leaves.reset();  // and the leaf bytes here, on this thread
+    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves, bytes]() mutable {
+        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, bytes.get(), impl->scratch);  // the trees are freed in there
+        bytes.reset();  // and the leaf bytes here, on this thread
+        leaves.reset();
         return st;
     });
 }
