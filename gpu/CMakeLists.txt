@@ -16,6 +16,10 @@ voxnoise_require(VOXNOISE_OSMESA_FOUND "OSMesa (GL/osmesa.h and libOSMesa)" libo
 find_program(VOXNOISE_GLAD_EXECUTABLE glad)
 voxnoise_require(VOXNOISE_GLAD_EXECUTABLE "glad 2, the GL loader generator" python3-glad VOXNOISE_BUILD_GPU)
 
+# GLM: the camera matrices of render.cpp (header-only, private to this module).
+find_path(GLM_INCLUDE_DIR glm/glm.hpp)
+voxnoise_require(GLM_INCLUDE_DIR "GLM (glm/glm.hpp)" libglm-dev VOXNOISE_BUILD_GPU)
+
 find_package(ZLIB QUIET)
 voxnoise_require(ZLIB_FOUND "zlib (PNG output)" zlib1g-dev VOXNOISE_BUILD_GPU)
 
@@ -66,7 +70,7 @@ add_library(voxnoise_gpu STATIC
 add_library(voxnoise::gpu ALIAS voxnoise_gpu)
 target_include_directories(voxnoise_gpu
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${VOXNOISE_GLAD_DIR}/include>
-  PRIVATE ${OSMESA_INCLUDE_DIR} ${VOXNOISE_JSON_INCLUDE_DIR})
+  PRIVATE ${OSMESA_INCLUDE_DIR} ${VOXNOISE_JSON_INCLUDE_DIR} ${GLM_INCLUDE_DIR})
 # libOSMesa only: it links libglapi, never libGL (checked by tests/gpu, "NeverBothOSMesaAndGL").
 target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise ${OSMESA_LIBRARY} ZLIB::ZLIB ${CMAKE_DL_LIBS}
                       PRIVATE voxnoise::warnings)

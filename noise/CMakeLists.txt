@@ -1,6 +1,4 @@
-find_path(GLM_INCLUDE_DIR glm/glm.hpp)
-voxnoise_require(GLM_INCLUDE_DIR "GLM (glm/glm.hpp)" libglm-dev "the noise module (always on)")
-
+# No dependency but the compiler: nothing in noise/ includes GLM (gpu/ does, privately).
 add_library(voxnoise_noise STATIC
   src/noise.cpp
   src/perlin.cpp
@@ -20,7 +18,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILE
   target_compile_definitions(voxnoise_noise PRIVATE VOXNOISE_HAVE_X86_SIMD=1)
 endif()
 target_include_directories(voxnoise_noise PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${GLM_INCLUDE_DIR})
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(voxnoise_noise PUBLIC voxnoise::strict_fp PRIVATE voxnoise::warnings)
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/voxnoise/version.h @ONLY)
 target_include_directories(voxnoise_noise PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)

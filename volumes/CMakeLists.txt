@@ -33,3 +33,9 @@ target_link_libraries(voxnoise_volumes
   PUBLIC voxnoise::noise
   PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json ${BLOSC_LIBRARY} voxnoise::warnings)
 target_include_directories(voxnoise_volumes SYSTEM PRIVATE ${BLOSC_INCLUDE_DIR})
+# The project's own .vdb serialiser is compiled only for the OpenVDB it was verified against
+# (vdb_serialize.h checks the version); OFF builds it out everywhere: io::File writes every file.
+option(VOXNOISE_FAST_VDB_WRITER "Compile the fast .vdb writer (where OpenVDB is the verified 10.0)" ON)
+if(NOT VOXNOISE_FAST_VDB_WRITER)
+  target_compile_definitions(voxnoise_volumes PUBLIC VOXNOISE_FAST_VDB_WRITER=0)
+endif()

@@ -28,7 +28,6 @@ volumes::Scene denseScene()
 void fill(benchmark::State& state, const volumes::Scene& scene)
 {
     auto threads = volumes::limitThreads(int(state.range(0)));
-    volumes::keepFreedMemory();  // as `voxnoise cloud` does
     volumes::FrameStats st;
     int frame = 1;
     double noise = 0, alloc = 0;
@@ -74,7 +73,6 @@ void BM_WriteDefault(benchmark::State& state)
     std::filesystem::create_directories(dir);
     volumes::FrameStats st;
     double write = 0;
-    volumes::keepFreedMemory();  // as `voxnoise cloud` does, which also keeps the writer's buffers:
     volumes::FrameSequenceWriter writer([&](const volumes::FrameStats& done, const std::string&) {
         st = done;
         write += done.writeSeconds;

@@ -155,7 +155,6 @@ int runCloud(const CloudOptions& o)
 
     auto threads = limitThreads(o.threads);
     installInterruptCleanup();
-    keepFreedMemory();
 
     const int total = last - first + 1;
     Progress progress(::isatty(STDERR_FILENO) != 0, o.quiet, total);

@@ -36,9 +36,6 @@
 #include <vector>
 
 #include <unistd.h>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 
 namespace voxnoise::volumes {
 
@@ -720,7 +717,7 @@ bool compressInFill(const Scene& s)
         const char* v = std::getenv("VOXNOISE_LEAF_BYTES");
         return v && std::string(v) == "writer";
     }();
-    return !s.half && !writer;  // serializeLeaf writes no half floats
+    return !s.half && !writer && vdbWriter() == VdbWriter::Fast;  // serializeLeaf writes no half floats
 }
 
 std::unique_ptr<LeafBytes> leafSinkFor(const Scene& s)
@@ -810,15 +807,6 @@ int removeStaleTemporaries(const std::string& file)
         if (name.compare(0, prefix.size(), prefix) == 0 && std::filesystem::remove(entry.path(), ec)) ++removed;
     }
     return removed;
-}
-
-void keepFreedMemory()
-{
-#if defined(__GLIBC__)
-    mallopt(M_MMAP_THRESHOLD, 32 << 20);  // the largest glibc accepts (DEFAULT_MMAP_THRESHOLD_MAX)
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    mallopt(M_TOP_PAD, 64 << 20);  // grow the heap in large steps
-#endif
 }
 
 std::shared_ptr<void> limitThreads(int threads)

@@ -1,4 +1,4 @@
-/// @file vdb_serialize.cpp  Archive::write's bytes with each leaf compressed once, in parallel.
+/// @file vdb_serialize.cpp  io::File::write's bytes: by io::File, or with each leaf compressed once, in parallel.
 ///
 /// The layout follows OpenVDB 10's io/Archive.cc (Archive::write, Archive::writeGrid and
 /// populateDelayedLoadMetadata): header, file metadata, grid count, then per grid its descriptor,
@@ -8,7 +8,12 @@
 /// stores only its active values (every cloud leaf), by OpenVDB's io::writeCompressedValues
 /// otherwise, leaf by leaf as LeafNode::writeBuffers does, only in parallel.
 /// tests/volumes/test_writer.cpp and test_serialize.cpp check the bytes against io::Archive's.
+/// All of that is compiled only for the OpenVDB it was verified against (VOXNOISE_FAST_VDB_WRITER,
+/// vdb_serialize.h); otherwise, and with VOXNOISE_VDB_WRITER=openvdb, io::File writes the bytes.
 #include "vdb_serialize.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/io/Stream.h>
 
 #include <openvdb/io/Archive.h>
 #include <openvdb/io/Compression.h>
@@ -21,7 +26,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <ostream>
 #include <set>
@@ -30,6 +37,7 @@
 #include <string>
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 namespace voxnoise::volumes {
@@ -85,6 +93,9 @@ private:
     Bytes* mBytes = nullptr;
     size_t mPos = 0;
 };
+
+#if VOXNOISE_FAST_VDB_WRITER
+// ---- the fast writer: OpenVDB 10.0's layout, through Archive's protected API ----
 
 /// Bytes io::writeCompressedValues writes before the value data for a leaf whose mask-compression
 /// metadata is @a meta (Compression.h: the metadata byte, up to two inactive values, and the
@@ -260,6 +271,48 @@ private:
 
     const PrecomputedLeaves* mPre;
 };
+#endif  // VOXNOISE_FAST_VDB_WRITER
+
+/// The file format the fast writer was checked against (OpenVDB 10.0: 224).
+constexpr bool kFastWriterVerified = VOXNOISE_FAST_VDB_WRITER && openvdb::OPENVDB_FILE_VERSION == 224;
+
+constexpr int kUnset = -1;
+std::atomic<int> gWriter{kUnset};  ///< a VdbWriter, or kUnset until chosen
+
+/// io::File::write's bytes in @a out. io::File writes by name only, so it gets the name of a file
+/// in memory (memfd_create, /proc/self/fd/N); where there is none, io::Stream writes them (the
+/// same grids, without the grid offsets of a seekable file, which io::File reads as well).
+void writeThroughOpenVdb(Bytes& out, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression)
+{
+    const int fd = ::memfd_create("voxnoise-vdb", MFD_CLOEXEC);
+    if (fd < 0 || ::access(("/proc/self/fd/" + std::to_string(fd)).c_str(), W_OK) != 0) {
+        if (fd >= 0) ::close(fd);
+        VectorBuf sb(out);
+        std::ostream os(&sb);
+        io::Stream stream(os);
+        stream.setCompression(compression);
+        stream.write(grids, meta);
+        if (!os) throw std::runtime_error("serialising the grids failed");
+        return;
+    }
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
+    io::File file("/proc/self/fd/" + std::to_string(fd));
+    file.setCompression(compression);
+    file.write(grids, meta);
+    const off_t size = ::lseek(fd, 0, SEEK_END);
+    if (size < 0) throw std::runtime_error(std::string("reading back OpenVDB's bytes: ") + std::strerror(errno));
+    out.resize(size_t(size));
+    size_t done = 0;
+    while (done < out.size()) {
+        const ssize_t r = ::pread(fd, out.data() + done, out.size() - done, off_t(done));
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) throw std::runtime_error(std::string("reading back OpenVDB's bytes: ") + std::strerror(errno));
+        done += size_t(r);
+    }
+}
 
 }  // namespace
 
@@ -277,6 +330,11 @@ void Bytes::resize(size_t n)
 
 bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
 {
+#if !VOXNOISE_FAST_VDB_WRITER
+    (void)leaf, (void)background, (void)compression, (void)out;
+    return false;
+#else
+    if (!kFastWriterVerified) return false;
     if (!shortPathFlags(compression) || leaf.valueMask().isOff() || !inactiveValuesAreBackground(leaf, background)) return false;
     // The bytes of LeafNode::writeBuffers -> io::writeCompressedValues -> io::writeData for this
     // case, built in a per-thread buffer without a stream: the value mask (NodeMask::save: its
@@ -320,11 +378,17 @@ bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression
     out.resize(at + total);  // one allocation of the exact size for an empty buffer
     std::memcpy(out.data() + at, buf, total);
     return true;
+#endif
 }
 
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,
                   const PrecomputedLeaves* pre)
 {
+    if (vdbWriter() == VdbWriter::OpenVdb) {
+        writeThroughOpenVdb(scratch.file, grids, meta, compression);
+        return;
+    }
+#if VOXNOISE_FAST_VDB_WRITER
     // Archive::write renames duplicate or empty grid names and writes a grid that shares another's
     // tree as an instance; those cases (never a cloud's) keep Archive's own code.
     std::set<std::string> names;
@@ -345,6 +409,49 @@ void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const 
         archive.writeTo(os, grids, meta);
     }
     if (!os) throw std::runtime_error("serialising the grids failed");
+#else
+    (void)pre;
+#endif
+}
+
+bool fastVdbWriterAvailable() { return kFastWriterVerified; }
+
+VdbWriter parseVdbWriter(const std::string& text)
+{
+    if (text == "openvdb") return VdbWriter::OpenVdb;
+    if (text == "fast") {
+        if (!fastVdbWriterAvailable())
+            throw std::invalid_argument("the fast .vdb writer is verified against OpenVDB 10.0 only and this build has OpenVDB " +
+                                        std::string(openvdb::getLibraryVersionString()) + "; use 'openvdb'");
+        return VdbWriter::Fast;
+    }
+    throw std::invalid_argument("'" + text + "' is not a .vdb writer; use 'fast' or 'openvdb'");
+}
+
+VdbWriter vdbWriter()
+{
+    int w = gWriter.load();
+    if (w == kUnset) {
+        // VOXNOISE_VDB_WRITER=openvdb (or fast); unset, empty or not valid here: the fast writer
+        // where this build has it (the command line checks the variable and says what is wrong).
+        VdbWriter chosen = fastVdbWriterAvailable() ? VdbWriter::Fast : VdbWriter::OpenVdb;
+        if (const char* env = std::getenv("VOXNOISE_VDB_WRITER"); env && *env) {
+            try {
+                chosen = parseVdbWriter(env);
+            } catch (const std::invalid_argument&) {
+            }
+        }
+        w = int(chosen);
+        int expected = kUnset;
+        if (!gWriter.compare_exchange_strong(expected, w)) w = expected;
+    }
+    return VdbWriter(w);
+}
+
+void setVdbWriter(VdbWriter writer)
+{
+    if (writer == VdbWriter::Fast && !fastVdbWriterAvailable()) (void)parseVdbWriter("fast");  // throws why
+    gWriter = int(writer);
 }
 
 void writeFileBytes(const std::string& path, const Bytes& bytes)

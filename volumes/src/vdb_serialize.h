@@ -1,8 +1,24 @@
-/// @file vdb_serialize.h  A .vdb in memory, as openvdb::io::Archive writes it, with the leaf data
-/// compressed once per leaf and in parallel (volumes-internal).
+/// @file vdb_serialize.h  A .vdb in memory, as openvdb::io::File writes it: by the project's own
+/// serialiser (leaf data compressed once per leaf and in parallel) or by OpenVDB (volumes-internal).
 #pragma once
 
+#include <voxnoise/volumes/fill.h>
+
 #include <openvdb/openvdb.h>
+#include <openvdb/version.h>
+
+/// The project's own serialiser reproduces io::Archive's bytes through Archive's protected API and
+/// the layout of OpenVDB 10.0's io/Archive.cc and io/Compression.cc: it is compiled only for the
+/// OpenVDB it was verified against (Debian 12's 10.0.1, ABI 10, file format 224; the format is
+/// checked again in the .cpp). Any other OpenVDB, or -DVOXNOISE_FAST_VDB_WRITER=0, writes every
+/// file through openvdb::io::File.
+#ifndef VOXNOISE_FAST_VDB_WRITER
+#if OPENVDB_LIBRARY_MAJOR_VERSION_NUMBER == 10 && OPENVDB_LIBRARY_MINOR_VERSION_NUMBER == 0 && OPENVDB_ABI_VERSION_NUMBER == 10
+#define VOXNOISE_FAST_VDB_WRITER 1
+#else
+#define VOXNOISE_FAST_VDB_WRITER 0
+#endif
+#endif
 
 #include <cstdint>
 #include <cstring>
@@ -55,16 +71,17 @@ struct PrecomputedLeaves {
     std::unordered_map<const void*, const Bytes*> leaves;  ///< leaf -> its serializeLeaf bytes
 };
 
-/// The bytes Tree::writeBuffers writes for @a leaf (its value mask, then its values as
+/// The bytes Tree::writeBuffers writes for @a leaf (fast writer only: false without it) (its value mask, then its values as
 /// io::writeCompressedValues writes them) in a float grid of background @a background written
 /// with @a compression and without half floats, appended to @a out; false, and nothing appended,
 /// for a leaf whose bytes need OpenVDB's general path (inactive values other than the background,
 /// no active value, no mask compression, ZIP).
 bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float background, uint32_t compression, Bytes& out);
 
-/// Serialise @a grids with file metadata @a meta into @a scratch.file: the same bytes as
-/// openvdb::io::Archive::write(os, grids, seekable = true, meta) with @a compression and grid
-/// statistics on (what io::File::write does), except the header's random UUID.
+/// Serialise @a grids with file metadata @a meta into @a scratch.file: the bytes of
+/// openvdb::io::File::write with @a compression (grid statistics on), except the header's random
+/// UUID. vdbWriter() (fill.h) picks who makes them: VdbWriter::OpenVdb, io::File itself (into a
+/// memory file; @a pre is not used); VdbWriter::Fast, the serialiser below.
 ///
 /// Archive::writeGrid compresses every leaf twice, one after the other: once for the sizes of the
 /// delayed-load metadata (io::writeCompressedValuesSize), once for the data. Here each float grid's

@@ -58,6 +58,19 @@ FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile = Tile{});
 /// A tiled write also stores the tile ("voxnoise_tile" = "I/N") in the file's metadata.
 FrameStats writeFrame(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
 
+/// Who makes the bytes of every .vdb the project writes (cloud frames, merged tiles): both give
+/// openvdb::io::File's bytes but the header's random UUID.  Fast: the project's own serialiser
+/// (each leaf compressed once, in parallel), compiled only for the OpenVDB it was verified against
+/// (10.0); OpenVdb: io::File itself.  Default: Fast where this build has it, unless the environment
+/// variable VOXNOISE_VDB_WRITER is "openvdb".  Process-wide.
+enum class VdbWriter { Fast, OpenVdb };
+bool fastVdbWriterAvailable();
+VdbWriter vdbWriter();
+/// Throws std::invalid_argument (saying why) for Fast where this build has no fast writer.
+void setVdbWriter(VdbWriter writer);
+/// "fast" or "openvdb"; throws std::invalid_argument saying what is accepted (and why "fast" is not, where it is not).
+VdbWriter parseVdbWriter(const std::string& text);
+
 /// Writes a sequence of frames: each frame is filled on the calling thread (TBB inside) while
 /// the previous one is compressed and written on a background thread, so that the file writing
 /// of frame k overlaps the noise of frame k+1.  The files are writeFrame's, byte for byte, and as
@@ -100,12 +113,6 @@ void installInterruptCleanup();
 void describeVdb(const std::string& file, std::ostream& out);
 /// The scene JSON stored in a voxnoise .vdb file ("" when it has none).
 std::string sceneOfVdb(const std::string& file);
-
-/// Keep memory that a frame frees for the next one (glibc: no mmap per large block, no trimming
-/// of the heap).  First touch of fresh memory costs about 10 us a page on these machines, and a
-/// frame's tree nodes alone (a 32^3 internal node is 256 KiB) are fresh pages every frame
-/// otherwise.  Process-wide; `voxnoise cloud` calls it once before the first frame.
-void keepFreedMemory();
 
 /// Limit the fill to @a threads worker threads (0 = all cores) while the handle lives.
 std::shared_ptr<void> limitThreads(int threads);
