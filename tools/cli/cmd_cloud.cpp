@@ -1,12 +1,16 @@
 /// @file cmd_cloud.cpp  `voxnoise cloud`: run a scene (default: an animated cumulus) into one .vdb file per frame.
 #include "command.h"
 
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+#include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,7 +25,7 @@ namespace voxnoise::tools {
 namespace {
 
 struct CloudOptions {
-    std::string scene, output = "out", frames, maxMemory, tile;
+    std::string scene, output = "out", frames, maxMemory, tile, vdbWriter;
     int threads = 0;
     bool half = false, force = false, quiet = false, printScene = false, reference = false;
 };
@@ -107,6 +111,60 @@ private:
     int mTotal;
 };
 
+void warn(const std::string& text) { std::fprintf(stderr, "voxnoise cloud: warning: %s\n", text.c_str()); }
+
+std::string num(double v)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
+}
+
+/// --vdb-writer, else VOXNOISE_VDB_WRITER: who writes the .vdb bytes (fill.h, VdbWriter).
+void chooseVdbWriter(const std::string& option)
+{
+    const char* env = std::getenv("VOXNOISE_VDB_WRITER");
+    const std::string text = !option.empty() ? option : env ? env : "";
+    if (text.empty()) return;
+    try {
+        volumes::setVdbWriter(volumes::parseVdbWriter(text));
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string(option.empty() ? "VOXNOISE_VDB_WRITER" : "--vdb-writer") + ": " + e.what());
+    }
+}
+
+/// The band limit drops the octaves finer than a voxel: where it drops them all, the frames hold
+/// the shape without its noise, and the fix is a finer voxel (or a lower frequency).
+void warnAboutDroppedOctaves(const volumes::Scene& scene, const volumes::FrameStats& st)
+{
+    const double cell = 0.5 / scene.frequency;  // octave 0 is kept while voxelSize * frequency < 1/2
+    if (st.octavesRequested > 0 && st.octaves == 0)
+        warn("the band limit drops all " + std::to_string(st.octavesRequested) +
+             " octaves of the base noise: a voxel of " + num(scene.voxelSize) + " is coarser than half the first octave's "
+             "lattice cell at /fractal/frequency " + num(scene.frequency) + ", so the frames hold the shape without noise; "
+             "use a /domain/voxelSize below " + num(cell) + ", a lower /fractal/frequency, or /fractal/bandLimit false");
+    if (st.erosionOctavesRequested > 0 && st.erosionOctaves == 0)
+        warn("the band limit drops all " + std::to_string(st.erosionOctavesRequested) +
+             " octaves of the erosion noise (voxel " + num(scene.voxelSize) + ", erosion frequency " +
+             num(scene.frequency * scene.erosionFrequency) + "): no erosion; use a /domain/voxelSize below " +
+             num(cell / scene.erosionFrequency) + " or a lower /density/erosionFrequency");
+}
+
+/// Why a frame holds no active voxel.
+std::string emptyFrameReason(const volumes::Scene& scene, const volumes::MemoryEstimate& est)
+{
+    if (est.leaves == 0) {
+        double lo[3], hi[3];
+        volumes::shapeBounds(scene, lo, hi);
+        return "the shape (bounds " + num(lo[0]) + "," + num(lo[1]) + "," + num(lo[2]) + " .. " + num(hi[0]) + "," +
+               num(hi[1]) + "," + num(hi[2]) + ") lies outside the domain (" + num(scene.domainMin[0]) + "," +
+               num(scene.domainMin[1]) + "," + num(scene.domainMin[2]) + " .. " + num(scene.domainMax[0]) + "," +
+               num(scene.domainMax[1]) + "," + num(scene.domainMax[2]) + "); move the shape (/shape/center or /shape/blobs) into the domain, or enlarge /domain";
+    }
+    return "no voxel's density rises above /density/threshold " + num(scene.threshold) +
+           "; lower the threshold, or raise the density or the shape's size";
+}
+
 int runCloud(const CloudOptions& o)
 {
     using namespace voxnoise::volumes;
@@ -128,6 +186,7 @@ int runCloud(const CloudOptions& o)
         throw UsageError(e.what());
     }
     if (o.half) setHalf(scene, true);
+    chooseVdbWriter(o.vdbWriter);
     if (o.printScene) {
         std::cout << scene.json << "\n";
         return kExitOk;
@@ -152,6 +211,17 @@ int runCloud(const CloudOptions& o)
         throw UsageError("cannot create output folder " + o.output + (ec ? ": " + ec.message() : ""), kExitFailure);
     if (::access(o.output.c_str(), W_OK) != 0)
         throw UsageError("output folder " + o.output + " is not writable", kExitFailure);
+
+    // One run per folder at a time (a second would remove the first one's temporary files and
+    // write the same frames): flock, which the kernel drops when the process ends, even by kill -9.
+    io::DirectoryLock lock(o.output);
+    try {
+        if (!lock.tryLock())
+            throw UsageError("output folder " + o.output + " is in use by another voxnoise cloud run (it holds " +
+                             lock.lockPath() + "); wait for that run to end, or use another -o folder");
+    } catch (const io::IoError& e) {
+        throw UsageError(e.what(), kExitFailure);
+    }
 
     auto threads = limitThreads(o.threads);
     installInterruptCleanup();
@@ -184,13 +254,24 @@ int runCloud(const CloudOptions& o)
     auto outputFile = [&](int frame) {
         return tilePath((std::filesystem::path(o.output) / framePath(scene.path, frame)).string(), tile);
     };
+    // Frames of another scene (or files voxnoise did not write) under this run's names are kept
+    // unless --force: a run into the wrong folder must not destroy another scene's frames.
+    if (!o.force)
+        for (int frame = first; frame <= last; ++frame)
+            if (const std::string why = otherSceneInFile(outputFile(frame), scene); !why.empty()) throw UsageError(why);
     for (int frame = first; frame <= last; ++frame) removeStaleTemporaries(outputFile(frame));
+    int emptyFrames = 0, firstEmpty = 0;
     int written = 0, skipped = 0;
     double activeSum = 0;
     const auto loopStart = std::chrono::steady_clock::now();
     // Frame k's file is written in the background while frame k + 1 fills; this reports each
     // frame once its file is complete, in order.
     auto report = [&](const FrameStats& st, const std::string& file) {
+        if (written == 0) warnAboutDroppedOctaves(scene, st);  // the same for every frame
+        if (st.activeVoxels == 0 && emptyFrames++ == 0) {
+            firstEmpty = st.frame;
+            warn("frame " + std::to_string(st.frame) + " (" + file + ") has no active voxel: " + emptyFrameReason(scene, est));
+        }
         ++written;
         activeSum += double(st.activeVoxels);
         const double secs = st.fillSeconds + st.writeSeconds;
@@ -230,6 +311,8 @@ int runCloud(const CloudOptions& o)
     }
     writer.finish();
     progress.done();
+    if (emptyFrames > 1)
+        warn(std::to_string(emptyFrames) + " frames have no active voxel (the first: frame " + std::to_string(firstEmpty) + ")");
     const auto end = std::chrono::steady_clock::now();
     const double total_s = std::chrono::duration<double>(end - t0).count();
     const double frames_s = std::chrono::duration<double>(end - loopStart).count();
@@ -256,18 +339,28 @@ CommandSetup cloudCommand()
         sub.add_option("--threads", o->threads, "Worker threads of the fill, 0 = all cores (the voxels are the same for any count); the previous frame's tree and file are made on one more thread beside them")
             ->capture_default_str();
         sub.add_flag("--half", o->half, "Store 16-bit floats (sets /outputs/half)");
-        sub.add_flag("--force", o->force, "Redo frames whose file is already complete");
-        sub.add_flag("--quiet", o->quiet, "Print nothing but errors");
+        sub.add_flag("--force", o->force, "Redo frames whose file is already complete, and overwrite frames of another scene");
+        sub.add_flag("--quiet", o->quiet, "Print nothing but errors and warnings");
         sub.add_flag("--print-scene", o->printScene, "Print the scene that would run, every default filled in, and exit");
         sub.add_flag("--scene-reference", o->reference, "Print the table of scene keys (Markdown) and exit")->group("");
         sub.add_option("--max-memory", o->maxMemory, "Memory budget per frame, e.g. 8G (default: half the RAM)");
+        sub.add_option("--vdb-writer", o->vdbWriter,
+                       "Who writes the .vdb bytes: fast (the project's own serialiser, built only for the OpenVDB 10.0 it is "
+                       "verified against; the default there) or openvdb (openvdb::io::File); the same bytes but the header's "
+                       "UUID. Default: $VOXNOISE_VDB_WRITER, else fast where built")
+            ->check(CLI::IsMember({"fast", "openvdb"}));
         sub.add_option("--tile", o->tile,
                        "I/N: fill only spatial tile I of N (blocks of 128^3 voxels) into NAME.tileIIII-of-NNNN.vdb; "
                        "join them with voxnoise merge");
         sub.footer("Writes one .vdb per frame (names end in the zero-padded frame number, e.g. out/cloud_0001.vdb),\n"
-                   "each to a temporary file renamed when complete; a rerun skips complete frames.\n"
+                   "each to a temporary file renamed when complete; a rerun skips complete frames.  A folder holding\n"
+                   "frames of another scene under these names is refused (exit 2) unless --force; one run per folder\n"
+                   "at a time (a lock, .voxnoise.lock, that ends with the process).  Frames with no active voxel, or\n"
+                   "whose octaves the band limit drops, are reported with a warning on stderr (also with --quiet).\n"
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
-                   "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options).");
+                   "Environment: VOXNOISE_VDB_WRITER=openvdb|fast, as --vdb-writer.\n"
+                   "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options, a folder of\n"
+                   "another scene's frames, a folder in use by another run).");
         return [o]() -> int { return runCloud(*o); };
     };
 }

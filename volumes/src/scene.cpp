@@ -391,6 +391,16 @@ Scene build(const Context& cx, const json& j)
             cx.fail("/domain/max", std::string("must exceed /domain/min on every axis, but on ") + kAxis[a] + " max " +
                                        num(s.domainMax[size_t(a)]) + " <= min " + num(s.domainMin[size_t(a)]) +
                                        " (an empty domain)");
+    // Voxel indices are OpenVDB's int32 coordinates (kept within 2^30, leaving room for the tree's
+    // nodes): a tiny voxel size overflows them, and is refused before the index box is computed.
+    for (int a = 0; a < 3; ++a) {
+        const double extent = std::max(std::fabs(s.domainMin[size_t(a)]), std::fabs(s.domainMax[size_t(a)]));
+        if (!(extent / s.voxelSize <= 1073741824.0)) {
+            cx.fail("/domain/voxelSize", "voxel size " + num(s.voxelSize) + " puts voxel indices on " + kAxis[a] +
+                                             " beyond 2^30, the index range of OpenVDB grids; use a voxel size of at least " +
+                                             num(extent / 1073741824.0) + " (or a smaller domain)");
+        }
+    }
     const IndexBox box = domainIndexBox(s);
     for (int a = 0; a < 3; ++a)
         if (box.hi[size_t(a)] < box.lo[size_t(a)])

@@ -13,6 +13,8 @@
 #include <mutex>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 namespace voxnoise::volumes {
 
 namespace {
@@ -113,6 +115,56 @@ bool frameComplete(const std::string& file, const Scene& scene, int frame)
     } catch (const std::exception&) {
         return false;  // unreadable or truncated: redo it
     }
+}
+
+namespace {
+
+std::string shortJson(const nlohmann::json& v)
+{
+    std::string t = v.dump();
+    return t.size() > 60 ? t.substr(0, 57) + "..." : t;
+}
+
+/// The first key (JSON pointer) where @a a and @a b differ, with both values; "" when equal.
+std::string firstDifference(const nlohmann::json& a, const nlohmann::json& b, const std::string& at)
+{
+    if (a.is_object() && b.is_object()) {
+        for (const auto& [key, value] : a.items()) {
+            if (!b.contains(key)) return at + "/" + key + " (this scene " + shortJson(value) + ", absent from the file's)";
+            const std::string d = firstDifference(value, b[key], at + "/" + key);
+            if (!d.empty()) return d;
+        }
+        for (const auto& [key, value] : b.items())
+            if (!a.contains(key)) return at + "/" + key + " (absent from this scene, the file's " + shortJson(value) + ")";
+        return "";
+    }
+    if (a == b) return "";
+    return (at.empty() ? "/" : at) + " (this scene " + shortJson(a) + ", the file's " + shortJson(b) + ")";
+}
+
+}  // namespace
+
+std::string otherSceneInFile(const std::string& file, const Scene& scene)
+{
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return "";
+    std::map<std::string, std::string> header;
+    if (!std::filesystem::is_regular_file(file, ec))
+        return file + " is in the way and is not a file; remove it or use another output folder";
+    if (!readHeaderMeta(file, &header)) return "";  // cut short or damaged: a frame to redo
+    const auto it = header.find("voxnoise_scene");
+    std::string theirs;
+    if (it != header.end()) theirs = it->second;
+    if (it == header.end() || theirs.empty())
+        return file + " is a .vdb file that voxnoise cloud did not write (no voxnoise_scene metadata); "
+                      "move it away, or use --force to overwrite it";
+    if (theirs == scene.json) return "";
+    const nlohmann::json a = nlohmann::json::parse(scene.json, nullptr, false), b = nlohmann::json::parse(theirs, nullptr, false);
+    std::string why = a.is_discarded() || b.is_discarded() ? std::string("its scene JSON differs") : firstDifference(a, b, "");
+    if (why.empty()) why = "its scene JSON differs in layout";
+    else if (why[0] == '/') why = "first differing key " + why;
+    return file + " holds a frame of a different scene (" + why +
+           "); use another output folder, or --force to overwrite that scene's frames";
 }
 
 std::string sceneOfVdb(const std::string& file)

@@ -98,6 +98,12 @@ private:
 /// JSON) and this frame: a rerun skips it.
 bool frameComplete(const std::string& file, const Scene& scene, int frame);
 
+/// Why writing @a file for @a scene would destroy another scene's output: "" where @a file is
+/// absent, cut short in its header (a damaged frame: redone) or holds a frame of this very scene;
+/// else a message that names the file, the first scene key that differs (or that voxnoise did not
+/// write the file) and --force.
+std::string otherSceneInFile(const std::string& file, const Scene& scene);
+
 /// Remove leftovers ".NAME.tmp-*" of @a file from a run that was killed without its handlers.
 int removeStaleTemporaries(const std::string& file);
 
