@@ -2,8 +2,10 @@
 /// against noise/ evaluated at the voxel centres; determinism, loops, reruns, interrupted writes, `voxnoise info`.
 #include "volumes_test_util.h"
 
+#include <voxnoise/io/atomic_file.h>
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/version.h>
+#include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
 #include <nlohmann/json.hpp>
@@ -13,6 +15,8 @@
 #include <cmath>
 #include <csignal>
 #include <thread>
+
+#include <sys/wait.h>
 
 using namespace voxnoise;
 
@@ -342,10 +346,11 @@ TEST(CloudCli, RerunSkipsCompleteFramesAndForceRedoesThem)
     EXPECT_NE(r.out.find("1 frame written, 0 skipped"), std::string::npos) << r.out;
     EXPECT_NE(std::filesystem::last_write_time(out + "/cloud_0001.vdb"), t1);
 
-    // Another scene in the same folder: the old files are not complete for it.
+    // Another scene in the same folder: the old files are not complete for it, and are only
+    // overwritten with --force (CloudCli.AFolderOfAnotherScenesFramesIsRefusedUnlessForce).
     std::string other = kSmallScene;
     other.replace(other.find("\"threshold\": 0.02"), 17, "\"threshold\": 0.05");
-    r = vntest::run("cloud " + dir.write("other.json", other) + " -o " + out + " --frames 1-2", dir);
+    r = vntest::run("cloud " + dir.write("other.json", other) + " -o " + out + " --frames 1-2 --force", dir);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("2 frames written, 0 skipped"), std::string::npos) << r.out;
     // A truncated file is redone, not trusted.
@@ -353,6 +358,177 @@ TEST(CloudCli, RerunSkipsCompleteFramesAndForceRedoesThem)
     r = vntest::run("cloud " + dir.write("other.json", other) + " -o " + out + " --frames 1-2", dir);
     EXPECT_NE(r.out.find("1 frame written, 1 skipped"), std::string::npos) << r.out;
     EXPECT_GT(vntest::readVdb(out + "/cloud_0002.vdb").density->activeVoxelCount(), 0u);
+}
+
+TEST(CloudCli, AFolderOfAnotherScenesFramesIsRefusedUnlessForce)
+{
+    vntest::TempDir dir;
+    const std::string out = dir / "out";
+    ASSERT_EQ(vntest::run("cloud " + dir.write("small.json", kSmallScene) + " -o " + out + " --frames 1-2", dir).code, 0);
+    const std::string before = vtest::slurp(out + "/cloud_0001.vdb");
+    std::string other = kSmallScene;
+    other.replace(other.find("\"threshold\": 0.02"), 17, "\"threshold\": 0.05");
+    const std::string otherPath = dir.write("other.json", other);
+    auto r = vntest::run("cloud " + otherPath + " -o " + out + " --frames 1-3", dir);
+    EXPECT_EQ(r.code, 2) << r.out << r.err;
+    EXPECT_NE(r.err.find(out + "/cloud_0001.vdb holds a frame of a different scene"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("/density/threshold (this scene 0.05, the file's 0.02)"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+    EXPECT_LT(r.err.size(), 4096u);
+    EXPECT_EQ(vtest::slurp(out + "/cloud_0001.vdb"), before);  // untouched
+    EXPECT_FALSE(std::filesystem::exists(out + "/cloud_0003.vdb"));  // nothing written at all
+
+    // --force overwrites that scene's frames.
+    r = vntest::run("cloud " + otherPath + " -o " + out + " --frames 1-3 --force", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("3 frames written"), std::string::npos) << r.out;
+    EXPECT_EQ(vntest::readVdb(out + "/cloud_0001.vdb").meta->metaValue<std::string>("voxnoise_scene"),
+              volumes::parseScene(other, "other.json").json);
+
+    // A .vdb that voxnoise did not write, under a frame's name, is not overwritten either.
+    {
+        openvdb::initialize();
+        auto g = openvdb::FloatGrid::create(0.0f);
+        g->setName("density");
+        g->tree().setValue(openvdb::Coord(1, 2, 3), 1.0f);
+        openvdb::io::File(out + "/cloud_0004.vdb").write(openvdb::GridCPtrVec{g});
+    }
+    r = vntest::run("cloud " + otherPath + " -o " + out + " --frames 4", dir);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("cloud_0004.vdb is a .vdb file that voxnoise cloud did not write"), std::string::npos) << r.err;
+    // A frame cut short in its header is a damaged frame of a killed run: redone, no refusal.
+    std::filesystem::resize_file(out + "/cloud_0004.vdb", 40);
+    r = vntest::run("cloud " + otherPath + " -o " + out + " --frames 4", dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_GT(vntest::readVdb(out + "/cloud_0004.vdb").density->activeVoxelCount(), 0u);
+}
+
+TEST(CloudCli, ASecondRunIntoTheSameFolderRefuses)
+{
+    vntest::TempDir dir;
+    const std::string scenePath = dir.write("small.json", kSmallScene);
+    const std::string out = dir / "out";
+    std::filesystem::create_directories(out);
+    {
+        // Another run holds the folder (the lock a running `voxnoise cloud` takes).
+        io::DirectoryLock held(out);
+        ASSERT_TRUE(held.tryLock());
+        const auto r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 1", dir);
+        EXPECT_EQ(r.code, 2) << r.err;
+        EXPECT_NE(r.err.find("output folder " + out + " is in use by another voxnoise cloud run"), std::string::npos) << r.err;
+        EXPECT_FALSE(std::filesystem::exists(out + "/cloud_0001.vdb"));
+    }
+    // A holder killed by SIGKILL leaves no stuck lock: the kernel drops a flock with the process.
+    int ready[2];
+    ASSERT_EQ(::pipe(ready), 0);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        io::DirectoryLock lock(out);
+        if (!lock.tryLock()) ::_exit(3);
+        const char c = 1;
+        if (::write(ready[1], &c, 1) != 1) ::_exit(4);
+        ::pause();
+        ::_exit(0);
+    }
+    ::close(ready[1]);
+    char c = 0;
+    ASSERT_EQ(::read(ready[0], &c, 1), 1) << "the child could not take the lock";
+    ::close(ready[0]);
+    EXPECT_EQ(vntest::run("cloud " + scenePath + " -o " + out + " --frames 1", dir).code, 2);
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status));
+    const auto r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 1", dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(out + "/cloud_0001.vdb"));
+}
+
+TEST(CloudCli, EmptyAndNoiseFreeFramesAreReportedWithWhy)
+{
+    vntest::TempDir dir;
+    // The shape outside the domain: empty frames, exit 0, and a warning that says why.
+    auto r = vntest::run("cloud " +
+                             dir.write("outside.json", R"({"domain": {"min": [-1, -1, -1], "max": [1, 1, 1], "voxelSize": 0.1},
+                               "shape": {"type": "sphere", "center": [9, 0, 0], "radius": 0.5}, "animation": {"frames": [1, 3]}})") +
+                             " -o " + (dir / "outside") + " --quiet",
+                         dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("warning: frame 1 (" + (dir / "outside") + "/cloud_0001.vdb) has no active voxel: the shape"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("lies outside the domain"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("warning: 3 frames have no active voxel (the first: frame 1)"), std::string::npos) << r.err;
+    EXPECT_EQ(vntest::readVdb(dir / "outside/cloud_0002.vdb").density->activeVoxelCount(), 0u);
+    EXPECT_LT(r.err.size(), 4096u);
+
+    // Nothing above the threshold: the other reason.
+    r = vntest::run("cloud " +
+                        dir.write("faint.json", R"({"domain": {"min": [-1, -1, -1], "max": [1, 1, 1], "voxelSize": 0.1},
+                          "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 0.8}, "density": {"amplitude": 0.05, "threshold": 0.99},
+                          "animation": {"frames": [1, 1]}})") +
+                        " -o " + (dir / "faint"),
+                    dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("has no active voxel: no voxel's density rises above /density/threshold 0.99"), std::string::npos) << r.err;
+
+    // A voxel coarser than the band limit allows for the first octave: noise-free frames, and the fix.
+    r = vntest::run("cloud " +
+                        dir.write("coarse.json", R"({"domain": {"min": [-1, -1, -1], "max": [1, 1, 1], "voxelSize": 0.3},
+                          "fractal": {"frequency": 2.0, "octaves": 4}, "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 0.9},
+                          "animation": {"frames": [1, 1]}})") +
+                        " -o " + (dir / "coarse"),
+                    dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("warning: the band limit drops all 4 octaves of the base noise"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("use a /domain/voxelSize below 0.25"), std::string::npos) << r.err;
+    EXPECT_NE(r.out.find("0 of 4 octaves"), std::string::npos) << r.out;
+
+    // A normal scene warns of nothing.
+    r = vntest::run("cloud " + dir.write("small.json", kSmallScene) + " -o " + (dir / "small") + " --frames 1", dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+}
+
+TEST(CloudCli, TinyVoxelSizeGetsTheRightAdvice)
+{
+    vntest::TempDir dir;
+    const auto r = vntest::run("cloud " + dir.write("tiny.json", R"({"domain": {"voxelSize": 1e-300}})") + " -o " + (dir / "o"), dir);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("/domain/voxelSize: voxel size 1e-300 puts voxel indices on x beyond 2^30"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("use a voxel size of at least"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("smaller voxel size"), std::string::npos) << r.err;
+}
+
+TEST(CloudCli, BothVdbWritersGiveTheSameFilesButTheUuid)
+{
+    vntest::TempDir dir;
+    const std::string scenePath = dir.write("small.json", kSmallScene);
+    auto r = vntest::run("cloud " + scenePath + " -o " + (dir / "openvdb") + " --frames 1-2 --vdb-writer openvdb", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    r = vntest::run("cloud " + scenePath + " -o " + (dir / "default") + " --frames 1-2", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* name : {"cloud_0001.vdb", "cloud_0002.vdb"}) {
+        const std::string a = dir / (std::string("openvdb/") + name), b = dir / (std::string("default/") + name);
+        std::string why;
+        const auto fa = vntest::readVdb(a), fb = vntest::readVdb(b);
+        EXPECT_TRUE(vntest::sameVoxels(*fa.density, *fb.density, &why)) << name << ": " << why;
+        EXPECT_EQ(vtest::vdbDifference(vtest::slurp(a), vtest::slurp(b)), "") << name;
+    }
+    if (volumes::fastVdbWriterAvailable()) {
+        EXPECT_EQ(vntest::run("cloud " + scenePath + " -o " + (dir / "fast") + " --frames 1 --vdb-writer fast", dir).code, 0);
+    } else {
+        r = vntest::run("cloud " + scenePath + " -o " + (dir / "fast") + " --frames 1 --vdb-writer fast", dir);
+        EXPECT_EQ(r.code, 2);
+        EXPECT_NE(r.err.find("verified against OpenVDB 10.0 only"), std::string::npos) << r.err;
+    }
+    // The environment variable, checked like the option.
+    ::setenv("VOXNOISE_VDB_WRITER", "zip", 1);
+    r = vntest::run("cloud " + scenePath + " -o " + (dir / "env") + " --frames 1", dir);
+    ::unsetenv("VOXNOISE_VDB_WRITER");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("VOXNOISE_VDB_WRITER: 'zip' is not a .vdb writer; use 'fast' or 'openvdb'"), std::string::npos) << r.err;
+    r = vntest::run("cloud " + scenePath + " -o " + (dir / "bad") + " --frames 1 --vdb-writer zip", dir);
+    EXPECT_EQ(r.code, 2);
 }
 
 TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
@@ -388,6 +564,7 @@ TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
         for (const auto& e : std::filesystem::directory_iterator(out)) {
             const std::string name = e.path().filename().string();
             if (name == ".cloud_0001.vdb.tmp-999999") continue;  // the planted leftover, checked below
+            if (name == ".voxnoise.lock") continue;               // the folder's lock file (io::DirectoryLock) stays
             EXPECT_NE(name[0], '.') << "temporary file left: " << name;
             // Every file that exists is complete: readable, with its frame's metadata.
             if (name[0] != '.') {

@@ -102,7 +102,9 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                         ++taken;
                     }
                 }
-                if ((c & io::COMPRESS_ACTIVE_MASK) && !(c & io::COMPRESS_ZIP)) {
+                if (!volumes::fastVdbWriterAvailable()) {
+                    EXPECT_EQ(taken, 0u);  // no fast writer built: serializeLeaf declines every leaf
+                } else if ((c & io::COMPRESS_ACTIVE_MASK) && !(c & io::COMPRESS_ZIP)) {
                     EXPECT_EQ(taken, 3u);  // leaves 0 and 7 (inactive 0 and -0) and 4 (all active)
                 } else {
                     EXPECT_EQ(taken, 0u);

@@ -1,5 +1,6 @@
 /// @file test_writer.cpp  FrameSequenceWriter: frames filled while the previous file is written.
 #include "volumes_test_util.h"
+#include "vdb_serialize.h"  // VOXNOISE_FAST_VDB_WRITER (volumes/src, as for test_serialize.cpp)
 
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
@@ -118,4 +119,118 @@ TEST(Writer, AWriteErrorReachesTheCallerAndLeavesNothing)
     w.finish();
     EXPECT_EQ(reported, 1);
     EXPECT_FALSE(std::filesystem::exists(dir / "missing_folder"));
+}
+
+namespace {
+
+/// FNV-1a over the active voxels (coordinates and value bits, in tree order) of every grid.
+uint64_t voxelHash(const std::string& file)
+{
+    const vntest::VdbFile f = vntest::readVdb(file);
+    uint64_t h = 1469598103934665603ULL;
+    auto mix = [&](const void* p, size_t n) {
+        for (size_t i = 0; i < n; ++i) h = (h ^ static_cast<const unsigned char*>(p)[i]) * 1099511628211ULL;
+    };
+    for (const auto& base : *f.grids) {
+        const auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+        if (!g) continue;
+        for (auto it = g->cbeginValueOn(); it; ++it) {
+            const openvdb::Coord c = it.getCoord();
+            const float v = *it;
+            mix(c.data(), 3 * sizeof(int32_t));
+            mix(&v, sizeof v);
+        }
+    }
+    return h;
+}
+
+/// Sets the process-wide writer for a scope.
+struct WriterScope {
+    volumes::VdbWriter saved = volumes::vdbWriter();
+    explicit WriterScope(volumes::VdbWriter w) { volumes::setVdbWriter(w); }
+    ~WriterScope() { volumes::setVdbWriter(saved); }
+};
+
+}  // namespace
+
+// The fill's passes (fill.cpp: candidates, runs, envelope, base noise, erosion, leaves) give the
+// voxels of the session's starting commit (2026-12-15, 4d98edd), whose 48 default frames and 3 frames of each
+// example were compared byte for byte (but the UUID) with the cut-up fill's: these hashes were taken then.
+TEST(Writer, PassesGiveTheVoxelsOfTheStartingCommit)
+{
+    const vntest::TempDir dir;
+    const std::string small = kSmall;
+    const std::string body = small.substr(1, small.size() - 2);
+    const std::pair<std::string, uint64_t> cases[] = {
+        {"{}", 3660088933528441258ULL},
+        {"{" + body + R"(, "outputs": {"temperature": true}})", 5948990601454271001ULL},
+    };
+    for (const auto& [json, hash] : cases) {
+        SCOPED_TRACE(json);
+        const volumes::Scene s = volumes::parseScene(json, "case.json");
+        volumes::writeFrame(s, 2, dir / "f.vdb");
+        EXPECT_EQ(voxelHash(dir / "f.vdb"), hash);
+    }
+}
+
+// Both writers (the fast serialiser where built, openvdb::io::File always) write the same frames:
+// the same voxels, and where the fast writer is built the same bytes but the header's UUID.
+TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
+{
+    const vntest::TempDir dir;
+    const std::string small = kSmall;
+    const std::string body = small.substr(1, small.size() - 2);
+    const std::string cases[] = {
+        small,
+        "{" + body + R"(, "outputs": {"temperature": true, "half": true}})",
+        "{" + body + R"(, "outputs": {"codec": "none", "temperature": true}})",
+    };
+    for (const std::string& json : cases) {
+        SCOPED_TRACE(json);
+        const volumes::Scene s = volumes::parseScene(json, "case.json");
+        const std::string viaOpenVdb = dir / "openvdb.vdb", viaFast = dir / "fast.vdb";
+        {
+            WriterScope w(volumes::VdbWriter::OpenVdb);
+            volumes::writeFrame(s, 3, viaOpenVdb);
+        }
+        if (!volumes::fastVdbWriterAvailable()) {
+            EXPECT_THROW(volumes::setVdbWriter(volumes::VdbWriter::Fast), std::invalid_argument);
+            EXPECT_EQ(vntest::readVdb(viaOpenVdb).density->activeVoxelCount(), volumes::fillFrame(s, 3).activeVoxels);
+            continue;
+        }
+        {
+            WriterScope w(volumes::VdbWriter::Fast);
+            // Through the sequence writer too (its leaves are compressed on the fill's threads).
+            volumes::FrameSequenceWriter seq([](const volumes::FrameStats&, const std::string&) {});
+            seq.submit(s, 3, viaFast);
+            seq.finish();
+        }
+        const auto a = vntest::readVdb(viaOpenVdb), b = vntest::readVdb(viaFast);
+        ASSERT_EQ(a.grids->size(), b.grids->size());
+        for (size_t g = 0; g < a.grids->size(); ++g) {
+            std::string why;
+            EXPECT_TRUE(vntest::sameVoxels(*openvdb::gridPtrCast<openvdb::FloatGrid>((*a.grids)[g]),
+                                           *openvdb::gridPtrCast<openvdb::FloatGrid>((*b.grids)[g]), &why))
+                << (*a.grids)[g]->getName() << ": " << why;
+        }
+        EXPECT_EQ(vtest::vdbDifference(vtest::slurp(viaOpenVdb), vtest::slurp(viaFast)), "");
+    }
+}
+
+// The fast writer is compiled only for the OpenVDB it was verified against (vdb_serialize.h).
+TEST(Writer, FastWriterOnlyForTheVerifiedOpenVdb)
+{
+    const bool verified = OPENVDB_LIBRARY_MAJOR_VERSION_NUMBER == 10 && OPENVDB_LIBRARY_MINOR_VERSION_NUMBER == 0 &&
+                          OPENVDB_ABI_VERSION_NUMBER == 10 && openvdb::OPENVDB_FILE_VERSION == 224;
+    EXPECT_EQ(volumes::fastVdbWriterAvailable(), verified && VOXNOISE_FAST_VDB_WRITER);
+    EXPECT_EQ(volumes::parseVdbWriter("openvdb"), volumes::VdbWriter::OpenVdb);
+    EXPECT_THROW(volumes::parseVdbWriter("Fast"), std::invalid_argument);
+    if (!volumes::fastVdbWriterAvailable()) {
+        try {
+            volumes::parseVdbWriter("fast");
+            ADD_FAILURE() << "fast accepted without the fast writer";
+        } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find("verified against OpenVDB 10.0"), std::string::npos) << e.what();
+        }
+    }
 }
