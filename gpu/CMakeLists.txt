@@ -68,6 +68,6 @@ target_include_directories(voxnoise_gpu
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${VOXNOISE_GLAD_DIR}/include>
   PRIVATE ${OSMESA_INCLUDE_DIR} ${VOXNOISE_JSON_INCLUDE_DIR})
 # libOSMesa only: it links libglapi, never libGL (checked by tests/gpu, "NeverBothOSMesaAndGL").
-target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise ${OSMESA_LIBRARY} ZLIB::ZLIB ${CMAKE_DL_LIBS}
+target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise voxnoise::io ${OSMESA_LIBRARY} ZLIB::ZLIB ${CMAKE_DL_LIBS}
                       PRIVATE voxnoise::warnings)
 set_source_files_properties(${VOXNOISE_GLAD_DIR}/src/gl.c PROPERTIES COMPILE_OPTIONS "-w")

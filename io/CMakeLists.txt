@@ -1,8 +1,12 @@
 # io/: every file the project reads or writes that is not an OpenVDB grid (target voxnoise::io):
 # atomic output files, meshes, images.  No OpenVDB, no GL: volumes/, gpu/ and tools/ all use it.
+# Assimp (meshes) links no GL library either (tests/gpu/test_link.cpp checks it).
+find_package(assimp CONFIG QUIET)
+voxnoise_require(assimp_FOUND "Assimp (mesh files)" libassimp-dev "the io module (always on)")
 add_library(voxnoise_io STATIC
   src/atomic_file.cpp
+  src/mesh.cpp
 )
 add_library(voxnoise::io ALIAS voxnoise_io)
 target_include_directories(voxnoise_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(voxnoise_io PRIVATE voxnoise::warnings)
+target_link_libraries(voxnoise_io PRIVATE assimp::assimp voxnoise::warnings)

@@ -10,7 +10,7 @@ PACKAGES=(
   libopenexr-dev libimath-dev python3 python3-openvdb
   libosmesa6-dev python3-glad zlib1g-dev
   libvtk9-dev xvfb xauth
-  libgtest-dev libbenchmark-dev libnoise-dev
+  libgtest-dev libbenchmark-dev libnoise-dev libassimp-dev
   slurm-wlm munge libopenvdb-ax-tools blender
 )
 

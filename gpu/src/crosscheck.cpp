@@ -121,7 +121,7 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
 
     Mesh mesh;
     if (!cfg.meshFile.empty()) {
-        mesh = loadObj(cfg.meshFile);
+        mesh = fromIoMesh(cfg.meshData ? *cfg.meshData : io::readMesh(cfg.meshFile));  // InputError naming a damaged file
         rep.mesh = cfg.meshFile;
     } else {
         if (cfg.vertices < 16 || cfg.vertices > 20000000)

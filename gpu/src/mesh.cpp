@@ -1,10 +1,8 @@
-/// @file mesh.cpp  Generated meshes and a small OBJ reader.
+/// @file mesh.cpp  Generated meshes, and io::Mesh as float buffers.
 #include <voxnoise/gpu/mesh.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace voxnoise::gpu {
@@ -78,88 +76,26 @@ std::vector<float> vertexNormals(const std::vector<float>& p, const std::vector<
     return out;
 }
 
-Mesh loadObj(const std::string& path)
+Mesh fromIoMesh(const io::Mesh& in)
 {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error("cannot open OBJ file '" + path + "'");
-    std::vector<float> v, vn;
-    // Vertices are rebuilt per distinct (position, normal) pair so that every output vertex has one normal.
-    std::vector<std::pair<long, long>> keys;
     Mesh m;
-    std::string line;
-    size_t lineNo = 0;
-    bool anyNormal = false;
-    auto fail = [&](const std::string& what) {
-        throw std::runtime_error(path + ":" + std::to_string(lineNo) + ": " + what);
-    };
-    auto resolve = [&](long i, size_t count) -> long {
-        if (i > 0 && size_t(i) <= count) return i - 1;
-        if (i < 0 && size_t(-i) <= count) return long(count) + i;
-        fail("index " + std::to_string(i) + " out of range (1.." + std::to_string(count) + ")");
-        return 0;
-    };
-    while (std::getline(in, line)) {
-        ++lineNo;
-        std::istringstream ss(line);
-        std::string tag;
-        if (!(ss >> tag) || tag[0] == '#') continue;
-        if (tag == "v" || tag == "vn") {
-            float x, y, z;
-            if (!(ss >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
-                fail("'" + tag + "' needs three finite numbers");
-            auto& dst = tag == "v" ? v : vn;
-            dst.insert(dst.end(), {x, y, z});
-        } else if (tag == "f") {
-            std::vector<uint32_t> face;
-            std::string tok;
-            while (ss >> tok) {
-                long pi = 0, ni = 0;
-                const size_t s1 = tok.find('/');
-                try {
-                    pi = std::stol(tok.substr(0, s1));
-                    if (s1 != std::string::npos) {
-                        const size_t s2 = tok.find('/', s1 + 1);
-                        if (s2 != std::string::npos && s2 + 1 < tok.size()) ni = std::stol(tok.substr(s2 + 1));
-                    }
-                } catch (const std::exception&) {
-                    fail("bad face corner '" + tok + "'");
-                }
-                const long p = resolve(pi, v.size() / 3);
-                const long n = ni != 0 ? resolve(ni, vn.size() / 3) : -1;
-                anyNormal = anyNormal || n >= 0;
-                keys.push_back({p, n});
-                face.push_back(uint32_t(keys.size() - 1));
+    m.positions.reserve(3 * in.points.size());
+    for (const auto& p : in.points) m.positions.insert(m.positions.end(), {float(p[0]), float(p[1]), float(p[2])});
+    m.indices.reserve(3 * in.triangles.size());
+    for (const auto& t : in.triangles) m.indices.insert(m.indices.end(), {t[0], t[1], t[2]});
+    bool fileNormals = in.normals.size() == in.points.size() && !in.normals.empty();
+    if (fileNormals) {
+        m.normals.reserve(3 * in.normals.size());
+        for (const auto& n : in.normals) {
+            const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            if (!(len > 0) || !std::isfinite(len)) {
+                fileNormals = false;
+                break;
             }
-            if (face.size() < 3) fail("a face needs at least 3 corners");
-            for (size_t k = 1; k + 1 < face.size(); ++k) m.indices.insert(m.indices.end(), {face[0], face[k], face[k + 1]});
+            m.normals.insert(m.normals.end(), {float(n[0] / len), float(n[1] / len), float(n[2] / len)});
         }
     }
-    if (m.indices.empty()) throw std::runtime_error("OBJ file '" + path + "' has no faces");
-    // Deduplicate the corners.
-    std::vector<uint32_t> remap(keys.size());
-    {
-        std::vector<size_t> order(keys.size());
-        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return keys[a] < keys[b]; });
-        for (size_t k = 0; k < order.size(); ++k) {
-            const size_t i = order[k];
-            if (k == 0 || keys[i] != keys[order[k - 1]]) {
-                const auto [p, n] = keys[i];
-                m.positions.insert(m.positions.end(), {v[3 * size_t(p)], v[3 * size_t(p) + 1], v[3 * size_t(p) + 2]});
-                if (n >= 0) m.normals.insert(m.normals.end(), {vn[3 * size_t(n)], vn[3 * size_t(n) + 1], vn[3 * size_t(n) + 2]});
-                else m.normals.insert(m.normals.end(), {0.0f, 0.0f, 0.0f});
-            }
-            remap[i] = uint32_t(m.positions.size() / 3 - 1);
-        }
-    }
-    for (auto& i : m.indices) i = remap[i];
-    const std::vector<float> computed = vertexNormals(m.positions, m.indices);
-    for (size_t i = 0; i + 2 < m.normals.size(); i += 3) {
-        const double len = std::sqrt(double(m.normals[i]) * m.normals[i] + double(m.normals[i + 1]) * m.normals[i + 1] +
-                                     double(m.normals[i + 2]) * m.normals[i + 2]);
-        for (int a = 0; a < 3; ++a)
-            m.normals[i + size_t(a)] = (!anyNormal || len == 0) ? computed[i + size_t(a)] : float(m.normals[i + size_t(a)] / len);
-    }
+    if (!fileNormals) m.normals = vertexNormals(m.positions, m.indices);
     return m;
 }
 

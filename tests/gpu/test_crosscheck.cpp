@@ -212,7 +212,7 @@ TEST(CrosscheckCli, ObjMesh)
         f << "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
              "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
     }
-    const Mesh m = loadObj(obj);
+    const Mesh m = fromIoMesh(voxnoise::io::readMesh(obj));
     EXPECT_EQ(m.vertexCount(), 8u);
     EXPECT_EQ(m.indices.size(), 36u);
     // Corner normals point outwards, near the corner's diagonal (the fan triangulation weights the

@@ -58,6 +58,24 @@ TEST(Link, ThisTestLoadsOsmesaAndNotLibGL)
     EXPECT_FALSE(loads(out, "libGL")) << out;
 }
 
+TEST(Link, AssimpLoadsNoGlLibrary)
+{
+    // io/ reads and writes meshes with Assimp in every executable, voxnoise-gpu (OSMesa) and
+    // voxnoise-render (VTK, libGL) alike: it must bring neither GL library with it.
+    const std::string exe = (std::filesystem::path(VOXNOISE_EXE).parent_path() / "voxnoise-gpu").string();
+    const std::string out = ldd(exe);
+    const size_t at = out.find("libassimp.so");
+    ASSERT_NE(at, std::string::npos) << "voxnoise-gpu should read meshes through Assimp\n" << out;
+    const size_t from = out.find("=> ", at), to = out.find(" (", at);
+    ASSERT_NE(from, std::string::npos) << out;
+    ASSERT_NE(to, std::string::npos) << out;
+    const std::string lib = out.substr(from + 3, to - from - 3);
+    const std::string libOut = ldd(lib);
+    EXPECT_NE(libOut.find("libc.so"), std::string::npos) << lib << "\n" << libOut;  // ldd ran on it
+    EXPECT_FALSE(loads(libOut, "libGL")) << lib << "\n" << libOut;
+    EXPECT_FALSE(loads(libOut, "libOSMesa")) << lib << "\n" << libOut;
+}
+
 TEST(Link, NoBuiltExecutableLoadsBoth)
 {
     // Every executable of this build tree: the tools and the test binaries.

@@ -1,5 +1,6 @@
 /// @file test_displace.cpp  voxnoise displace end to end: vertex path equals the noise, volume path is
 /// closed and manifold, EXR maps tile; plus the displacement helpers of volumes/displace.h.
+#include <voxnoise/io/mesh.h>
 #include <voxnoise/volumes/displace.h>
 #include <voxnoise/volumes/scene.h>
 
@@ -52,29 +53,7 @@ void writeObj(const TriMesh& m, const std::string& path)
     for (const auto& t : m.triangles) o << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
 }
 
-TriMesh readObj(const std::string& path)
-{
-    TriMesh m;
-    std::ifstream in(path);
-    std::string line;
-    while (std::getline(in, line)) {
-        std::istringstream s(line);
-        std::string tag;
-        s >> tag;
-        if (tag == "v") {
-            std::array<double, 3> p;
-            s >> p[0] >> p[1] >> p[2];
-            m.points.push_back(p);
-        } else if (tag == "f") {
-            std::array<int64_t, 3> t;
-            std::string a, b, c;
-            s >> a >> b >> c;
-            t = {std::stoll(a) - 1, std::stoll(b) - 1, std::stoll(c) - 1};
-            m.triangles.push_back(t);
-        }
-    }
-    return m;
-}
+TriMesh readObj(const std::string& path) { return voxnoise::io::readMesh(path); }
 
 }  // namespace
 
@@ -86,22 +65,26 @@ TEST(Displace, VerticesMoveByTheNoiseAtTheirOriginalPosition)
     ASSERT_EQ(r.code, 0) << r.err;
     const TriMesh out = readObj(dir() + "/sphere_d.obj");
     ASSERT_EQ(out.points.size(), in.points.size());
-    // VTK's OBJ reader stores points as 32-bit floats (and its number parser is not always correctly
-    // rounded): the command sees the input within a float ulp (1.2e-7 at radius 1), so positions are
-    // compared to 1e-6, still 1e4 times below the displacement itself.
-    TriMesh seen = in;
-    for (auto& p : seen.points)
-        for (double& x : p) x = double(float(x));
+    ASSERT_EQ(out.triangles.size(), in.triangles.size());
+    // The command sees the input as io::readMesh reads it: Assimp keeps 32-bit floats, so positions
+    // are within a float ulp (1.2e-7 at radius 1), and compared to 1e-6, still 1e4 times below the
+    // displacement itself.  Vertex order is the order of first use by the faces (Assimp gives OBJ
+    // faces a vertex per corner, readMesh welds them); face order is the file's, so the vertices
+    // are compared corner by corner.
+    TriMesh seen = readObj(dir() + "/sphere.obj");
+    ASSERT_EQ(seen.points.size(), in.points.size());
     voxnoise::volumes::computeNormals(seen);
     const auto disp = voxnoise::volumes::Displacement::fromScene(voxnoise::volumes::defaultScene(), 0.1, 1);
     const auto fractal = disp.makeFractal();
     double worst = 0, moved = 0;
-    for (size_t i = 0; i < seen.points.size(); ++i) {
-        const double d = disp.at(seen.points[i], fractal);
-        moved = std::max(moved, std::fabs(d));
-        for (int a = 0; a < 3; ++a)
-            worst = std::max(worst, std::fabs(out.points[i][size_t(a)] - (seen.points[i][size_t(a)] + d * seen.normals[i][size_t(a)])));
-    }
+    for (size_t t = 0; t < seen.triangles.size(); ++t)
+        for (int c = 0; c < 3; ++c) {
+            const size_t i = seen.triangles[t][size_t(c)], o = out.triangles[t][size_t(c)];
+            const double d = disp.at(seen.points[i], fractal);
+            moved = std::max(moved, std::fabs(d));
+            for (int a = 0; a < 3; ++a)
+                worst = std::max(worst, std::fabs(out.points[o][size_t(a)] - (seen.points[i][size_t(a)] + d * seen.normals[i][size_t(a)])));
+        }
     EXPECT_LT(worst, 1e-6);
     EXPECT_GT(moved, 1e-2) << "the noise should move the vertices";
 }
@@ -192,8 +175,8 @@ TEST(Displace, BadInputIsRefused)
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("whole number"), std::string::npos) << r.err;
     r = run("displace --mesh " + dir() + "/none.obj -o " + dir() + "/o.obj");
-    EXPECT_NE(r.code, 0);
-    EXPECT_NE(r.err.find("cannot read mesh"), std::string::npos) << r.err;
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("none.obj': no such file"), std::string::npos) << r.err;
     writeObj(sphere(1), dir() + "/s1.obj");
     r = run("displace --mesh " + dir() + "/s1.obj -o " + dir() + "/o.txt");
     EXPECT_EQ(r.code, 2);

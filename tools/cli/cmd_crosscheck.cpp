@@ -6,6 +6,7 @@
 
 #include <voxnoise/gpu/context.h>
 #include <voxnoise/gpu/crosscheck.h>
+#include <voxnoise/io/mesh.h>
 
 #ifdef VOXNOISE_HAVE_VOLUMES
 #include <voxnoise/volumes/displace.h>
@@ -108,7 +109,7 @@ CommandSetup crosscheckCommand()
                        "Scene JSON (as for `voxnoise cloud`): its noise, fractal, frequency, seed offset and, when "
                        "animated, the w of --frame; needs the volumes module. Without it: the built-in scene below");
         sub.add_option("--frame", o->frame, "Frame of an animated SCENE (default: its first frame)");
-        sub.add_option("--mesh", o->mesh, "Wavefront OBJ mesh to displace instead of a generated shape");
+        sub.add_option("--mesh", o->mesh, "Mesh to displace instead of a generated shape (.obj, .ply, .stl, .gltf, ...)");
         sub.add_option("--shape", o->shape, "Generated mesh: sphere or plane")->capture_default_str();
         sub.add_option("--vertices", o->vertices, "About this many vertices for the generated mesh")->capture_default_str();
         sub.add_option("--table-res", o->tableRes, "Texels per lattice unit of the noise texture (1-256)")->capture_default_str();
@@ -157,6 +158,13 @@ CommandSetup crosscheckCommand()
             cfg.amplitude = float(o->amplitude);
             cfg.shape = o->shape;
             cfg.meshFile = o->mesh;
+            if (!o->mesh.empty()) {
+                try {
+                    cfg.meshData = std::make_shared<const voxnoise::io::Mesh>(voxnoise::io::readMesh(o->mesh));
+                } catch (const voxnoise::io::InputError& e) {
+                    throw UsageError(e.what());
+                }
+            }
             cfg.vertices = o->vertices;
             cfg.pngPath = o->png;
             cfg.imageSize = o->imageSize;

@@ -1,8 +1,7 @@
 /// @file displace_cmd.cpp  `voxnoise displace`: vertex path, volume path, EXR displacement map.
 #include "displace_cmd.h"
 
-#include "mesh_io.h"
-
+#include <voxnoise/io/mesh.h>
 #include <voxnoise/volumes/displace.h>
 #include <voxnoise/volumes/scene.h>
 
@@ -79,10 +78,13 @@ int run(const Options& o)
     }
     if (o.mesh.empty()) return 0;
     if (o.output.empty()) throw BadInput("give the output mesh with -o OUT.{obj,ply,stl}");
-    if (!isMeshPath(o.output)) throw BadInput("-o '" + o.output + "' must end in .obj, .ply or .stl");
+    if (!io::isWritableMeshPath(o.output)) throw BadInput("-o '" + o.output + "' must end in .obj, .ply or .stl");
     if (first != last && o.output.find('#') == std::string::npos)
         throw BadInput("several frames need an output pattern with #### for the frame, e.g. out/rock_####.obj");
-    volumes::TriMesh base = readMesh(o.mesh);
+    volumes::TriMesh base = io::readMesh(o.mesh);
+    if (base.skippedPrimitives)
+        std::cerr << "voxnoise displace: warning: '" << o.mesh << "': " << base.skippedPrimitives
+                  << " points or line segments are not triangles and are left out\n";
     if (o.subdivideLevels > 0) volumes::subdivide(base, o.subdivideLevels);
     const double amp = o.amplitude > 0 ? o.amplitude : 0.05 * diagonal(base);
     for (int frame = first; frame <= last; ++frame) {
@@ -91,7 +93,7 @@ int run(const Options& o)
         if (o.volume) {
             const double vs = o.voxelSize > 0 ? o.voxelSize : std::max(diagonal(base) / 128.0, amp / 60.0);
             const auto r = volumes::displaceThroughVolume(base, disp, vs, o.vdb.empty() ? "" : framed(o.vdb, frame));
-            writeMesh(r.mesh, out);
+            io::writeMesh(r.mesh, out);
             std::cout << "frame " << frame << ": volume path, voxel " << vs << ", band " << r.halfWidth << " voxels, "
                       << r.activeVoxels << " active voxels; |grad phi| before rebuild " << r.gradMinBefore << " .. "
                       << r.gradMaxBefore << ", after " << r.gradMinAfter << " .. " << r.gradMaxAfter << "; "
@@ -106,7 +108,7 @@ int run(const Options& o)
                 dmin = std::min(dmin, v);
                 dmax = std::max(dmax, v);
             }
-            writeMesh(moved, out);
+            io::writeMesh(moved, out);
             std::cout << "frame " << frame << ": " << moved.points.size() << " vertices moved by " << dmin << " .. " << dmax
                       << " (amplitude " << amp << "), " << folds << " of " << moved.triangles.size()
                       << " triangles fold over -> " << out << "\n";
@@ -125,7 +127,7 @@ std::function<int()> setupDisplace(CLI::App& sub)
 {
     auto o = std::make_shared<Options>();
     sub.add_option("scene", o->scene, "Scene JSON whose noise, fractal, frequency and seed are used (default: the default cloud's)");
-    sub.add_option("--mesh", o->mesh, "Input mesh .obj, .ply or .stl");
+    sub.add_option("--mesh", o->mesh, "Input mesh .obj, .ply or .stl (or .gltf, .glb, .fbx: what Assimp reads); its UVs are kept");
     sub.add_option("-o,--output", o->output, "Output mesh .obj, .ply or .stl (#### for the frame with --frames)");
     sub.add_option("--amplitude", o->amplitude, "Displacement amplitude in world units (default 5% of the mesh diagonal)");
     sub.add_option("--subdivide", o->subdivideLevels, "Split each triangle into 4 this many times first (0-6)")->capture_default_str();

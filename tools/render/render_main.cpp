@@ -8,6 +8,7 @@
 #include "scene_render.h"
 #include "slice.h"
 
+#include <voxnoise/io/mesh.h>
 #include <voxnoise/version.h>
 
 #include <CLI/CLI.hpp>
@@ -177,9 +178,12 @@ int main(int argc, char** argv)
         const View view = parseView(size, camera);
         if (!mesh.empty()) {
             if (!input.empty()) throw BadInput("give either a .vdb file or --mesh, not both");
+            // Read and checked before an X display is started for it (and again by the child that
+            // ensureDisplay may run under xvfb-run).
+            const voxnoise::io::Mesh m = voxnoise::io::readMesh(mesh);
             ensureDisplay(argc, argv);
             if (output.empty()) output = replaceExtension(mesh, ".png");
-            renderMesh(mesh, output, view);
+            renderMesh(m, output, view);
             std::cout << "mesh " << mesh << " -> " << output << "\n";
             return 0;
         }

@@ -3,14 +3,18 @@
 
 #include "vdb_to_image.h"
 
+#include <voxnoise/io/mesh.h>
+
+#include <vtkCellArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
 #include <vtkActor.h>
 #include <vtkCamera.h>
 #include <vtkColorTransferFunction.h>
 #include <vtkImageData.h>
 #include <vtkLight.h>
 #include <vtkNew.h>
-#include <vtkOBJReader.h>
-#include <vtkPLYReader.h>
 #include <vtkPNGWriter.h>
 #include <vtkPiecewiseFunction.h>
 #include <vtkPolyData.h>
@@ -19,7 +23,6 @@
 #include <vtkProperty.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
-#include <vtkSTLReader.h>
 #include <vtkSmartVolumeMapper.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
@@ -130,41 +133,43 @@ VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& gr
     return {g.stride, g.activeVoxels, g.maxValue};
 }
 
-void renderMesh(const std::string& meshPath, const std::string& pngPath, const View& view)
+void renderMesh(const io::Mesh& mesh, const std::string& pngPath, const View& view)
 {
-    auto lower = meshPath;
-    for (auto& ch : lower) ch = char(std::tolower(ch));
-    auto ends = [&](const char* s) {
-        const std::string e(s);
-        return lower.size() >= e.size() && lower.compare(lower.size() - e.size(), e.size(), e) == 0;
-    };
-    vtkSmartPointer<vtkPolyData> poly;
-    if (FILE* f = std::fopen(meshPath.c_str(), "rb")) std::fclose(f);
-    else throw std::runtime_error("cannot read '" + meshPath + "'");
-    if (ends(".obj")) {
-        vtkNew<vtkOBJReader> r;
-        r->SetFileName(meshPath.c_str());
-        r->Update();
-        poly = r->GetOutput();
-    } else if (ends(".ply")) {
-        vtkNew<vtkPLYReader> r;
-        r->SetFileName(meshPath.c_str());
-        r->Update();
-        poly = r->GetOutput();
-    } else if (ends(".stl")) {
-        vtkNew<vtkSTLReader> r;
-        r->SetFileName(meshPath.c_str());
-        r->Update();
-        poly = r->GetOutput();
-    } else {
-        throw std::invalid_argument("mesh '" + meshPath + "' must end in .obj, .ply or .stl");
+    vtkNew<vtkPoints> points;
+    points->SetDataTypeToDouble();
+    points->SetNumberOfPoints(vtkIdType(mesh.points.size()));
+    for (size_t i = 0; i < mesh.points.size(); ++i) points->SetPoint(vtkIdType(i), mesh.points[i].data());
+    vtkNew<vtkCellArray> cells;
+    cells->AllocateExact(vtkIdType(mesh.triangles.size()), vtkIdType(3 * mesh.triangles.size()));
+    for (const auto& t : mesh.triangles) {
+        const vtkIdType ids[3] = {vtkIdType(t[0]), vtkIdType(t[1]), vtkIdType(t[2])};
+        cells->InsertNextCell(3, ids);
     }
-    if (!poly || poly->GetNumberOfPoints() == 0) throw std::runtime_error("mesh '" + meshPath + "' has no points");
+    vtkNew<vtkPolyData> poly;
+    poly->SetPoints(points);
+    poly->SetPolys(cells);
+    // The file's normals give its smooth shading (and its hard edges, where it splits vertices);
+    // without them (or with a zero one), vtkPolyDataNormals makes them.
+    bool useFileNormals = !mesh.normals.empty();
+    if (useFileNormals) {
+        vtkNew<vtkDoubleArray> n;
+        n->SetNumberOfComponents(3);
+        n->SetNumberOfTuples(vtkIdType(mesh.normals.size()));
+        for (size_t i = 0; i < mesh.normals.size() && useFileNormals; ++i) {
+            const auto& v = mesh.normals[i];
+            const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            useFileNormals = len > 0 && std::isfinite(len);
+            const double u[3] = {v[0] / len, v[1] / len, v[2] / len};
+            n->SetTuple(vtkIdType(i), u);
+        }
+        if (useFileNormals) poly->GetPointData()->SetNormals(n);
+    }
     vtkNew<vtkPolyDataNormals> normals;
     normals->SetInputData(poly);
     normals->SetFeatureAngle(50);  // keep hard edges of faceted meshes, smooth the rest
     vtkNew<vtkPolyDataMapper> mapper;
-    mapper->SetInputConnection(normals->GetOutputPort());
+    if (useFileNormals) mapper->SetInputData(poly);
+    else mapper->SetInputConnection(normals->GetOutputPort());
     vtkNew<vtkActor> actor;
     actor->SetMapper(mapper);
     actor->GetProperty()->SetColor(0.85, 0.78, 0.68);

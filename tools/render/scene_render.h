@@ -1,6 +1,8 @@
 /// @file scene_render.h  Offscreen VTK pictures: volume renders of fog grids and shaded meshes.
 #pragma once
 
+#include <voxnoise/io/mesh.h>
+
 #include <cstdint>
 #include <string>
 
@@ -24,7 +26,8 @@ struct VolumeRenderStats {
 VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& grid, const std::string& pngPath,
                                const View& view, uint64_t maxVoxels);
 
-/// Render a shaded mesh (.obj, .ply, .stl, read by VTK's readers) into @a pngPath.
-void renderMesh(const std::string& meshPath, const std::string& pngPath, const View& view);
+/// Render a shaded mesh (as io::readMesh read it: .obj, .ply, .stl, ...) into @a pngPath; with its
+/// own normals when it has them, else with normals made by VTK (hard edges above 50 degrees).
+void renderMesh(const io::Mesh& mesh, const std::string& pngPath, const View& view);
 
 }  // namespace voxnoise::render

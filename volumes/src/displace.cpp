@@ -60,7 +60,7 @@ V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]
 V3 cross(const V3& a, const V3& b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
 double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-V3 faceNormal(const TriMesh& m, const std::array<int64_t, 3>& t)
+V3 faceNormal(const TriMesh& m, const TriMesh::Triangle& t)
 {
     return cross(sub(m.points[size_t(t[1])], m.points[size_t(t[0])]), sub(m.points[size_t(t[2])], m.points[size_t(t[0])]));
 }
@@ -93,23 +93,43 @@ void computeNormals(TriMesh& mesh)
 
 void subdivide(TriMesh& mesh, int levels)
 {
+    const bool normals = !mesh.normals.empty() && mesh.normals.size() == mesh.points.size();
+    const bool uvs = !mesh.uvs.empty() && mesh.uvs.size() == mesh.points.size();
+    if (!normals) mesh.normals.clear();
+    if (!uvs) mesh.uvs.clear();
     for (int l = 0; l < levels; ++l) {
-        std::map<std::pair<int64_t, int64_t>, int64_t> mid;
-        auto midpoint = [&](int64_t a, int64_t b) {
+        // Each triangle adds at most three midpoints.
+        if (uint64_t(mesh.points.size()) + 3 * uint64_t(mesh.triangles.size()) > uint64_t(UINT32_MAX))
+            throw std::invalid_argument("subdividing " + std::to_string(mesh.triangles.size()) +
+                                        " triangles again would pass 2^32 - 1 vertices; subdivide fewer levels");
+        // Keyed by vertex index, not position: the two sides of a UV seam get midpoints of their own.
+        std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+        auto midpoint = [&](uint32_t a, uint32_t b) {
             const auto key = std::minmax(a, b);
             auto it = mid.find(key);
             if (it != mid.end()) return it->second;
-            const V3& pa = mesh.points[size_t(a)];
-            const V3& pb = mesh.points[size_t(b)];
+            const V3 pa = mesh.points[a], pb = mesh.points[b];
             mesh.points.push_back({0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1]), 0.5 * (pa[2] + pb[2])});
-            const int64_t id = int64_t(mesh.points.size()) - 1;
+            if (normals) {
+                const V3 na = mesh.normals[a], nb = mesh.normals[b];
+                V3 n{na[0] + nb[0], na[1] + nb[1], na[2] + nb[2]};
+                const double len = std::sqrt(dot(n, n));
+                if (len > 0)
+                    for (double& x : n) x /= len;
+                mesh.normals.push_back(n);
+            }
+            if (uvs) {
+                const auto ua = mesh.uvs[a], ub = mesh.uvs[b];
+                mesh.uvs.push_back({0.5 * (ua[0] + ub[0]), 0.5 * (ua[1] + ub[1])});
+            }
+            const uint32_t id = uint32_t(mesh.points.size() - 1);
             mid.emplace(key, id);
             return id;
         };
-        std::vector<std::array<int64_t, 3>> tris;
+        std::vector<TriMesh::Triangle> tris;
         tris.reserve(mesh.triangles.size() * 4);
         for (const auto& t : mesh.triangles) {
-            const int64_t ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+            const uint32_t ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
             tris.push_back({t[0], ab, ca});
             tris.push_back({ab, t[1], bc});
             tris.push_back({ca, bc, t[2]});
@@ -117,12 +137,34 @@ void subdivide(TriMesh& mesh, int levels)
         }
         mesh.triangles.swap(tris);
     }
-    computeNormals(mesh);
+    if (!normals) computeNormals(mesh);
 }
 
 std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp)
 {
-    if (mesh.normals.size() != mesh.points.size()) computeNormals(mesh);
+    // The file's normals when it has them (they agree across UV seams, so the seams do not open),
+    // made unit length; computed ones otherwise, and where a file normal is zero.
+    if (mesh.normals.size() != mesh.points.size()) {
+        computeNormals(mesh);
+    } else {
+        std::vector<V3> computed;
+        for (size_t i = 0; i < mesh.normals.size(); ++i) {
+            V3& n = mesh.normals[i];
+            const double len = std::sqrt(dot(n, n));
+            if (len > 0 && std::isfinite(len)) {
+                for (double& x : n) x /= len;
+                continue;
+            }
+            if (computed.empty()) {
+                TriMesh copy;
+                copy.points = mesh.points;
+                copy.triangles = mesh.triangles;
+                computeNormals(copy);
+                computed.swap(copy.normals);
+            }
+            n = computed[i];
+        }
+    }
     const noise::Fractal f = disp.makeFractal();
     std::vector<double> d(mesh.points.size());
     tbb::parallel_for(size_t(0), mesh.points.size(), [&](size_t i) { d[i] = disp.at(mesh.points[i], f); });
@@ -144,7 +186,7 @@ uint64_t countFoldOvers(const TriMesh& before, const TriMesh& after)
 
 uint64_t countNonManifoldEdges(const TriMesh& mesh)
 {
-    std::map<std::pair<int64_t, int64_t>, int> uses;
+    std::map<std::pair<uint32_t, uint32_t>, int> uses;
     for (const auto& t : mesh.triangles)
         for (int c = 0; c < 3; ++c) ++uses[std::minmax(t[size_t(c)], t[size_t((c + 1) % 3)])];
     uint64_t bad = 0;

@@ -16,6 +16,7 @@
 #include <array>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -49,7 +50,10 @@ struct CrosscheckConfig {
     std::string scene;             ///< where the noise came from, for the report (empty: built-in)
     float amplitude = 0.15f;       ///< displacement = amplitude * fbm along the normal
     std::string shape = "sphere";  ///< "sphere" or "plane" when meshFile is empty
-    std::string meshFile;          ///< OBJ
+    std::string meshFile;          ///< any mesh io::readMesh reads (.obj, .ply, .stl, ...)
+    /// meshFile as io::readMesh read it, when the caller read it already (the command does, so a
+    /// damaged file is refused before a GL context is made); else runCrosscheck reads meshFile.
+    std::shared_ptr<const io::Mesh> meshData;
     size_t vertices = 20000;       ///< about this many vertices for the generated shapes
     std::string pngPath;           ///< render the GPU-displaced mesh here when not empty
     int imageSize = 512;

@@ -1,5 +1,8 @@
-/// @file mesh.h  Triangle meshes for the displacement: a subdivided plane, a UV sphere, and OBJ files.
+/// @file mesh.h  Triangle meshes for the displacement as GL buffers: a subdivided plane, a UV sphere,
+/// and any mesh that io::readMesh read.
 #pragma once
+
+#include <voxnoise/io/mesh.h>
 
 #include <cstdint>
 #include <string>
@@ -22,10 +25,9 @@ Mesh makePlane(int n, float size);
 /// longitude bands ((rings + 1) (segments + 1) vertices, seam and poles duplicated), outward normals.
 Mesh makeSphere(int rings, int segments, float radius);
 
-/// Reads "v", "vn" and "f" lines of a Wavefront OBJ (polygons as triangle fans, negative indices
-/// allowed, v/vt/vn forms); vertex normals are computed from the faces when the file has none.
-/// Throws std::runtime_error with the file, line and problem.
-Mesh loadObj(const std::string& path);
+/// The float buffers of @a mesh (io::readMesh's): its normals made unit length, or computed from
+/// the faces (vertexNormals) when it has none or one is zero.
+Mesh fromIoMesh(const io::Mesh& mesh);
 
 /// Area-weighted vertex normals of the triangles (unit length; +z for isolated vertices).
 std::vector<float> vertexNormals(const std::vector<float>& positions, const std::vector<uint32_t>& indices);

@@ -8,6 +8,7 @@
 /// cloud of the same scene see the same noise.
 #pragma once
 
+#include <voxnoise/io/mesh.h>
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/volumes/scene.h>
 
@@ -19,12 +20,8 @@
 
 namespace voxnoise::volumes {
 
-/// A triangle mesh in plain arrays (the mesh readers and writers live in tools/render, with VTK).
-struct TriMesh {
-    std::vector<std::array<double, 3>> points;
-    std::vector<std::array<double, 3>> normals;  ///< per point, unit length (computeNormals)
-    std::vector<std::array<int64_t, 3>> triangles;
-};
+/// The project's one triangle mesh (io/mesh.h: io::readMesh and io::writeMesh read and write it).
+using TriMesh = io::Mesh;
 
 /// The noise a displacement samples.
 struct Displacement {
@@ -49,7 +46,9 @@ struct Displacement {
 /// Area-weighted vertex normals (unit; zero for isolated points).
 void computeNormals(TriMesh& mesh);
 
-/// Split every triangle into four (midpoint subdivision), @a levels times; normals recomputed.
+/// Split every triangle into four (midpoint subdivision), @a levels times.  UVs and the file's
+/// normals are interpolated (so a seam stays a seam); without normals they are computed.
+/// Throws std::invalid_argument when the result would pass 2^32 - 1 vertices.
 void subdivide(TriMesh& mesh, int levels);
 
 /// Move every vertex along its normal by d(p) at its original position; normals recomputed.

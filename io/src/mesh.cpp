@@ -1,0 +1,497 @@
+/// @file mesh.cpp  readMesh / writeMesh through Assimp, with the checks Assimp does not make.
+#include <voxnoise/io/mesh.h>
+
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+
+#include <assimp/Exporter.hpp>
+#include <assimp/IOStream.hpp>
+#include <assimp/IOSystem.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <new>
+#include <sstream>
+#include <unordered_map>
+
+namespace voxnoise::io {
+
+namespace {
+
+std::string lowerExtension(const std::string& path)
+{
+    const size_t dot = path.rfind('.'), slash = path.rfind('/');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+    std::string e = path.substr(dot);
+    for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+[[noreturn]] void bad(const std::string& path, const std::string& what) { throw InputError(fileMessage(path, what)); }
+
+// ---- STL: Assimp reads any bytes that are not ASCII as a binary STL, and random bytes whose
+// ---- triangle count happens to fit then become "triangles" with coordinates like 1e37.
+
+bool startsWithSolid(const std::string& b)
+{
+    size_t i = 0;
+    while (i < b.size() && std::isspace(static_cast<unsigned char>(b[i]))) ++i;
+    return b.compare(i, 5, "solid") == 0;
+}
+
+void checkStl(const std::string& b, const std::string& path)
+{
+    // Binary: an 80-byte header, a uint32 triangle count N, then N records of 50 bytes.  Exactly
+    // 84 + 50 N bytes: the rule Assimp itself uses to tell a binary file whose header says "solid".
+    if (b.size() >= 84) {
+        uint32_t n = 0;
+        std::memcpy(&n, b.data() + 80, 4);  // little endian, as the format is (x86, ARM)
+        if (84 + 50 * uint64_t(n) == b.size()) {
+            if (n == 0) bad(path, "is a binary STL with no triangles");
+            return;
+        }
+        if (!startsWithSolid(b))
+            bad(path, "is not an STL file: as binary STL its header says " + std::to_string(n) + " triangles, which is " +
+                          std::to_string(84 + 50 * uint64_t(n)) + " bytes, but the file has " + std::to_string(b.size()) +
+                          " (damaged or truncated?), and it does not start with 'solid' as an ASCII STL does");
+    } else if (!startsWithSolid(b)) {
+        bad(path, "is not an STL file: " + std::to_string(b.size()) +
+                      " bytes is shorter than a binary STL header (84 bytes) and it does not start with 'solid'");
+    }
+    for (size_t i = 0; i < b.size(); ++i) {
+        const auto c = static_cast<unsigned char>(b[i]);
+        if (!(c >= 0x20 && c < 0x7f) && !std::isspace(c))
+            bad(path, "is not an ASCII STL: byte " + std::to_string(i) + " (0x" +
+                          std::string(1, "0123456789abcdef"[c >> 4]) + std::string(1, "0123456789abcdef"[c & 15]) +
+                          ") is not text");
+    }
+    if (b.find("endsolid") == std::string::npos) bad(path, "is an ASCII STL without 'endsolid' (truncated?)");
+}
+
+// ---- PLY: the header declares every element's count; a file cut short, or a count far larger
+// ---- than the file, must be refused before Assimp allocates or reads past what is there.
+
+struct PlyProperty {
+    bool list = false;
+    int countBytes = 0;  ///< size of a list's count
+    int itemBytes = 0;   ///< size of a scalar, or of a list's item
+};
+struct PlyElement {
+    std::string name;
+    uint64_t count = 0;
+    std::vector<PlyProperty> props;
+};
+
+int plyTypeBytes(const std::string& t)
+{
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
+}
+
+uint64_t readUnsigned(const unsigned char* p, int bytes, bool bigEndian)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < bytes; ++i) v |= uint64_t(p[bigEndian ? bytes - 1 - i : i]) << (8 * i);
+    return v;
+}
+
+/// Walks the PLY body as its header describes it: every element instance must be in the file.
+void checkPly(const std::string& b, const std::string& path)
+{
+    const size_t end = b.find("end_header");
+    if (b.compare(0, 3, "ply") != 0) bad(path, "is not a PLY file (it does not start with 'ply')");
+    if (end == std::string::npos) bad(path, "is a PLY file without 'end_header' (truncated or damaged header)");
+    size_t body = b.find('\n', end);
+    if (body == std::string::npos) bad(path, "is a PLY file that ends at its header (no vertices or faces)");
+    ++body;
+    std::istringstream header(b.substr(0, end));
+    std::string line, format;
+    std::vector<PlyElement> elements;
+    while (std::getline(header, line)) {
+        std::istringstream ls(line);
+        std::string word;
+        ls >> word;
+        if (word == "format") {
+            ls >> format;
+        } else if (word == "element") {
+            PlyElement e;
+            std::string count;
+            ls >> e.name >> count;
+            if (count.empty() || count.size() > 19 || !std::all_of(count.begin(), count.end(), ::isdigit))
+                bad(path, "PLY header: element '" + e.name + "' has no valid count ('" + count + "')");
+            e.count = std::stoull(count);
+            elements.push_back(e);
+        } else if (word == "property") {
+            if (elements.empty()) bad(path, "PLY header: a property before any element");
+            std::string type;
+            ls >> type;
+            PlyProperty p;
+            if (type == "list") {
+                std::string countType, itemType;
+                ls >> countType >> itemType;
+                p.list = true;
+                p.countBytes = plyTypeBytes(countType);
+                p.itemBytes = plyTypeBytes(itemType);
+                if (!p.countBytes || !p.itemBytes || p.countBytes == 8)
+                    bad(path, "PLY header: unknown list types '" + countType + " " + itemType + "'");
+            } else {
+                p.itemBytes = plyTypeBytes(type);
+                if (!p.itemBytes) bad(path, "PLY header: unknown property type '" + type + "'");
+            }
+            elements.back().props.push_back(p);
+        }
+    }
+    const bool ascii = format == "ascii";
+    const bool big = format == "binary_big_endian";
+    if (!ascii && !big && format != "binary_little_endian") bad(path, "PLY header: unknown format '" + format + "'");
+    const auto* data = reinterpret_cast<const unsigned char*>(b.data());
+    size_t at = body;
+    // ASCII: one whitespace-separated number per scalar and per list count and item.
+    auto nextToken = [&](uint64_t& value, bool wantCount) {
+        while (at < b.size() && std::isspace(data[at])) ++at;
+        if (at >= b.size()) return false;
+        const size_t start = at;
+        while (at < b.size() && !std::isspace(data[at])) ++at;
+        if (wantCount) {
+            const std::string tok = b.substr(start, at - start);
+            if (tok.size() > 9 || !std::all_of(tok.begin(), tok.end(), ::isdigit)) bad(path, "PLY: list count '" + tok + "' is not a count");
+            value = std::stoull(tok);
+        }
+        return true;
+    };
+    for (const PlyElement& e : elements) {
+        // A count larger than the bytes left can hold (at least one byte per property) is damage,
+        // refused before walking or allocating.
+        if (e.count > (b.size() - std::min(b.size(), at)) / std::max<size_t>(1, e.props.size()))
+            bad(path, "PLY: element '" + e.name + "' declares " + std::to_string(e.count) + " entries, more than the " +
+                          std::to_string(b.size() - at) + " bytes after its header can hold (damaged or truncated)");
+        for (uint64_t i = 0; i < e.count; ++i)
+            for (const PlyProperty& p : e.props) {
+                uint64_t n = 1;
+                bool ok = true;
+                if (ascii) {
+                    uint64_t dummy = 0;
+                    if (p.list) {
+                        ok = nextToken(n, true);
+                        for (uint64_t k = 0; ok && k < n; ++k) ok = nextToken(dummy, false);
+                    } else {
+                        ok = nextToken(dummy, false);
+                    }
+                } else if (p.list) {
+                    ok = at + size_t(p.countBytes) <= b.size();
+                    if (ok) {
+                        n = readUnsigned(data + at, p.countBytes, big);
+                        at += size_t(p.countBytes);
+                        ok = n <= (b.size() - at) / size_t(p.itemBytes);
+                        if (ok) at += size_t(n) * size_t(p.itemBytes);
+                    }
+                } else {
+                    ok = at + size_t(p.itemBytes) <= b.size();
+                    at += size_t(p.itemBytes);
+                }
+                if (!ok)
+                    bad(path, "PLY: the file ends inside element '" + e.name + "' " + std::to_string(i) + " of " +
+                                  std::to_string(e.count) + " (truncated)");
+            }
+    }
+}
+
+// ---- Assimp reads the checked bytes from memory; anything else a file names (an OBJ's mtllib)
+// ---- is refused, so that a damaged file cannot make it open other files or devices.
+class NoFilesIOSystem : public Assimp::IOSystem {
+public:
+    bool Exists(const char*) const override { return false; }
+    char getOsSeparator() const override { return '/'; }
+    Assimp::IOStream* Open(const char*, const char*) override { return nullptr; }
+    void Close(Assimp::IOStream* s) override { delete s; }
+};
+
+/// Appends mesh @a m of the scene, its positions moved by @a xf (the node's world transform).
+void appendMesh(const aiMesh& m, const aiMatrix4x4& xf, bool identity, Mesh& out, bool& haveNormals, bool& haveUvs)
+{
+    const uint64_t base = out.points.size();
+    if (base + m.mNumVertices > uint64_t(UINT32_MAX)) throw std::length_error("more than 2^32 - 1 vertices");
+    aiMatrix3x3 nxf(xf);
+    nxf.Inverse().Transpose();
+    for (unsigned i = 0; i < m.mNumVertices; ++i) {
+        const aiVector3D p = identity ? m.mVertices[i] : xf * m.mVertices[i];
+        out.points.push_back({double(p.x), double(p.y), double(p.z)});
+        if (m.mNormals) {
+            aiVector3D n = identity ? m.mNormals[i] : nxf * m.mNormals[i];
+            out.normals.push_back({double(n.x), double(n.y), double(n.z)});
+        }
+        if (m.mTextureCoords[0]) out.uvs.push_back({double(m.mTextureCoords[0][i].x), double(m.mTextureCoords[0][i].y)});
+    }
+    haveNormals = haveNormals && m.mNormals;
+    haveUvs = haveUvs && m.mTextureCoords[0];
+    for (unsigned f = 0; f < m.mNumFaces; ++f) {
+        const aiFace& face = m.mFaces[f];
+        if (face.mNumIndices != 3) {
+            ++out.skippedPrimitives;  // points and lines; Triangulate split every polygon
+            continue;
+        }
+        Mesh::Triangle t{};
+        for (int c = 0; c < 3; ++c) {
+            const unsigned idx = face.mIndices[c];
+            if (idx >= m.mNumVertices)
+                throw InputError("face " + std::to_string(f) + " uses vertex " + std::to_string(idx) + " of " +
+                                 std::to_string(m.mNumVertices));
+            t[size_t(c)] = uint32_t(base + idx);
+        }
+        out.triangles.push_back(t);
+    }
+}
+
+/// Merges vertices whose position, normal and UV are bit-identical.  Assimp's OBJ and STL readers
+/// (and FBX's) give every face corner a vertex of its own; this gives back the file's vertices:
+/// a position with two UVs (a seam) or two normals (a hard edge) stays two vertices.  Order: the
+/// order in which the faces first use them.  Exact comparison, unlike aiProcess_JoinIdenticalVertices,
+/// which merges within an epsilon of the bounding box and only inside one aiMesh.
+void weld(Mesh& m)
+{
+    struct Key {
+        double v[7];
+        bool operator==(const Key& o) const { return std::memcmp(v, o.v, sizeof v) == 0; }
+    };
+    struct Hash {
+        size_t operator()(const Key& k) const
+        {
+            uint64_t h = 1469598103934665603ull;
+            const auto* p = reinterpret_cast<const unsigned char*>(k.v);
+            for (size_t i = 0; i < sizeof k.v; ++i) h = (h ^ p[i]) * 1099511628211ull;
+            return size_t(h);
+        }
+    };
+    std::unordered_map<Key, uint32_t, Hash> index;
+    index.reserve(m.points.size());
+    Mesh out;
+    out.skippedPrimitives = m.skippedPrimitives;
+    std::vector<uint32_t> remap(m.points.size(), UINT32_MAX);
+    for (auto& t : m.triangles)
+        for (uint32_t& c : t) {
+            if (remap[c] == UINT32_MAX) {
+                Key k{};
+                std::copy(m.points[c].begin(), m.points[c].end(), k.v);
+                if (!m.normals.empty()) std::copy(m.normals[c].begin(), m.normals[c].end(), k.v + 3);
+                if (!m.uvs.empty()) std::copy(m.uvs[c].begin(), m.uvs[c].end(), k.v + 5);
+                for (double& x : k.v) x = x == 0 ? 0.0 : x;  // -0 and +0 are the same vertex
+                auto [it, fresh] = index.emplace(k, uint32_t(out.points.size()));
+                if (fresh) {
+                    out.points.push_back(m.points[c]);
+                    if (!m.normals.empty()) out.normals.push_back(m.normals[c]);
+                    if (!m.uvs.empty()) out.uvs.push_back(m.uvs[c]);
+                }
+                remap[c] = it->second;
+            }
+            c = remap[c];
+        }
+    out.triangles = std::move(m.triangles);
+    m = std::move(out);
+}
+
+/// True when no vertex is used by two triangle corners: a vertex per corner, as Assimp's OBJ, STL
+/// and FBX readers give a file, as opposed to the shared vertices of PLY or glTF.
+bool noVertexShared(const Mesh& m)
+{
+    std::vector<char> used(m.points.size(), 0);
+    for (const auto& t : m.triangles)
+        for (uint32_t c : t) {
+            if (used[c]) return false;
+            used[c] = 1;
+        }
+    return true;
+}
+
+void collect(const aiScene& s, const aiNode& node, const aiMatrix4x4& parent, Mesh& out, bool& haveNormals, bool& haveUvs,
+             int depth)
+{
+    if (depth > 256) throw InputError("the node tree is more than 256 levels deep");
+    const aiMatrix4x4 xf = parent * node.mTransformation;
+    const bool identity = xf.IsIdentity();
+    for (unsigned i = 0; i < node.mNumMeshes; ++i) {
+        const unsigned mi = node.mMeshes[i];
+        if (mi >= s.mNumMeshes || !s.mMeshes[mi]) throw InputError("a node names mesh " + std::to_string(mi) + " of " + std::to_string(s.mNumMeshes));
+        appendMesh(*s.mMeshes[mi], xf, identity, out, haveNormals, haveUvs);
+    }
+    for (unsigned c = 0; c < node.mNumChildren; ++c)
+        if (node.mChildren[c]) collect(s, *node.mChildren[c], xf, out, haveNormals, haveUvs, depth + 1);
+}
+
+// The formats read from the checked bytes in memory; the others (glTF with external buffers,
+// FBX, ...) by name, so that the files they reference are found next to them.
+bool readFromMemory(const std::string& ext) { return ext == ".obj" || ext == ".ply" || ext == ".stl"; }
+
+}  // namespace
+
+void validateMesh(const Mesh& m, const std::string& what)
+{
+    constexpr double kMaxCoordinate = 1e15;
+    auto fail = [&](const std::string& why) { throw InputError(fileMessage(what, why)); };
+    if (m.triangles.empty())
+        fail(m.skippedPrimitives ? "has no triangles (only " + std::to_string(m.skippedPrimitives) + " points or lines)"
+                                 : "has no triangles");
+    if (m.points.size() > size_t(UINT32_MAX)) fail("has more than 2^32 - 1 vertices");
+    if (!m.normals.empty() && m.normals.size() != m.points.size())
+        fail(std::to_string(m.normals.size()) + " normals for " + std::to_string(m.points.size()) + " vertices");
+    if (!m.uvs.empty() && m.uvs.size() != m.points.size())
+        fail(std::to_string(m.uvs.size()) + " UVs for " + std::to_string(m.points.size()) + " vertices");
+    for (size_t i = 0; i < m.points.size(); ++i) {
+        for (double x : m.points[i]) {
+            if (!std::isfinite(x)) fail("vertex " + std::to_string(i) + " has a non-finite coordinate (" + std::to_string(x) + ")");
+            // Beyond 1e15 a float's spacing is 1e8 units: no mesh in any unit needs it, while bytes
+            // that are no mesh, read as floats, mostly land there.
+            if (std::fabs(x) > kMaxCoordinate) {
+                char v[32];
+                std::snprintf(v, sizeof v, "%.3g", x);
+                fail("vertex " + std::to_string(i) + " has coordinate " + v + ", beyond +-1e15 (damaged, or not a mesh?)");
+            }
+        }
+        if (!m.normals.empty())
+            for (double x : m.normals[i])
+                if (!std::isfinite(x)) fail("the normal of vertex " + std::to_string(i) + " is not finite");
+        if (!m.uvs.empty())
+            for (double x : m.uvs[i])
+                if (!std::isfinite(x)) fail("the UV of vertex " + std::to_string(i) + " is not finite");
+    }
+    for (size_t t = 0; t < m.triangles.size(); ++t)
+        for (uint32_t c : m.triangles[t])
+            if (c >= m.points.size())
+                fail("triangle " + std::to_string(t) + " uses vertex " + std::to_string(c) + ", but there are only " +
+                     std::to_string(m.points.size()));
+}
+
+Mesh readMesh(const std::string& path)
+{
+    const std::string ext = lowerExtension(path);
+    const std::string bytes = readFile(path);  // missing, a folder, unreadable: InputError naming it
+    if (bytes.empty()) bad(path, "is empty (0 bytes)");
+    if (ext == ".stl") checkStl(bytes, path);
+    if (ext == ".ply") checkPly(bytes, path);
+    Assimp::Importer importer;
+    // Post-processing: Triangulate (polygons as triangles) and ValidateDataStructure (indices in
+    // range, counts consistent) only.  Left out on purpose, because each changes the vertices that
+    // the file gives and issue 12 needs UV seams kept: JoinIdenticalVertices (merges within an
+    // epsilon, per aiMesh; weld() below merges exactly, across the file), GenNormals / GenSmoothNormals
+    // (invent normals), PreTransformVertices / OptimizeMeshes (merge and reorder meshes;
+    // collect() applies the node transforms itself), FindDegenerates (turns triangles into lines),
+    // ImproveCacheLocality (reorders vertices), SortByPType (we skip points and lines ourselves).
+    const unsigned flags = aiProcess_Triangulate | aiProcess_ValidateDataStructure;
+    const aiScene* scene = nullptr;
+    try {
+        if (readFromMemory(ext)) {
+            importer.SetIOHandler(new NoFilesIOSystem);  // the importer owns and deletes it
+            scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, ext.c_str() + 1);
+        } else {
+            scene = importer.ReadFile(path, flags);
+        }
+    } catch (const std::bad_alloc&) {
+        bad(path, "declares more data than fits in memory (damaged?)");
+    } catch (const std::exception& e) {
+        bad(path, std::string("cannot be read as a mesh: ") + e.what());
+    }
+    if (!scene) {
+        std::string why = importer.GetErrorString();
+        if (why.size() > 300) why = why.substr(0, 300) + "...";
+        for (char& c : why)
+            if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+        bad(path, "cannot be read as a mesh (.obj, .ply, .stl, .gltf, .glb, .fbx, ...): " + why);
+    }
+    if (!scene->mRootNode || scene->mNumMeshes == 0) bad(path, "has no meshes");
+    Mesh m;
+    bool haveNormals = true, haveUvs = true;
+    try {
+        collect(*scene, *scene->mRootNode, aiMatrix4x4(), m, haveNormals, haveUvs, 0);
+    } catch (const InputError& e) {
+        bad(path, e.what());
+    } catch (const std::length_error& e) {
+        bad(path, e.what());
+    } catch (const std::bad_alloc&) {
+        bad(path, "declares more data than fits in memory (damaged?)");
+    }
+    // A vertex attribute that only some of the file's meshes have is not kept (none is invented).
+    if (!haveNormals || m.normals.size() != m.points.size()) m.normals.clear();
+    if (!haveUvs || m.uvs.size() != m.points.size()) m.uvs.clear();
+    // STL's normals belong to facets, not vertices: computeNormals makes vertex normals instead.
+    if (ext == ".stl") m.normals.clear();
+    importer.FreeScene();
+    validateMesh(m, path);
+    // OBJ and STL always come as a vertex per corner (Triangulate then shares a polygon's corners
+    // between its triangles); other formats when no triangle shares a vertex.  Also drops the
+    // vertices of the skipped points and lines.
+    if (ext == ".obj" || ext == ".stl" || noVertexShared(m)) weld(m);
+    return m;
+}
+
+bool isWritableMeshPath(const std::string& path)
+{
+    const std::string e = lowerExtension(path);
+    return e == ".obj" || e == ".ply" || e == ".stl";
+}
+
+void writeMesh(const Mesh& mesh, const std::string& path)
+{
+    const std::string ext = lowerExtension(path);
+    // Binary PLY and STL: exact floats, a third of the size of text.  OBJ without its .mtl file:
+    // nothing here has materials.
+    const char* format = ext == ".obj" ? "objnomtl" : ext == ".ply" ? "plyb" : ext == ".stl" ? "stlb" : nullptr;
+    if (!format) throw InputError(fileMessage(path, "is no mesh file name to write: give .obj, .ply or .stl"));
+    try {
+        validateMesh(mesh, path);
+    } catch (const InputError& e) {
+        throw IoError(std::string(e.what()) + "; not written");
+    }
+    // One aiMesh under the root node, one default material (every exporter needs one).  The scene
+    // is not marked AI_SCENE_FLAGS_NON_VERBOSE_FORMAT: marked, the exporter splits the shared
+    // vertices and joins them again with an epsilon, which reorders and may merge them.
+    aiScene scene;
+    scene.mRootNode = new aiNode();
+    scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+    scene.mNumMaterials = 1;
+    auto* m = new aiMesh();
+    scene.mMeshes = new aiMesh*[1]{m};
+    scene.mNumMeshes = 1;
+    scene.mRootNode->mMeshes = new unsigned[1]{0};
+    scene.mRootNode->mNumMeshes = 1;
+    m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+    m->mMaterialIndex = 0;
+    m->mNumVertices = unsigned(mesh.points.size());
+    m->mVertices = new aiVector3D[mesh.points.size()];
+    for (size_t i = 0; i < mesh.points.size(); ++i)
+        m->mVertices[i] = aiVector3D(ai_real(mesh.points[i][0]), ai_real(mesh.points[i][1]), ai_real(mesh.points[i][2]));
+    if (!mesh.normals.empty() && ext != ".stl") {
+        m->mNormals = new aiVector3D[mesh.normals.size()];
+        for (size_t i = 0; i < mesh.normals.size(); ++i)
+            m->mNormals[i] = aiVector3D(ai_real(mesh.normals[i][0]), ai_real(mesh.normals[i][1]), ai_real(mesh.normals[i][2]));
+    }
+    if (!mesh.uvs.empty() && ext != ".stl") {
+        m->mTextureCoords[0] = new aiVector3D[mesh.uvs.size()];
+        m->mNumUVComponents[0] = 2;
+        for (size_t i = 0; i < mesh.uvs.size(); ++i)
+            m->mTextureCoords[0][i] = aiVector3D(ai_real(mesh.uvs[i][0]), ai_real(mesh.uvs[i][1]), 0);
+    }
+    m->mNumFaces = unsigned(mesh.triangles.size());
+    m->mFaces = new aiFace[mesh.triangles.size()];
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        m->mFaces[f].mNumIndices = 3;
+        m->mFaces[f].mIndices = new unsigned[3]{mesh.triangles[f][0], mesh.triangles[f][1], mesh.triangles[f][2]};
+    }
+    Assimp::Exporter exporter;
+    const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, format, 0);
+    if (!blob || !blob->data || blob->size == 0)
+        throw IoError(fileMessage(path, std::string("Assimp could not write the mesh: ") + exporter.GetErrorString()));
+    AtomicFile out(path);
+    out.write(blob->data, blob->size);
+    out.commit();
+}
+
+}  // namespace voxnoise::io
