@@ -16,6 +16,7 @@ function(voxnoise_add_test name)
 endfunction()
 
 add_subdirectory(noise)
+add_subdirectory(io)
 add_subdirectory(tools)
 foreach(module volumes gpu)
   if(TARGET voxnoise::${module} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
