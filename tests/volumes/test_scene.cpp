@@ -153,7 +153,7 @@ TEST(SceneCli, BadCommandLinesExitNonZeroWithOneLine)
         {"cloud " + scene + " -o " + (dir / "o") + " --max-memory lots", "is not a size", 2},
         {"cloud " + scene + " -o " + notADir + "/sub --frames 1", "cannot create output folder", 1},
         {"info " + (dir / "nothing.vdb"), "no such file", 2},
-        {"info " + notADir, "cannot read", 1},
+        {"info " + notADir, "not a .vdb file", 2},
     };
     for (const Case& c : cases) {
         SCOPED_TRACE(c.args);

@@ -1,9 +1,8 @@
 /// @file cmd_info.cpp  `voxnoise info FILE.vdb`: grids, class, bounding boxes, voxel size, active voxels, memory, range, metadata.
 #include "command.h"
 
-#include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/grid_io.h>
 
-#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 
@@ -17,21 +16,14 @@ CommandSetup infoCommand()
         sub.add_option("FILE", *file, "A .vdb file")->required();
         sub.add_flag("--scene", *scene, "Print only the scene JSON stored in a voxnoise file (a scene to rerun)");
         return [file, scene]() -> int {
-            std::error_code ec;
-            if (!std::filesystem::exists(*file, ec)) throw UsageError("no such file: " + *file);
-            try {
-                if (*scene) {
-                    const std::string json = volumes::sceneOfVdb(*file);
-                    if (json.empty()) throw UsageError(*file + " has no voxnoise_scene metadata (not written by voxnoise cloud)", kExitFailure);
-                    std::cout << json << "\n";
-                    return kExitOk;
-                }
-                volumes::describeVdb(*file, std::cout);
-            } catch (const UsageError&) {
-                throw;
-            } catch (const std::exception& e) {
-                throw UsageError(e.what(), kExitFailure);
+            // grid_io: a missing, damaged or truncated file is an io::InputError (exit 2) naming it.
+            if (*scene) {
+                const std::string json = volumes::sceneOfVdb(*file);
+                if (json.empty()) throw UsageError(*file + " has no voxnoise_scene metadata (not written by voxnoise cloud)", kExitBadInput);
+                std::cout << json << "\n";
+                return kExitOk;
             }
+            volumes::describeVdb(*file, std::cout);
             return kExitOk;
         };
     };

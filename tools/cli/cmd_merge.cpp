@@ -47,7 +47,7 @@ CommandSetup mergeCommand()
             }
             if (sets.empty()) throw UsageError("no tile files (NAME.tileIIII-of-NNNN.vdb) in '" + *dir + "'" +
                                                (frames->empty() ? "" : " for frames " + *frames));
-            int failed = 0;
+            int failed = 0, badInput = 0;
             for (const auto& set : sets) {
                 try {
                     const uint64_t active = volumes::mergeTiles(set);
@@ -55,12 +55,15 @@ CommandSetup mergeCommand()
                               << " active voxels)\n";
                     if (*remove)
                         for (const auto& f : set.files) std::remove(f.c_str());
+                } catch (const std::invalid_argument& e) {  // io::InputError: a damaged or mismatched tile
+                    std::cerr << "voxnoise merge: " << e.what() << "\n";
+                    ++badInput;
                 } catch (const std::exception& e) {
                     std::cerr << "voxnoise merge: " << e.what() << "\n";
                     ++failed;
                 }
             }
-            return failed ? kExitFailure : kExitOk;
+            return failed ? kExitFailure : badInput ? kExitBadInput : kExitOk;
         };
     };
 }

@@ -2,14 +2,12 @@ if(NOT TARGET voxnoise::volumes)
   message(FATAL_ERROR "VoxNoise: VOXNOISE_BUILD_RENDER needs VOXNOISE_BUILD_VOLUMES=ON (displacement and VDB reading); turn both on or -DVOXNOISE_BUILD_RENDER=OFF")
 endif()
 # voxnoise-render: the only target that links VTK (and through it libGL). Never link OSMesa here.
+# It reads grids through volumes/grid_io.h and does not link OpenVDB itself.
 find_package(VTK 9 QUIET COMPONENTS
   CommonCore CommonDataModel FiltersCore IOImage IOGeometry IOPLY ImagingCore
   RenderingCore RenderingOpenGL2 RenderingVolume RenderingVolumeOpenGL2 RenderingFreeType InteractionStyle
   ChartsCore RenderingContext2D RenderingContextOpenGL2 ViewsContext2D)
 voxnoise_require(VTK_FOUND "VTK 9 (rendering)" libvtk9-dev VOXNOISE_BUILD_RENDER)
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
-find_package(OpenVDB QUIET)
-voxnoise_require(OpenVDB_FOUND "OpenVDB" libopenvdb-dev VOXNOISE_BUILD_RENDER)
 find_package(OpenEXR QUIET CONFIG)
 voxnoise_require(OpenEXR_FOUND "OpenEXR" libopenexr-dev VOXNOISE_BUILD_RENDER)
 
@@ -24,7 +22,7 @@ add_executable(voxnoise-render
   plot.cpp
 )
 target_include_directories(voxnoise-render PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(voxnoise-render PRIVATE voxnoise::volumes voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}
+target_link_libraries(voxnoise-render PRIVATE voxnoise::volumes voxnoise::io voxnoise::noise OpenEXR::OpenEXR ${VTK_LIBRARIES}
   voxnoise::warnings)
 vtk_module_autoinit(TARGETS voxnoise-render MODULES ${VTK_LIBRARIES})
 # Next to voxnoise, which runs it for `voxnoise render` and `voxnoise slice`.

@@ -9,6 +9,7 @@
 #include "slice.h"
 
 #include <voxnoise/version.h>
+#include <voxnoise/volumes/grid_io.h>
 
 #include <CLI/CLI.hpp>
 
@@ -23,6 +24,7 @@
 namespace {
 
 using namespace voxnoise::render;
+namespace volumes = voxnoise::volumes;
 
 struct BadInput : std::runtime_error {
     using std::runtime_error::runtime_error;
@@ -185,8 +187,7 @@ int main(int argc, char** argv)
         }
         if (input.empty()) throw BadInput("give a .vdb file (or a cloud_####.vdb sequence), or --mesh FILE");
         if (input.find('#') == std::string::npos) {
-            if (FILE* f = std::fopen(input.c_str(), "rb")) std::fclose(f);
-            else throw BadInput("cannot read '" + input + "'");
+            volumes::checkVdbFile(input);  // a missing or damaged file is refused before any X server starts
             ensureDisplay(argc, argv);
             if (output.empty()) output = replaceExtension(input, ".png");
             const auto st = renderVolume(input, grid, output, view, maxVoxels);

@@ -1,7 +1,9 @@
 /// @file slice.cpp  Slices to EXR (exact values) and PNG (colour map, colour bar, world axes).
 #include "slice.h"
 
-#include <openvdb/openvdb.h>
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+#include <voxnoise/volumes/grid_io.h>
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -15,6 +17,7 @@
 #include <vtkSmartPointer.h>
 #include <vtkTextProperty.h>
 #include <vtkTextRenderer.h>
+#include <vtkUnsignedCharArray.h>
 
 #include <algorithm>
 #include <cmath>
@@ -28,82 +31,14 @@ namespace voxnoise::render {
 
 namespace {
 
-struct SliceData {
-    int width = 0, height = 0;        // pixels
-    int originX = 0, originY = 0;     // index of pixel (0, 0) on the two in-plane axes
-    int axisU = 0, axisV = 1;         // the grid axes along pixel x and pixel y
-    int k = 0;
-    double voxelSize = 1;
-    openvdb::Vec3d worldOf00;         // world position of pixel (0, 0)'s voxel centre
-    std::vector<float> values;        // row-major, pixel (x, y) at y * width + x
-    float vmin = 0, vmax = 0;
-};
+using SliceData = volumes::GridSlice;
 
-SliceData cut(const SliceRequest& req)
+/// The exception text of a library, cut to one printable line.
+std::string firstLine(const char* what)
 {
-    openvdb::initialize();
-    openvdb::io::File file(req.input);
-    try {
-        file.open();
-    } catch (const std::exception& e) {
-        throw std::runtime_error("cannot read '" + req.input + "': " + e.what());
-    }
-    if (!file.hasGrid(req.grid)) {
-        std::string names;
-        for (auto it = file.beginName(); it != file.endName(); ++it) names += (names.empty() ? "" : ", ") + it.gridName();
-        throw std::runtime_error("'" + req.input + "' has no grid named '" + req.grid + "' (it has: " + names + ")");
-    }
-    auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid(req.grid));
-    file.close();
-    if (!grid) throw std::runtime_error("grid '" + req.grid + "' is not a float grid");
-    const openvdb::CoordBBox bbox = grid->evalActiveVoxelBoundingBox();
-    if (bbox.empty()) throw std::runtime_error("grid '" + req.grid + "' has no active voxels");
-    SliceData s;
-    const int axis = req.axis - 'x';
-    s.axisU = axis == 0 ? 1 : 0;
-    s.axisV = axis == 2 ? 1 : 2;
-    if (req.byIndex) {
-        s.k = req.index;
-    } else if (std::isnan(req.world)) {
-        s.k = (bbox.min()[axis] + bbox.max()[axis]) / 2;  // no position given: the middle of the active box
-    } else {
-        openvdb::Vec3d w(0, 0, 0);
-        w[axis] = req.world;
-        s.k = int(std::lround(grid->worldToIndex(w)[axis]));
-    }
-    if (s.k < bbox.min()[axis] || s.k > bbox.max()[axis]) {
-        const auto lo = grid->indexToWorld(bbox.min()), hi = grid->indexToWorld(bbox.max());
-        throw std::runtime_error("slice " + std::string(1, req.axis) + " index " + std::to_string(s.k) +
-                                 " is outside the active voxels: index " + std::to_string(bbox.min()[axis]) + " to " +
-                                 std::to_string(bbox.max()[axis]) + " (world " + std::to_string(lo[axis]) + " to " +
-                                 std::to_string(hi[axis]) + ")");
-    }
-    s.originX = bbox.min()[s.axisU];
-    s.originY = bbox.min()[s.axisV];
-    s.width = bbox.dim()[s.axisU];
-    s.height = bbox.dim()[s.axisV];
-    s.voxelSize = grid->voxelSize()[0];
-    openvdb::Coord c00;
-    c00[axis] = s.k;
-    c00[s.axisU] = s.originX;
-    c00[s.axisV] = s.originY;
-    s.worldOf00 = grid->indexToWorld(c00);
-    s.values.resize(size_t(s.width) * size_t(s.height));
-    auto acc = grid->getConstAccessor();
-    s.vmin = std::numeric_limits<float>::max();
-    s.vmax = -s.vmin;
-    for (int y = 0; y < s.height; ++y)
-        for (int x = 0; x < s.width; ++x) {
-            openvdb::Coord c;
-            c[axis] = s.k;
-            c[s.axisU] = s.originX + x;
-            c[s.axisV] = s.originY + y;
-            const float v = acc.getValue(c);
-            s.values[size_t(y) * size_t(s.width) + size_t(x)] = v;
-            s.vmin = std::min(s.vmin, v);
-            s.vmax = std::max(s.vmax, v);
-        }
-    return s;
+    std::string t;
+    for (const char* c = what; *c && *c != '\n' && t.size() < 200; ++c) t += (unsigned char)*c >= 0x20 ? *c : '?';
+    return t;
 }
 
 void writeExr(const SliceData& s, const std::string& path)
@@ -113,9 +48,10 @@ void writeExr(const SliceData& s, const std::string& path)
                        Imath::Box2i(Imath::V2i(s.originX, s.originY),
                                     Imath::V2i(s.originX + s.width - 1, s.originY + s.height - 1)));
     header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
-    const std::string tmp = path + ".tmp";
-    {
-        Imf::OutputFile out(tmp.c_str(), header);
+    // OpenEXR writes by name: into the AtomicFile's temporary (same extension), then commit().
+    io::AtomicFile file(path, /*keepExtension=*/true);
+    try {
+        Imf::OutputFile out(file.tempPath().c_str(), header);
         Imf::FrameBuffer fb;
         // The frame buffer base is addressed by absolute data-window coordinates.
         const char* base = reinterpret_cast<const char*>(s.values.data()) -
@@ -123,8 +59,10 @@ void writeExr(const SliceData& s, const std::string& path)
         fb.insert("Y", Imf::Slice(Imf::FLOAT, const_cast<char*>(base), sizeof(float), sizeof(float) * size_t(s.width)));
         out.setFrameBuffer(fb);
         out.writePixels(s.height);
+    } catch (const std::exception& e) {
+        throw io::IoError(io::fileMessage(path, std::string("cannot write the EXR: ") + firstLine(e.what())));
     }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot write '" + path + "'");
+    file.commit();
 }
 
 /// An RGB canvas with text drawn by VTK's FreeType renderer (no GL).
@@ -178,7 +116,7 @@ void writePng(const SliceData& s, const SliceRequest& req)
 {
     // A perceptually ordered map (dark blue -> teal -> yellow -> white), like viridis with a white top.
     vtkNew<vtkColorTransferFunction> ctf;
-    const double lo = s.vmin, hi = s.vmax > s.vmin ? s.vmax : s.vmin + 1;
+    const double lo = s.minValue, hi = s.maxValue > s.minValue ? s.maxValue : s.minValue + 1;
     const double stops[][4] = {{0, 0.07, 0.04, 0.25}, {0.3, 0.13, 0.37, 0.56}, {0.6, 0.2, 0.72, 0.47},
                                {0.85, 0.99, 0.9, 0.15}, {1.0, 1, 1, 1}};
     for (const auto& st : stops) ctf->AddRGBPoint(lo + st[0] * (hi - lo), st[1], st[2], st[3]);
@@ -231,15 +169,17 @@ void writePng(const SliceData& s, const SliceRequest& req)
     img->AllocateScalars(VTK_UNSIGNED_CHAR, 3);
     for (int y = 0; y < cv.h; ++y)
         std::memcpy(img->GetScalarPointer(0, cv.h - 1 - y, 0), &cv.rgb[size_t(y) * size_t(cv.w) * 3], size_t(cv.w) * 3);
-    const std::string tmp = req.output + ".tmp.png";
+    // VTK encodes into memory; the bytes go out through an AtomicFile (every write checked).
     vtkNew<vtkPNGWriter> writer;
-    writer->SetFileName(tmp.c_str());
+    writer->WriteToMemoryOn();
     writer->SetInputData(img);
     writer->Write();
-    if (writer->GetErrorCode() != 0 || std::rename(tmp.c_str(), req.output.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write '" + req.output + "'");
-    }
+    vtkUnsignedCharArray* png = writer->GetResult();
+    if (writer->GetErrorCode() != 0 || !png || png->GetNumberOfValues() == 0)
+        throw io::IoError(io::fileMessage(req.output, "VTK could not encode the PNG"));
+    io::AtomicFile file(req.output);
+    file.write(png->GetPointer(0), size_t(png->GetNumberOfValues()));
+    file.commit();
 }
 
 bool endsWith(const std::string& s, const std::string& suffix)
@@ -252,8 +192,16 @@ bool endsWith(const std::string& s, const std::string& suffix)
 int writeSlice(const SliceRequest& req)
 {
     if (!endsWith(req.output, ".png") && !endsWith(req.output, ".exr"))
-        throw std::invalid_argument("output '" + req.output + "' must end in .png or .exr");
-    const SliceData s = cut(req);
+        throw io::InputError("output '" + req.output + "' must end in .png or .exr");
+    volumes::SlicePosition at;
+    if (req.byIndex) {
+        at.kind = volumes::SlicePosition::Kind::Index;
+        at.index = req.index;
+    } else if (!std::isnan(req.world)) {
+        at.kind = volumes::SlicePosition::Kind::World;
+        at.world = req.world;
+    }
+    const SliceData s = volumes::readSlice(req.input, req.grid, req.axis - 'x', at);
     if (endsWith(req.output, ".exr")) writeExr(s, req.output);
     else writePng(s, req);
     return s.k;

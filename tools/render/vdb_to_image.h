@@ -1,4 +1,4 @@
-/// @file vdb_to_image.h  OpenVDB float grids into vtkImageData (Debian's VTK has no VDB reader).
+/// @file vdb_to_image.h  Float grids of .vdb files into vtkImageData (Debian's VTK has no VDB reader).
 #pragma once
 
 #include <vtkSmartPointer.h>
@@ -22,8 +22,9 @@ struct LoadedGrid {
 };
 
 /// Read grid @a gridName of @a path into an image of at most @a maxVoxels points, box-filtered by an
-/// integer stride when the active bounding box is larger.  Throws std::runtime_error naming the
-/// file and the grids it has when the grid is missing or not a float grid.
+/// integer stride when the active bounding box is larger.  Reads through volumes::readDenseVolume:
+/// io::InputError (exit 2) naming the file when it is missing or damaged, and naming the grids it
+/// has when the grid is missing or not a float grid.
 LoadedGrid loadGrid(const std::string& path, const std::string& gridName, uint64_t maxVoxels);
 
 }  // namespace voxnoise::render

@@ -2,7 +2,9 @@
 #include <voxnoise/volumes/tiles.h>
 
 #include <voxnoise/volumes/fill.h>
+#include <voxnoise/io/error.h>
 
+#include "grid_read.h"
 #include "vdb_serialize.h"
 
 #include <openvdb/openvdb.h>
@@ -90,11 +92,9 @@ bool tileComplete(const std::string& file, const Scene& scene, int frame, const 
 {
     if (!frameComplete(file, scene, frame)) return false;
     try {
-        openvdb::io::File f(file);
-        f.open(false);
-        const auto meta = f.getMetadata();
-        f.close();
-        return metaString(*meta, "voxnoise_tile") == std::to_string(tile.index) + "/" + std::to_string(tile.count);
+        const VdbLayout layout = checkVdbFile(file);
+        const auto it = layout.metadata.find("voxnoise_tile");
+        return it != layout.metadata.end() && it->second == std::to_string(tile.index) + "/" + std::to_string(tile.count);
     } catch (const std::exception&) {
         return false;
     }
@@ -142,7 +142,7 @@ uint64_t mergeTiles(const TileSet& set)
     for (size_t i = 0; i < set.files.size(); ++i)
         if (set.files[i].empty()) missing += (missing.empty() ? "" : ", ") + std::to_string(i + 1);
     if (!missing.empty())
-        throw std::runtime_error("'" + set.framePath + "': tile(s) " + missing + " of " + std::to_string(set.count) +
+        throw io::InputError("'" + set.framePath + "': tile(s) " + missing + " of " + std::to_string(set.count) +
                                  " are missing; run them (voxnoise cloud ... --tile I/" + std::to_string(set.count) +
                                  ") before merging");
     openvdb::MetaMap::Ptr fileMeta;
@@ -150,17 +150,13 @@ uint64_t mergeTiles(const TileSet& set)
     std::vector<std::string> order;
     std::string scene, version, frame;
     for (size_t i = 0; i < set.files.size(); ++i) {
-        openvdb::io::File f(set.files[i]);
-        try {
-            f.open(false);
-        } catch (const std::exception& e) {
-            throw std::runtime_error("cannot read tile '" + set.files[i] + "': " + e.what());
-        }
-        const auto meta = f.getMetadata();
+        // Through grid_io: a damaged tile is one InputError naming it, never a crash.
+        const detail::VdbContents contents = detail::readVdbContents(set.files[i]);
+        const auto& meta = contents.meta;
         const std::string tileMeta = metaString(*meta, "voxnoise_tile");
         const std::string expect = std::to_string(i + 1) + "/" + std::to_string(set.count);
         if (tileMeta != expect)
-            throw std::runtime_error("'" + set.files[i] + "' says it is tile '" + tileMeta + "', expected " + expect);
+            throw io::InputError("'" + set.files[i] + "' says it is tile '" + tileMeta + "', expected " + expect);
         const std::string s = metaString(*meta, "voxnoise_scene"), v = metaString(*meta, "voxnoise_version");
         const auto fr = meta->getMetadata<openvdb::Int32Metadata>("voxnoise_frame");
         const std::string frs = fr ? std::to_string(fr->value()) : "?";
@@ -170,18 +166,17 @@ uint64_t mergeTiles(const TileSet& set)
             frame = frs;
             fileMeta = meta->copyMeta();
         } else {
-            if (s != scene) throw std::runtime_error("'" + set.files[i] + "' was made from a different scene than tile 1; rerun it");
+            if (s != scene) throw io::InputError("'" + set.files[i] + "' was made from a different scene than tile 1; rerun it");
             if (v != version)
-                throw std::runtime_error("'" + set.files[i] + "' was made by voxnoise " + v + ", tile 1 by " + version + "; rerun it");
-            if (frs != frame) throw std::runtime_error("'" + set.files[i] + "' is frame " + frs + ", tile 1 frame " + frame);
+                throw io::InputError("'" + set.files[i] + "' was made by voxnoise " + v + ", tile 1 by " + version + "; rerun it");
+            if (frs != frame) throw io::InputError("'" + set.files[i] + "' is frame " + frs + ", tile 1 frame " + frame);
         }
-        const openvdb::GridPtrVecPtr fileGrids = f.getGrids();  // keep the vector alive for the loop
-        for (const auto& base : *fileGrids) {
+        for (const auto& base : *contents.grids) {
             auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
             if (!g) continue;
             auto it = merged.find(g->getName());
             if (it == merged.end()) {
-                if (i != 0) throw std::runtime_error("'" + set.files[i] + "' has a grid '" + g->getName() + "' that tile 1 lacks");
+                if (i != 0) throw io::InputError("'" + set.files[i] + "' has a grid '" + g->getName() + "' that tile 1 lacks");
                 merged[g->getName()] = g;
                 order.push_back(g->getName());
             } else {
@@ -189,7 +184,6 @@ uint64_t mergeTiles(const TileSet& set)
                 it->second->tree().merge(g->tree(), openvdb::MERGE_ACTIVE_STATES);
             }
         }
-        f.close();
     }
     openvdb::GridPtrVec grids;
     for (const std::string& name : order) {

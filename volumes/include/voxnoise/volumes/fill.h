@@ -9,6 +9,7 @@
 /// OpenVDB stays inside the .cpp files.
 #pragma once
 
+#include <voxnoise/volumes/grid_io.h>  // frameComplete, describeVdb, sceneOfVdb: reading lives there
 #include <voxnoise/volumes/scene.h>
 #include <voxnoise/volumes/tiles.h>
 
@@ -81,10 +82,6 @@ private:
     std::unique_ptr<Impl> mImpl;
 };
 
-/// True when @a file is a readable .vdb written by voxnoise for this scene (same full scene
-/// JSON) and this frame: a rerun skips it.
-bool frameComplete(const std::string& file, const Scene& scene, int frame);
-
 /// Remove leftovers ".NAME.tmp-*" of @a file from a run that was killed without its handlers.
 int removeStaleTemporaries(const std::string& file);
 
@@ -94,12 +91,6 @@ std::string temporaryPath(const std::string& file);
 
 /// On SIGINT, SIGTERM and SIGHUP: remove the temporary file being written, then exit 130 / 143.
 void installInterruptCleanup();
-
-/// `voxnoise info`: grids, class, bounding boxes, voxel size, active voxels, memory, value
-/// range and metadata of a .vdb file.  Throws std::runtime_error when it cannot be read.
-void describeVdb(const std::string& file, std::ostream& out);
-/// The scene JSON stored in a voxnoise .vdb file ("" when it has none).
-std::string sceneOfVdb(const std::string& file);
 
 /// Keep memory that a frame frees for the next one (glibc: no mmap per large block, no trimming
 /// of the heap).  First touch of fresh memory costs about 10 us a page on these machines, and a
