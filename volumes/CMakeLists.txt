@@ -19,7 +19,7 @@ add_library(voxnoise_volumes STATIC
   src/json_lines.cpp
   src/density.cpp
   src/fill.cpp
-  src/vdb_file.cpp
+  src/grid_io.cpp
   src/vdb_serialize.cpp
   src/displace.cpp
   src/tiles.cpp

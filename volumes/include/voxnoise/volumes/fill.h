@@ -9,6 +9,7 @@
 /// OpenVDB stays inside the .cpp files.
 #pragma once
 
+#include <voxnoise/volumes/grid_io.h>  // frameComplete, describeVdb, sceneOfVdb: reading lives there
 #include <voxnoise/volumes/scene.h>
 #include <voxnoise/volumes/tiles.h>
 
@@ -94,16 +95,6 @@ private:
     std::unique_ptr<Impl> mImpl;
 };
 
-/// True when @a file is a readable .vdb written by voxnoise for this scene (same full scene
-/// JSON) and this frame: a rerun skips it.
-bool frameComplete(const std::string& file, const Scene& scene, int frame);
-
-/// Why writing @a file for @a scene would destroy another scene's output: "" where @a file is
-/// absent, cut short in its header (a damaged frame: redone) or holds a frame of this very scene;
-/// else a message that names the file, the first scene key that differs (or that voxnoise did not
-/// write the file) and --force.
-std::string otherSceneInFile(const std::string& file, const Scene& scene);
-
 /// Remove leftovers ".NAME.tmp-*" of @a file from a run that was killed without its handlers.
 int removeStaleTemporaries(const std::string& file);
 
@@ -113,12 +104,6 @@ std::string temporaryPath(const std::string& file);
 
 /// On SIGINT, SIGTERM and SIGHUP: remove the temporary file being written, then exit 130 / 143.
 void installInterruptCleanup();
-
-/// `voxnoise info`: grids, class, bounding boxes, voxel size, active voxels, memory, value
-/// range and metadata of a .vdb file.  Throws std::runtime_error when it cannot be read.
-void describeVdb(const std::string& file, std::ostream& out);
-/// The scene JSON stored in a voxnoise .vdb file ("" when it has none).
-std::string sceneOfVdb(const std::string& file);
 
 /// Limit the fill to @a threads worker threads (0 = all cores) while the handle lives.
 std::shared_ptr<void> limitThreads(int threads);
