@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -46,6 +47,78 @@ bool startsWithSolid(const std::string& b)
     return b.compare(i, 5, "solid") == 0;
 }
 
+/// A decimal number as text ("-1.5e3"): what both Assimp's number parser and strtod read the
+/// same way (no "nan", "inf" or hex floats, which Assimp's parser stops at).
+bool isDecimal(const std::string& t)
+{
+    if (t.empty() || t.size() > 64) return false;
+    bool digit = false;
+    for (char c : t) {
+        if (std::isdigit(static_cast<unsigned char>(c))) digit = true;
+        else if (c != '.' && c != '-' && c != '+' && c != 'e' && c != 'E') return false;
+    }
+    char* end = nullptr;
+    std::strtod(t.c_str(), &end);
+    return digit && end == t.c_str() + t.size();
+}
+
+/// The grammar of an ASCII STL, checked before Assimp reads it: its reader leaks the mesh it was
+/// building when it stops at a damaged facet (found by tests/fuzz/fuzz_mesh.cpp), and it takes
+/// a file cut short for a complete one.
+void checkAsciiStl(const std::string& b, const std::string& path)
+{
+    size_t at = 0, facets = 0;
+    std::string tok;
+    auto next = [&]() -> const std::string& {
+        while (at < b.size() && std::isspace(static_cast<unsigned char>(b[at]))) ++at;
+        const size_t start = at;
+        while (at < b.size() && !std::isspace(static_cast<unsigned char>(b[at]))) ++at;
+        tok.assign(b, start, at - start);
+        return tok;
+    };
+    auto fail = [&](const std::string& want) {
+        bad(path, "is a damaged ASCII STL: " + (tok.empty() ? std::string("the file ends") : "'" + tok.substr(0, 40) + "'") +
+                      " where " + want + " belongs (facet " + std::to_string(facets) + ", byte " + std::to_string(at) + ")");
+    };
+    auto expect = [&](const char* word) {
+        if (next() != word) fail(std::string("'") + word + "'");
+    };
+    auto number = [&]() {
+        if (!isDecimal(next())) fail("a number");
+    };
+    auto skipLine = [&]() {
+        while (at < b.size() && b[at] != '\n') ++at;
+    };
+    expect("solid");
+    skipLine();  // the solid's name
+    for (;;) {
+        next();
+        if (tok == "endsolid") {
+            skipLine();
+            const size_t save = at;
+            if (next() == "solid") {  // several solids in one file
+                skipLine();
+                continue;
+            }
+            if (!tok.empty()) at = save;
+            break;
+        }
+        if (tok != "facet") fail("'facet' or 'endsolid'");
+        expect("normal");
+        for (int k = 0; k < 3; ++k) number();
+        expect("outer");
+        expect("loop");
+        for (int v = 0; v < 3; ++v) {
+            expect("vertex");
+            for (int k = 0; k < 3; ++k) number();
+        }
+        expect("endloop");
+        expect("endfacet");
+        ++facets;
+    }
+    if (facets == 0) bad(path, "is an ASCII STL with no facets");
+}
+
 void checkStl(const std::string& b, const std::string& path)
 {
     // Binary: an 80-byte header, a uint32 triangle count N, then N records of 50 bytes.  Exactly
@@ -72,7 +145,7 @@ void checkStl(const std::string& b, const std::string& path)
                           std::string(1, "0123456789abcdef"[c >> 4]) + std::string(1, "0123456789abcdef"[c & 15]) +
                           ") is not text");
     }
-    if (b.find("endsolid") == std::string::npos) bad(path, "is an ASCII STL without 'endsolid' (truncated?)");
+    checkAsciiStl(b, path);
 }
 
 // ---- PLY: the header declares every element's count; a file cut short, or a count far larger
@@ -114,6 +187,11 @@ void checkPly(const std::string& b, const std::string& path)
     size_t body = b.find('\n', end);
     if (body == std::string::npos) bad(path, "is a PLY file that ends at its header (no vertices or faces)");
     ++body;
+    for (size_t i = 0; i < end; ++i) {
+        const auto c = static_cast<unsigned char>(b[i]);
+        if (!(c >= 0x20 && c < 0x7f) && c != '\n' && c != '\r' && c != '\t')
+            bad(path, "PLY header: byte " + std::to_string(i) + " is not text (damaged header)");
+    }
     std::istringstream header(b.substr(0, end));
     std::string line, format;
     std::vector<PlyElement> elements;
@@ -162,10 +240,16 @@ void checkPly(const std::string& b, const std::string& path)
         if (at >= b.size()) return false;
         const size_t start = at;
         while (at < b.size() && !std::isspace(data[at])) ++at;
+        const std::string tok = b.substr(start, at - start);
         if (wantCount) {
-            const std::string tok = b.substr(start, at - start);
-            if (tok.size() > 9 || !std::all_of(tok.begin(), tok.end(), ::isdigit)) bad(path, "PLY: list count '" + tok + "' is not a count");
+            if (tok.size() > 9 || !std::all_of(tok.begin(), tok.end(), ::isdigit))
+                bad(path, "PLY: list count '" + tok.substr(0, 40) + "' at byte " + std::to_string(start) + " is not a count");
             value = std::stoull(tok);
+        } else {
+            // Assimp's reader stops at a token that is no number, leaking what it had built (found
+            // by tests/fuzz/fuzz_mesh.cpp): refused here first.
+            if (!isDecimal(tok))
+                bad(path, "PLY: '" + tok.substr(0, 40) + "' at byte " + std::to_string(start) + " is not a number");
         }
         return true;
     };
@@ -266,9 +350,13 @@ void weld(Mesh& m)
     struct Hash {
         size_t operator()(const Key& k) const
         {
-            uint64_t h = 1469598103934665603ull;
-            const auto* p = reinterpret_cast<const unsigned char*>(k.v);
-            for (size_t i = 0; i < sizeof k.v; ++i) h = (h ^ p[i]) * 1099511628211ull;
+            uint64_t h = 0x9e3779b97f4a7c15ull;
+            for (double x : k.v) {
+                uint64_t w = 0;
+                std::memcpy(&w, &x, 8);
+                h = (h ^ w) * 0xff51afd7ed558ccdull;
+                h ^= h >> 32;
+            }
             return size_t(h);
         }
     };
