@@ -157,16 +157,16 @@ TEST(Slice, PngIsNotBlankAndNeedsNoDisplay)
 TEST(Slice, OutOfRangeIndexAndUnknownGridAreRefused)
 {
     Result r = run("slice " + ballFile() + " --axis z --index 500 -o " + tmpDir() + "/bad.exr");
-    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.code, 2);  // bad input
     EXPECT_NE(r.err.find("outside the active voxels"), std::string::npos) << r.err;
     r = run("slice " + ballFile() + " --grid temperature -o " + tmpDir() + "/bad.png");
-    EXPECT_NE(r.code, 0);
-    EXPECT_NE(r.err.find("it has: density"), std::string::npos) << r.err;
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("the file has: density"), std::string::npos) << r.err;
     r = run("slice " + ballFile() + " --axis w");
     EXPECT_EQ(r.code, 2);
     r = run("slice " + tmpDir() + "/missing.vdb");
-    EXPECT_NE(r.code, 0);
-    EXPECT_NE(r.err.find("cannot read"), std::string::npos) << r.err;
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("missing.vdb': no such file"), std::string::npos) << r.err;
 }
 
 TEST(Render, VolumeCoversPlausibleFractionAndIsDeterministic)

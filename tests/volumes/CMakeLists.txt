@@ -8,3 +8,6 @@ voxnoise_add_test(test_volumes LABEL volumes
 target_include_directories(test_volumes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # test_serialize.cpp is a white-box test of volumes/src/vdb_serialize.h (not a public header).
 target_include_directories(test_volumes PRIVATE ${PROJECT_SOURCE_DIR}/volumes/src)
+
+# grid_io.h's tests: their own folder, whose LABELS add `robust` to `volumes` (ctest -L robust).
+add_subdirectory(grid_io)
