@@ -1,14 +1,19 @@
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp)
+voxnoise_require(CLI11_INCLUDE_DIR "CLI11 (CLI/CLI.hpp)" libcli11-dev "the command line (always on)")
+# voxnoise_cli: the one command-line runner (command table, CLI11 setup, errors -> exit status) of
+# voxnoise, voxnoise-gpu and voxnoise-render; and the `sample` input parser (a fuzz target reads it too).
+add_library(voxnoise_cli STATIC cli/runner.cpp cli/sample_input.cpp)
+add_library(voxnoise::cli ALIAS voxnoise_cli)
+target_include_directories(voxnoise_cli PUBLIC ${CLI11_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(voxnoise_cli PUBLIC voxnoise::io PRIVATE voxnoise::warnings)
+
 add_executable(voxnoise
   cli/main.cpp
-  cli/commands.cpp
   cli/noise_options.cpp
   cli/cmd_sample.cpp
   cli/forward.cpp
 )
-find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp)
-voxnoise_require(CLI11_INCLUDE_DIR "CLI11 (CLI/CLI.hpp)" libcli11-dev "the command line (always on)")
-target_include_directories(voxnoise PRIVATE ${CLI11_INCLUDE_DIR} cli)
-target_link_libraries(voxnoise PRIVATE voxnoise::noise voxnoise::warnings)
+target_link_libraries(voxnoise PRIVATE voxnoise::cli voxnoise::noise voxnoise::warnings)
 if(TARGET voxnoise::volumes)
   target_sources(voxnoise PRIVATE cli/cmd_cloud.cpp cli/cmd_info.cpp cli/cmd_merge.cpp cli/cmd_farm.cpp)
   find_package(nlohmann_json REQUIRED)
@@ -32,9 +37,8 @@ endif()
 if(TARGET voxnoise::gpu)
   # voxnoise-gpu: the commands that link gpu/ (OSMesa, and with it libLLVM: about 0.1 s to load at
   # every start), so that voxnoise itself starts fast; voxnoise crosscheck / report run it.
-  add_executable(voxnoise-gpu cli/main.cpp cli/commands.cpp cli/noise_options.cpp cli/forward.cpp cli/cmd_crosscheck.cpp)
-  target_include_directories(voxnoise-gpu PRIVATE ${CLI11_INCLUDE_DIR} cli)
-  target_link_libraries(voxnoise-gpu PRIVATE voxnoise::noise voxnoise::gpu voxnoise::warnings)
+  add_executable(voxnoise-gpu cli/gpu_main.cpp cli/noise_options.cpp cli/forward.cpp cli/cmd_crosscheck.cpp)
+  target_link_libraries(voxnoise-gpu PRIVATE voxnoise::cli voxnoise::noise voxnoise::gpu voxnoise::warnings)
   target_compile_definitions(voxnoise-gpu PRIVATE VOXNOISE_GPU_EXE=1 VOXNOISE_HAVE_GPU=1)
   if(TARGET voxnoise::report)
     target_sources(voxnoise-gpu PRIVATE cli/cmd_report.cpp)

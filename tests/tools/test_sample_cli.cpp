@@ -270,7 +270,7 @@ TEST(SampleCli, UnknownNamesAreRefused)
     expectRefused("sample --noise modified --fractal billow", "1 2 3\n", {"billow", "fbm"});
     expectRefused("sample", "1 2 3\n", {"--noise"});
     expectRefused("sample --noise modified --no-such-option", "1 2 3\n", {"no-such-option"});
-    expectRefused("nosuchcommand", "", {"subcommand"});
+    expectRefused("nosuchcommand", "", {"unknown command 'nosuchcommand'"});
 }
 
 TEST(SampleCli, ModesAndDimensionsTheVariantLacks)

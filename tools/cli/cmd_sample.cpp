@@ -5,6 +5,7 @@
 /// Any bad input exits 2 with the line and the problem, and prints no values.
 #include "command.h"
 #include "noise_options.h"
+#include "sample_input.h"
 
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/noise/noise.h>
@@ -12,53 +13,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 namespace voxnoise::tools {
-
-namespace {
-
-/// Read every point first, so that a bad line anywhere prints no values at all.
-std::vector<double> readPoints(std::istream& in, int& dims, size_t& firstLine)
-{
-    std::vector<double> pts;
-    std::string line;
-    size_t lineNo = 0;
-    firstLine = 0;
-    dims = 0;
-    while (std::getline(in, line)) {
-        ++lineNo;
-        const size_t b = line.find_first_not_of(" \t\r");
-        if (b == std::string::npos || line[b] == '#') continue;
-        std::istringstream ss(line);
-        std::string tok;
-        int count = 0;
-        double v[4];
-        while (ss >> tok) {
-            char* end = nullptr;
-            const double x = std::strtod(tok.c_str(), &end);
-            if (end == tok.c_str() || *end != '\0')
-                throw UsageError("line " + std::to_string(lineNo) + ": '" + tok + "' is not a number");
-            if (count == 4)
-                throw UsageError("line " + std::to_string(lineNo) + ": more than 4 numbers; a point has 1 to 4 coordinates");
-            v[count++] = x;
-        }
-        if (dims == 0) {
-            dims = count;
-            firstLine = lineNo;
-        } else if (count != dims) {
-            throw UsageError("line " + std::to_string(lineNo) + ": " + std::to_string(count) + " numbers, but line " +
-                             std::to_string(firstLine) + " had " + std::to_string(dims) +
-                             "; every point must have the same dimension");
-        }
-        pts.insert(pts.end(), v, v + count);
-    }
-    return pts;
-}
-
-}  // namespace
 
 CommandSetup sampleCommand()
 {
@@ -67,6 +25,7 @@ CommandSetup sampleCommand()
         addNoiseOptions(sub, *opts, /*requireNoise=*/true);
         sub.footer("Reads points from standard input: one per line, 1-4 numbers separated by white space\n"
                    "(their count is the dimension); blank lines and lines starting with '#' are skipped.\n"
+                   "A NUL or other control byte, or a line over 4096 bytes, is refused (exit 2) with its line.\n"
                    "Writes one value per point, %.17g. Non-finite coordinates give 0.\n"
                    "Example: printf '0.3 1.7 -2.2\\n' | voxnoise sample --noise modified --hash pcg");
         return [opts, &sub]() -> int {
@@ -89,9 +48,12 @@ CommandSetup sampleCommand()
                     throw UsageError(e.what());
                 }
             }
-            int dims = 0;
-            size_t firstLine = 0;
-            const std::vector<double> pts = readPoints(std::cin, dims, firstLine);
+            // Read every point first, so that a bad line anywhere prints no values at all.
+            SampleParser parser;
+            readSampleInput(stdin, "standard input", parser);
+            const int dims = parser.dims();
+            const size_t firstLine = parser.firstPointLine();
+            const std::vector<double>& pts = parser.points();
             if (dims == 0) return kExitOk;  // no points, no values
             std::unique_ptr<noise::Fractal> fractal;
             try {

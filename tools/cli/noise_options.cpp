@@ -2,6 +2,7 @@
 #include "noise_options.h"
 
 #include <cmath>
+#include <cstdlib>
 
 namespace voxnoise::tools {
 
@@ -77,6 +78,25 @@ NoiseSetup resolveNoiseOptions(const CLI::App& sub, const NoiseOptions& o)
         throw UsageError(e.what());
     }
     return s;
+}
+
+std::vector<double> parseNumberList(const std::string& text, const std::string& what)
+{
+    std::vector<double> out;
+    size_t start = 0;
+    while (start <= text.size()) {
+        const size_t comma = text.find(',', start);
+        const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        char* end = nullptr;
+        const double v = std::strtod(item.c_str(), &end);
+        if (item.empty() || end == item.c_str() || *end != '\0')
+            throw UsageError(what + ": '" + item + "' is not a number (expected a comma-separated list such as 0,0,0,48)");
+        if (!std::isfinite(v)) throw UsageError(what + ": '" + item + "' is not finite");
+        out.push_back(v);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    return out;
 }
 
 }  // namespace voxnoise::tools

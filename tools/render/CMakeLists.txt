@@ -23,8 +23,7 @@ add_executable(voxnoise-render
   displace_cmd.cpp
   plot.cpp
 )
-target_include_directories(voxnoise-render PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(voxnoise-render PRIVATE voxnoise::volumes voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}
+target_link_libraries(voxnoise-render PRIVATE voxnoise::cli voxnoise::volumes voxnoise::noise OpenVDB::openvdb OpenEXR::OpenEXR ${VTK_LIBRARIES}
   voxnoise::warnings)
 vtk_module_autoinit(TARGETS voxnoise-render MODULES ${VTK_LIBRARIES})
 # Next to voxnoise, which runs it for `voxnoise render` and `voxnoise slice`.

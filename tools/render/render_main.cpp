@@ -8,11 +8,15 @@
 #include "scene_render.h"
 #include "slice.h"
 
+#include "runner.h"
+
+#include <voxnoise/io/error.h>
 #include <voxnoise/version.h>
 
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <dirent.h>
 #include <iostream>
@@ -24,9 +28,10 @@ namespace {
 
 using namespace voxnoise::render;
 
-struct BadInput : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
+/// Bad input exits 2 (runner.h).
+using BadInput = voxnoise::io::InputError;
+using voxnoise::tools::Command;
+using voxnoise::tools::CommandSetup;
 
 /// "cloud_####.vdb" -> the existing files that match, sorted, with their frame numbers.
 std::vector<std::pair<int, std::string>> expandSequence(const std::string& pattern)
@@ -100,130 +105,174 @@ View parseView(const std::string& size, const std::string& camera)
     return v;
 }
 
-}  // namespace
-
-int main(int argc, char** argv)
-{
-    CLI::App app{"voxnoise-render " VOXNOISE_VERSION_STRING " - VTK pictures of VoxNoise volumes, slices and meshes"};
-    app.set_version_flag("--version", "voxnoise-render " VOXNOISE_VERSION_STRING);
-    app.require_subcommand(1);
-
+struct RenderOptions {
     std::string input, output, grid = "density", size, camera, mesh;
     uint64_t maxVoxels = 200ull * 200ull * 200ull;
-    auto* render = app.add_subcommand("render", "Volume-render a fog grid (or a sequence cloud_####.vdb), or a mesh, to PNG");
-    render->add_option("file", input, "A .vdb file, or a sequence pattern such as out/cloud_####.vdb");
-    render->add_option("-o,--output", output, "PNG to write (default: the input with .png; for a sequence, a #### pattern)");
-    render->add_option("--size", size, "Image size WxH (default 960x720)");
-    render->add_option("--camera", camera, "azimuth,elevation[,distance]: degrees around and above the z-up centre (default 35,20; distance auto)");
-    render->add_option("--grid", grid, "Grid to render")->capture_default_str();
-    render->add_option("--mesh", mesh, "Render this mesh (.obj, .ply, .stl) instead of a volume");
-    render->add_option("--max-voxels", maxVoxels, "Box-filter larger grids down to at most this many voxels")->capture_default_str();
-    render->footer("With no DISPLAY, the render re-runs itself under xvfb-run (package xvfb). A sequence also gives an\n"
-                   "MP4 next to the PNGs when ffmpeg is installed.");
+};
 
+int runRender(RenderOptions o, int argc, char** argv)
+{
+    std::string& input = o.input;
+    std::string& output = o.output;
+    const std::string& grid = o.grid;
+    const uint64_t maxVoxels = o.maxVoxels;
+    const std::string& mesh = o.mesh;
+    const View view = parseView(o.size, o.camera);
+    if (!mesh.empty()) {
+        if (!input.empty()) throw BadInput("give either a .vdb file or --mesh, not both");
+        if (FILE* f = std::fopen(mesh.c_str(), "rb")) std::fclose(f);
+        else throw BadInput("cannot read '" + mesh + "'");
+        ensureDisplay(argc, argv);
+        if (output.empty()) output = replaceExtension(mesh, ".png");
+        renderMesh(mesh, output, view);
+        std::cout << "mesh " << mesh << " -> " << output << "\n";
+        return 0;
+    }
+    if (input.empty()) throw BadInput("give a .vdb file (or a cloud_####.vdb sequence), or --mesh FILE");
+    if (input.find('#') == std::string::npos) {
+        if (FILE* f = std::fopen(input.c_str(), "rb")) std::fclose(f);
+        else throw BadInput("cannot read '" + input + "'");
+        ensureDisplay(argc, argv);
+        if (output.empty()) output = replaceExtension(input, ".png");
+        const auto st = renderVolume(input, grid, output, view, maxVoxels);
+        std::cout << "render " << input << " (" << st.activeVoxels << " active voxels, stride " << st.stride << ") -> "
+                  << output << "\n";
+        return 0;
+    }
+    const auto frames = expandSequence(input);
+    if (output.empty()) output = replaceExtension(input, ".png");
+    if (output.find('#') == std::string::npos)
+        throw BadInput("a sequence needs an output pattern with #### for the frame, got '" + output + "'");
+    ensureDisplay(argc, argv);
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const std::string png = framed(output, frames[i].first);
+        renderVolume(frames[i].second, grid, png, view, maxVoxels);
+        std::cout << "frame " << frames[i].first << " (" << i + 1 << "/" << frames.size() << ") -> " << png << "\n";
+    }
+    if (haveFfmpeg()) {
+        const size_t a = output.find('#');
+        const size_t b = output.find_first_not_of('#', a);
+        const std::string ffPattern = output.substr(0, a) + "%0" + std::to_string(b - a) + "d" + output.substr(b);
+        std::string mp4 = output.substr(0, a) + output.substr(b);
+        mp4 = replaceExtension(mp4, ".mp4");
+        const std::string ff = "ffmpeg -loglevel error -y -framerate 24 -start_number " + std::to_string(frames[0].first) +
+                               " -i '" + ffPattern + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + mp4 + "'";
+        if (std::system(ff.c_str()) == 0) std::cout << "movie -> " << mp4 << "\n";
+        else std::cerr << "voxnoise render: ffmpeg failed; the PNGs are complete\n";
+    }
+    return 0;
+}
+
+CommandSetup renderCommand(int argc, char** argv)
+{
+    return [argc, argv](CLI::App& sub) -> std::function<int()> {
+        auto o = std::make_shared<RenderOptions>();
+        CLI::App* render = &sub;
+        render->add_option("file", o->input, "A .vdb file, or a sequence pattern such as out/cloud_####.vdb");
+        render->add_option("-o,--output", o->output, "PNG to write (default: the input with .png; for a sequence, a #### pattern)");
+        render->add_option("--size", o->size, "Image size WxH (default 960x720)");
+        render->add_option("--camera", o->camera, "azimuth,elevation[,distance]: degrees around and above the z-up centre (default 35,20; distance auto)");
+        render->add_option("--grid", o->grid, "Grid to render")->capture_default_str();
+        render->add_option("--mesh", o->mesh, "Render this mesh (.obj, .ply, .stl) instead of a volume");
+        render->add_option("--max-voxels", o->maxVoxels, "Box-filter larger grids down to at most this many voxels")->capture_default_str();
+        render->footer("With no DISPLAY, the render re-runs itself under xvfb-run (package xvfb). A sequence also gives an\n"
+                       "MP4 next to the PNGs when ffmpeg is installed.");
+        return [o, argc, argv] { return runRender(*o, argc, argv); };
+    };
+}
+
+struct SliceOptions {
     voxnoise::render::SliceRequest sreq;
     std::string axis = "z";
     double at = 0;
     int index = 0;
-    auto* slice = app.add_subcommand("slice", "Cut an axis-aligned slice: colour-mapped PNG, or exact float EXR");
-    slice->add_option("file", sreq.input, "A .vdb file")->required();
-    slice->add_option("--axis", axis, "x, y or z")->capture_default_str();
-    auto* atOpt = slice->add_option("--at", at, "World coordinate of the slice along the axis");
-    auto* indexOpt = slice->add_option("--index", index, "Index coordinate K of the slice");
-    atOpt->excludes(indexOpt);
-    slice->add_option("-o,--output", sreq.output, "out.png or out.exr (default: the input with _<axis><K>.png)");
-    slice->add_option("--grid", sreq.grid, "Grid to slice")->capture_default_str();
-    slice->footer("EXR: one FLOAT channel Y, data window = the slice's index window; pixel (x, y) holds voxel (x, y, K)\n"
-                  "for --axis z, (K, x, y) for x, (x, K, y) for y. Needs no display. Without --at or --index the\n"
-                  "middle of the active voxels is cut.");
+    CLI::Option* atOpt = nullptr;
+    CLI::Option* indexOpt = nullptr;
+};
 
-    auto* displace = app.add_subcommand("displace", "Displace a mesh along its normals by a scene's fractal noise; EXR maps");
-    auto runDisplace = voxnoise::render::setupDisplace(*displace);
-    auto* plot = app.add_subcommand("plot", "Draw accuracy.png (error against run time, log-log) from voxnoise report's accuracy.csv");
-    auto runPlot = voxnoise::render::setupPlot(*plot, argc, argv);
+int runSlice(SliceOptions o)
+{
+    voxnoise::render::SliceRequest& sreq = o.sreq;
+    const std::string& axis = o.axis;
+    if (axis != "x" && axis != "y" && axis != "z") throw BadInput("--axis must be x, y or z, got '" + axis + "'");
+    if (FILE* f = std::fopen(sreq.input.c_str(), "rb")) std::fclose(f);
+    else throw BadInput("cannot read '" + sreq.input + "'");
+    sreq.axis = axis[0];
+    if (o.indexOpt->count()) {
+        sreq.byIndex = true;
+        sreq.index = o.index;
+    } else if (o.atOpt->count()) {
+        if (!std::isfinite(o.at)) throw BadInput("--at must be finite");
+        sreq.world = o.at;
+    } else {
+        sreq.byIndex = true;
+        sreq.index = INT32_MIN;  // resolved below: the middle of the active box
+    }
+    if (sreq.output.empty()) sreq.output = replaceExtension(sreq.input, "") + "_" + axis + ".png";
+    if (sreq.index == INT32_MIN) {
+        // Find the middle by cutting at index 0 first would fail outside the box: read the box.
+        sreq.byIndex = false;
+        sreq.world = std::numeric_limits<double>::quiet_NaN();
+    }
+    const int k = voxnoise::render::writeSlice(sreq);
+    std::cout << "slice " << axis << " index " << k << " -> " << sreq.output << "\n";
+    return 0;
+}
 
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::ParseError& e) {
-        return app.exit(e) == 0 ? 0 : 2;
-    }
-    const std::string cmd = render->parsed() ? "render" : slice->parsed() ? "slice" : plot->parsed() ? "plot" : "displace";
-    try {
-        if (displace->parsed()) return runDisplace();
-        if (plot->parsed()) return runPlot();
-        if (slice->parsed()) {
-            if (axis != "x" && axis != "y" && axis != "z") throw BadInput("--axis must be x, y or z, got '" + axis + "'");
-            sreq.axis = axis[0];
-            if (indexOpt->count()) {
-                sreq.byIndex = true;
-                sreq.index = index;
-            } else if (atOpt->count()) {
-                if (!std::isfinite(at)) throw BadInput("--at must be finite");
-                sreq.world = at;
-            } else {
-                sreq.byIndex = true;
-                sreq.index = INT32_MIN;  // resolved below: the middle of the active box
-            }
-            if (sreq.output.empty()) sreq.output = replaceExtension(sreq.input, "") + "_" + axis + ".png";
-            if (sreq.index == INT32_MIN) {
-                // Find the middle by cutting at index 0 first would fail outside the box: read the box.
-                sreq.byIndex = false;
-                sreq.world = std::numeric_limits<double>::quiet_NaN();
-            }
-            const int k = voxnoise::render::writeSlice(sreq);
-            std::cout << "slice " << axis << " index " << k << " -> " << sreq.output << "\n";
-            return 0;
-        }
-        const View view = parseView(size, camera);
-        if (!mesh.empty()) {
-            if (!input.empty()) throw BadInput("give either a .vdb file or --mesh, not both");
-            ensureDisplay(argc, argv);
-            if (output.empty()) output = replaceExtension(mesh, ".png");
-            renderMesh(mesh, output, view);
-            std::cout << "mesh " << mesh << " -> " << output << "\n";
-            return 0;
-        }
-        if (input.empty()) throw BadInput("give a .vdb file (or a cloud_####.vdb sequence), or --mesh FILE");
-        if (input.find('#') == std::string::npos) {
-            if (FILE* f = std::fopen(input.c_str(), "rb")) std::fclose(f);
-            else throw BadInput("cannot read '" + input + "'");
-            ensureDisplay(argc, argv);
-            if (output.empty()) output = replaceExtension(input, ".png");
-            const auto st = renderVolume(input, grid, output, view, maxVoxels);
-            std::cout << "render " << input << " (" << st.activeVoxels << " active voxels, stride " << st.stride << ") -> "
-                      << output << "\n";
-            return 0;
-        }
-        const auto frames = expandSequence(input);
-        if (output.empty()) output = replaceExtension(input, ".png");
-        if (output.find('#') == std::string::npos)
-            throw BadInput("a sequence needs an output pattern with #### for the frame, got '" + output + "'");
-        ensureDisplay(argc, argv);
-        for (size_t i = 0; i < frames.size(); ++i) {
-            const std::string png = framed(output, frames[i].first);
-            renderVolume(frames[i].second, grid, png, view, maxVoxels);
-            std::cout << "frame " << frames[i].first << " (" << i + 1 << "/" << frames.size() << ") -> " << png << "\n";
-        }
-        if (haveFfmpeg()) {
-            const size_t a = output.find('#');
-            const size_t b = output.find_first_not_of('#', a);
-            const std::string ffPattern = output.substr(0, a) + "%0" + std::to_string(b - a) + "d" + output.substr(b);
-            std::string mp4 = output.substr(0, a) + output.substr(b);
-            mp4 = replaceExtension(mp4, ".mp4");
-            const std::string ff = "ffmpeg -loglevel error -y -framerate 24 -start_number " + std::to_string(frames[0].first) +
-                                   " -i '" + ffPattern + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + mp4 + "'";
-            if (std::system(ff.c_str()) == 0) std::cout << "movie -> " << mp4 << "\n";
-            else std::cerr << "voxnoise render: ffmpeg failed; the PNGs are complete\n";
-        }
-        return 0;
-    } catch (const BadInput& e) {
-        std::cerr << "voxnoise " << cmd << ": " << e.what() << "\n";
-        return 2;
-    } catch (const std::invalid_argument& e) {
-        std::cerr << "voxnoise " << cmd << ": " << e.what() << "\n";
-        return 2;
-    } catch (const std::exception& e) {
-        std::cerr << "voxnoise " << cmd << ": error: " << e.what() << "\n";
-        return 1;
-    }
+CommandSetup sliceCommand()
+{
+    return [](CLI::App& sub) -> std::function<int()> {
+        auto o = std::make_shared<SliceOptions>();
+        CLI::App* slice = &sub;
+        slice->add_option("file", o->sreq.input, "A .vdb file")->required();
+        slice->add_option("--axis", o->axis, "x, y or z")->capture_default_str();
+        o->atOpt = slice->add_option("--at", o->at, "World coordinate of the slice along the axis");
+        o->indexOpt = slice->add_option("--index", o->index, "Index coordinate K of the slice");
+        o->atOpt->excludes(o->indexOpt);
+        slice->add_option("-o,--output", o->sreq.output, "out.png or out.exr (default: the input with _<axis><K>.png)");
+        slice->add_option("--grid", o->sreq.grid, "Grid to slice")->capture_default_str();
+        slice->footer("EXR: one FLOAT channel Y, data window = the slice's index window; pixel (x, y) holds voxel (x, y, K)\n"
+                      "for --axis z, (K, x, y) for x, (x, K, y) for y. Needs no display. Without --at or --index the\n"
+                      "middle of the active voxels is cut.");
+        return [o] { return runSlice(*o); };
+    };
+}
+
+/// A missing input file is bad input (exit 2), whichever reader would have met it first.
+void requireReadable(const CLI::App& sub, const char* option)
+{
+    const CLI::Option* opt = sub.get_option_no_throw(option);
+    if (!opt || !opt->count()) return;
+    const std::string path = opt->as<std::string>();
+    if (FILE* f = std::fopen(path.c_str(), "rb")) std::fclose(f);
+    else throw BadInput(voxnoise::io::fileMessage(path, "cannot read " + std::string(option), errno));
+}
+
+/// voxnoise-render's one command table.
+std::vector<Command> renderCommands(int argc, char** argv)
+{
+    return {
+        {"render", "Volume-render a fog grid (or a sequence cloud_####.vdb), or a mesh, to PNG", renderCommand(argc, argv)},
+        {"slice", "Cut an axis-aligned slice: colour-mapped PNG, or exact float EXR", sliceCommand()},
+        {"displace", "Displace a mesh along its normals by a scene's fractal noise; EXR maps",
+         [](CLI::App& sub) -> std::function<int()> {
+             auto run = voxnoise::render::setupDisplace(sub);
+             return [run, &sub] {
+                 requireReadable(sub, "--mesh");
+                 return run();
+             };
+         }},
+        {"plot", "Draw accuracy.png (error against run time, log-log) from voxnoise report's accuracy.csv",
+         [argc, argv](CLI::App& sub) { return voxnoise::render::setupPlot(sub, argc, argv); }},
+    };
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    return voxnoise::tools::runCommandLine(
+        {"voxnoise-render", "voxnoise-render " VOXNOISE_VERSION_STRING " - VTK pictures of VoxNoise volumes, slices and meshes",
+         "voxnoise-render " VOXNOISE_VERSION_STRING},
+        renderCommands(argc, argv), argc, argv);
 }
