@@ -206,3 +206,108 @@ TEST(SceneCli, ReferenceDocumentListsEveryKey)
     ASSERT_FALSE(doc.empty());
     for (const auto& k : sceneReference()) EXPECT_NE(doc.find("`" + k.path + "`"), std::string::npos) << k.path;
 }
+
+// ---- one source for the defaults (issue 16): the schema ----
+
+namespace {
+
+/// Every field of two scenes, by name, so that a field that differs is named.
+void expectSameScene(const Scene& a, const Scene& b)
+{
+#define VN_SAME(field) EXPECT_EQ(a.field, b.field) << #field
+    VN_SAME(domainMin);
+    VN_SAME(domainMax);
+    VN_SAME(voxelSize);
+    VN_SAME(noise.variant);
+    VN_SAME(noise.hash);
+    VN_SAME(noise.mode);
+    VN_SAME(noise.tableRes);
+    VN_SAME(noise.precision);
+    VN_SAME(noise.period);
+    VN_SAME(seed);
+    VN_SAME(offset);
+    VN_SAME(fractal.kind);
+    VN_SAME(fractal.octaves);
+    VN_SAME(fractal.lacunarity);
+    VN_SAME(fractal.gain);
+    VN_SAME(fractal.ridgeOffset);
+    VN_SAME(fractal.ridgeGain);
+    VN_SAME(fractal.normalize);
+    VN_SAME(fractal.footprint);
+    VN_SAME(frequency);
+    VN_SAME(bandLimit);
+    VN_SAME(shape);
+    VN_SAME(center);
+    VN_SAME(radius);
+    VN_SAME(radii);
+    VN_SAME(size);
+    ASSERT_EQ(a.blobs.size(), b.blobs.size());
+    for (size_t i = 0; i < a.blobs.size(); ++i) {
+        VN_SAME(blobs[i].center);
+        VN_SAME(blobs[i].radius);
+    }
+    VN_SAME(blend);
+    VN_SAME(falloff);
+    VN_SAME(heightEnabled);
+    VN_SAME(heightBase);
+    VN_SAME(heightWidth);
+    VN_SAME(amplitude);
+    VN_SAME(coverage);
+    VN_SAME(erosion);
+    VN_SAME(erosionFrequency);
+    VN_SAME(erosionOctaves);
+    VN_SAME(remap);
+    VN_SAME(contrast);
+    VN_SAME(scale);
+    VN_SAME(threshold);
+    VN_SAME(frameStart);
+    VN_SAME(frameEnd);
+    VN_SAME(fps);
+    VN_SAME(wind);
+    VN_SAME(evolution);
+    VN_SAME(loop);
+    VN_SAME(path);
+    VN_SAME(grid);
+    VN_SAME(temperature);
+    VN_SAME(codec);
+    VN_SAME(half);
+    VN_SAME(loopPeriod);
+    VN_SAME(evolutionUsed);
+    VN_SAME(json);
+#undef VN_SAME
+}
+
+double referenceNumber(const std::string& path)
+{
+    for (const KeyDoc& k : sceneReference())
+        if (k.path == path) return nlohmann::json::parse(k.defaultValue).get<double>();
+    ADD_FAILURE() << path << " is not in the reference table";
+    return 0;
+}
+
+}  // namespace
+
+TEST(Scene, DefaultConstructedEqualsTheSceneParsedFromEmptyObject)
+{
+    const Scene constructed;
+    expectSameScene(constructed, parseScene("{}", "empty.json"));
+    expectSameScene(constructed, parseScene("  {\n}\n", "blank.json"));
+    expectSameScene(constructed, defaultScene());
+}
+
+TEST(Scene, DefaultsAreTheReferenceTable)
+{
+    // The keys where the header and the schema once disagreed (domain min y, height base and
+    // width, evolution) and a few others: the struct's value is the table's (docs/SCENES.md).
+    const Scene s;
+    EXPECT_EQ(s.domainMin[1], nlohmann::json::parse(sceneReference()[0].defaultValue)[1].get<double>());
+    EXPECT_EQ(s.heightBase, referenceNumber("/shape/height/base"));
+    EXPECT_EQ(s.heightWidth, referenceNumber("/shape/height/width"));
+    EXPECT_EQ(s.evolution, referenceNumber("/animation/evolution"));
+    EXPECT_EQ(s.voxelSize, referenceNumber("/domain/voxelSize"));
+    EXPECT_EQ(s.threshold, referenceNumber("/density/threshold"));
+    EXPECT_EQ(s.fps, referenceNumber("/animation/fps"));
+    EXPECT_EQ(s.frequency, referenceNumber("/fractal/frequency"));
+    // The scene's own JSON is complete, so a printed default scene reads back to itself.
+    expectSameScene(s, parseScene(s.json, "printed.json"));
+}

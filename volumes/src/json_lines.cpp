@@ -15,7 +15,7 @@ public:
     bool value(const std::string& ptr, int line)
     {
         skip();
-        if (mPos >= mText.size()) return false;
+        if (mPos >= mText.size() || mDepth > kMaxDepth) return false;
         mOut.emplace(ptr, line > 0 ? line : mLine);
         const char c = mText[mPos];
         if (c == '{') return object(ptr);
@@ -25,6 +25,7 @@ public:
         while (mPos < mText.size() && !std::isspace(static_cast<unsigned char>(mText[mPos])) && mText[mPos] != ',' &&
                mText[mPos] != '}' && mText[mPos] != ']' && mText[mPos] != '/')
             ++mPos;
+        if (mPos == start) return false;  // not a value (a stray '}', ':' or '/'): stop, best effort
         if (!wanted.empty() && found.empty() && mText.compare(start, mPos - start, wanted) == 0 && mPos - start == wanted.size())
             found = ptr.empty() ? "/" : ptr;
         return true;
@@ -84,9 +85,13 @@ private:
         return true;
     }
 
+    /// Nesting deeper than a scene has (4 levels) by far; the scanner recurses, so it stops here.
+    static constexpr int kMaxDepth = 64;
+
     bool object(const std::string& ptr)
     {
         ++mPos;
+        const Nest nest(mDepth);
         for (;;) {
             skip();
             if (mPos >= mText.size()) return false;
@@ -112,6 +117,7 @@ private:
     bool array(const std::string& ptr)
     {
         ++mPos;
+        const Nest nest(mDepth);
         size_t index = 0;
         for (;;) {
             skip();
@@ -128,10 +134,17 @@ private:
         }
     }
 
+    struct Nest {
+        int& depth;
+        explicit Nest(int& d) : depth(++d) {}
+        ~Nest() { --depth; }
+    };
+
     const std::string& mText;
     std::map<std::string, int>& mOut;
     size_t mPos = 0;
     int mLine = 1;
+    int mDepth = 0;
 };
 
 }  // namespace
@@ -150,6 +163,33 @@ std::string pointerOfLiteral(const std::string& text, const std::string& token)
     sc.wanted = token;
     sc.value("", 0);
     return sc.found;
+}
+
+int lineTooDeep(const std::string& text, int maxDepth)
+{
+    int depth = 0, line = 1;
+    for (size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+        } else if (c == '"') {
+            for (++i; i < text.size() && text[i] != '"'; ++i) {
+                if (text[i] == '\\') ++i;
+                else if (text[i] == '\n') ++line;
+            }
+        } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '/') {
+            while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '*') {
+            for (i += 2; i + 1 < text.size() && !(text[i] == '*' && text[i + 1] == '/'); ++i)
+                if (text[i] == '\n') ++line;
+            ++i;
+        } else if (c == '[' || c == '{') {
+            if (++depth > maxDepth) return line;
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+    return 0;
 }
 
 int lineOfOffset(const std::string& text, size_t offset)

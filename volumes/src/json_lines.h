@@ -14,6 +14,10 @@ std::map<std::string, int> jsonLines(const std::string& text);
 /// The JSON pointer of the first number, true, false or null literal spelled @a token ("" if none).
 std::string pointerOfLiteral(const std::string& text, const std::string& token);
 
+/// The line of the first '[' or '{' (outside strings and comments) nested deeper than @a maxDepth;
+/// 0 when none is.  Parsing, printing and destroying a JSON value recurse once per level.
+int lineTooDeep(const std::string& text, int maxDepth);
+
 /// The 1-based line of byte @a offset in @a text.
 int lineOfOffset(const std::string& text, size_t offset);
 

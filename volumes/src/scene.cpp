@@ -323,7 +323,7 @@ constexpr double kSeedAlpha[4] = {0.8566748838545029, 0.7338918566271551, 0.6287
 
 Scene build(const Context& cx, const json& j)
 {
-    Scene s;
+    Scene s{Scene::Blank{}};
     auto at = [&](const char* p) -> const json& { return j.at(json::json_pointer(p)); };
     s.domainMin = vec3(at("/domain/min"));
     s.domainMax = vec3(at("/domain/max"));
@@ -496,6 +496,17 @@ std::string framePath(const std::string& pattern, int frame)
 
 Scene parseScene(const std::string& text, const std::string& source)
 {
+    // A scene nests 4 levels; far deeper input would only make the recursive scanners and dump() overflow the stack.
+    constexpr int kMaxDepth = 32;
+    if (const int deep = detail::lineTooDeep(text, kMaxDepth))
+        throw SceneError("", deep, source + ":" + std::to_string(deep) + ": not a scene: arrays or objects nested deeper than " +
+                                       std::to_string(kMaxDepth) + " levels (a scene has at most 4)");
+    // nlohmann's lexer takes a NUL byte for the end of the input and would drop what follows it.
+    if (const size_t nul = text.find('\0'); nul != std::string::npos) {
+        const int line = detail::lineOfOffset(text, nul);
+        throw SceneError("", line, source + ":" + std::to_string(line) + ": not valid JSON: a NUL byte (offset " +
+                                       std::to_string(nul) + "); a scene is JSON text");
+    }
     Context cx{source, detail::jsonLines(text)};
     json user;
     try {
@@ -525,7 +536,13 @@ Scene parseScene(const std::string& text, const std::string& source)
     return s;
 }
 
-Scene defaultScene() { return parseScene("{}", "(default scene)"); }
+Scene defaultScene()
+{
+    static const Scene kDefault = parseScene("{}", "(default scene)");
+    return kDefault;
+}
+
+Scene::Scene() : Scene(defaultScene()) {}
 
 Scene loadSceneFile(const std::string& path)
 {

@@ -27,44 +27,51 @@ struct Blob {
     double radius = 1;
 };
 
+/// A cloud scene.  Its defaults have one source, the schema in scene.cpp (the table that also makes
+/// docs/SCENES.md): a default-constructed Scene is defaultScene(), parseScene("{}") filled in.  The
+/// zeros below are only what the parser starts from (Scene(Blank)), never a default a user sees.
 struct Scene {
+    Scene();
+    struct Blank {};
+    explicit Scene(Blank) {}
+
     // domain
-    Vec3 domainMin{-4, -4, 0}, domainMax{4, 4, 4};
-    double voxelSize = 0.04;
+    Vec3 domainMin{}, domainMax{};
+    double voxelSize = 0;
     // noise
     noise::NoiseSpec noise;         ///< period is set by the loop (axis w), not by the user
     uint64_t seed = 0;
     std::array<double, 4> offset{};  ///< noise/offset + 61 frac(seed alpha_a): added to the noise coordinates
     // fractal
     noise::FractalSpec fractal;      ///< footprint is derived from voxelSize * frequency when bandLimit
-    double frequency = 1.0;          ///< lattice units per world unit of the base octave
-    bool bandLimit = true;
+    double frequency = 0;            ///< lattice units per world unit of the base octave
+    bool bandLimit = false;
     // shape
     ShapeType shape = ShapeType::Blobs;
-    Vec3 center{0, 0, 1.6};
-    double radius = 2;
-    Vec3 radii{3, 2, 1.5};
-    Vec3 size{6, 4, 2};
+    Vec3 center{};
+    double radius = 0;
+    Vec3 radii{};
+    Vec3 size{};
     std::vector<Blob> blobs;
-    double blend = 0.8;
-    double falloff = 1.0;
-    bool heightEnabled = true;
-    double heightBase = 0.5, heightWidth = 0.3;
+    double blend = 0;
+    double falloff = 0;
+    bool heightEnabled = false;
+    double heightBase = 0, heightWidth = 0;
     // density
-    double amplitude = 3.0;
-    double coverage = 1.5;
-    double erosion = 0.35, erosionFrequency = 4.0, erosionOctaves = 3;
-    std::array<double, 2> remap{0.0, 0.6};
-    double contrast = 1.0, scale = 1.0, threshold = 0.02;
+    double amplitude = 0;
+    double coverage = 0;
+    double erosion = 0, erosionFrequency = 0, erosionOctaves = 0;
+    std::array<double, 2> remap{};
+    double contrast = 0, scale = 0, threshold = 0;
     // animation
-    int frameStart = 1, frameEnd = 48;
-    double fps = 24;
-    Vec3 wind{0.15, 0.05, 0};
-    double evolution = 0.15;          ///< lattice units per second along w (as given)
+    int frameStart = 0, frameEnd = 0;
+    double fps = 0;
+    Vec3 wind{};
+    double evolution = 0;             ///< lattice units per second along w (as given)
     int loop = 0;                     ///< loop length in frames, 0 = none
     // outputs
-    std::string path = "cloud_####.vdb";
-    std::string grid = "density";
+    std::string path;
+    std::string grid;
     bool temperature = false;
     Codec codec = Codec::Blosc;
     bool half = false;
@@ -88,7 +95,7 @@ struct SceneError : std::runtime_error {
 
 /// Parse and validate a scene.  @a source names the file in messages.  Throws SceneError.
 Scene parseScene(const std::string& text, const std::string& source);
-/// The default scene (an animated cumulus), as parseScene("{}") gives it.
+/// The default scene (an animated cumulus), as parseScene("{}") gives it; parsed once per process.
 Scene defaultScene();
 /// Read and parse a scene file (empty path: the default scene).  Throws std::invalid_argument when
 /// the file is missing, a folder or unreadable ("scene file not found: PATH", ...), SceneError when
