@@ -550,6 +550,10 @@ Scene loadSceneFile(const std::string& path)
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) throw std::invalid_argument("scene file not found: " + path);
     if (std::filesystem::is_directory(path, ec)) throw std::invalid_argument("scene file is a folder: " + path);
+    // A scene is a few KiB; refuse to read a disk image or a device named by mistake.
+    constexpr std::uintmax_t kMaxSceneBytes = 16u << 20;
+    if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) > kMaxSceneBytes)
+        throw std::invalid_argument("scene file " + path + " is larger than 16 MiB; a scene is a small JSON file");
     std::ifstream in(path, std::ios::binary);
     std::ostringstream ss;
     ss << in.rdbuf();
