@@ -323,7 +323,7 @@ constexpr double kSeedAlpha[4] = {0.8566748838545029, 0.7338918566271551, 0.6287
 
 Scene build(const Context& cx, const json& j)
 {
-    Scene s;
+    Scene s{Scene::Blank{}};
     auto at = [&](const char* p) -> const json& { return j.at(json::json_pointer(p)); };
     s.domainMin = vec3(at("/domain/min"));
     s.domainMax = vec3(at("/domain/max"));
@@ -506,6 +506,17 @@ std::string framePath(const std::string& pattern, int frame)
 
 Scene parseScene(const std::string& text, const std::string& source)
 {
+    // A scene nests 4 levels; far deeper input would only make the recursive scanners and dump() overflow the stack.
+    constexpr int kMaxDepth = 32;
+    if (const int deep = detail::lineTooDeep(text, kMaxDepth))
+        throw SceneError("", deep, source + ":" + std::to_string(deep) + ": not a scene: arrays or objects nested deeper than " +
+                                       std::to_string(kMaxDepth) + " levels (a scene has at most 4)");
+    // nlohmann's lexer takes a NUL byte for the end of the input and would drop what follows it.
+    if (const size_t nul = text.find('\0'); nul != std::string::npos) {
+        const int line = detail::lineOfOffset(text, nul);
+        throw SceneError("", line, source + ":" + std::to_string(line) + ": not valid JSON: a NUL byte (offset " +
+                                       std::to_string(nul) + "); a scene is JSON text");
+    }
     Context cx{source, detail::jsonLines(text)};
     json user;
     try {
@@ -535,7 +546,13 @@ Scene parseScene(const std::string& text, const std::string& source)
     return s;
 }
 
-Scene defaultScene() { return parseScene("{}", "(default scene)"); }
+Scene defaultScene()
+{
+    static const Scene kDefault = parseScene("{}", "(default scene)");
+    return kDefault;
+}
+
+Scene::Scene() : Scene(defaultScene()) {}
 
 Scene loadSceneFile(const std::string& path)
 {
@@ -543,6 +560,10 @@ Scene loadSceneFile(const std::string& path)
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) throw std::invalid_argument("scene file not found: " + path);
     if (std::filesystem::is_directory(path, ec)) throw std::invalid_argument("scene file is a folder: " + path);
+    // A scene is a few KiB; refuse to read a disk image or a device named by mistake.
+    constexpr std::uintmax_t kMaxSceneBytes = 16u << 20;
+    if (std::filesystem::is_regular_file(path, ec) && std::filesystem::file_size(path, ec) > kMaxSceneBytes)
+        throw std::invalid_argument("scene file " + path + " is larger than 16 MiB; a scene is a small JSON file");
     std::ifstream in(path, std::ios::binary);
     std::ostringstream ss;
     ss << in.rdbuf();
