@@ -1,6 +1,6 @@
 # gpu/: OSMesa offscreen GL 4.5 core context, GLSL twins of noise/, vertex-texture displacement.
 # Never links libGL: GL entry points come from a glad 2 loader generated at build time and fed by
-# OSMesaGetProcAddress (see /work/shared/ENVIRONMENT.md, "OSMesa" and gpu/README.md).
+# OSMesaGetProcAddress (see docs/ENVIRONMENT.md, "OSMesa", and gpu/README.md).
 
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)

@@ -3,7 +3,7 @@
 #   scripts/slurm-local.sh start DIR   # munged + slurmctld + slurmd with state in DIR; prints `export SLURM_CONF=...`
 #   scripts/slurm-local.sh stop DIR    # stops the daemons by the pids in DIR
 # Runs as root (SlurmUser=root), ProctrackType=proctrack/linuxproc, TaskPlugin=task/none, as tested in
-# ../shared/ENVIRONMENT.md. Needs the Debian packages slurm-wlm and munge (scripts/setup.sh installs them).
+# docs/ENVIRONMENT.md. Needs the Debian packages slurm-wlm and munge (scripts/setup.sh installs them).
 set -euo pipefail
 cmd=${1:?usage: slurm-local.sh start|stop DIR}
 dir=$(mkdir -p "${2:?usage: slurm-local.sh start|stop DIR}" && cd "$2" && pwd)

@@ -28,7 +28,7 @@ GlContext::GlContext(int width, int height) : mImpl(std::make_unique<Impl>())
     if (width < 1 || height < 1 || width > 16384 || height > 16384)
         throw GlError("GL context size must be 1..16384 pixels on each side, got " + std::to_string(width) + "x" +
                       std::to_string(height));
-    // ENVIRONMENT.md: core 4.5 is what Mesa 22.3's llvmpipe gives through OSMesa (4.6 fails).
+    // docs/ENVIRONMENT.md: core 4.5 is what Mesa 22.3's llvmpipe gives through OSMesa (4.6 fails).
     const int attribs[] = {OSMESA_FORMAT,        OSMESA_RGBA, OSMESA_DEPTH_BITS,          24,
                            OSMESA_STENCIL_BITS,  0,           OSMESA_PROFILE,             OSMESA_CORE_PROFILE,
                            OSMESA_CONTEXT_MAJOR_VERSION, 4,   OSMESA_CONTEXT_MINOR_VERSION, 5,

@@ -62,7 +62,7 @@ TEST(GpuNoise, AnalyticMatchesCpuFloatEveryHashAndDimension)
 
 TEST(GpuNoise, SpecSpotValues)
 {
-    // ../shared/spec/noise.md, "Spot values of modified_n in double precision", at float accuracy.
+    // docs/NOISE-SPEC.md, "Golden values of modified_n in double precision", at float accuracy.
     GlContext ctx;
     noise::FractalSpec none;
     none.kind = noise::FractalKind::None;

@@ -1,4 +1,4 @@
-/// @file spec_reference.h  Independent re-statements of ../shared/spec/noise.md formulas, for the tests to compare against.
+/// @file spec_reference.h  Independent re-statements of docs/NOISE-SPEC.md formulas, for the tests to compare against.
 ///
 /// Nothing here calls the library's hashes or kernels: each function is written from the spec's
 /// text (hash table, chained hash, corner gradients, sum of weight products), in the most direct

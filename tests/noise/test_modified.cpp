@@ -27,7 +27,7 @@ struct SpotRow {
     Hash h;
     double v[4];
 };
-// ../shared/spec/noise.md, "Spot values of modified_n in double precision", at (0.3, 1.7, -2.2, 5.5).
+// docs/NOISE-SPEC.md, "Golden values of modified_n in double precision", at (0.3, 1.7, -2.2, 5.5).
 const SpotRow kSpot[] = {
     {Hash::Bbs61, {-0.730464, -0.10918793087999998, -0.1231272597196118, 0.3527657683727874}},
     {Hash::Perm289, {-0.2738399999999999, -0.03723312095999991, -0.21164623011409947, -0.11040312820085771}},

@@ -37,7 +37,7 @@ TEST(Perlin, ImprovedReferenceValues)
     struct Row {
         double p[3], v;
     };
-    // ../shared/spec/noise.md, the improved 3D reference table.
+    // docs/NOISE-SPEC.md, the golden values of improved in 3D.
     const Row rows[] = {{{3.14, 42, 7}, 0.13691995878400012},
                         {{-4.2, 10, 6}, 0.14208000000000043},
                         {{0.1, 0.1, 0.1}, 0.1861607143544832},

@@ -1,7 +1,7 @@
 /// @file render_main.cpp  voxnoise-render: the only executable that links VTK (and so libGL).
 ///
 /// `voxnoise render` and `voxnoise slice` run this program, because libGL and libOSMesa must
-/// never share a process (ENVIRONMENT.md: GL calls then silently do nothing).
+/// never share a process (docs/ENVIRONMENT.md: GL calls then silently do nothing).
 #include "displace_cmd.h"
 #include "headless.h"
 #include "plot.h"

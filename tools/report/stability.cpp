@@ -1,7 +1,7 @@
 /// @file stability.cpp  The stiff and extreme cases of `voxnoise report stability` (issue 6).
 ///
 /// Every row measures its value here, on this run; nothing below is a stored expected result.
-/// The thresholds are properties stated by the spec (/work/shared/spec/noise.md) or bounds
+/// The thresholds are properties stated by the spec (docs/NOISE-SPEC.md) or bounds
 /// derived in the comment next to them.
 #include "stability.h"
 

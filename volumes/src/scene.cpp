@@ -72,7 +72,7 @@ const std::vector<Field>& fields()
         {"domain/voxelSize", Type::Number, 0.04, 0, 1e6, true, false, {}, "edge of one voxel in world units; voxel (i,j,k) has its centre at (i,j,k) * voxelSize"},
 
         {"noise/variant", Type::Enum, "modified", 0, 0, false, false, variantList(), "noise function; an animated scene needs one with 4D, a loop one with axis periods (modified, value-*)"},
-        {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (spec/noise.md)"},
+        {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
         {"noise/mode", Type::Enum, "direct", 0, 0, false, false, {"direct", "factored", "table"}, "evaluation of modified noise: direct, factored (2D lookups), table (GPU-style texture)"},
         {"noise/tableRes", Type::Integer, 16, 1, 256, false, false, {}, "texels per lattice unit of mode table"},
         {"noise/precision", Type::Enum, "float", 0, 0, false, false, {"float", "double"}, "arithmetic of the noise kernels"},

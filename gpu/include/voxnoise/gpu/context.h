@@ -2,7 +2,7 @@
 ///
 /// The GL entry points are loaded through glad 2 from OSMesaGetProcAddress, never from libGL:
 /// with libGL and libOSMesa in one process every GL call silently goes to glvnd and does nothing
-/// (/work/shared/ENVIRONMENT.md, "OSMesa").  Include <voxnoise/gpu/gl.h> for the GL functions.
+/// (docs/ENVIRONMENT.md, "OSMesa").  Include <voxnoise/gpu/gl.h> for the GL functions.
 #pragma once
 
 #include <memory>
