@@ -20,6 +20,7 @@ option(VOXNOISE_BUILD_BENCHMARKS "Build voxnoise_bench (Google Benchmark)" OFF)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(VoxnoiseWarnings)
 include(VoxnoiseDependency)
+include(VoxnoiseSanitize)  # VOXNOISE_SANITIZE, VOXNOISE_BUILD_FUZZERS
 include(GNUInstallDirs)
 
 add_subdirectory(noise)
@@ -39,3 +40,8 @@ endif()
 if(VOXNOISE_BUILD_BENCHMARKS)
   add_subdirectory(tests/bench)
 endif()
+if(VOXNOISE_BUILD_FUZZERS)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
+endif()
+voxnoise_sanitizer_defaults()  # last: it walks every executable defined above

@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # The two quick-start commands of the README:
 #   ./run.sh cloud [args]   install what is missing, build, make the default animated cloud and its pictures
-#   ./run.sh test           install what is missing, build, run the whole test suite
-# BUILD_DIR (default ./build) and JOBS (default: number of cores) may be set in the environment.
+#   ./run.sh test           install what is missing, build, run the whole test suite: the Release
+#                           build, then the same suite built with ASan + UBSan (preset asan,
+#                           build-asan/), then the libFuzzer targets (preset fuzz, build-fuzz/)
+#   ./run.sh test --fast    the Release suite only
+# Options after `test` go to every ctest run (e.g. -R name, -L label). BUILD_DIR (default ./build)
+# and JOBS (default: number of cores) may be set in the environment.
 set -euo pipefail
 cd "$(dirname "$0")"
 BUILD_DIR=${BUILD_DIR:-build}
@@ -11,9 +15,22 @@ JOBS=${JOBS:-$(nproc)}
 what=${1:-cloud}
 [ $# -gt 0 ] && shift
 
+fast=0
+if [ "$what" = test ] && [ "${1:-}" = --fast ]; then fast=1; shift; fi
+
 bash scripts/setup.sh
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DVOXNOISE_BUILD_TESTS=ON >/dev/null
 cmake --build "$BUILD_DIR" -j "$JOBS"
+
+# ctest in DIR with the given options, under a virtual display when there is none (VTK renders).
+run_ctest() {
+  local dir=$1; shift
+  if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
+    xvfb-run -a -s "-screen 0 1280x1024x24" ctest --test-dir "$dir" --output-on-failure -j "$JOBS" "$@"
+  else
+    ctest --test-dir "$dir" --output-on-failure -j "$JOBS" "$@"
+  fi
+}
 
 case "$what" in
   cloud)
@@ -40,14 +57,21 @@ case "$what" in
     echo "run.sh: the cloud and its pictures are in $out/"
     ;;
   test)
-    cd "$BUILD_DIR"
-    if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
-      exec xvfb-run -a -s "-screen 0 1280x1024x24" ctest --output-on-failure -j "$JOBS" "$@"
-    fi
-    exec ctest --output-on-failure -j "$JOBS" "$@"
+    run_ctest "$BUILD_DIR" "$@"
+    [ "$fast" = 1 ] && exit 0
+    # The whole suite again with ASan + UBSan (cmake/VoxnoiseSanitize.cmake); any report fails its test.
+    echo "run.sh: the suite under ASan + UBSan (build-asan/)"
+    cmake --preset asan >/dev/null
+    cmake --build --preset asan -j "$JOBS"
+    run_ctest build-asan "$@"
+    # The libFuzzer targets, a clang tree of their own (tests/fuzz/CMakeLists.txt).
+    echo "run.sh: the fuzz targets (build-fuzz/)"
+    cmake --preset fuzz >/dev/null
+    cmake --build --preset fuzz -j "$JOBS"
+    run_ctest build-fuzz -L fuzz "$@"
     ;;
   *)
-    echo "usage: ./run.sh cloud [voxnoise cloud options] | ./run.sh test [ctest options]" >&2
+    echo "usage: ./run.sh cloud [voxnoise cloud options] | ./run.sh test [--fast] [ctest options]" >&2
     exit 2
     ;;
 esac

@@ -14,7 +14,11 @@ endfunction()
 # hence --no-as-needed). The cloud frames allocate and free thousands of leaves and compression
 # buffers on three threads, and glibc's arenas lock against each other: the default 48 frames take
 # 12% less time (docs/PERFORMANCE.md). Package libtbbmalloc2 (scripts/setup.sh).
+# Not under sanitizers: ASan must own malloc and free to see what they do.
 function(voxnoise_use_tbbmalloc target)
+  if(NOT VOXNOISE_SANITIZE STREQUAL "")
+    return()
+  endif()
   find_package(TBB REQUIRED COMPONENTS tbbmalloc_proxy)
   target_link_libraries(${target} PRIVATE "-Wl,--push-state,--no-as-needed" TBB::tbbmalloc_proxy "-Wl,--pop-state")
 endfunction()

@@ -12,6 +12,7 @@ PACKAGES=(
   libvtk9-dev xvfb xauth
   libgtest-dev libbenchmark-dev libnoise-dev
   slurm-wlm munge libopenvdb-ax-tools blender
+  clang libclang-rt-14-dev
 )
 
 missing=()

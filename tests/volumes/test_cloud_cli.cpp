@@ -405,6 +405,7 @@ TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
     EXPECT_FALSE(std::filesystem::exists(out + "/.cloud_0001.vdb.tmp-999999"));
 }
 
+#if !VOXNOISE_SANITIZED  // a sanitizer build links no proxy: ASan must own malloc (cmake/VoxnoiseDependency.cmake)
 TEST(CloudCli, VoxnoiseAllocatesWithTbbmalloc)
 {
     // tools/CMakeLists.txt links oneTBB's malloc proxy into voxnoise: every library's malloc and
@@ -431,6 +432,7 @@ TEST(CloudCli, VoxnoiseAllocatesWithTbbmalloc)
     EXPECT_GT(toProxy, 4) << bindings.substr(0, 2000);
     EXPECT_EQ(toGlibc, 0) << bindings.substr(0, 2000);
 }
+#endif
 
 TEST(CloudCli, HalfFloatsAndNoCompression)
 {

@@ -75,6 +75,22 @@ TEST(Scene, ErrorsCarryPathAndLine)
     }
 }
 
+TEST(Scene, DeeplyNestedTextIsRefusedWithoutRunningOutOfStack)
+{
+    // The line scanner (volumes/src/json_lines.cpp) recursed once per level: 100 kB of '['
+    // overflowed the stack after minutes (tests/fuzz/fuzz_json_lines.cpp). Now both the broken
+    // and the well-formed deep text are a SceneError naming the file.
+    const std::string open(200000, '['), close(200000, ']');
+    for (const std::string& text : {open, "{\"shapes\": " + open + close + "}"}) {
+        try {
+            parseScene(text, "deep.json");
+            FAIL() << "no error";
+        } catch (const SceneError& e) {
+            EXPECT_NE(std::string(e.what()).find("deep.json"), std::string::npos) << e.what();
+        }
+    }
+}
+
 TEST(Scene, ReferenceListsEveryKeyOnce)
 {
     const auto ref = sceneReference();

@@ -18,8 +18,17 @@ public:
         if (mPos >= mText.size()) return false;
         mOut.emplace(ptr, line > 0 ? line : mLine);
         const char c = mText[mPos];
-        if (c == '{') return object(ptr);
-        if (c == '[') return array(ptr);
+        if (c == '{' || c == '[') {
+            // Each level is a stack frame and a longer pointer string: 100 kB of '[' took 2.6 GB and
+            // 140 s, then overflowed the stack (found by tests/fuzz/fuzz_json_lines.cpp). Scenes
+            // nest a few levels; deeper text stops the scan here (nlohmann's parser, which is not
+            // recursive, then says what is wrong with it).
+            if (mDepth >= kMaxDepth) return false;
+            ++mDepth;
+            const bool ok = c == '{' ? object(ptr) : array(ptr);
+            --mDepth;
+            return ok;
+        }
         if (c == '"') return string(nullptr);
         const size_t start = mPos;
         while (mPos < mText.size() && !std::isspace(static_cast<unsigned char>(mText[mPos])) && mText[mPos] != ',' &&
@@ -132,6 +141,8 @@ private:
     std::map<std::string, int>& mOut;
     size_t mPos = 0;
     int mLine = 1;
+    int mDepth = 0;
+    static constexpr int kMaxDepth = 64;
 };
 
 }  // namespace
