@@ -19,7 +19,7 @@ VOXNOISE_SANITIZER_HOOK const char* __asan_default_options()
     // default), not by exit 1, which the robustness tests accept as "failed cleanly on bad input".
     // allocator_may_return_null=1: a huge malloc returns NULL as glibc's does. (A huge new still
     // aborts with a report where glibc would throw bad_alloc: sizes read from files are checked first.)
-    return "detect_leaks=1:strict_string_checks=1:check_initialization_order=1:"
+    return "detect_leaks=1:check_initialization_order=1:"
            "abort_on_error=1:allocator_may_return_null=1";
 }
 

@@ -75,13 +75,14 @@ TEST(Scene, ErrorsCarryPathAndLine)
     }
 }
 
-TEST(Scene, DeeplyNestedTextIsRefusedWithoutRunningOutOfStack)
+TEST(Scene, DeepOrBrokenTextIsRefusedWithoutRunningOutOfStackOrLooping)
 {
     // The line scanner (volumes/src/json_lines.cpp) recursed once per level: 100 kB of '['
     // overflowed the stack after minutes (tests/fuzz/fuzz_json_lines.cpp). Now both the broken
     // and the well-formed deep text are a SceneError naming the file.
+    // "[/]" and "[1, /x]" made it loop forever (a '/' that starts no comment was read as an empty value).
     const std::string open(200000, '['), close(200000, ']');
-    for (const std::string& text : {open, "{\"shapes\": " + open + close + "}"}) {
+    for (const std::string& text : {open, "{\"shapes\": " + open + close + "}", std::string("[/]"), std::string("{\"a\": [1, /x]}")}) {
         try {
             parseScene(text, "deep.json");
             FAIL() << "no error";

@@ -34,6 +34,9 @@ public:
         while (mPos < mText.size() && !std::isspace(static_cast<unsigned char>(mText[mPos])) && mText[mPos] != ',' &&
                mText[mPos] != '}' && mText[mPos] != ']' && mText[mPos] != '/')
             ++mPos;
+        // Nothing read (a stray '/' that starts no comment): fail, or array() would ask again forever
+        // ("[/]" hung `voxnoise cloud`; found by tests/fuzz/fuzz_json_lines.cpp).
+        if (mPos == start) return false;
         if (!wanted.empty() && found.empty() && mText.compare(start, mPos - start, wanted) == 0 && mPos - start == wanted.size())
             found = ptr.empty() ? "/" : ptr;
         return true;
