@@ -16,9 +16,6 @@ voxnoise_require(VOXNOISE_OSMESA_FOUND "OSMesa (GL/osmesa.h and libOSMesa)" libo
 find_program(VOXNOISE_GLAD_EXECUTABLE glad)
 voxnoise_require(VOXNOISE_GLAD_EXECUTABLE "glad 2, the GL loader generator" python3-glad VOXNOISE_BUILD_GPU)
 
-find_package(ZLIB QUIET)
-voxnoise_require(ZLIB_FOUND "zlib (PNG output)" zlib1g-dev VOXNOISE_BUILD_GPU)
-
 find_path(VOXNOISE_JSON_INCLUDE_DIR nlohmann/json.hpp)
 voxnoise_require(VOXNOISE_JSON_INCLUDE_DIR "nlohmann/json.hpp" nlohmann-json3-dev VOXNOISE_BUILD_GPU)
 
@@ -57,7 +54,6 @@ add_library(voxnoise_gpu STATIC
   src/shader.cpp
   src/gpu_noise.cpp
   src/mesh.cpp
-  src/png.cpp
   src/render.cpp
   src/crosscheck.cpp
   ${VOXNOISE_GPU_EMBED}
@@ -68,6 +64,6 @@ target_include_directories(voxnoise_gpu
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${VOXNOISE_GLAD_DIR}/include>
   PRIVATE ${OSMESA_INCLUDE_DIR} ${VOXNOISE_JSON_INCLUDE_DIR})
 # libOSMesa only: it links libglapi, never libGL (checked by tests/gpu, "NeverBothOSMesaAndGL").
-target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise ${OSMESA_LIBRARY} ZLIB::ZLIB ${CMAKE_DL_LIBS}
+target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise voxnoise::io ${OSMESA_LIBRARY} ${CMAKE_DL_LIBS}
                       PRIVATE voxnoise::warnings)
 set_source_files_properties(${VOXNOISE_GLAD_DIR}/src/gl.c PROPERTIES COMPILE_OPTIONS "-w")

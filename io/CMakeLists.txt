@@ -1,8 +1,11 @@
 # io/: every file the project reads or writes that is not an OpenVDB grid (target voxnoise::io):
 # atomic output files, meshes, images.  No OpenVDB, no GL: volumes/, gpu/ and tools/ all use it.
+find_package(PNG QUIET)
+voxnoise_require(PNG_FOUND "libpng (PNG images)" libpng-dev "the io module (always on)")
 add_library(voxnoise_io STATIC
   src/atomic_file.cpp
+  src/image.cpp
 )
 add_library(voxnoise::io ALIAS voxnoise_io)
 target_include_directories(voxnoise_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(voxnoise_io PRIVATE voxnoise::warnings)
+target_link_libraries(voxnoise_io PRIVATE PNG::PNG voxnoise::warnings)

@@ -8,7 +8,7 @@ PACKAGES=(
   libglm-dev libcli11-dev nlohmann-json3-dev libhwy-dev
   libopenvdb-dev libopenvdb-tools libtbb-dev libtbbmalloc2 libblosc-dev libboost-iostreams-dev
   libopenexr-dev libimath-dev python3 python3-openvdb
-  libosmesa6-dev python3-glad zlib1g-dev
+  libosmesa6-dev python3-glad zlib1g-dev libpng-dev
   libvtk9-dev xvfb xauth
   libgtest-dev libbenchmark-dev libnoise-dev
   slurm-wlm munge libopenvdb-ax-tools blender

@@ -30,6 +30,6 @@ add_library(voxnoise::volumes ALIAS voxnoise_volumes)
 set_source_files_properties(src/density.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 target_include_directories(voxnoise_volumes PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(voxnoise_volumes
-  PUBLIC voxnoise::noise
+  PUBLIC voxnoise::noise voxnoise::io
   PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json ${BLOSC_LIBRARY} voxnoise::warnings)
 target_include_directories(voxnoise_volumes SYSTEM PRIVATE ${BLOSC_INCLUDE_DIR})

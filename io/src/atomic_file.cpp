@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -103,6 +104,7 @@ AtomicFile::AtomicFile(std::string path, bool keepExtension) : mPath(std::move(p
     std::error_code ec;
     if (std::filesystem::is_directory(mPath, ec)) throw InputError(fileMessage(mPath, "is a folder, not a file name"));
     mTemp = temporaryPath(mPath, keepExtension);
+    installInterruptCleanup();  // every program that writes a file removes its temporary on a signal
     mSlot = claimSlot(mTemp);
     mFd = ::open(mTemp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (mFd < 0) {
@@ -197,11 +199,20 @@ int removeStaleTemporaries(const std::string& path)
 
 void installInterruptCleanup()
 {
-    struct sigaction sa;
-    std::memset(&sa, 0, sizeof sa);
-    sa.sa_handler = onInterruptSignal;
-    sigemptyset(&sa.sa_mask);
-    for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
+    static std::once_flag once;
+    std::call_once(once, [] {
+        struct sigaction sa;
+        std::memset(&sa, 0, sizeof sa);
+        sa.sa_handler = onInterruptSignal;
+        sigemptyset(&sa.sa_mask);
+        for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+            // A signal the parent ignores stays ignored (nohup's SIGHUP, a background job's SIGINT):
+            // taking it over would end a run its user asked to survive the terminal.
+            struct sigaction old;
+            if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+            sigaction(sig, &sa, nullptr);
+        }
+    });
 }
 
 std::string readFile(const std::string& path, size_t maxBytes)

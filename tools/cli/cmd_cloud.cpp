@@ -1,6 +1,7 @@
 /// @file cmd_cloud.cpp  `voxnoise cloud`: run a scene (default: an animated cumulus) into one .vdb file per frame.
 #include "command.h"
 
+#include <voxnoise/io/error.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
@@ -149,9 +150,9 @@ int runCloud(const CloudOptions& o)
     std::error_code ec;
     std::filesystem::create_directories(o.output, ec);
     if (!std::filesystem::is_directory(o.output, ec))
-        throw UsageError("cannot create output folder " + o.output + (ec ? ": " + ec.message() : ""), kExitFailure);
+        throw UsageError(io::fileMessage(o.output, "cannot create the output folder", ec ? ec.value() : ENOTDIR), kExitFailure);
     if (::access(o.output.c_str(), W_OK) != 0)
-        throw UsageError("output folder " + o.output + " is not writable", kExitFailure);
+        throw UsageError(io::fileMessage(o.output, "the output folder is not writable", errno), kExitFailure);
 
     auto threads = limitThreads(o.threads);
     installInterruptCleanup();

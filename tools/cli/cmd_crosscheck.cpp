@@ -6,6 +6,8 @@
 
 #include <voxnoise/gpu/context.h>
 #include <voxnoise/gpu/crosscheck.h>
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
 
 #ifdef VOXNOISE_HAVE_VOLUMES
 #include <voxnoise/volumes/displace.h>
@@ -205,6 +207,8 @@ CommandSetup crosscheckCommand()
                 throw UsageError(e.what());
             } catch (const gpu::GlError& e) {
                 throw UsageError(std::string("GPU: ") + e.what(), kExitFailure);
+            } catch (const io::IoError& e) {  // the --png file: exit 1, not bad input
+                throw UsageError(e.what(), kExitFailure);
             } catch (const std::runtime_error& e) {
                 throw UsageError(e.what());
             }
@@ -216,9 +220,11 @@ CommandSetup crosscheckCommand()
 #endif
             std::cout << gpu::reportText(rep);
             if (!o->json.empty()) {
-                std::ofstream f(o->json);
-                if (!f) throw UsageError("cannot write --json file '" + o->json + "'", kExitFailure);
-                f << gpu::reportJson(rep);
+                try {
+                    io::writeFileAtomically(o->json, gpu::reportJson(rep));
+                } catch (const io::IoError& e) {
+                    throw UsageError(std::string("--json: ") + e.what(), kExitFailure);
+                }
             }
             if (!o->png.empty()) std::cout << "wrote " << o->png << "\n";
             return rep.pass() ? kExitOk : kExitFailure;

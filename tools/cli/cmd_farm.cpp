@@ -7,6 +7,7 @@
 /// submitting again only submits what is missing: a failed or cancelled task is simply resubmitted.
 #include "command.h"
 
+#include <voxnoise/io/atomic_file.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 #include <voxnoise/volumes/tiles.h>
@@ -114,8 +115,11 @@ int runSlurm(const FarmOptions& o)
         return kExitOk;
     }
     {
-        std::ofstream list(farmDir + "/tasks.txt");
-        for (const Task& t : tasks) list << t.frame << " " << t.tile << "\n";
+        std::string list;
+        for (const Task& t : tasks) list += std::to_string(t.frame) + " " + std::to_string(t.tile) + "\n";
+        io::AtomicFile f(farmDir + "/tasks.txt");
+        f.write(list);
+        f.commit(/*allowEmpty=*/true);  // only merges are left to do
     }
     const std::string exe = selfExe();
     std::string header = "#!/bin/bash\n";
@@ -137,8 +141,8 @@ int runSlurm(const FarmOptions& o)
     merge << header << "#SBATCH --job-name=voxnoise-merge\n#SBATCH --cpus-per-task=1\n#SBATCH --kill-on-invalid-dep=yes\n"
           << "#SBATCH --output=" << farmDir << "/logs/merge.log\n"
           << "exec " << shellQuote(exe) << " merge " << shellQuote(dir) << " --frames " << first << "-" << last << "\n";
-    std::ofstream(farmDir + "/array.sbatch") << array.str();
-    std::ofstream(farmDir + "/merge.sbatch") << merge.str();
+    io::writeFileAtomically(farmDir + "/array.sbatch", array.str());
+    io::writeFileAtomically(farmDir + "/merge.sbatch", merge.str());
     if (o.maxRunning < 0) throw UsageError("--max-running must be >= 0 (0 = as many as Slurm allows)");
     const std::string arraySpec =
         "0-" + std::to_string(tasks.size() - 1) + (o.maxRunning > 0 ? "%" + std::to_string(o.maxRunning) : "");
@@ -178,9 +182,7 @@ int runSlurm(const FarmOptions& o)
         state["merge_job"] = mergeJob;
         std::cout << "submitted merge job " << mergeJob << (arrayJob.empty() ? "" : " (after " + arrayJob + " succeeds)") << "\n";
     }
-    const std::string tmp = farmDir + "/.farm.json.tmp";
-    std::ofstream(tmp) << state.dump(2) << "\n";
-    fs::rename(tmp, farmDir + "/farm.json");
+    io::writeFileAtomically(farmDir + "/farm.json", state.dump(2) + "\n");
     std::cout << "logs: " << farmDir << "/logs/; progress: voxnoise farm status " << o.output << "\n";
     return kExitOk;
 }

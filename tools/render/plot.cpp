@@ -7,6 +7,7 @@
 #include "plot.h"
 
 #include "headless.h"
+#include "scene_render.h"
 
 #include <vtkAxis.h>
 #include <vtkBrush.h>
@@ -20,7 +21,6 @@
 #include <vtkFloatArray.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
-#include <vtkPNGWriter.h>
 #include <vtkPen.h>
 #include <vtkPlot.h>
 #include <vtkPlotPoints.h>
@@ -29,7 +29,6 @@
 #include <vtkStringArray.h>
 #include <vtkTable.h>
 #include <vtkTextProperty.h>
-#include <vtkWindowToImageFilter.h>
 
 #include <algorithm>
 #include <array>
@@ -276,15 +275,7 @@ int drawPlot(const std::string& csv, const std::string& png, int width, int heig
     view->GetScene()->AddItem(labels);
 
     view->GetRenderWindow()->Render();
-    vtkNew<vtkWindowToImageFilter> grab;
-    grab->SetInput(view->GetRenderWindow());
-    grab->ReadFrontBufferOff();
-    grab->Update();
-    vtkNew<vtkPNGWriter> writer;
-    writer->SetFileName(png.c_str());
-    writer->SetInputConnection(grab->GetOutputPort());
-    writer->Write();
-    if (writer->GetErrorCode() != 0) throw std::runtime_error("cannot write '" + png + "'");
+    writeWindowPng(view->GetRenderWindow(), png);
     std::cout << "plot " << csv << " (" << pts.size() << " points, " << front.size() << " on the Pareto front) -> " << png << "\n";
     return 0;
 }

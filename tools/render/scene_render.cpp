@@ -3,6 +3,9 @@
 
 #include "vdb_to_image.h"
 
+#include <voxnoise/io/error.h>
+#include <voxnoise/io/image.h>
+
 #include <vtkActor.h>
 #include <vtkCamera.h>
 #include <vtkColorTransferFunction.h>
@@ -11,8 +14,8 @@
 #include <vtkNew.h>
 #include <vtkOBJReader.h>
 #include <vtkPLYReader.h>
-#include <vtkPNGWriter.h>
 #include <vtkPiecewiseFunction.h>
+#include <vtkPointData.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkPolyDataNormals.h>
@@ -21,6 +24,7 @@
 #include <vtkRenderer.h>
 #include <vtkSTLReader.h>
 #include <vtkSmartVolumeMapper.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkVolume.h>
 #include <vtkVolumeProperty.h>
 #include <vtkWindowToImageFilter.h>
@@ -30,6 +34,39 @@
 #include <stdexcept>
 
 namespace voxnoise::render {
+
+void writeWindowPng(vtkRenderWindow* win, const std::string& pngPath)
+{
+    vtkNew<vtkWindowToImageFilter> grab;
+    grab->SetInput(win);
+    grab->SetInputBufferTypeToRGB();
+    grab->ReadFrontBufferOff();
+    grab->Update();
+    vtkImageData* image = grab->GetOutput();
+    int dims[3] = {0, 0, 0};
+    image->GetDimensions(dims);
+    auto* scalars = vtkUnsignedCharArray::SafeDownCast(image->GetPointData()->GetScalars());
+    if (!scalars || dims[0] < 1 || dims[1] < 1 || scalars->GetNumberOfComponents() < 3 ||
+        scalars->GetNumberOfTuples() != vtkIdType(dims[0]) * dims[1])
+        throw io::IoError(io::fileMessage(pngPath, "VTK returned no RGB pixels for the window (an OpenGL failure)"));
+    const int comps = scalars->GetNumberOfComponents();
+    const unsigned char* src = scalars->GetPointer(0);
+    io::Image img;
+    img.width = dims[0];
+    img.height = dims[1];
+    img.rgba.resize(size_t(img.width) * size_t(img.height) * 4);
+    for (int y = 0; y < img.height; ++y) {  // VTK's rows run bottom to top, PNG's top to bottom
+        const unsigned char* row = src + size_t(img.height - 1 - y) * size_t(img.width) * size_t(comps);
+        uint8_t* dst = img.rgba.data() + size_t(y) * size_t(img.width) * 4;
+        for (int x = 0; x < img.width; ++x) {
+            dst[4 * x + 0] = row[comps * x + 0];
+            dst[4 * x + 1] = row[comps * x + 1];
+            dst[4 * x + 2] = row[comps * x + 2];
+            dst[4 * x + 3] = 255;
+        }
+    }
+    io::writePng(pngPath, img);
+}
 
 namespace {
 
@@ -53,20 +90,7 @@ void placeCamera(vtkRenderer* ren, const double* bounds, const View& view)
 void writeWindow(vtkRenderWindow* win, const std::string& pngPath)
 {
     win->Render();
-    vtkNew<vtkWindowToImageFilter> grab;
-    grab->SetInput(win);
-    grab->SetInputBufferTypeToRGB();
-    grab->ReadFrontBufferOff();
-    grab->Update();
-    const std::string tmp = pngPath + ".tmp.png";
-    vtkNew<vtkPNGWriter> writer;
-    writer->SetFileName(tmp.c_str());
-    writer->SetInputConnection(grab->GetOutputPort());
-    writer->Write();
-    if (writer->GetErrorCode() != 0 || std::rename(tmp.c_str(), pngPath.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write '" + pngPath + "'");
-    }
+    writeWindowPng(win, pngPath);
 }
 
 vtkNew<vtkRenderWindow> makeWindow(vtkRenderer* ren, const View& view)

@@ -4,7 +4,14 @@
 #include <cstdint>
 #include <string>
 
+class vtkRenderWindow;
+
 namespace voxnoise::render {
+
+/// The window's pixels (rendered already) as a PNG at @a pngPath, through io::writePng: VTK never
+/// writes the file, so a failure is an io::IoError naming it and its cause, and nothing partial
+/// is left.
+void writeWindowPng(vtkRenderWindow* win, const std::string& pngPath);
 
 struct View {
     int width = 960, height = 720;

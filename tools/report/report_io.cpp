@@ -1,6 +1,7 @@
 /// @file report_io.cpp  Shared helpers of `voxnoise report` (machine line, formatting, timing, processes).
 #include "report_io.h"
 
+#include <voxnoise/io/atomic_file.h>
 #include <voxnoise/noise/batch.h>
 
 #include <algorithm>
@@ -109,10 +110,9 @@ void makeDirs(const std::string& dir)
 
 void writeText(const std::string& path, const std::string& text)
 {
-    std::ofstream f(path, std::ios::binary);
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error("cannot write '" + path + "'");
+    io::AtomicFile f(path);
+    f.write(text);
+    f.commit(/*allowEmpty=*/text.empty());  // an empty stdin for a child run is what was asked for
 }
 
 double cpuSeconds()

@@ -24,7 +24,7 @@ std::string selfDir();
 
 /// mkdir -p; throws std::runtime_error naming the folder when it cannot be made.
 void makeDirs(const std::string& dir);
-/// Writes @a text to @a path; throws std::runtime_error naming the file on failure.
+/// Writes @a text to @a path through an io::AtomicFile; throws io::IoError naming the file and the cause.
 void writeText(const std::string& path, const std::string& text);
 
 /// CPU seconds used by this process so far (all its threads; CLOCK_PROCESS_CPUTIME_ID).  The host is

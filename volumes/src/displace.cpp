@@ -3,6 +3,11 @@
 
 #include <voxnoise/volumes/fill.h>
 
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+
+#include "vdb_serialize.h"
+
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/GridOperators.h>
 #include <openvdb/tools/Interpolation.h>
@@ -15,6 +20,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfOutputFile.h>
 
 #include <tbb/blocked_range.h>
@@ -23,6 +29,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <stdexcept>
 #include <unistd.h>
@@ -65,14 +72,39 @@ V3 faceNormal(const TriMesh& m, const std::array<int64_t, 3>& t)
     return cross(sub(m.points[size_t(t[1])], m.points[size_t(t[0])]), sub(m.points[size_t(t[2])], m.points[size_t(t[0])]));
 }
 
-void atomicRename(const std::string& tmp, const std::string& path)
+/// @a grids as a .vdb (io::File::write's bytes: vdb_serialize.h) written whole or not at all.
+void writeGridsAtomically(const std::string& path, const openvdb::GridCPtrVec& grids)
 {
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write '" + path + "'");
+    VdbScratch scratch;
+    try {
+        serializeVdb(scratch, grids, openvdb::MetaMap(), openvdb::io::Archive::DEFAULT_COMPRESSION_FLAGS);
+    } catch (const std::exception& e) {
+        throw io::IoError(io::fileMessage(path, std::string("cannot serialise the grids: ") + e.what()));
     }
+    io::writeFileAtomically(path, scratch.file.data(), scratch.file.size());
 }
 
+/// An EXR file in memory: OpenEXR writes (and, in OutputFile's destructor, seeks back to write
+/// the line offsets) here, where nothing can fail, and the bytes then go through one checked
+/// AtomicFile write.  Writing to a named file instead, a failure inside the destructor is dropped
+/// by OpenEXR and leaves a damaged file.
+class MemoryOStream : public Imf::OStream {
+public:
+    explicit MemoryOStream(const std::string& name) : Imf::OStream(name.c_str()) {}
+    void write(const char c[], int n) override
+    {
+        if (mPos + size_t(n) > mBytes.size()) mBytes.resize(mPos + size_t(n));
+        std::memcpy(&mBytes[mPos], c, size_t(n));
+        mPos += size_t(n);
+    }
+    uint64_t tellp() override { return mPos; }
+    void seekp(uint64_t pos) override { mPos = size_t(pos); }
+    const std::string& bytes() const { return mBytes; }
+
+private:
+    std::string mBytes;
+    size_t mPos = 0;
+};
 
 }  // namespace
 
@@ -230,12 +262,7 @@ VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displaceme
         auto fog = rebuilt->deepCopy();
         openvdb::tools::sdfToFogVolume(*fog);
         fog->setName("density");
-        const std::string tmp = temporaryPath(vdbOut);
-        openvdb::GridPtrVec grids{rebuilt, fog};
-        openvdb::io::File file(tmp);
-        file.write(grids);
-        file.close();
-        atomicRename(tmp, vdbOut);
+        writeGridsAtomically(vdbOut, {rebuilt, fog});
     }
     return r;
 }
@@ -305,11 +332,7 @@ uint64_t DisplacementVolume::voxels() const { return mImpl->grid->activeVoxelCou
 
 void DisplacementVolume::write(const std::string& path) const
 {
-    const std::string tmp = temporaryPath(path);
-    openvdb::io::File file(tmp);
-    file.write({mImpl->grid});
-    file.close();
-    atomicRename(tmp, path);
+    writeGridsAtomically(path, {mImpl->grid});
 }
 
 void writeDisplacementMap(const Displacement& dispIn, double extent, int width, int height, bool tileable,
@@ -341,15 +364,17 @@ void writeDisplacementMap(const Displacement& dispIn, double extent, int width, 
     });
     Imf::Header header(width, height);
     header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
-    const std::string tmp = temporaryPath(exrPath);
-    {
-        Imf::OutputFile out(tmp.c_str(), header);
+    MemoryOStream stream(exrPath);
+    try {
+        Imf::OutputFile out(stream, header);
         Imf::FrameBuffer fb;
         fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px.data()), sizeof(float), sizeof(float) * size_t(width)));
         out.setFrameBuffer(fb);
         out.writePixels(height);
+    } catch (const std::exception& e) {  // Iex::BaseExc is a std::exception
+        throw io::IoError(io::fileMessage(exrPath, std::string("cannot encode the EXR map: ") + e.what()));
     }
-    atomicRename(tmp, exrPath);
+    io::writeFileAtomically(exrPath, stream.bytes());
 }
 
 }  // namespace voxnoise::volumes

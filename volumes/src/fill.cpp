@@ -2,6 +2,8 @@
 #include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/fill.h>
 
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
 #include <voxnoise/version.h>
 
 #include "vdb_serialize.h"
@@ -511,17 +513,6 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
 
 Filled fill(const Scene& s, int frame, const Tile& tile) { return buildGrids(s, fillLeaves(s, frame, tile)); }
 
-// ---- interrupt cleanup: the path of the temporary file being written, for the signal handler ----
-char gTempPath[4096] = {0};
-std::atomic<bool> gTempActive{false};
-
-extern "C" void onInterrupt(int sig)
-{
-    if (gTempActive.load()) ::unlink(gTempPath);  // async-signal-safe
-    ::_exit(128 + sig);
-}
-
-
 }  // namespace
 
 MemoryEstimate estimateMemory(const Scene& s)
@@ -571,23 +562,15 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
     }
 
-    const std::string tmp = temporaryPath(file);
-    if (tmp.size() >= sizeof(gTempPath)) throw std::runtime_error("output path too long: " + file);
+    // io::File::write's bytes (Archive::write, seekable), built in memory with each leaf compressed
+    // once and in parallel (vdb_serialize.cpp), then one checked write through an AtomicFile:
+    // the frame is complete or absent, also on a full disk or a signal.
     try {
-        // io::File::write's bytes (Archive::write, seekable), built in memory with each leaf
-        // compressed once and in parallel (vdb_serialize.cpp); one write(2) for the file.
         serializeVdb(scratch, grids, meta, fileCompression(s), pre);
-        std::memcpy(gTempPath, tmp.c_str(), tmp.size() + 1);
-        gTempActive = true;
-        writeFileBytes(tmp, scratch.file);
-        if (std::rename(tmp.c_str(), file.c_str()) != 0)
-            throw std::runtime_error("cannot rename " + tmp + " to " + file + ": " + std::strerror(errno));
     } catch (const std::exception& e) {
-        gTempActive = false;
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write " + file + ": " + e.what());
+        throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
     }
-    gTempActive = false;
+    io::writeFileAtomically(file, scratch.file.data(), scratch.file.size());
     f.stats.fileBytes = uint64_t(scratch.file.size());
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
@@ -660,26 +643,8 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 
 void FrameSequenceWriter::finish() { mImpl->collect(); }
 
-std::string temporaryPath(const std::string& file)
-{
-    const std::filesystem::path p(file);
-    const std::string name = "." + p.filename().string() + ".tmp-" + std::to_string(::getpid());
-    return (p.parent_path() / name).string();
-}
-
-int removeStaleTemporaries(const std::string& file)
-{
-    const std::filesystem::path p(file);
-    const std::string prefix = "." + p.filename().string() + ".tmp-";
-    std::error_code ec;
-    const auto dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
-    int removed = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-        const std::string name = entry.path().filename().string();
-        if (name.compare(0, prefix.size(), prefix) == 0 && std::filesystem::remove(entry.path(), ec)) ++removed;
-    }
-    return removed;
-}
+std::string temporaryPath(const std::string& file) { return io::temporaryPath(file); }
+int removeStaleTemporaries(const std::string& file) { return io::removeStaleTemporaries(file); }
 
 void keepFreedMemory()
 {
@@ -696,13 +661,6 @@ std::shared_ptr<void> limitThreads(int threads)
     return std::make_shared<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 }
 
-void installInterruptCleanup()
-{
-    struct sigaction sa;
-    std::memset(&sa, 0, sizeof sa);
-    sa.sa_handler = onInterrupt;
-    sigemptyset(&sa.sa_mask);
-    for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
-}
+void installInterruptCleanup() { io::installInterruptCleanup(); }
 
 }  // namespace voxnoise::volumes

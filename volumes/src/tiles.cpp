@@ -3,6 +3,9 @@
 
 #include <voxnoise/volumes/fill.h>
 
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+
 #include "vdb_serialize.h"
 
 #include <openvdb/openvdb.h>
@@ -201,24 +204,18 @@ uint64_t mergeTiles(const TileSet& set)
     const uint64_t active = grids.empty() ? 0 : openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0])->activeVoxelCount();
     fileMeta->removeMeta("voxnoise_active_voxels");
     fileMeta->insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(active)));
-    const std::string tmp = temporaryPath(set.framePath);
+    // The same codec and writer as the untiled write (fill.cpp), from the scene the tiles carry:
+    // the merged file has the untiled file's bytes (tests/farm).
+    const Scene sc = parseScene(scene, set.framePath);
+    VdbScratch scratch;
     try {
-        // The same codec and writer as the untiled write (fill.cpp), from the scene the tiles carry:
-        // the merged file has the untiled file's bytes (tests/farm).
-        const Scene sc = parseScene(scene, set.framePath);
-        VdbScratch scratch;
         serializeVdb(scratch, openvdb::GridCPtrVec(grids.begin(), grids.end()), *fileMeta,
                      sc.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
                                               : openvdb::io::COMPRESS_NONE);
-        writeFileBytes(tmp, scratch.file);
     } catch (const std::exception& e) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write '" + set.framePath + "': " + e.what());
+        throw io::IoError(io::fileMessage(set.framePath, std::string("cannot serialise the merged grids: ") + e.what()));
     }
-    if (std::rename(tmp.c_str(), set.framePath.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("cannot write '" + set.framePath + "'");
-    }
+    io::writeFileAtomically(set.framePath, scratch.file.data(), scratch.file.size());
     return active;
 }
 

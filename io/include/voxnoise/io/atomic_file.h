@@ -65,7 +65,8 @@ std::string temporaryPath(const std::string& path, bool keepExtension = false);
 int removeStaleTemporaries(const std::string& path);
 
 /// On SIGINT, SIGTERM and SIGHUP: remove every temporary file being written, then exit 128 + sig.
-/// Idempotent; the executables call it once at start.
+/// Idempotent, and called by the first AtomicFile, so every writer has it; a signal ignored when
+/// it is first called (nohup) stays ignored.
 void installInterruptCleanup();
 
 /// Reads a whole file; throws InputError naming it when it is missing, a folder or unreadable.

@@ -52,9 +52,9 @@ MemoryEstimate estimateMemory(const Scene& scene);
 /// With @a tile, only the leaves of that tile (tiles.h) are filled.
 FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile = Tile{});
 
-/// Fill one frame and write it to @a file: first to a temporary file in the same folder
-/// (".NAME.tmp-PID"), then renamed, so that @a file is either absent or complete.  Throws
-/// std::runtime_error (and leaves no temporary file) when writing fails.
+/// Fill one frame and write it to @a file through an io::AtomicFile (io/atomic_file.h), so that
+/// @a file is either absent or complete.  Throws io::IoError naming the file and the cause (and
+/// leaves no temporary file) when writing fails.
 /// A tiled write also stores the tile ("voxnoise_tile" = "I/N") in the file's metadata.
 FrameStats writeFrame(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
 
@@ -85,14 +85,14 @@ private:
 /// JSON) and this frame: a rerun skips it.
 bool frameComplete(const std::string& file, const Scene& scene, int frame);
 
-/// Remove leftovers ".NAME.tmp-*" of @a file from a run that was killed without its handlers.
+/// io::removeStaleTemporaries: leftovers ".NAME.tmp-*" of @a file from a run killed by kill -9.
 int removeStaleTemporaries(const std::string& file);
 
-/// The temporary file every atomic write of @a file goes through (".NAME.tmp-PID" in the same
-/// folder, so the rename stays on one file system and removeStaleTemporaries finds leftovers).
+/// io::temporaryPath: the temporary file an atomic write of @a file goes through.
 std::string temporaryPath(const std::string& file);
 
-/// On SIGINT, SIGTERM and SIGHUP: remove the temporary file being written, then exit 130 / 143.
+/// io::installInterruptCleanup: on SIGINT, SIGTERM and SIGHUP remove every temporary file being
+/// written, then exit 128 + the signal.
 void installInterruptCleanup();
 
 /// `voxnoise info`: grids, class, bounding boxes, voxel size, active voxels, memory, value

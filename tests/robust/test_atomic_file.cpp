@@ -1,0 +1,239 @@
+/// @file test_atomic_file.cpp  Tests of io/atomic_file.h: whole or absent, on success, failure, destruction and signals.
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using namespace voxnoise::io;
+
+namespace {
+
+struct Dir {
+    fs::path path;
+    Dir()
+    {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        path = fs::temp_directory_path() / ("vn_atomic_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+        fs::remove_all(path);
+        fs::create_directories(path);
+    }
+    ~Dir()
+    {
+        std::error_code ec;
+        fs::permissions(path, fs::perms::owner_all, ec);
+        fs::remove_all(path, ec);
+    }
+    std::string operator/(const std::string& n) const { return (path / n).string(); }
+    /// Every name in the folder.
+    std::vector<std::string> names() const
+    {
+        std::vector<std::string> out;
+        for (const auto& e : fs::directory_iterator(path)) out.push_back(e.path().filename().string());
+        return out;
+    }
+};
+
+std::string slurp(const std::string& f)
+{
+    std::ifstream s(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
+}
+
+/// Runs @a body in a child process and returns its wait status.
+template <class F>
+int inChild(F body)
+{
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        body();
+        ::_exit(0);
+    }
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return status;
+}
+
+}  // namespace
+
+TEST(AtomicFile, CommitWritesTheWholeFileAndLeavesNoTemporary)
+{
+    Dir d;
+    {
+        AtomicFile f(d / "a.txt");
+        EXPECT_TRUE(fs::exists(f.tempPath()));
+        EXPECT_FALSE(fs::exists(d / "a.txt"));  // nothing at the target before commit
+        f.write("hello ");
+        f.write(std::string(100000, 'x'));
+        EXPECT_EQ(f.size(), 100006u);
+        f.commit();
+    }
+    EXPECT_EQ(slurp(d / "a.txt"), "hello " + std::string(100000, 'x'));
+    EXPECT_EQ(d.names(), std::vector<std::string>{"a.txt"});
+}
+
+TEST(AtomicFile, ReplacesAnOldFileOnlyAtCommit)
+{
+    Dir d;
+    writeFileAtomically(d / "a.txt", "old");
+    {
+        AtomicFile f(d / "a.txt");
+        f.write("new content");
+        EXPECT_EQ(slurp(d / "a.txt"), "old");
+        f.commit();
+    }
+    EXPECT_EQ(slurp(d / "a.txt"), "new content");
+}
+
+TEST(AtomicFile, DestructionWithoutCommitRemovesTheTemporaryAndKeepsTheOldFile)
+{
+    Dir d;
+    writeFileAtomically(d / "a.txt", "old");
+    {
+        AtomicFile f(d / "a.txt");
+        f.write("half of it");
+    }
+    EXPECT_EQ(slurp(d / "a.txt"), "old");
+    EXPECT_EQ(d.names(), std::vector<std::string>{"a.txt"});
+}
+
+TEST(AtomicFile, AnEmptyFileIsRefusedUnlessAllowed)
+{
+    Dir d;
+    {
+        AtomicFile f(d / "empty");
+        EXPECT_THROW(f.commit(), IoError);
+    }
+    EXPECT_TRUE(d.names().empty());
+    AtomicFile g(d / "empty");
+    g.commit(/*allowEmpty=*/true);
+    EXPECT_TRUE(fs::exists(d / "empty"));
+    EXPECT_EQ(fs::file_size(d / "empty"), 0u);
+}
+
+TEST(AtomicFile, KeepExtensionEndsTheTemporaryInTheTargetsExtension)
+{
+    Dir d;
+    AtomicFile f(d / "map.exr", /*keepExtension=*/true);
+    EXPECT_EQ(fs::path(f.tempPath()).extension(), ".exr");
+    EXPECT_EQ(fs::path(f.tempPath()).parent_path(), d.path);
+    std::ofstream(f.tempPath(), std::ios::binary) << "bytes a library wrote by name";
+    f.commit();
+    EXPECT_EQ(slurp(d / "map.exr"), "bytes a library wrote by name");
+    EXPECT_EQ(d.names(), std::vector<std::string>{"map.exr"});
+}
+
+TEST(AtomicFile, AMissingFolderNamesTheFileAndTheCause)
+{
+    Dir d;
+    try {
+        AtomicFile f(d / "no/such/folder/a.txt");
+        FAIL() << "no exception";
+    } catch (const IoError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("a.txt"), std::string::npos) << m;
+        EXPECT_NE(m.find("No such file or directory (the folder does not exist"), std::string::npos) << m;
+    }
+    EXPECT_THROW(AtomicFile(d.path.string()), InputError);  // a folder is not a file name
+    EXPECT_THROW(AtomicFile(""), InputError);
+}
+
+TEST(AtomicFile, TheFileSizeLimitFailsTheWriteWithEfbigAndLeavesNothing)
+{
+    Dir d;
+    const std::string target = d / "big.bin";
+    // In a child: RLIMIT_FSIZE 4 KiB, SIGXFSZ ignored, so write(2) fails with EFBIG after a short write.
+    const int status = inChild([&] {
+        struct rlimit rl = {4096, 4096};
+        ::setrlimit(RLIMIT_FSIZE, &rl);
+        std::signal(SIGXFSZ, SIG_IGN);
+        try {
+            AtomicFile f(target);
+            f.write(std::string(100000, 'x'));
+            f.commit();
+            ::_exit(10);
+        } catch (const IoError& e) {
+            const std::string m = e.what();
+            ::_exit(m.find("big.bin") != std::string::npos && m.find("File too large (the file size limit") != std::string::npos ? 0 : 11);
+        }
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the write did not fail; 11: the message lacks the file or the cause";
+    EXPECT_TRUE(d.names().empty());
+}
+
+TEST(AtomicFile, SigtermDuringAWriteRemovesTheTemporary)
+{
+    Dir d;
+    const std::string target = d / "frame.vdb";
+    const int status = inChild([&] {
+        installInterruptCleanup();
+        AtomicFile f(target);
+        f.write(std::string(50000, 'x'));
+        ::raise(SIGTERM);  // the handler removes the temporary and exits 128 + 15
+        ::_exit(3);
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    EXPECT_TRUE(d.names().empty());
+}
+
+TEST(AtomicFile, TheFirstAtomicFileInstallsTheSignalCleanupButKeepsAnIgnoredSignalIgnored)
+{
+    // In a fresh process (this executable, this test only): earlier tests here installed the
+    // handlers already.  VN_FRESH_TARGET tells the fresh process that it is the child.
+    if (const char* target = std::getenv("VN_FRESH_TARGET")) {
+        std::signal(SIGHUP, SIG_IGN);  // as nohup leaves it
+        AtomicFile f(target);
+        f.write("x");
+        ::raise(SIGHUP);  // still ignored: the run goes on
+        ::raise(SIGINT);  // the cleanup handler the AtomicFile installed: removes the temporary, exits 130
+        ::_exit(3);
+    }
+    Dir d;
+    const std::string target = d / "x";
+    const int status = inChild([&] {
+        ::setenv("VN_FRESH_TARGET", target.c_str(), 1);
+        ::execl("/proc/self/exe", "test_atomic_file",
+                "--gtest_filter=AtomicFile.TheFirstAtomicFileInstallsTheSignalCleanupButKeepsAnIgnoredSignalIgnored",
+                static_cast<char*>(nullptr));
+        ::_exit(4);
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGINT) << "3: SIGINT had no handler; 4: exec failed; 129: SIGHUP was taken over";
+    EXPECT_TRUE(d.names().empty());
+}
+
+TEST(AtomicFile, RemoveStaleTemporariesRemovesOnlyThatFilesLeftovers)
+{
+    Dir d;
+    std::ofstream(d / ".a.vdb.tmp-12345") << "x";
+    std::ofstream(d / ".a.vdb.tmp-999.vdb") << "x";
+    std::ofstream(d / ".b.vdb.tmp-12345") << "x";
+    std::ofstream(d / "a.vdb") << "x";
+    EXPECT_EQ(removeStaleTemporaries(d / "a.vdb"), 2);
+    auto names = d.names();
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(names, (std::vector<std::string>{".b.vdb.tmp-12345", "a.vdb"}));
+}
+
+TEST(AtomicFile, ErrnoTextExplainsTheCausesUsersMeet)
+{
+    EXPECT_NE(errnoText(EFBIG).find("ulimit -f"), std::string::npos);
+    EXPECT_NE(errnoText(ENOSPC).find("disk is full"), std::string::npos);
+    EXPECT_NE(errnoText(EACCES).find("permission"), std::string::npos);
+    EXPECT_EQ(fileMessage("f.txt", "cannot write", EROFS).rfind("'f.txt': cannot write: ", 0), 0u);
+}
