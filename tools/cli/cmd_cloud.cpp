@@ -150,7 +150,7 @@ int runCloud(const CloudOptions& o)
     std::error_code ec;
     std::filesystem::create_directories(o.output, ec);
     if (!std::filesystem::is_directory(o.output, ec))
-        throw UsageError(io::fileMessage(o.output, "cannot create the output folder", ec ? ec.value() : ENOTDIR), kExitFailure);
+        throw UsageError(io::fileMessage(o.output, "cannot create output folder", ec ? ec.value() : ENOTDIR), kExitFailure);
     if (::access(o.output.c_str(), W_OK) != 0)
         throw UsageError(io::fileMessage(o.output, "the output folder is not writable", errno), kExitFailure);
 
