@@ -110,10 +110,11 @@ std::string quote(const std::string& s)
 
 bool isRoot() { return ::geteuid() == 0; }
 
-/// The inputs every case reads, made once by real runs, readable by everyone (the read-only
-/// cases run as nobody when the tests run as root).
+/// The inputs the cases read, readable by everyone (the read-only cases run as nobody when the
+/// tests run as root).  The scene and the mesh are written at once; the files made by real runs
+/// (a frame, its two tiles, an accuracy CSV) on first use, so that a shard makes only its own.
 struct Inputs {
-    std::string dir, scene, mesh, frame, tilesDir, accuracyCsv, error;
+    std::string dir, scene, mesh;
 };
 
 const Inputs& inputs()
@@ -122,32 +123,53 @@ const Inputs& inputs()
         Inputs i;
         i.dir = (fs::temp_directory_path() / ("vn_fault_inputs_" + std::to_string(::getpid()))).string();
         fs::remove_all(i.dir);
-        fs::create_directories(i.dir + "/tiles");
+        fs::create_directories(i.dir);
+        fs::permissions(i.dir, fs::perms(0755));
         i.scene = i.dir + "/scene.json";
         std::ofstream(i.scene) << kScene;
         // An octahedron: 6 vertices, 8 faces, outward winding.
         i.mesh = i.dir + "/mesh.obj";
         std::ofstream(i.mesh) << "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n"
                                  "f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
-        const std::string q = " > /dev/null 2>> " + quote(i.dir + "/setup.log");
-        runScript(quote(kExe) + " cloud " + quote(i.scene) + " -o " + quote(i.dir) + " --frames 1 --quiet" + q);
-        i.frame = i.dir + "/cloud_0001.vdb";
-        for (int t = 1; t <= 2; ++t)
-            runScript(quote(kExe) + " cloud " + quote(i.scene) + " -o " + quote(i.tilesDir = i.dir + "/tiles") +
-                      " --frames 1 --quiet --tile " + std::to_string(t) + "/2" + q);
-        runScript(quote(kExe) + " report accuracy --quick --no-gpu --no-plot -o " + quote(i.dir + "/report") + q);
-        i.accuracyCsv = i.dir + "/report/accuracy.csv";
-        if (!fs::exists(i.frame) || fs::file_size(i.frame) < 20000) i.error += "the input frame is empty; ";
-        for (const std::string& f : {i.frame, i.tilesDir + "/cloud_0001.tile0001-of-0002.vdb",
-                                     i.tilesDir + "/cloud_0001.tile0002-of-0002.vdb", i.accuracyCsv})
-            if (!fs::exists(f)) i.error += "missing input " + f + "; ";
-        // Readable by nobody: folders 0755, files 0644, whatever the umask.
-        for (const auto& e : fs::recursive_directory_iterator(i.dir))
-            fs::permissions(e.path(), e.is_directory() ? fs::perms(0755) : fs::perms(0644));
-        fs::permissions(i.dir, fs::perms(0755));
+        for (const std::string& f : {i.scene, i.mesh}) fs::permissions(f, fs::perms(0644));
         return i;
     }();
     return in;
+}
+
+/// Runs @a args (voxnoise's) once to make files under the inputs folder; "" when they are there,
+/// else what went wrong.  Folders 0755 and files 0644 afterwards, whatever the umask.
+std::string makeInput(const std::string& args, const std::vector<std::string>& files)
+{
+    const Inputs& in = inputs();
+    bool have = true;
+    for (const std::string& f : files) have = have && fs::exists(in.dir + "/" + f);
+    if (have) return "";
+    const Result r = runScript(quote(kExe) + " " + args);
+    for (const auto& e : fs::recursive_directory_iterator(in.dir))
+        fs::permissions(e.path(), e.is_directory() ? fs::perms(0755) : fs::perms(0644));
+    for (const std::string& f : files)
+        if (!fs::exists(in.dir + "/" + f)) return "'" + args + "' made no " + f + " (exit " + std::to_string(r.code) + "): " + r.err;
+    return "";
+}
+
+/// The inputs a case's command line names (IN/cloud_0001.vdb, IN/tiles, IN/report), made now.
+std::string makeInputsOf(const std::string& args)
+{
+    const Inputs& in = inputs();
+    std::string error;
+    if (args.find("IN/cloud_0001.vdb") != std::string::npos) {
+        error += makeInput("cloud " + quote(in.scene) + " -o " + quote(in.dir) + " --frames 1 --quiet", {"cloud_0001.vdb"});
+        if (error.empty() && fs::file_size(in.dir + "/cloud_0001.vdb") < 20000) error += "the input frame is empty; ";
+    }
+    if (args.find("IN/tiles") != std::string::npos)
+        for (int t = 1; t <= 2; ++t)
+            error += makeInput("cloud " + quote(in.scene) + " -o " + quote(in.dir + "/tiles") + " --frames 1 --quiet --tile " +
+                                   std::to_string(t) + "/2",
+                               {"tiles/cloud_0001.tile000" + std::to_string(t) + "-of-0002.vdb"});
+    if (args.find("IN/report") != std::string::npos)
+        error += makeInput("report accuracy --quick --no-gpu --no-plot -o " + quote(in.dir + "/report"), {"report/accuracy.csv"});
+    return error;
 }
 
 /// Removes the inputs when the tests are done.
@@ -173,6 +195,7 @@ struct Case {
     int limitKiB = 1;       ///< the file size limit; 0 for commands whose files are all tiny
     std::string lockedDir;  ///< the folder made read-only, relative to OUT ("" = OUT)
     std::function<void(const std::string& out)> prepare;
+    std::string inputs;  ///< inputs that prepare reads (as the command line would name them)
 };
 
 std::string expand(std::string s, const std::string& out)
@@ -185,7 +208,7 @@ std::string expand(std::string s, const std::string& out)
 
 void copyTiles(const std::string& out)
 {
-    for (const auto& e : fs::directory_iterator(inputs().tilesDir)) fs::copy_file(e.path(), out + "/" + e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(inputs().dir + "/tiles")) fs::copy_file(e.path(), out + "/" + e.path().filename().string());
 }
 
 Case make(std::string name, std::string args, std::string target, std::string exe = kExe, bool display = false)
@@ -205,6 +228,7 @@ std::vector<Case> cases()
     c.push_back(make("Cloud", "cloud IN/scene.json -o OUT --frames 1 --threads 2", "cloud_0001.vdb"));
     c.push_back(make("CloudTile", "cloud IN/scene.json -o OUT --frames 1 --tile 1/2", "cloud_0001.tile0001-of-0002.vdb"));
     c.push_back(make("Merge", "merge OUT --frames 1", "cloud_0001.vdb"));
+    c.back().inputs = "IN/tiles";
     c.back().prepare = copyTiles;
 #ifdef VOXNOISE_HAVE_RENDER
     const std::string mesh = "displace IN/scene.json --mesh IN/mesh.obj ";
@@ -273,8 +297,7 @@ TEST_P(WriteFault, ExitsOneNamesTheFileAndTheCauseAndLeavesNothing)
 {
     const Case& c = std::get<0>(GetParam());
     const Fault fault = std::get<1>(GetParam());
-    const Inputs& in = inputs();
-    ASSERT_EQ(in.error, "") << "making the inputs failed: " << runScript("cat " + quote(in.dir + "/setup.log")).out;
+    ASSERT_EQ(makeInputsOf(c.args + " " + c.inputs), "") << "making the inputs failed";
 
     const std::string out = (fs::temp_directory_path() / ("vn_fault_" + c.name + "_" + std::to_string(int(fault)) + "_" +
                                                           std::to_string(::getpid())))
@@ -340,7 +363,6 @@ INSTANTIATE_TEST_SUITE_P(DISABLED_MeshAndSliceWriters, WriteFault,
 TEST(WriteFaultSignal, SigtermDuringALongCloudRunLeavesNoTemporary)
 {
     const Inputs& in = inputs();
-    ASSERT_EQ(in.error, "");
     for (int delayMs : {0, 30, 90}) {
         const std::string out = (fs::temp_directory_path() / ("vn_fault_sigterm_" + std::to_string(delayMs) + "_" +
                                                               std::to_string(::getpid())))
