@@ -20,9 +20,6 @@ voxnoise_require(VOXNOISE_GLAD_EXECUTABLE "glad 2, the GL loader generator" pyth
 find_path(GLM_INCLUDE_DIR glm/glm.hpp)
 voxnoise_require(GLM_INCLUDE_DIR "GLM (glm/glm.hpp)" libglm-dev VOXNOISE_BUILD_GPU)
 
-find_package(ZLIB QUIET)
-voxnoise_require(ZLIB_FOUND "zlib (PNG output)" zlib1g-dev VOXNOISE_BUILD_GPU)
-
 find_path(VOXNOISE_JSON_INCLUDE_DIR nlohmann/json.hpp)
 voxnoise_require(VOXNOISE_JSON_INCLUDE_DIR "nlohmann/json.hpp" nlohmann-json3-dev VOXNOISE_BUILD_GPU)
 
@@ -61,7 +58,6 @@ add_library(voxnoise_gpu STATIC
   src/shader.cpp
   src/gpu_noise.cpp
   src/mesh.cpp
-  src/png.cpp
   src/render.cpp
   src/crosscheck.cpp
   ${VOXNOISE_GPU_EMBED}
@@ -72,6 +68,6 @@ target_include_directories(voxnoise_gpu
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${VOXNOISE_GLAD_DIR}/include>
   PRIVATE ${OSMESA_INCLUDE_DIR} ${VOXNOISE_JSON_INCLUDE_DIR} ${GLM_INCLUDE_DIR})
 # libOSMesa only: it links libglapi, never libGL (checked by tests/gpu, "NeverBothOSMesaAndGL").
-target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise voxnoise::io ${OSMESA_LIBRARY} ZLIB::ZLIB ${CMAKE_DL_LIBS}
+target_link_libraries(voxnoise_gpu PUBLIC voxnoise::noise voxnoise::io ${OSMESA_LIBRARY} ${CMAKE_DL_LIBS}
                       PRIVATE voxnoise::warnings)
 set_source_files_properties(${VOXNOISE_GLAD_DIR}/src/gl.c PROPERTIES COMPILE_OPTIONS "-w")

@@ -208,9 +208,9 @@ int runCloud(const CloudOptions& o)
     std::error_code ec;
     std::filesystem::create_directories(o.output, ec);
     if (!std::filesystem::is_directory(o.output, ec))
-        throw UsageError("cannot create output folder " + o.output + (ec ? ": " + ec.message() : ""), kExitFailure);
+        throw UsageError(io::fileMessage(o.output, "cannot create output folder", ec ? ec.value() : ENOTDIR), kExitFailure);
     if (::access(o.output.c_str(), W_OK) != 0)
-        throw UsageError("output folder " + o.output + " is not writable", kExitFailure);
+        throw UsageError(io::fileMessage(o.output, "the output folder is not writable", errno), kExitFailure);
 
     // One run per folder at a time (a second would remove the first one's temporary files and
     // write the same frames): flock, which the kernel drops when the process ends, even by kill -9.
