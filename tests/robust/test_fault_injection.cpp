@@ -251,9 +251,7 @@ std::vector<Case> cases()
     return c;
 }
 
-/// The mesh files of `displace` and the slices: their writers (io's mesh writer, the slice PNG
-/// and EXR) are being moved onto AtomicFile beside this suite; enable these (drop DISABLED_ from
-/// their instantiation below) once they are.
+/// The mesh files of `displace` (io's mesh writer) and the slices (PNG and EXR).
 std::vector<Case> meshAndSliceCases()
 {
     std::vector<Case> c;
@@ -353,7 +351,7 @@ INSTANTIATE_TEST_SUITE_P(EveryWriter, WriteFault,
                          ::testing::Combine(::testing::ValuesIn(cases()),
                                             ::testing::Values(Fault::FileSizeLimit, Fault::ReadOnlyFolder)),
                          caseName);
-INSTANTIATE_TEST_SUITE_P(DISABLED_MeshAndSliceWriters, WriteFault,
+INSTANTIATE_TEST_SUITE_P(MeshAndSliceWriters, WriteFault,
                          ::testing::Combine(::testing::ValuesIn(meshAndSliceCases()),
                                             ::testing::Values(Fault::FileSizeLimit, Fault::ReadOnlyFolder)),
                          caseName);

@@ -10,6 +10,7 @@
 
 #include "runner.h"
 
+#include <voxnoise/io/atomic_file.h>
 #include <voxnoise/io/error.h>
 #include <voxnoise/io/mesh.h>
 #include <voxnoise/version.h>
@@ -158,10 +159,18 @@ int runRender(RenderOptions o, int argc, char** argv)
         const std::string ffPattern = output.substr(0, a) + "%0" + std::to_string(b - a) + "d" + output.substr(b);
         std::string mp4 = output.substr(0, a) + output.substr(b);
         mp4 = replaceExtension(mp4, ".mp4");
+        // ffmpeg writes the temporary (same extension: it picks the container by it); committed
+        // only when ffmpeg succeeded, so a failed or interrupted encode leaves no partial movie.
+        voxnoise::io::AtomicFile movie(mp4, /*keepExtension=*/true);
         const std::string ff = "ffmpeg -loglevel error -y -framerate 24 -start_number " + std::to_string(frames[0].first) +
-                               " -i '" + ffPattern + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + mp4 + "'";
-        if (std::system(ff.c_str()) == 0) std::cout << "movie -> " << mp4 << "\n";
-        else std::cerr << "voxnoise render: ffmpeg failed; the PNGs are complete\n";
+                               " -i '" + ffPattern + "' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" +
+                               movie.tempPath() + "'";
+        if (std::system(ff.c_str()) == 0) {
+            movie.commit();
+            std::cout << "movie -> " << mp4 << "\n";
+        } else {
+            std::cerr << "voxnoise render: ffmpeg failed; the PNGs are complete\n";
+        }
     }
     return 0;
 }

@@ -454,22 +454,4 @@ void setVdbWriter(VdbWriter writer)
     gWriter = int(writer);
 }
 
-void writeFileBytes(const std::string& path, const Bytes& bytes)
-{
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (fd < 0) throw std::runtime_error(std::string("cannot create: ") + std::strerror(errno));
-    size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) {
-            const int e = errno;
-            ::close(fd);
-            throw std::runtime_error(std::string("write failed: ") + std::strerror(e));
-        }
-        done += size_t(w);
-    }
-    if (::close(fd) != 0) throw std::runtime_error(std::string("close failed: ") + std::strerror(errno));
-}
-
 }  // namespace voxnoise::volumes

@@ -91,8 +91,5 @@ bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float backgroun
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
                   uint32_t compression, const PrecomputedLeaves* pre = nullptr);
 
-/// @a bytes into a new or truncated file @a path with write(2) calls (a file of the caller's:
-/// write it to a temporary name and rename); throws with errno's text.
-void writeFileBytes(const std::string& path, const Bytes& bytes);
 
 }  // namespace voxnoise::volumes
