@@ -102,10 +102,22 @@ TEST(ExitCodes, EveryHelpStatesTheConvention)
     Proc p = runProcess({kExe, "--help"}, dir.path);
     EXPECT_EQ(p.code, 0);
     EXPECT_NE(p.out.find(convention), std::string::npos) << p.out;
-    for (const std::string& c : commands()) {
-        p = runProcess({kExe, c, "--help"}, dir.path);
-        EXPECT_EQ(p.code, 0) << c << ": " << p.err;
-        EXPECT_NE(p.out.find(convention), std::string::npos) << "voxnoise " << c << " --help:\n" << p.out;
+    std::vector<std::vector<std::string>> helps;
+    for (const std::string& c : commands()) helps.push_back({c});
+#ifdef VOXNOISE_TEST_HAVE_VOLUMES
+    helps.push_back({"farm", "slurm"});
+    helps.push_back({"report", "accuracy"});
+#endif
+#ifdef VOXNOISE_TEST_HAVE_RENDER
+    helps.push_back({"plot"});  // voxnoise-render's own
+#endif
+    for (const auto& h : helps) {
+        std::vector<std::string> argv = {h[0] == "plot" ? std::string(VOXNOISE_RENDER_EXE) : kExe};
+        argv.insert(argv.end(), h.begin(), h.end());
+        argv.push_back("--help");
+        p = runProcess(argv, dir.path);
+        EXPECT_EQ(p.code, 0) << h[0] << ": " << p.err;
+        EXPECT_NE(p.out.find(convention), std::string::npos) << h[0] << (h.size() > 1 ? " " + h[1] : "") << " --help:\n" << p.out;
     }
 }
 

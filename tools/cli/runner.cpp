@@ -145,6 +145,14 @@ std::string firstUnknownOption(CLI::App* app, int argc, char** argv, int from)
     return "";
 }
 
+/// Every --help ends with the exit status, nested subcommands' (farm slurm, report accuracy) too.
+void appendExitStatus(CLI::App* app)
+{
+    const std::string own = app->get_footer();
+    app->footer(own.empty() ? std::string(kExitStatusHelp) : own + "\n" + kExitStatusHelp);
+    for (CLI::App* s : app->get_subcommands([](CLI::App*) { return true; })) appendExitStatus(s);
+}
+
 }  // namespace
 
 int runCommandLine(const Program& program, const std::vector<Command>& table, int argc, char** argv)
@@ -160,8 +168,7 @@ int runCommandLine(const Program& program, const std::vector<Command>& table, in
     for (const Command& cmd : table) {
         CLI::App* sub = app.add_subcommand(cmd.name, cmd.summary);
         auto fn = cmd.setup(*sub);
-        const std::string own = sub->get_footer();
-        sub->footer(own.empty() ? std::string(kExitStatusHelp) : own + "\n" + kExitStatusHelp);
+        appendExitStatus(sub);
         sub->callback([&run, fn] { run = fn; });
     }
 

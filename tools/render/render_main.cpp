@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstring>
 #include <cstdio>
 #include <dirent.h>
 #include <iostream>
@@ -121,7 +122,7 @@ int runRender(RenderOptions o, int argc, char** argv)
     if (!mesh.empty()) {
         if (!input.empty()) throw BadInput("give either a .vdb file or --mesh, not both");
         if (FILE* f = std::fopen(mesh.c_str(), "rb")) std::fclose(f);
-        else throw BadInput("cannot read '" + mesh + "'");
+        else throw BadInput("cannot read mesh '" + mesh + "': " + std::strerror(errno));
         ensureDisplay(argc, argv);
         if (output.empty()) output = replaceExtension(mesh, ".png");
         renderMesh(mesh, output, view);
@@ -239,13 +240,13 @@ CommandSetup sliceCommand()
 }
 
 /// A missing input file is bad input (exit 2), whichever reader would have met it first.
-void requireReadable(const CLI::App& sub, const char* option)
+void requireReadable(const CLI::App& sub, const char* option, const char* what)
 {
     const CLI::Option* opt = sub.get_option_no_throw(option);
     if (!opt || !opt->count()) return;
     const std::string path = opt->as<std::string>();
     if (FILE* f = std::fopen(path.c_str(), "rb")) std::fclose(f);
-    else throw BadInput(voxnoise::io::fileMessage(path, "cannot read " + std::string(option), errno));
+    else throw BadInput("cannot read " + std::string(what) + " '" + path + "' (" + option + "): " + std::strerror(errno));
 }
 
 /// voxnoise-render's one command table.
@@ -258,7 +259,7 @@ std::vector<Command> renderCommands(int argc, char** argv)
          [](CLI::App& sub) -> std::function<int()> {
              auto run = voxnoise::render::setupDisplace(sub);
              return [run, &sub] {
-                 requireReadable(sub, "--mesh");
+                 requireReadable(sub, "--mesh", "mesh");
                  return run();
              };
          }},
