@@ -2,7 +2,6 @@
 /// against noise/ evaluated at the voxel centres; determinism, loops, reruns, interrupted writes, `voxnoise info`.
 #include "volumes_test_util.h"
 
-#include <voxnoise/io/atomic_file.h>
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/version.h>
 #include <voxnoise/volumes/fill.h>
@@ -16,6 +15,9 @@
 #include <csignal>
 #include <thread>
 
+#include <cstring>
+
+#include <fcntl.h>
 #include <sys/wait.h>
 
 using namespace voxnoise;
@@ -403,46 +405,63 @@ TEST(CloudCli, AFolderOfAnotherScenesFramesIsRefusedUnlessForce)
     EXPECT_GT(vntest::readVdb(out + "/cloud_0004.vdb").density->activeVoxelCount(), 0u);
 }
 
-TEST(CloudCli, ASecondRunIntoTheSameFolderRefuses)
+/// True when some process holds a lock on part of @a file (fcntl F_OFD_GETLK over the whole file).
+bool someoneLocks(const std::string& file)
+{
+    const int fd = ::open(file.c_str(), O_RDWR | O_CLOEXEC);
+    if (fd < 0) return false;
+    struct flock fl;
+    std::memset(&fl, 0, sizeof fl);
+    fl.l_type = F_WRLCK;
+    fl.l_whence = SEEK_SET;
+    const bool held = ::fcntl(fd, F_OFD_GETLK, &fl) == 0 && fl.l_type != F_UNLCK;
+    ::close(fd);
+    return held;
+}
+
+TEST(CloudCli, ASecondRunOfTheSameFramesRefusesOtherFramesShareTheFolder)
 {
     vntest::TempDir dir;
     const std::string scenePath = dir.write("small.json", kSmallScene);
     const std::string out = dir / "out";
-    std::filesystem::create_directories(out);
-    {
-        // Another run holds the folder (the lock a running `voxnoise cloud` takes).
-        io::DirectoryLock held(out);
-        ASSERT_TRUE(held.tryLock());
-        const auto r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 1", dir);
-        EXPECT_EQ(r.code, 2) << r.err;
-        EXPECT_NE(r.err.find("output folder " + out + " is in use by another voxnoise cloud run"), std::string::npos) << r.err;
-        EXPECT_FALSE(std::filesystem::exists(out + "/cloud_0001.vdb"));
-    }
-    // A holder killed by SIGKILL leaves no stuck lock: the kernel drops a flock with the process.
-    int ready[2];
-    ASSERT_EQ(::pipe(ready), 0);
+    // A first run, stopped (SIGSTOP) as soon as it holds its frames' lock: it holds it while the others run.
     const pid_t pid = ::fork();
     ASSERT_GE(pid, 0);
     if (pid == 0) {
-        io::DirectoryLock lock(out);
-        if (!lock.tryLock()) ::_exit(3);
-        const char c = 1;
-        if (::write(ready[1], &c, 1) != 1) ::_exit(4);
-        ::pause();
-        ::_exit(0);
+        const int null = ::open("/dev/null", O_WRONLY);
+        ::dup2(null, 1);
+        ::dup2(null, 2);
+        ::execl(VOXNOISE_EXE, VOXNOISE_EXE, "cloud", scenePath.c_str(), "-o", out.c_str(), "--frames", "1-400", "--quiet",
+                static_cast<char*>(nullptr));
+        ::_exit(127);
     }
-    ::close(ready[1]);
-    char c = 0;
-    ASSERT_EQ(::read(ready[0], &c, 1), 1) << "the child could not take the lock";
-    ::close(ready[0]);
-    EXPECT_EQ(vntest::run("cloud " + scenePath + " -o " + out + " --frames 1", dir).code, 2);
+    bool held = false;
+    for (int i = 0; i < 20000 && !held; ++i) {
+        held = someoneLocks(out + "/.voxnoise.lock");
+        if (!held) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ::kill(pid, SIGSTOP);
+    ASSERT_TRUE(held) << "the first run never took its lock";
+
+    auto r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 3", dir);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("output folder " + out + " is in use by another voxnoise cloud run writing some of frames 3-3"),
+              std::string::npos)
+        << r.err;
+    // Other frames (as the tasks of voxnoise farm) share the folder.
+    r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 401-402", dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(std::filesystem::exists(out + "/cloud_0402.vdb"));
+
+    // Killed by SIGKILL, the first run leaves no stuck lock: the kernel drops it with the process.
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
     ASSERT_TRUE(WIFSIGNALED(status));
-    const auto r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 1", dir);
+    EXPECT_FALSE(someoneLocks(out + "/.voxnoise.lock"));
+    r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 3", dir);
     EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_TRUE(std::filesystem::exists(out + "/cloud_0001.vdb"));
+    EXPECT_TRUE(vntest::readVdb(out + "/cloud_0003.vdb").density->activeVoxelCount() > 0);
 }
 
 TEST(CloudCli, EmptyAndNoiseFreeFramesAreReportedWithWhy)
@@ -564,7 +583,7 @@ TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
         for (const auto& e : std::filesystem::directory_iterator(out)) {
             const std::string name = e.path().filename().string();
             if (name == ".cloud_0001.vdb.tmp-999999") continue;  // the planted leftover, checked below
-            if (name == ".voxnoise.lock") continue;               // the folder's lock file (io::DirectoryLock) stays
+            if (name == ".voxnoise.lock") continue;               // the frames' lock file stays (its locks end with the run)
             EXPECT_NE(name[0], '.') << "temporary file left: " << name;
             // Every file that exists is complete: readable, with its frame's metadata.
             if (name[0] != '.') {

@@ -91,7 +91,7 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                 const std::string ours(scratch.file.data(), scratch.file.size());
                 EXPECT_EQ(vtest::vdbDifference(ours, archiveBytes(sets[k], meta, c)), "");
 
-                // With the leaves made ahead by serializeLeaf (as the fill does), where it takes them.
+                // With the leaves made ahead by serializeLeaf (PrecomputedLeaves), where it takes them.
                 volumes::PrecomputedLeaves pre;
                 pre.compression = c;
                 std::vector<volumes::Bytes> made(64);

@@ -200,7 +200,7 @@ TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
         }
         {
             WriterScope w(volumes::VdbWriter::Fast);
-            // Through the sequence writer too (its leaves are compressed on the fill's threads).
+            // Through the sequence writer too (the files of `voxnoise cloud`).
             volumes::FrameSequenceWriter seq([](const volumes::FrameStats&, const std::string&) {});
             seq.submit(s, 3, viaFast);
             seq.finish();

@@ -1,7 +1,6 @@
 /// @file cmd_cloud.cpp  `voxnoise cloud`: run a scene (default: an animated cumulus) into one .vdb file per frame.
 #include "command.h"
 
-#include <voxnoise/io/atomic_file.h>
 #include <voxnoise/io/error.h>
 #include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/fill.h>
@@ -11,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace voxnoise::tools {
@@ -109,6 +110,45 @@ public:
 private:
     bool mTty, mQuiet;
     int mTotal;
+};
+
+/// Locks on the frame files a run writes: one byte each of DIR/.voxnoise.lock, by Linux
+/// open-file-description locks (fcntl F_OFD_SETLK), which the kernel drops when the process ends,
+/// however it ends, so a crash or kill -9 cannot leave one stuck. A folder-wide lock
+/// (io::DirectoryLock) would also refuse the tasks of `voxnoise farm`, which write other frames
+/// or tiles of the same folder at the same time.
+class FrameLock {
+public:
+    explicit FrameLock(const std::string& dir) : mPath((std::filesystem::path(dir) / ".voxnoise.lock").string()) {}
+    ~FrameLock()
+    {
+        if (mFd >= 0) ::close(mFd);
+    }
+    FrameLock(const FrameLock&) = delete;
+    FrameLock& operator=(const FrameLock&) = delete;
+
+    /// False when another process holds the lock of any of frames @a first..@a last of @a tile.
+    bool tryLock(int first, int last, const volumes::Tile& tile)
+    {
+        mFd = ::open(mPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (mFd < 0) throw io::IoError(io::fileMessage(mPath, "cannot create the lock file", errno));
+        // Byte (slot << 32) + frame + 2^31: the frames of one tiling side by side, one range per run.
+        const int64_t slot = tile.tiled() ? (int64_t(tile.count) << 12) + tile.index : 0;
+        struct flock fl;
+        std::memset(&fl, 0, sizeof fl);
+        fl.l_type = F_WRLCK;
+        fl.l_whence = SEEK_SET;
+        fl.l_start = off_t((slot << 32) + int64_t(first) + (int64_t(1) << 31));
+        fl.l_len = off_t(int64_t(last) - int64_t(first) + 1);
+        if (::fcntl(mFd, F_OFD_SETLK, &fl) == 0) return true;
+        if (errno == EAGAIN || errno == EACCES) return false;
+        throw io::IoError(io::fileMessage(mPath, "cannot lock", errno));
+    }
+    const std::string& path() const { return mPath; }
+
+private:
+    std::string mPath;
+    int mFd = -1;
 };
 
 void warn(const std::string& text) { std::fprintf(stderr, "voxnoise cloud: warning: %s\n", text.c_str()); }
@@ -212,13 +252,22 @@ int runCloud(const CloudOptions& o)
     if (::access(o.output.c_str(), W_OK) != 0)
         throw UsageError("output folder " + o.output + " is not writable", kExitFailure);
 
-    // One run per folder at a time (a second would remove the first one's temporary files and
-    // write the same frames): flock, which the kernel drops when the process ends, even by kill -9.
-    io::DirectoryLock lock(o.output);
+    Tile tile;
+    if (!o.tile.empty()) {
+        try {
+            tile = parseTile(o.tile);
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(e.what());
+        }
+    }
+    // One run per frame file at a time (a second would remove the first one's temporary files and
+    // write the same frames); runs of other frames or tiles, as a farm's tasks, share the folder.
+    FrameLock lock(o.output);
     try {
-        if (!lock.tryLock())
-            throw UsageError("output folder " + o.output + " is in use by another voxnoise cloud run (it holds " +
-                             lock.lockPath() + "); wait for that run to end, or use another -o folder");
+        if (!lock.tryLock(first, last, tile))
+            throw UsageError("output folder " + o.output + " is in use by another voxnoise cloud run writing some of frames " +
+                             std::to_string(first) + "-" + std::to_string(last) + (tile.tiled() ? " (tile " + o.tile + ")" : "") +
+                             " (it holds their lock in " + lock.path() + "); wait for that run to end, or use another -o folder");
     } catch (const io::IoError& e) {
         throw UsageError(e.what(), kExitFailure);
     }
@@ -243,14 +292,6 @@ int runCloud(const CloudOptions& o)
     }
 
     // Leftovers of runs killed without their signal handlers (SIGKILL) go first.
-    Tile tile;
-    if (!o.tile.empty()) {
-        try {
-            tile = parseTile(o.tile);
-        } catch (const std::invalid_argument& e) {
-            throw UsageError(e.what());
-        }
-    }
     auto outputFile = [&](int frame) {
         return tilePath((std::filesystem::path(o.output) / framePath(scene.path, frame)).string(), tile);
     };
@@ -354,9 +395,10 @@ CommandSetup cloudCommand()
                        "join them with voxnoise merge");
         sub.footer("Writes one .vdb per frame (names end in the zero-padded frame number, e.g. out/cloud_0001.vdb),\n"
                    "each to a temporary file renamed when complete; a rerun skips complete frames.  A folder holding\n"
-                   "frames of another scene under these names is refused (exit 2) unless --force; one run per folder\n"
-                   "at a time (a lock, .voxnoise.lock, that ends with the process).  Frames with no active voxel, or\n"
-                   "whose octaves the band limit drops, are reported with a warning on stderr (also with --quiet).\n"
+                   "frames of another scene under these names is refused (exit 2) unless --force.  One run per frame\n"
+                   "file at a time: a run whose frames another run is writing refuses (exit 2, in use; the locks in\n"
+                   "DIR/.voxnoise.lock end with the process).  Frames with no active voxel, or whose octaves the band\n"
+                   "limit drops, are reported with a warning on stderr (also with --quiet).\n"
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
                    "Environment: VOXNOISE_VDB_WRITER=openvdb|fast, as --vdb-writer.\n"
                    "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options, a folder of\n"

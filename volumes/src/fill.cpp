@@ -22,7 +22,6 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -168,18 +167,6 @@ struct FilledLeaves {
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
 };
 
-/// Told of every leaf the fill keeps, on the fill's threads, as soon as the leaf is complete (the
-/// writer hands one in to compress leaves while they are in cache); the fill knows no format.
-class LeafSink {
-public:
-    virtual ~LeafSink() = default;
-    /// Before the first leaf: leaves are numbered 0 .. @a candidates - 1 (candidate order).
-    virtual void begin(size_t candidates, bool temperature) = 0;
-    /// Leaf @a index of the density (@a temperature false) or the temperature grid; called once
-    /// per leaf, from any thread, never twice for one (grid, index).
-    virtual void leaf(bool temperature, size_t index, const FloatLeaf& leaf) = 0;
-};
-
 /// Upper bound of the density over the voxels [lo, hi] (index space, inclusive).
 double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
 {
@@ -299,7 +286,6 @@ struct FrameFill {
     const IndexBox domain;
     const std::vector<openvdb::Coord>& candidates;
     FilledLeaves& out;
-    LeafSink* sink;
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     struct Range {
@@ -307,8 +293,8 @@ struct FrameFill {
     };
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
 
-    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o, LeafSink* k)
-        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), sink(k)
+    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o)
     {
     }
 };
@@ -489,10 +475,8 @@ private:
             const double* e = mB.e.data() + size_t(l) * 512;
             auto t = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);
             for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
-            if (mF.sink) mF.sink->leaf(true, li, *t);
             mF.out.temperature[li] = std::move(t);
         }
-        if (mF.sink) mF.sink->leaf(false, li, *leaf);
         mF.out.density[li] = std::move(leaf);
     }
 
@@ -532,9 +516,10 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
     }
 }
 
-/// The fill: a scene and a frame (and optionally a tile) into leaves and statistics. @a sink, if
-/// any, sees each leaf as it is made.
-FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, LeafSink* sink = nullptr)
+/// The fill: a scene and a frame (and optionally a tile) into leaves and statistics. The leaves'
+/// file bytes are the writer's (serializeVdb compresses them in its own parallel loop: measured as
+/// fast as compressing them here, docs/PERFORMANCE.md "Cloud fill", fifth session).
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
@@ -545,8 +530,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, LeafSink* s
     const std::vector<Run> runs = leafRuns(candidates);
     out.density.resize(candidates.size());
     if (s.temperature) out.temperature.resize(candidates.size());
-    if (sink) sink->begin(candidates.size(), s.temperature);
-    FrameFill f(s, model, candidates, out, sink);
+    FrameFill f(s, model, candidates, out);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
         thread_local RunBuffers buffers;
         for (size_t ri = r.begin(); ri != r.end(); ++ri) RunFill(f, runs[ri], buffers).fill();
@@ -678,70 +662,21 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     return f.stats;
 }
 
-/// The writer's LeafSink: each leaf's file bytes (serializeLeaf, with the frame's flags), made on
-/// the fill's threads while the leaf is in cache; serializeVdb copies them instead of compressing.
-class LeafBytes final : public LeafSink {
-public:
-    explicit LeafBytes(uint32_t compression) { mPre.compression = compression; }
-    void begin(size_t candidates, bool temperature) override
-    {
-        mDensity.resize(candidates);
-        if (temperature) mTemperature.resize(candidates);
-    }
-    void leaf(bool temperature, size_t index, const FloatLeaf& leaf) override
-    {
-        serializeLeaf(leaf, 0.0f, mPre.compression, (temperature ? mTemperature : mDensity)[index]);
-    }
-    /// The bytes by leaf address, for serializeVdb; call before the leaves move into the trees.
-    const PrecomputedLeaves& index(const FilledLeaves& leaves)
-    {
-        auto add = [&](const std::vector<std::unique_ptr<FloatLeaf>>& ls, const std::vector<Bytes>& bytes) {
-            for (size_t i = 0; i < bytes.size(); ++i)
-                if (ls[i] && bytes[i].size() > 0) mPre.leaves.emplace(ls[i].get(), &bytes[i]);
-        };
-        add(leaves.density, mDensity);
-        add(leaves.temperature, mTemperature);
-        return mPre;
-    }
-
-private:
-    std::vector<Bytes> mDensity, mTemperature;  ///< in candidate order; empty where serializeVdb makes them
-    PrecomputedLeaves mPre;
-};
-
-/// Leaf bytes made in the fill's loop (a LeafBytes sink) or in the writer's (serializeVdb's
-/// parallel loop over the leaves): VOXNOISE_LEAF_BYTES=writer picks the writer's (measurement).
-bool compressInFill(const Scene& s)
-{
-    static const bool writer = [] {
-        const char* v = std::getenv("VOXNOISE_LEAF_BYTES");
-        return v && std::string(v) == "writer";
-    }();
-    return !s.half && !writer && vdbWriter() == VdbWriter::Fast;  // serializeLeaf writes no half floats
-}
-
-std::unique_ptr<LeafBytes> leafSinkFor(const Scene& s)
-{
-    return compressInFill(s) ? std::make_unique<LeafBytes>(fileCompression(s)) : nullptr;
-}
-
-/// The trees of @a leaves, written to @a file; @a bytes: the leaf bytes made in the fill, if any.
+/// The trees of @a leaves, written to @a file.
 FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, const Tile& tile, FilledLeaves& leaves,
-                         LeafBytes* bytes, VdbScratch& scratch)
+                         VdbScratch& scratch)
 {
-    const PrecomputedLeaves* pre = bytes ? &bytes->index(leaves) : nullptr;
-    Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees; their bytes stay
-    return writeFilled(s, frame, file, tile, filled, scratch, pre);
+    Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees
+    return writeFilled(s, frame, file, tile, filled, scratch, /*pre=*/nullptr);  // serializeVdb compresses the leaves
 }
 
 }  // namespace
 
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
-    const auto bytes = leafSinkFor(s);
-    FilledLeaves leaves = fillLeaves(s, frame, tile, bytes.get());
+    FilledLeaves leaves = fillLeaves(s, frame, tile);
     VdbScratch scratch;
-    return buildAndWrite(s, frame, file, tile, leaves, bytes.get(), scratch);
+    return buildAndWrite(s, frame, file, tile, leaves, scratch);
 }
 
 struct FrameSequenceWriter::Impl {
@@ -772,15 +707,13 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 {
     // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
     // next frame's leaves.
-    std::shared_ptr<LeafBytes> bytes = leafSinkFor(scene);
-    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, bytes.get()));
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;
     mImpl->pendingFile = file;
-    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves, bytes]() mutable {
-        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, bytes.get(), impl->scratch);  // the trees are freed in there
-        bytes.reset();  // and the leaf bytes here, on this thread
+    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves]() mutable {
+        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, impl->scratch);  // the trees are freed in there
         leaves.reset();
         return st;
     });

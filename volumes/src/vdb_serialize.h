@@ -65,7 +65,8 @@ struct VdbScratch {
     std::vector<Bytes> blocks;  ///< the leaf data of one block of leaves each
 };
 
-/// Leaf bytes made ahead of serializeVdb (by the fill, in its parallel loop), by leaf address.
+/// Leaf bytes made ahead of serializeVdb by a caller that has them, by leaf address (the cloud fill
+/// no longer does: compressing in the writer's loop measured as fast, docs/PERFORMANCE.md).
 struct PrecomputedLeaves {
     uint32_t compression = 0;                               ///< the flags they were made with
     std::unordered_map<const void*, const Bytes*> leaves;  ///< leaf -> its serializeLeaf bytes
