@@ -315,6 +315,8 @@ openvdb::FloatGrid::Ptr readFloatGrid(const std::string& path, const VdbLayout& 
         file.open(/*delayLoad=*/false);
         base = file.readGrid(name);
         file.close();
+    } catch (const std::bad_alloc&) {
+        throw damaged(path, "grid '" + detail::oneLine(name, 60) + "': a size in it asks for more memory than a grid can need");
     } catch (const std::exception& e) {
         throw damaged(path, "grid '" + detail::oneLine(name, 60) + "': " + detail::oneLine(e.what()));
     }
@@ -512,6 +514,8 @@ std::string describeInChild(const std::string& file, const VdbLayout& layout)
         grids = f.getGrids();
         version = f.fileVersion();
         f.close();
+    } catch (const std::bad_alloc&) {
+        throw damaged(file, "a size in it asks for more memory than a grid can need");
     } catch (const std::exception& e) {
         throw damaged(file, detail::oneLine(e.what()));
     }
