@@ -464,36 +464,61 @@ Mesh readMesh(const std::string& path)
     const std::string bytes = readFile(path);  // missing, a folder, unreadable: InputError naming it
     if (bytes.empty()) bad(path, "is empty (0 bytes)");
     if (ext == ".stl") checkStl(bytes, path);
-    if (ext == ".ply") checkPly(bytes, path);
+    // By content too: Assimp picks its PLY reader by the magic whatever the name.
+    if (ext == ".ply" || bytes.compare(0, 4, "ply\n") == 0 || bytes.compare(0, 5, "ply\r\n") == 0) checkPly(bytes, path);
     Assimp::Importer importer;
-    // Post-processing: Triangulate (polygons as triangles) and ValidateDataStructure (indices in
-    // range, counts consistent) only.  Left out on purpose, because each changes the vertices that
-    // the file gives and issue 12 needs UV seams kept: JoinIdenticalVertices (merges within an
-    // epsilon, per aiMesh; weld() below merges exactly, across the file), GenNormals / GenSmoothNormals
-    // (invent normals), PreTransformVertices / OptimizeMeshes (merge and reorder meshes;
-    // collect() applies the node transforms itself), FindDegenerates (turns triangles into lines),
-    // ImproveCacheLocality (reorders vertices), SortByPType (we skip points and lines ourselves).
-    const unsigned flags = aiProcess_Triangulate | aiProcess_ValidateDataStructure;
+    // Post-processing: ValidateDataStructure (indices in range, counts consistent), then
+    // Triangulate (polygons as triangles) only.  Left out on purpose, because each changes the
+    // vertices that the file gives and issue 12 needs UV seams kept: JoinIdenticalVertices (merges
+    // within an epsilon, per aiMesh; weld() below merges exactly, across the file), GenNormals /
+    // GenSmoothNormals (invent normals), PreTransformVertices / OptimizeMeshes (merge and reorder
+    // meshes; collect() applies the node transforms itself), FindDegenerates (turns triangles into
+    // lines), ImproveCacheLocality (reorders vertices), SortByPType (points and lines are skipped
+    // below).
     const aiScene* scene = nullptr;
+    auto why = [&] {
+        std::string w = importer.GetErrorString();
+        if (w.size() > 300) w = w.substr(0, 300) + "...";
+        for (char& c : w)
+            if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+        return "cannot be read as a mesh (.obj, .ply, .stl, .gltf, .glb, .fbx, ...): " + w;
+    };
     try {
         if (readFromMemory(ext)) {
             importer.SetIOHandler(new NoFilesIOSystem);  // the importer owns and deletes it
-            scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, ext.c_str() + 1);
+            scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), aiProcess_ValidateDataStructure, ext.c_str() + 1);
         } else {
-            scene = importer.ReadFile(path, flags);
+            scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
         }
+        if (!scene) bad(path, why());
+        // Triangulate trusts each mesh's primitive types and aborts the process (an ai_assert,
+        // on in Debian's build) when they claim polygons that are not there: a damaged PLY did
+        // that (tests/fuzz/fuzz_mesh.cpp: faces of 0 corners typed as polygons).  The types are set
+        // from the faces first.
+        bool polygons = false;
+        for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+            aiMesh* mesh = scene->mMeshes[i];
+            if (!mesh) continue;
+            unsigned types = 0;
+            for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+                const unsigned n = mesh->mFaces[f].mNumIndices;
+                if (n == 0 || !mesh->mFaces[f].mIndices)
+                    bad(path, "face " + std::to_string(f) + " of mesh " + std::to_string(i) + " has no corners (damaged)");
+                types |= n == 1 ? aiPrimitiveType_POINT : n == 2 ? aiPrimitiveType_LINE : n == 3 ? aiPrimitiveType_TRIANGLE
+                                                                                                  : aiPrimitiveType_POLYGON;
+            }
+            mesh->mPrimitiveTypes = types;
+            polygons = polygons || (types & aiPrimitiveType_POLYGON);
+        }
+        if (polygons) scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
     } catch (const std::bad_alloc&) {
         bad(path, "declares more data than fits in memory (damaged?)");
+    } catch (const InputError&) {
+        throw;
     } catch (const std::exception& e) {
         bad(path, std::string("cannot be read as a mesh: ") + e.what());
     }
-    if (!scene) {
-        std::string why = importer.GetErrorString();
-        if (why.size() > 300) why = why.substr(0, 300) + "...";
-        for (char& c : why)
-            if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
-        bad(path, "cannot be read as a mesh (.obj, .ply, .stl, .gltf, .glb, .fbx, ...): " + why);
-    }
+    if (!scene) bad(path, why());
     if (!scene->mRootNode || scene->mNumMeshes == 0) bad(path, "has no meshes");
     Mesh m;
     bool haveNormals = true, haveUvs = true;

@@ -184,6 +184,18 @@ TEST(MeshIo, DamagedFilesAreInputErrorsNamingTheFile)
     EXPECT_NE(readError(dir()).find("folder"), std::string::npos);
 }
 
+TEST(MeshIo, FuzzFindingsAreInputErrors)
+{
+    // Inputs on which Assimp aborted the process (an ai_assert in Triangulate) or leaked, found by
+    // tests/fuzz/fuzz_mesh.cpp; kept in its seed corpus.
+    for (const char* name : {"crash_ply_faces_without_corners.ply", "leak_ply_ascii_not_a_number.ply", "leak_stl_ascii_bad_keyword.stl"}) {
+        const std::string p = std::string(VOXNOISE_SOURCE_DIR) + "/tests/fuzz/corpus/mesh/" + name;
+        ASSERT_FALSE(iotest::slurp(p).empty()) << p;
+        const std::string e = readError(p);
+        EXPECT_NE(e.find(name), std::string::npos) << name << ": " << (e.empty() ? "read without error" : e);
+    }
+}
+
 TEST(MeshIo, BinaryStlMustHaveExactlyItsSize)
 {
     const Mesh s = iotest::uvSphere(4, 8);
