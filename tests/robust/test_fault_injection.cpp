@@ -318,10 +318,10 @@ TEST_P(WriteFault, ExitsOneNamesTheFileAndTheCauseAndLeavesNothing)
         fs::permissions(locked, fs::perms(0555));
         inner += "exec " + command;
     }
-    // Without a display, the VTK commands get one from xvfb-run here (not from their own re-run
-    // under xvfb-run, which would write its auth file under the same limits); -ac lets user nobody
-    // connect without reading root's auth file.
-    const bool wrap = c.display && !std::getenv("DISPLAY");
+    // The VTK commands always get a display of their own from xvfb-run here (not their own re-run
+    // under xvfb-run, which would write its auth file under the same limits, nor the display the
+    // suite may run under, whose auth file user nobody cannot read); -ac lets user nobody connect.
+    const bool wrap = c.display;
     const std::string script = wrap ? "xvfb-run -a -s '-ac -screen 0 1280x1024x24' bash -c " + quote(inner) : inner;
     const Result r = runScript(script);
     fs::permissions(locked, fs::perms(0755));

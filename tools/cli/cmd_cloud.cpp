@@ -19,6 +19,7 @@
 #include <string>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace voxnoise::tools {
@@ -132,6 +133,14 @@ public:
     {
         mFd = ::open(mPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
         if (mFd < 0) throw io::IoError(io::fileMessage(mPath, "cannot create the lock file", errno));
+        // The file stays (removing it would race with a run that just opened it); it says what it is,
+        // so no empty file is left in the output folder.  The locks are on bytes past its end.
+        struct stat st;
+        if (::fstat(mFd, &st) == 0 && st.st_size == 0) {
+            static const char kText[] = "voxnoise cloud: lock of the frames being written in this folder (safe to delete when no run is active)\n";
+            if (::pwrite(mFd, kText, sizeof kText - 1, 0) < 0)
+                throw io::IoError(io::fileMessage(mPath, "cannot write the lock file", errno));
+        }
         // Byte (slot << 32) + frame + 2^31: the frames of one tiling side by side, one range per run.
         const int64_t slot = tile.tiled() ? (int64_t(tile.count) << 12) + tile.index : 0;
         struct flock fl;

@@ -208,8 +208,7 @@ int runSlice(SliceOptions o)
     voxnoise::render::SliceRequest& sreq = o.sreq;
     const std::string& axis = o.axis;
     if (axis != "x" && axis != "y" && axis != "z") throw BadInput("--axis must be x, y or z, got '" + axis + "'");
-    if (FILE* f = std::fopen(sreq.input.c_str(), "rb")) std::fclose(f);
-    else throw BadInput("cannot read '" + sreq.input + "'");
+    volumes::checkVdbFile(sreq.input);  // missing, unreadable or damaged: one message naming it, exit 2
     sreq.axis = axis[0];
     if (o.indexOpt->count()) {
         sreq.byIndex = true;
@@ -257,8 +256,14 @@ void requireReadable(const CLI::App& sub, const char* option, const char* what)
     const CLI::Option* opt = sub.get_option_no_throw(option);
     if (!opt || !opt->count()) return;
     const std::string path = opt->as<std::string>();
-    if (FILE* f = std::fopen(path.c_str(), "rb")) std::fclose(f);
-    else throw BadInput("cannot read " + std::string(what) + " '" + path + "' (" + option + "): " + std::strerror(errno));
+    if (FILE* f = std::fopen(path.c_str(), "rb")) {
+        std::fclose(f);
+        return;
+    }
+    const int err = errno;
+    // The wording of io's readers ("'PATH': no such file"), so every command says it alike.
+    if (err == ENOENT) throw BadInput(voxnoise::io::fileMessage(path, "no such file (" + std::string(what) + ", " + option + ")"));
+    throw BadInput(voxnoise::io::fileMessage(path, "cannot read the " + std::string(what) + " (" + option + ")", err));
 }
 
 /// voxnoise-render's one command table.
