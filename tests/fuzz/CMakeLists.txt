@@ -45,4 +45,4 @@ voxnoise_fuzzer(json_lines LIBS voxnoise::volumes INCLUDES ${PROJECT_SOURCE_DIR}
 voxnoise_fuzzer(scene LIBS voxnoise::volumes)
 voxnoise_fuzzer(grid LIBS voxnoise::volumes)
 voxnoise_fuzzer(mesh LIBS voxnoise::io)     # Assimp comes with voxnoise::io's own link
-voxnoise_fuzzer(sample LIBS voxnoise::noise)
+voxnoise_fuzzer(sample LIBS voxnoise::cli)  # tools/cli/sample_input.cpp
