@@ -25,7 +25,8 @@ TEST(Tiles, PartitionCoversEveryLeafOnceAlignedToInternalNodes)
                         }
                     ASSERT_EQ(owners, 1) << "leaf " << x << "," << y << "," << z << " with " << n << " tiles";
                     // The whole 128^3 node of this leaf has the same owner.
-                    const int64_t nx = (x >> 7) << 7, ny = (y >> 7) << 7, nz = (z >> 7) << 7;
+                    // Floor to a multiple of 128 (x may be negative: a left shift of a negative value is UB).
+                    const int64_t nx = x - (x & 127), ny = y - (y & 127), nz = z - (z & 127);
                     ASSERT_TRUE(vv::leafInTile(s, {owner, n}, nx, ny, nz));
                 }
     }

@@ -19,8 +19,18 @@ VOXNOISE_SANITIZER_HOOK const char* __asan_default_options()
     // default), not by exit 1, which the robustness tests accept as "failed cleanly on bad input".
     // allocator_may_return_null=1: a huge malloc returns NULL as glibc's does. (A huge new still
     // aborts with a report where glibc would throw bad_alloc: sizes read from files are checked first.)
+#ifdef VOXNOISE_SANITIZER_NO_LEAKS
+    // voxnoise-render (VTK, Mesa's libGL under Xvfb): the leaks LeakSanitizer finds at its exit are
+    // allocations of the GL driver and VTK whose stacks its fast unwinder cannot walk (the frames
+    // end inside system libraries built without frame pointers), so no suppression can name them.
+    // Memory errors and UB are still reported and abort; leaks of our code are checked in the other
+    // executables, which run the same readers and writers (io/, volumes/).
+    return "detect_leaks=0:check_initialization_order=1:"
+           "abort_on_error=1:allocator_may_return_null=1";
+#else
     return "detect_leaks=1:check_initialization_order=1:"
            "abort_on_error=1:allocator_may_return_null=1";
+#endif
 }
 
 VOXNOISE_SANITIZER_HOOK const char* __lsan_default_options()

@@ -262,17 +262,25 @@ TEST_F(GridIo, TheReaderProcessTurnsCrashesMemoryAndPrintingIntoOneMessage)
         }
         return std::string("(no error)");
     };
+#if VOXNOISE_SANITIZED
+    // ASan catches the child's SIGSEGV itself and aborts: the message then names SIGABRT.
+    const char* segv = "'f.vdb': damaged or truncated .vdb file (OpenVDB crashed reading it: SIG";
+#else
+    const char* segv = "'f.vdb': damaged or truncated .vdb file (OpenVDB crashed reading it: SIGSEGV)";
+#endif
     EXPECT_NE(message([]() -> std::string {
                   std::raise(SIGSEGV);
                   return "";
-              }).find("'f.vdb': damaged or truncated .vdb file (OpenVDB crashed reading it: SIGSEGV)"),
+              }).find(segv),
               std::string::npos);
     EXPECT_NE(message([]() -> std::string {
                   std::abort();
               }).find("SIGABRT"),
               std::string::npos);
     // A garbage length: far more than the child's address-space budget.
+#if !VOXNOISE_SANITIZED  // ASan's allocator aborts on such a request instead of throwing bad_alloc
     EXPECT_NE(message([] { return std::string(size_t(1) << 40, 'x'); }).find("of memory"), std::string::npos);
+#endif
     EXPECT_EQ(message([]() -> std::string { throw io::InputError("as it was"); }), "as it was");
     // Gigabytes of message text are cut to one line; what the child prints never reaches us.
     const std::string cut = message([]() -> std::string {
