@@ -53,8 +53,10 @@ struct Result {
 /// Runs `bash -c SCRIPT` with stdout and stderr on pipes (a file would be under the same size limit).
 Result runScript(const std::string& script, int timeoutSeconds = 300)
 {
+    // O_CLOEXEC: only fds 1 and 2 reach the command, so a server it leaves behind cannot hold the
+    // pipes open (an Xvfb orphaned by xvfb-run once kept a case waiting for the 300 s timeout).
     int outPipe[2], errPipe[2];
-    if (::pipe(outPipe) != 0 || ::pipe(errPipe) != 0) return {};
+    if (::pipe2(outPipe, O_CLOEXEC) != 0 || ::pipe2(errPipe, O_CLOEXEC) != 0) return {};
     const pid_t pid = ::fork();
     if (pid == 0) {
         ::setpgid(0, 0);
@@ -109,6 +111,55 @@ std::string quote(const std::string& s)
 }
 
 bool isRoot() { return ::geteuid() == 0; }
+
+/// One X server for this test process, started once and stopped at exit: `-displayfd` lets Xvfb
+/// pick a free display number itself (no race between shards, unlike `xvfb-run -a`), and `-ac`
+/// lets user nobody connect without an auth file (none is written, so no file can fail to be
+/// cleaned up: CI once saw xvfb-run exit 5, "problem while cleaning up temporary directory",
+/// for a command that had exited 1 as it should). The commands run with this DISPLAY and never
+/// under xvfb-run, whose files would be under the case's own limits.
+class TestDisplay {
+public:
+    static const std::string& display()
+    {
+        static TestDisplay d;
+        return d.mDisplay;
+    }
+    ~TestDisplay()
+    {
+        if (mPid > 0) {
+            ::kill(mPid, SIGTERM);
+            ::waitpid(mPid, nullptr, 0);
+        }
+    }
+
+private:
+    TestDisplay()
+    {
+        int fds[2];
+        if (::pipe2(fds, O_CLOEXEC) != 0) return;
+        mPid = ::fork();
+        if (mPid == 0) {
+            ::dup2(fds[1], 3);  // dup2 clears FD_CLOEXEC on the copy
+            const int null = ::open("/dev/null", O_RDWR);
+            ::dup2(null, 0);
+            ::dup2(null, 1);
+            ::dup2(null, 2);
+            ::execlp("Xvfb", "Xvfb", "-displayfd", "3", "-ac", "-nolisten", "tcp", "-screen", "0", "1280x1024x24",
+                     static_cast<char*>(nullptr));
+            ::_exit(127);
+        }
+        ::close(fds[1]);
+        std::string number;
+        char c = 0;
+        pollfd p{fds[0], POLLIN, 0};
+        while (::poll(&p, 1, 30000) > 0 && ::read(fds[0], &c, 1) == 1 && c != '\n') number += c;
+        ::close(fds[0]);
+        if (!number.empty()) mDisplay = ":" + number;
+    }
+    pid_t mPid = -1;
+    std::string mDisplay;
+};
 
 /// The inputs the cases read, readable by everyone (the read-only cases run as nobody when the
 /// tests run as root).  The scene and the mesh are written at once; the files made by real runs
@@ -191,7 +242,7 @@ struct Case {
     /// The file the command is asked to write, relative to OUT.
     std::string target;
     std::string exe = kExe;
-    bool display = false;   ///< VTK: runs under xvfb-run when there is no DISPLAY
+    bool display = false;   ///< VTK: runs on the test's own Xvfb display
     int limitKiB = 1;       ///< the file size limit; 0 for commands whose files are all tiny
     std::string lockedDir;  ///< the folder made read-only, relative to OUT ("" = OUT)
     std::function<void(const std::string& out)> prepare;
@@ -308,6 +359,8 @@ TEST_P(WriteFault, ExitsOneNamesTheFileAndTheCauseAndLeavesNothing)
     const std::string locked = c.lockedDir.empty() ? out : out + "/" + c.lockedDir;
     const std::string target = out + "/" + c.target;
 
+    const std::string display = c.display ? TestDisplay::display() : std::string();
+    ASSERT_TRUE(!c.display || !display.empty()) << "Xvfb (package xvfb) did not start: the VTK cases need it";
     std::string inner = "export MESA_SHADER_CACHE_DISABLE=true; ";
     const std::string command = quote(c.exe) + " " + expand(c.args, out);
     if (fault == Fault::FileSizeLimit) {
@@ -318,11 +371,13 @@ TEST_P(WriteFault, ExitsOneNamesTheFileAndTheCauseAndLeavesNothing)
         fs::permissions(locked, fs::perms(0555));
         inner += "exec " + command;
     }
-    // The VTK commands always get a display of their own from xvfb-run here (not their own re-run
-    // under xvfb-run, which would write its auth file under the same limits, nor the display the
-    // suite may run under, whose auth file user nobody cannot read); -ac lets user nobody connect.
-    const bool wrap = c.display;
-    const std::string script = wrap ? "xvfb-run -a -s '-ac -screen 0 1280x1024x24' bash -c " + quote(inner) : inner;
+    // The VTK commands get this process's own display (not their own re-run under xvfb-run, which
+    // would write its auth file under the same limits, nor the display the suite may run under,
+    // whose auth file user nobody cannot read).
+    std::string script = inner;
+    if (c.display) {
+        script = "export DISPLAY=" + display + "; unset XAUTHORITY; " + inner;
+    }
     const Result r = runScript(script);
     fs::permissions(locked, fs::perms(0755));
 
