@@ -87,13 +87,10 @@ int exitCodeOf(std::exception_ptr error, std::string& message)
     } catch (const io::IoError& e) {
         message = e.what();
         return kExitFailure;
-    } catch (const io::InputError& e) {
-        message = e.what();
-        return kExitBadInput;
     } catch (const CLI::ParseError& e) {
         message = e.what();
         return kExitBadInput;
-    } catch (const std::invalid_argument& e) {
+    } catch (const std::invalid_argument& e) {  // io::InputError among them
         message = e.what();
         return kExitBadInput;
     } catch (const std::bad_alloc&) {
