@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev libnoise-dev libassimp-dev
   slurm-wlm munge libopenvdb-ax-tools blender
   clang libclang-rt-14-dev
+  python3-dev python3-pybind11 pybind11-dev python3-pytest python3-numpy
 )
 
 missing=()

@@ -1,0 +1,16 @@
+# The voxnoise Python module under pytest (Debian python3-pytest), against the real `voxnoise`
+# executable: label python.  PYTHONPATH=build/python is how the README imports it from the build.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest, numpy" RESULT_VARIABLE _pytest_rc OUTPUT_QUIET ERROR_QUIET)
+if(_pytest_rc EQUAL 0)
+  set(_pytest_ok TRUE)
+endif()
+voxnoise_require(_pytest_ok "pytest and NumPy for ${Python3_EXECUTABLE}" "python3-pytest python3-numpy" VOXNOISE_BUILD_PYTHON)
+# A build without volumes/ (preset minimal) has no Scene or cloud: their tests are deselected, not skipped.
+set(_select)
+if(NOT TARGET voxnoise::volumes)
+  set(_select -k "not scene and not cloud")
+endif()
+add_test(NAME python.module
+  COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_module.py ${_select})
+set_tests_properties(python.module PROPERTIES LABELS python TIMEOUT 300
+  ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOXNOISE_EXE=$<TARGET_FILE:voxnoise>;VOXNOISE_SOURCE_DIR=${PROJECT_SOURCE_DIR};VOXNOISE_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work")
