@@ -49,12 +49,6 @@ set(VOXNOISE_PYTHON_INSTALL_DIR ${_site} CACHE STRING "Where cmake --install put
 install(TARGETS voxnoise_python LIBRARY DESTINATION ${VOXNOISE_PYTHON_INSTALL_DIR}/voxnoise)
 install(FILES voxnoise/__init__.py DESTINATION ${VOXNOISE_PYTHON_INSTALL_DIR}/voxnoise)
 
-if(VOXNOISE_BUILD_TESTS)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/python ${PROJECT_BINARY_DIR}/tests/python)
-endif()
-if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/blender/voxnoise_blender/__init__.py)
-  return()
-endif()
 # The Blender add-on as a zip for Edit > Preferences > Add-ons > Install (or the one-liner in the README).
 set(VOXNOISE_BLENDER_ZIP ${CMAKE_CURRENT_BINARY_DIR}/voxnoise_blender.zip)
 set(_addon_sources ${CMAKE_CURRENT_SOURCE_DIR}/blender/voxnoise_blender/__init__.py)
@@ -62,7 +56,12 @@ add_custom_command(OUTPUT ${VOXNOISE_BLENDER_ZIP}
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/blender/make_zip.py ${VOXNOISE_BLENDER_ZIP}
           ${CMAKE_CURRENT_SOURCE_DIR}/blender/voxnoise_blender ${PROJECT_SOURCE_DIR}/examples
   DEPENDS ${_addon_sources} ${CMAKE_CURRENT_SOURCE_DIR}/blender/make_zip.py
+          ${PROJECT_SOURCE_DIR}/examples/cumulus.json ${PROJECT_SOURCE_DIR}/examples/stratus.json
+          ${PROJECT_SOURCE_DIR}/examples/loop.json ${PROJECT_SOURCE_DIR}/examples/wispy.json
   COMMENT "Blender add-on zip")
 add_custom_target(voxnoise_blender_zip ALL DEPENDS ${VOXNOISE_BLENDER_ZIP})
 install(FILES ${VOXNOISE_BLENDER_ZIP} DESTINATION ${CMAKE_INSTALL_DATADIR}/voxnoise)
 
+if(VOXNOISE_BUILD_TESTS)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/python ${PROJECT_BINARY_DIR}/tests/python)
+endif()
