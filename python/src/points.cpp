@@ -15,6 +15,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -85,7 +86,8 @@ py::array sample(const py::array& points, const std::vector<std::string>& args, 
     const auto* base = static_cast<const char*>(points.data());
     const py::ssize_t s0 = points.strides(0), s1 = points.strides(1);
     const bool isDouble = dt.itemsize() == 8;
-    const bool direct = isDouble && s1 == 8 && s0 == 8 * d && setup.frequency == 1.0;  // p * 1 == p
+    const bool aligned = reinterpret_cast<uintptr_t>(base) % alignof(double) == 0;
+    const bool direct = isDouble && aligned && s1 == 8 && s0 == 8 * d && setup.frequency == 1.0;  // p * 1 == p
     // The float values of the batch path are the command line's values where those are floats.
     const bool batch = float32 || (setup.noise.precision == noise::Precision::Float &&
                                    setup.fractal.kind == noise::FractalKind::None);

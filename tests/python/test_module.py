@@ -109,6 +109,12 @@ def test_sample_accepts_float32_and_any_memory_order():
     wide[:, ::2] = pts64
     np.testing.assert_array_equal(voxnoise.sample(wide[:, ::2], hash="pcg"), voxnoise.sample(pts64, hash="pcg"))
     np.testing.assert_array_equal(cli_sample(pts32, ["--noise", "modified", "--hash", "pcg"]), base)
+    # an unaligned float64 array (a view 1 byte into a buffer)
+    raw = np.zeros(500 * 3 * 8 + 1, dtype=np.uint8)
+    unaligned = raw[1:].view(np.float64).reshape(500, 3)
+    unaligned[:] = pts64
+    assert not unaligned.flags.aligned
+    np.testing.assert_array_equal(voxnoise.sample(unaligned, hash="pcg"), voxnoise.sample(pts64, hash="pcg"))
     # a list of lists is read as float64
     np.testing.assert_array_equal(voxnoise.sample(pts64[:4].tolist()), voxnoise.sample(pts64[:4]))
 

@@ -46,6 +46,9 @@ def _preset_files():
     return []
 
 
+_preset_cache = []  # Blender keeps no reference to a dynamic enum's strings: this list must
+
+
 def _preset_items(self, context):
     items = [("default", "Default cumulus", "The default animated cumulus (voxnoise cloud with no scene)")]
     for path in _preset_files():
@@ -53,7 +56,8 @@ def _preset_items(self, context):
         with open(path, encoding="utf-8") as f:
             first = f.readline().strip()
         items.append((name, name.capitalize(), first.lstrip("/ ") if first.startswith("//") else path))
-    return items
+    _preset_cache[:] = items
+    return _preset_cache
 
 
 def _preset_path(name):
@@ -280,7 +284,9 @@ class OBJECT_OT_voxnoise_cloud_add(bpy.types.Operator):
         context.scene.frame_set(self.frame_start)
         vol.grids.load()
         names = {g.name for g in vol.grids}
-        if "velocity" in names and hasattr(vol, "velocity_grid"):  # motion blur (Blender 3.5+ has the field)
+        # Motion blur reads the velocity grid (Volume.velocity_grid, Blender 3.4); voxnoise cloud writes
+        # none today, so this is for files of a scene that does.
+        if "velocity" in names and hasattr(vol, "velocity_grid"):
             vol.velocity_grid = "velocity"
         if target is None:
             for o in context.view_layer.objects:
