@@ -13,7 +13,7 @@ endif()
 add_test(NAME python.module
   COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_module.py ${_select})
 set_tests_properties(python.module PROPERTIES LABELS python TIMEOUT 300
-  ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOXNOISE_EXE=$<TARGET_FILE:voxnoise>;VOXNOISE_SOURCE_DIR=${PROJECT_SOURCE_DIR};VOXNOISE_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work")
+  ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOXNOISE_EXE=$<TARGET_FILE:voxnoise>;VOXNOISE_SOURCE_DIR=${PROJECT_SOURCE_DIR};VOXNOISE_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work")
 
 # The add-on in Debian's Blender 3.4, headless: installed from the zip the build makes into a user
 # folder of the test's own (BLENDER_USER_* below, so nothing in $HOME changes), then the operator,

@@ -6,7 +6,7 @@ Run by ctest (tests/python/CMakeLists.txt) as
 with BLENDER_USER_SCRIPTS / BLENDER_USER_CONFIG in WORKDIR.  It installs the add-on from the zip the
 build makes and enables it, then checks:
   - the operator "Add VoxNoise Cloud" is in the Add menu, with the presets default + examples/*.json;
-  - run through the Python module (frames 2-4): one new Volume object, a sequence of 3 frames from
+  - run through the Python module (frames 2-4): progress reported per frame, one new Volume object, a sequence of 3 frames from
     frame 2 whose scene frame f reads cloud_000f.vdb, the grid density at the voxel size the
     resolution asks for, a Principled Volume reading `density`, the scene's frame range 2-4, and
     files whose voxels are those of `voxnoise cloud` for the same scene;
@@ -66,6 +66,18 @@ check(bpy.ops.object.voxnoise_cloud_add.get_rna_type().name == "Add VoxNoise Clo
 presets = [i[0] for i in voxnoise_blender._preset_items(None, bpy.context)]
 check(presets == ["default", "cumulus", "loop", "stratus", "wispy"], "presets: default + examples: %s" % presets)
 
+# What the status bar is told, frame by frame (the add-on's _Status.update also sets the text).
+reported = []
+_update = voxnoise_blender._Status.update
+
+
+def _recording_update(self, done, frame):
+    reported.append((done, self.total, frame))
+    _update(self, done, frame)
+
+
+voxnoise_blender._Status.update = _recording_update
+
 # The factory scene's cube would hide the cloud.
 for o in list(bpy.data.objects):
     if o.type == "MESH":
@@ -76,6 +88,8 @@ before = set(bpy.data.objects)
 r = bpy.ops.object.voxnoise_cloud_add(preset="default", resolution=40, frame_start=2, frame_end=4,
                                       output_dir=out_root, engine="MODULE", threads=2)
 check(r == {"FINISHED"}, "the operator finished through the module (%s)" % r)
+check(reported == [(1, 3, 2), (2, 3, 3), (3, 3, 4)], "progress reported per frame: %s" % reported)
+del reported[:]
 new = [o for o in bpy.data.objects if o not in before]
 check(len(new) == 1 and new[0].type == "VOLUME", "one new Volume object: %s" % new)
 obj = new[0]
@@ -124,6 +138,7 @@ bpy.context.view_layer.objects.active = obj
 r = bpy.ops.object.voxnoise_cloud_add(preset="stratus", resolution=30, frame_start=1, frame_end=2,
                                       output_dir=out_root, engine="EXECUTABLE", replace_active=True)
 check(r == {"FINISHED"}, "the replacing run finished through the executable (%s)" % r)
+check(reported == [(1, 2, 1), (2, 2, 2)], "progress read from the executable's lines: %s" % reported)
 check([o for o in bpy.data.objects if o.type == "VOLUME"] == [obj], "still one Volume object, the same")
 files2 = sorted(os.path.basename(f) for f in glob.glob(os.path.join(folder, "*.vdb")))
 check(files2 == ["stratus_0001.vdb", "stratus_0002.vdb"], "old frames replaced by stratus 1-2: %s" % files2)
