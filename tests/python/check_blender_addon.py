@@ -6,10 +6,10 @@ Run by ctest (tests/python/CMakeLists.txt) as
 with BLENDER_USER_SCRIPTS / BLENDER_USER_CONFIG in WORKDIR.  It installs the add-on from the zip the
 build makes and enables it, then checks:
   - the operator "Add VoxNoise Cloud" is in the Add menu, with the presets default + examples/*.json;
-  - run through the Python module (frames 2-4): progress reported per frame, one new Volume object, a sequence of 3 frames from
-    frame 2 whose scene frame f reads cloud_000f.vdb, the grid density at the voxel size the
-    resolution asks for, a Principled Volume reading `density`, the scene's frame range 2-4, and
-    files whose voxels are those of `voxnoise cloud` for the same scene;
+  - run through the Python module (frames 2-4): progress for each frame, one new Volume object, a
+    sequence of 3 frames from frame 2 whose scene frame f reads cloud_000f.vdb, the grid density at
+    the voxel size the resolution asks for, a Principled Volume reading `density`, the scene's frame
+    range 2-4, and files whose voxels are those of `voxnoise cloud` for the same scene;
   - "Replace Active" through the executable (frames 1-2, another resolution): the same object,
     its old files gone, 2 new ones, the sequence and frame range updated;
   - a 96x72 Cycles render shows the cloud: it differs from the same render without the object.
