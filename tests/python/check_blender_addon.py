@@ -11,7 +11,8 @@ build makes and enables it, then checks:
     the voxel size the resolution asks for, a Principled Volume reading `density`, the scene's frame
     range 2-4, and files whose voxels are those of `voxnoise cloud` for the same scene;
   - "Replace Active" through the executable (frames 1-2, another resolution): the same object,
-    its old files gone, 2 new ones, the sequence and frame range updated;
+    its old files gone, 2 new ones, the sequence and frame range updated; a reversed frame range
+    and Replace Active on an object that is not a cloud are refused and change nothing;
   - a 96x72 Cycles render shows the cloud: it differs from the same render without the object.
 Any failed check raises, and --python-exit-code makes Blender exit 1.
 VOXNOISE_SAVE_RENDER=FILE.png also renders a larger picture into FILE.png (the README's).
@@ -147,6 +148,26 @@ check(vol.frame_start == 1 and vol.frame_duration == 2 and vol.filepath.endswith
 check((scene.frame_start, scene.frame_end) == (1, 2), "scene frame range 1-2")
 vol.grids.load()
 check(abs(vol.grids["density"].matrix_object[0][0] - 12.0 / 30) < 1e-6, "stratus at 12 m / 30 voxels")
+
+# Bad requests are refused with a message (an operator's error report raises in a script) and
+# change nothing.
+def refused(**kw):
+    try:
+        bpy.ops.object.voxnoise_cloud_add(output_dir=out_root, **kw)
+    except RuntimeError as e:
+        return str(e)
+    return ""
+
+
+n_files = len(glob.glob(os.path.join(folder, "*.vdb")))
+msg = refused(preset="default", frame_start=5, frame_end=3)
+check("End Frame 3 is before Start Frame 5" in msg, "end frame before start frame is refused (%r)" % msg)
+bpy.context.view_layer.objects.active = scene.camera
+msg = refused(preset="default", resolution=20, frame_start=1, frame_end=1, replace_active=True)
+check("is not a VoxNoise cloud" in msg, "Replace Active on the camera is refused (%r)" % msg)
+check(len(glob.glob(os.path.join(folder, "*.vdb"))) == n_files and
+      [o for o in bpy.data.objects if o.type == "VOLUME"] == [obj], "and nothing changed")
+bpy.context.view_layer.objects.active = obj
 
 # Back to the cumulus for the render.
 r = bpy.ops.object.voxnoise_cloud_add(preset="default", resolution=48, frame_start=1, frame_end=2,
