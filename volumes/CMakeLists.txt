@@ -19,6 +19,7 @@ add_library(voxnoise_volumes STATIC
   src/json_lines.cpp
   src/density.cpp
   src/fill.cpp
+  src/look_stats.cpp
   src/grid_io.cpp
   src/vdb_serialize.cpp
   src/displace.cpp

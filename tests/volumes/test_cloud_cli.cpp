@@ -39,6 +39,8 @@ const char* kSmallScene = R"({
 
 double smooth01(double x) { return x <= 0 ? 0.0 : x >= 1 ? 1.0 : x * x * (3.0 - 2.0 * x); }
 double clamp01(double x) { return x < 0 ? 0.0 : x > 1 ? 1.0 : x; }
+/// docs/SCENES.md: sat(x) = 0 for x <= 0, x / sqrt(1 + x^2) above.
+double sat(double x) { return x > 0 ? x / std::sqrt(1.0 + x * x) : 0.0; }
 
 /// The density of docs/SCENES.md ("How density is made"), written again from the documentation:
 /// sphere and blob shapes, noise through Fractal::eval (the point evaluator), not through volumes/.
@@ -98,7 +100,14 @@ struct Reference {
         }
         double e = smooth01(-sd / s.falloff);
         if (s.heightEnabled) e *= smooth01((p[2] - s.heightBase) / s.heightWidth);
-        return e;
+        // The domain fade: the distance to the nearest boundary voxel centre over 8 voxels.
+        double t = HUGE_VAL;
+        for (int a = 0; a < 3; ++a) {
+            const double lo = std::ceil(s.domainMin[size_t(a)] / s.voxelSize) * s.voxelSize;
+            const double hi = std::floor(s.domainMax[size_t(a)] / s.voxelSize) * s.voxelSize;
+            t = std::min({t, p[a] - lo, hi - p[a]});
+        }
+        return e * smooth01(t / (8 * s.voxelSize));
     }
 
     double density(const openvdb::Coord& c) const
@@ -108,14 +117,14 @@ struct Reference {
         const double e = envelope(c);
         const float n = noiseAt(*base, c, s.frequency, kZero);
         const bool signedSum = s.fractal.kind == noise::FractalKind::Fbm || s.fractal.kind == noise::FractalKind::None;
-        const double nb = clamp01(signedSum ? 0.5 + 0.5 * (s.amplitude * double(n)) : s.amplitude * double(n));
-        const double d1 = clamp01(nb - (1.0 - s.coverage * e));
+        const double nb = sat(signedSum ? 0.5 + 0.5 * (s.amplitude * double(n)) : s.amplitude * double(n));
+        const double d1 = std::max(nb - (1.0 - s.coverage * e), 0.0);
         double d2 = d1;
         if (erosion) {
             const float m = noiseAt(*erosion, c, s.frequency * s.erosionFrequency, kErosion);
-            d2 = clamp01(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - d1));
+            d2 = std::max(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - std::min(d1, 1.0)), 0.0);
         }
-        const double r = clamp01((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
+        const double r = sat((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
         return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
     }
 };

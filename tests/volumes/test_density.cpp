@@ -110,11 +110,12 @@ TEST(Density, ErosionOffComputesNoErosionNoise)
 static double refCompose(const Scene& s, double e, float n, float m)
 {
     const bool signedSum = s.fractal.kind == voxnoise::noise::FractalKind::Fbm || s.fractal.kind == voxnoise::noise::FractalKind::None;
-    const double nb = clamp01(signedSum ? 0.5 + 0.5 * (s.amplitude * double(n)) : s.amplitude * double(n));
-    const double d1 = clamp01(nb - (1.0 - s.coverage * e));
+    auto sat = [](double x) { return x > 0 ? x / std::sqrt(1.0 + x * x) : 0.0; };
+    const double nb = sat(signedSum ? 0.5 + 0.5 * (s.amplitude * double(n)) : s.amplitude * double(n));
+    const double d1 = std::max(nb - (1.0 - s.coverage * e), 0.0);
     double d2 = d1;
-    if (s.erosion > 0) d2 = clamp01(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - d1));
-    const double r = clamp01((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
+    if (s.erosion > 0) d2 = std::max(d1 - s.erosion * clamp01(0.5 * (double(m) + 1.0)) * (1.0 - std::min(d1, 1.0)), 0.0);
+    const double r = sat((d2 - s.remap[0]) / (s.remap[1] - s.remap[0]));
     return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
 }
 

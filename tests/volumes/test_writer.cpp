@@ -154,16 +154,17 @@ struct WriterScope {
 }  // namespace
 
 // The fill's passes (fill.cpp: candidates, runs, envelope, base noise, erosion, leaves) give the
-// voxels of the session's starting commit (2026-12-15, 4d98edd), whose 48 default frames and 3 frames of each
-// example were compared byte for byte (but the UUID) with the cut-up fill's: these hashes were taken then.
+// voxels of the commit that made the transfer smooth and added the domain fade (docs/SCENES.md,
+// "How density is made"): these hashes were taken then, after the restated formula of
+// test_cloud_cli.cpp and test_density.cpp matched the fill bit for bit.  A speed change keeps them.
 TEST(Writer, PassesGiveTheVoxelsOfTheStartingCommit)
 {
     const vntest::TempDir dir;
     const std::string small = kSmall;
     const std::string body = small.substr(1, small.size() - 2);
     const std::pair<std::string, uint64_t> cases[] = {
-        {"{}", 3660088933528441258ULL},
-        {"{" + body + R"(, "outputs": {"temperature": true}})", 5948990601454271001ULL},
+        {"{}", 13380042566006364247ULL},
+        {"{" + body + R"(, "outputs": {"temperature": true}})", 16527401395696835642ULL},
     };
     for (const auto& [json, hash] : cases) {
         SCOPED_TRACE(json);

@@ -344,6 +344,14 @@ int runCloud(const CloudOptions& o)
                       rate(double(st.activeVoxels) / std::max(1e-9, secs)).c_str(), st.minValue, st.maxValue, file.c_str(),
                       mib(st.fileBytes).c_str());
         progress.line(buf);
+        if (st.activeVoxels > 0) {  // the look figures (docs/SCENES.md, "What a frame looks like")
+            std::snprintf(buf, sizeof buf,
+                          "frame %d look: %.2f%% of active voxels at the top value (within 1e-3), %llu boundary voxels "
+                          "above 1e-3, outline from above %.1f%% of its bounding rectangle",
+                          st.frame, 100.0 * double(st.maxValueVoxels) / double(st.activeVoxels),
+                          static_cast<unsigned long long>(st.boundaryVoxels), 100.0 * st.outlineCover);
+            progress.line(buf);
+        }
         const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - loopStart).count();
         const int processed = written + skipped;
         progress.bar(processed, activeSum / std::max(1e-9, elapsed), elapsed / written * double(total - processed));

@@ -1,5 +1,6 @@
 /// @file density.cpp  Shape distance functions, the density composition and its bounds (docs/SCENES.md).
 #include <voxnoise/volumes/density.h>
+#include <voxnoise/volumes/transfer.h>
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +20,32 @@ double smin(double a, double b, double k)
     const double h = std::max(k - std::fabs(a - b), 0.0) / k;
     return std::min(a, b) - h * h * k * 0.25;
 }
+
+/// The domain fade (docs/SCENES.md, step 1): the distance of p to the nearest face of the box of
+/// the domain's voxel centres, in units of kDomainFadeVoxels voxels (0 on the boundary voxels,
+/// exactly: p_a - lo_a is double(i) * vs - double(lo) * vs).  1-Lipschitz before the division.
+struct DomainFade {
+    double lo[3], hi[3], width;
+    explicit DomainFade(const Scene& s)
+    {
+        const IndexBox b = domainIndexBox(s);
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = double(b.lo[size_t(a)]) * s.voxelSize;
+            hi[a] = double(b.hi[size_t(a)]) * s.voxelSize;
+        }
+        width = kDomainFadeVoxels * s.voxelSize;
+    }
+    double distance(double x, double y, double z) const
+    {
+        double t = x - lo[0];
+        t = hi[0] - x < t ? hi[0] - x : t;
+        t = y - lo[1] < t ? y - lo[1] : t;
+        t = hi[1] - y < t ? hi[1] - y : t;
+        t = z - lo[2] < t ? z - lo[2] : t;
+        t = hi[2] - z < t ? hi[2] - z : t;
+        return t;
+    }
+};
 
 }  // namespace
 
@@ -148,7 +175,7 @@ void distanceKernel(const Scene& s, const double* X, const double* Y, const doub
 }
 
 VOXNOISE_LEAF_CLONES
-void envelopeKernel(const Scene& s, const double* Z, const double* d, double* e)
+void envelopeKernel(const Scene& s, const double* X, const double* Y, const double* Z, const double* d, double* e)
 {
     const double falloff = s.falloff;
     int exponent = 0;
@@ -166,45 +193,35 @@ void envelopeKernel(const Scene& s, const double* Z, const double* d, double* e)
         for (int a = 0; a < 8; ++a) h[a] = smooth01((Z[a] - base) / width);
         for (int v = 0; v < kLeafVoxels; ++v) e[v] *= h[v & 7];
     }
+    // The domain fade: a factor of exactly 1 (no change) in leaves a whole fade width inside.
+    const DomainFade fade(s);
+    if (fade.distance(X[0], Y[0], Z[0]) >= fade.width && fade.distance(X[kLeafVoxels - 1], Y[kLeafVoxels - 1], Z[kLeafVoxels - 1]) >= fade.width)
+        return;  // each face's distance is least at the first or the last voxel: so is t's over the leaf
+    const double w = fade.width;
+    for (int v = 0; v < kLeafVoxels; ++v) e[v] *= smooth01(fade.distance(X[v], Y[v], Z[v]) / w);
 }
 
-struct ComposeConsts {
-    bool signedSum, erosion;
-    double amp, coverage, erosionAmount, remap0, remap1, scale, contrast;
-};
-
-/// The density composition (docs/SCENES.md) over arrays; m == nullptr: the value with m = -1
-/// (erosion term exactly 0).
+/// The density transfer (transfer.h) over arrays; m == nullptr: no erosion term (an upper bound).
 /// One loop per case (no loop-carried branch, no aliasing), so each vectorises.
-template <bool Signed, bool Erode>
-inline void composeLoop(const ComposeConsts& c, const double* __restrict e, const float* __restrict n,
+template <bool Erode>
+inline void composeLoop(const TransferParams& c, const double* __restrict e, const float* __restrict n,
                         const float* __restrict m, size_t count, double* __restrict out)
 {
-    const double amp = c.amp, cov = c.coverage, ero = c.erosionAmount, r0 = c.remap0, r1 = c.remap1, scale = c.scale;
-    const bool unit = c.contrast == 1.0;
-    for (size_t i = 0; i < count; ++i) {
-        const double bu = clamp01(Signed ? 0.5 + 0.5 * (amp * double(n[i])) : amp * double(n[i]));
-        const double d1 = clamp01(bu - (1.0 - cov * e[i]));
-        double d2 = d1;
-        if (Erode) d2 = clamp01(d1 - ero * clamp01(0.5 * (double(m[i]) + 1.0)) * (1.0 - d1));
-        const double r = clamp01((d2 - r0) / (r1 - r0));
-        out[i] = unit ? scale * r : r;
+    const TransferParams p = c;
+    for (size_t i = 0; i < count; ++i) out[i] = transferUnit(p, e[i], double(n[i]), Erode ? double(m[i]) : 0.0, Erode);
+    if (p.contrast == 1.0) {
+        for (size_t i = 0; i < count; ++i) out[i] = p.scale * out[i];
+    } else {
+        for (size_t i = 0; i < count; ++i) out[i] = p.scale * std::pow(out[i], p.contrast);
     }
-    if (!unit)
-        for (size_t i = 0; i < count; ++i) out[i] = scale * std::pow(out[i], c.contrast);
 }
 
 VOXNOISE_LEAF_CLONES
-void composeKernel(const ComposeConsts& c, const double* e, const float* n, const float* m, size_t count, double* out)
+void composeKernel(const TransferParams& c, bool erosion, const double* e, const float* n, const float* m, size_t count,
+                   double* out)
 {
-    const bool erode = c.erosion && m;
-    if (c.signedSum) {
-        if (erode) composeLoop<true, true>(c, e, n, m, count, out);
-        else composeLoop<true, false>(c, e, n, m, count, out);
-    } else {
-        if (erode) composeLoop<false, true>(c, e, n, m, count, out);
-        else composeLoop<false, false>(c, e, n, m, count, out);
-    }
+    if (erosion && m) composeLoop<true>(c, e, n, m, count, out);
+    else composeLoop<false>(c, e, n, m, count, out);
 }
 
 }  // namespace
@@ -225,14 +242,15 @@ void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs
             }
     if (s.shape == ShapeType::Blobs && !blobs) count = int(s.blobs.size());
     distanceKernel(s, X, Y, Z, blobs, count, d);
-    envelopeKernel(s, Z, d, e);
+    envelopeKernel(s, X, Y, Z, d, e);
 }
 
 double shapeEnvelope(const Scene& s, const double p[3])
 {
     double e = smooth01(-shapeDistance(s, p) / s.falloff);
     if (s.heightEnabled) e *= smooth01((p[2] - s.heightBase) / s.heightWidth);
-    return e;
+    const DomainFade fade(s);
+    return e * smooth01(fade.distance(p[0], p[1], p[2]) / fade.width);
 }
 
 void shapeBounds(const Scene& s, double lo[3], double hi[3])
@@ -264,11 +282,8 @@ DensityModel::DensityModel(const Scene& scene, int frame) : mScene(scene), mFram
     noise::FractalSpec fs = scene.fractal;
     fs.footprint = scene.bandLimit ? scene.voxelSize * scene.frequency : 0.0;
     mBase = std::make_unique<noise::Fractal>(scene.noise, fs, dims);
-    const double b = mBase->amplitudeBound();
-    const bool signedSum = fs.kind == noise::FractalKind::Fbm || fs.kind == noise::FractalKind::None;
     // |noise| <= 1 (noise.h), so fbm lies in [-B, B] and turbulence / ridged in [0, B].
-    const double amp = scene.amplitude;
-    mBaseUnitMax = std::min(1.0, signedSum ? 0.5 + 0.5 * (amp * b) : amp * b);
+    mBaseMax = mBase->amplitudeBound();
     if (scene.erosion > 0) {
         noise::FractalSpec es = scene.fractal;
         es.kind = noise::FractalKind::Fbm;
@@ -305,29 +320,33 @@ double DensityModel::compose(double e, float n, float m) const
 
 void DensityModel::composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const
 {
+    composeKernel(transferParams(), mErosion != nullptr, e, n, m, count, out);
+}
+
+TransferParams DensityModel::transferParams() const
+{
     const Scene& s = mScene;
     const auto k = s.fractal.kind;
-    ComposeConsts c;
+    TransferParams c;
     c.signedSum = k == noise::FractalKind::Fbm || k == noise::FractalKind::None;
-    c.erosion = mErosion != nullptr;
-    c.amp = s.amplitude;
+    c.amplitude = s.amplitude;
     c.coverage = s.coverage;
-    c.erosionAmount = s.erosion;
+    c.erosion = s.erosion;
     c.remap0 = s.remap[0];
     c.remap1 = s.remap[1];
     c.scale = s.scale;
     c.contrast = s.contrast;
-    composeKernel(c, e, n, m, count, out);
+    return c;
 }
 
 double DensityModel::densityBound(double envelopeMax) const
 {
-    const Scene& s = mScene;
-    // Every step of compose() is non-decreasing in e and n, and erosion only removes density;
-    // the margins cover float rounding of the noise and of the envelope.
-    const double d1 = clamp01(std::min(1.0, mBaseUnitMax + 1e-6) - (1.0 - s.coverage * std::min(1.0, envelopeMax + 1e-9)));
-    const double r = clamp01((d1 - s.remap[0]) / (s.remap[1] - s.remap[0]));
-    return s.scale * (s.contrast == 1.0 ? r : std::pow(r, s.contrast));
+    // densityTransfer is non-decreasing in e and n, and erosion only removes density: the bound is
+    // the transfer at the largest noise value, without erosion; the margins cover float rounding
+    // of the noise and of the envelope.
+    const TransferParams c = transferParams();
+    const double e = std::min(1.0, envelopeMax + 1e-9);
+    return densityTransfer(c, e, mBaseMax * (1.0 + 1e-6) + 1e-6, 0.0, false);
 }
 
 double DensityModel::envelopeBound(const double lo[3], const double hi[3]) const
@@ -343,7 +362,8 @@ double DensityModel::envelopeBound(const double lo[3], const double hi[3]) const
     const double sdMin = shapeDistance(s, c) - std::sqrt(h2) * (1.0 + 1e-12) - 1e-12;
     double e = smooth01(-sdMin / s.falloff);
     if (s.heightEnabled) e *= smooth01((hi[2] - s.heightBase) / s.heightWidth);
-    return e;
+    const DomainFade fade(s);
+    return e * smooth01((fade.distance(c[0], c[1], c[2]) + std::sqrt(h2) * (1.0 + 1e-12) + 1e-12) / fade.width);
 }
 
 }  // namespace voxnoise::volumes

@@ -6,6 +6,7 @@
 #include <voxnoise/io/error.h>
 #include <voxnoise/version.h>
 
+#include "look_stats.h"
 #include "vdb_serialize.h"
 
 #include <openvdb/io/Archive.h>
@@ -575,6 +576,7 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         st.minValue = in.minValue;
         st.maxValue = in.maxValue;
     }
+    lookStatistics(*out.density, domainIndexBox(s), st);
     st.memoryBytes = out.density->memUsage() + (out.temperature ? out.temperature->memUsage() : 0);
     st.fillSeconds += seconds(t0);
     return out;

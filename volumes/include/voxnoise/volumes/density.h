@@ -7,6 +7,7 @@
 #include <voxnoise/noise/batch.h>
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/volumes/scene.h>
+#include <voxnoise/volumes/transfer.h>
 
 #include <cstdint>
 #include <memory>
@@ -25,7 +26,12 @@ double shapeDistance(const Scene& s, const double p[3]);
 /// where smin returns min).  Returns the count written to @a out (room for scene.blobs.size()).
 int relevantBlobs(const Scene& s, const double lo[3], const double hi[3], uint16_t* out);
 
-/// Envelope e(p) in [0, 1]: smoothstep(-sd / falloff) times the height gradient smoothstep((z - base) / width).
+/// Width of the domain fade, in voxels: the envelope falls to 0 on the domain's boundary voxels
+/// over this distance, so that no scene is cut flat by the domain box (the noise carves the fade).
+constexpr double kDomainFadeVoxels = 8;
+
+/// Envelope e(p) in [0, 1]: smoothstep(-sd / falloff) times the height gradient smoothstep((z - base) / width)
+/// times the domain fade smoothstep(distance to the domain's boundary voxels / (kDomainFadeVoxels voxels)).
 double shapeEnvelope(const Scene& s, const double p[3]);
 
 /// x clamped to [0, 1] (NaN stays NaN, -0 stays -0).  Written as max then min, the form that
@@ -77,6 +83,9 @@ public:
     /// out[i] = compose(e[i], n[i], m ? m[i] : -1) for i < count, bit for bit (m = -1: no erosion
     /// at all, an upper bound); vectorised.
     void composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const;
+    /// The scene's density transfer (transfer.h): noiseAtMost(transferParams(), e, 0) is the base
+    /// noise value below which the density at envelope e is exactly 0.
+    TransferParams transferParams() const;
     /// An upper bound of compose() for any noise value, given an upper bound of the envelope.
     double densityBound(double envelopeMax) const;
     /// Upper bound of the envelope over the world box [lo, hi].
@@ -87,7 +96,7 @@ private:
     int mFrame;
     double mTime;
     std::unique_ptr<noise::Fractal> mBase, mErosion;
-    double mBaseUnitMax = 1;
+    double mBaseMax = 1;  ///< the base fractal's amplitude bound
 };
 
 }  // namespace voxnoise::volumes
