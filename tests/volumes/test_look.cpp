@@ -71,3 +71,19 @@ TEST(Look, TheFrameLinePrintsTheFigures)
               std::string::npos)
         << r.out;
 }
+
+TEST(Look, WispyKeepsEveryOctaveItAsksFor)
+{
+    // examples/wispy.json says its voxels keep 3 octaves of the base noise and 2 of the erosion
+    // noise: the band limit drops none of those it asks for (it asked for 7 and got "3 of 7, 4 dropped").
+    const std::string path = std::string(VOXNOISE_SOURCE_DIR) + "/examples/wispy.json";
+    const Scene s = parseScene(vntest::slurp(path), path);
+    Scene one = s;
+    one.domainMax = {0.2, 0.2, 0.2};  // the octave counts do not depend on the domain: a small one
+    one.domainMin = {-0.2, -0.2, -0.2};
+    const FrameStats st = fillFrame(one, 1);
+    EXPECT_EQ(st.octavesRequested, 3);
+    EXPECT_EQ(st.octaves, st.octavesRequested);
+    EXPECT_EQ(st.erosionOctavesRequested, 2);
+    EXPECT_EQ(st.erosionOctaves, st.erosionOctavesRequested);
+}
