@@ -25,7 +25,8 @@ if(TARGET voxnoise::volumes)
   # tools/report: `voxnoise report accuracy|stability` (issue 6); a library so tests/reports runs the suite too.
   find_package(Imath CONFIG QUIET)
   voxnoise_require(Imath_FOUND "Imath (half floats)" libimath-dev VOXNOISE_BUILD_VOLUMES)
-  add_library(voxnoise_report STATIC report/report_io.cpp report/accuracy.cpp report/stability.cpp)
+  add_library(voxnoise_report STATIC report/report_io.cpp report/accuracy.cpp report/stability.cpp
+    report/figure.cpp)
   add_library(voxnoise::report ALIAS voxnoise_report)
   target_include_directories(voxnoise_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(voxnoise_report PUBLIC voxnoise::noise voxnoise::volumes PRIVATE Imath::Imath voxnoise::warnings)

@@ -1,4 +1,4 @@
-/// @file cmd_report.cpp  `voxnoise report accuracy|stability`: the error/run-time report and the stability suite.
+/// @file cmd_report.cpp  `voxnoise report accuracy|stability|figure`: the error/run-time report, the stability suite, the seed's comparison figure.
 ///
 /// The logic lives in tools/report (accuracy.h, stability.h); this file parses the options,
 /// writes the files and runs voxnoise-render for the plot (VTK must stay out of this process:
@@ -6,6 +6,7 @@
 #include "command.h"
 
 #include "report/accuracy.h"
+#include "report/figure.h"
 #include "report/report_io.h"
 #include "report/stability.h"
 
@@ -138,6 +139,19 @@ int runStability(const std::string& dir, bool noGpu)
     return failed == 0 ? kExitOk : kExitFailure;
 }
 
+int runFigureReport(const std::string& dir)
+{
+    try {
+        report::makeDirs(dir);
+    } catch (const std::exception& e) {
+        throw UsageError(e.what(), kExitFailure);
+    }
+    const report::FigureReport rep = report::runFigure();
+    report::writeFigureFiles(rep, dir, header("Perlin 1985, improved and modified noise side by side"));
+    std::cout << "figure: " << rep.slices.size() << " slices -> " << dir << "/figure.png, figure.md\n" << rep.verdict << "\n";
+    return kExitOk;
+}
+
 }  // namespace
 
 CommandSetup reportCommand()
@@ -160,7 +174,11 @@ CommandSetup reportCommand()
         stab->add_option("-o,--output", o->dir, "Folder for stability.csv and stability.md")->capture_default_str();
         stab->add_flag("--no-gpu", o->noGpu, "Leave out the GPU (OSMesa) rows");
         stab->footer("Exits 1 when a row fails.");
-        return [o, acc]() -> int {
+        auto* fig = app.add_subcommand("figure", "Slices of Perlin 1985, improved and modified noise (perm289, bbs61) at a generic and an integer z, with histograms, gradients on the lattice plane and direct against factored");
+        fig->add_option("-o,--output", o->dir, "Folder for figure.png and figure.md")->capture_default_str();
+        fig->footer("Exit status: 0 success, 2 bad input or usage, 1 failure while working (I/O error, disk full).");
+        return [o, acc, fig]() -> int {
+            if (fig->parsed()) return runFigureReport(o->dir);
             if (acc->parsed()) return runAccuracy(o->scene, o->dir, o->quick, o->noGpu, o->noPlot);
             return runStability(o->dir, o->noGpu);
         };
