@@ -20,6 +20,7 @@ add_library(voxnoise_volumes STATIC
   src/density.cpp
   src/fill.cpp
   src/look_stats.cpp
+  src/light.cpp
   src/grid_io.cpp
   src/vdb_serialize.cpp
   src/displace.cpp

@@ -19,6 +19,7 @@ add_executable(voxnoise-render
   vdb_to_image.cpp
   displace_cmd.cpp
   plot.cpp
+  cycles.cpp
 )
 target_link_libraries(voxnoise-render PRIVATE voxnoise::cli voxnoise::volumes voxnoise::io voxnoise::noise OpenEXR::OpenEXR ${VTK_LIBRARIES}
   voxnoise::warnings)

@@ -3,6 +3,7 @@
 /// `voxnoise render` and `voxnoise slice` run this program, because libGL and libOSMesa must
 /// never share a process (docs/ENVIRONMENT.md: GL calls then silently do nothing).
 #include "displace_cmd.h"
+#include "cycles.h"
 #include "headless.h"
 #include "plot.h"
 #include "scene_render.h"
@@ -20,6 +21,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <cstdio>
 #include <dirent.h>
@@ -113,7 +115,30 @@ View parseView(const std::string& size, const std::string& camera)
 struct RenderOptions {
     std::string input, output, grid = "density", size, camera, mesh;
     uint64_t maxVoxels = 200ull * 200ull * 200ull;
+    std::string sun, engine = "vtk", lightGrid;
+    double extinction = volumes::SunLight{}.extinction;
+    int samples = 32;
+    bool extinctionGiven = false;
 };
+
+/// --sun AZIMUTH,ELEVATION (degrees; the camera's convention) and --extinction into a SunLight.
+volumes::SunLight parseSun(const RenderOptions& o)
+{
+    volumes::SunLight sun;
+    if (!o.sun.empty()) {
+        double az = 0, el = 0;
+        char extra = 0;
+        if (std::sscanf(o.sun.c_str(), "%lf,%lf%c", &az, &el, &extra) != 2 || !std::isfinite(az) || !std::isfinite(el) || el < -90 ||
+            el > 90)
+            throw BadInput("--sun '" + o.sun + "' must be azimuth,elevation in degrees (elevation -90..90), e.g. 300,35");
+        sun.azimuth = az;
+        sun.elevation = el;
+    }
+    if (!(o.extinction >= 0) || !std::isfinite(o.extinction))
+        throw BadInput("--extinction " + std::to_string(o.extinction) + " must be a finite number >= 0 (per metre at density 1)");
+    sun.extinction = o.extinction;
+    return sun;
+}
 
 int runRender(RenderOptions o, int argc, char** argv)
 {
@@ -135,11 +160,48 @@ int runRender(RenderOptions o, int argc, char** argv)
         return 0;
     }
     if (input.empty()) throw BadInput("give a .vdb file (or a cloud_####.vdb sequence), or --mesh FILE");
+    if (o.engine != "vtk" && o.engine != "cycles") throw BadInput("--engine '" + o.engine + "' must be vtk or cycles");
+    const bool lit = !o.sun.empty() || o.extinctionGiven || !o.lightGrid.empty();
+    Lighting lighting{parseSun(o), o.lightGrid};
+    if (!o.lightGrid.empty() && (input.find('#') != std::string::npos || o.engine == "cycles"))
+        throw BadInput("--light-grid writes the bake of one frame rendered with --engine vtk: give one .vdb file");
+    if (o.engine == "cycles") {
+        if (o.samples < 1 || o.samples > 4096) throw BadInput("--samples " + std::to_string(o.samples) + " must be 1..4096");
+        std::vector<std::pair<std::string, std::string>> pairs;
+        if (input.find('#') == std::string::npos) {
+            volumes::checkVdbFile(input);
+            pairs.emplace_back(input, output.empty() ? replaceExtension(input, ".png") : output);
+        } else {
+            if (output.empty()) output = replaceExtension(input, ".png");
+            if (output.find('#') == std::string::npos)
+                throw BadInput("a sequence needs an output pattern with #### for the frame, got '" + output + "'");
+            for (const auto& f : expandSequence(input)) pairs.emplace_back(f.second, framed(output, f.first));
+        }
+        CyclesOptions co;
+        co.view = view;
+        co.sun = lighting.sun;
+        co.samples = o.samples;
+        co.grid = grid;
+        renderCycles(pairs, co);
+        for (const auto& pr : pairs) std::cout << "cycles " << pr.first << " -> " << pr.second << "\n";
+        return 0;
+    }
+    auto reportBake = [&](const VolumeRenderStats& st) {
+        if (!lit) return;
+        const double perVoxel = st.bake.litVoxels ? st.bake.seconds / double(st.bake.litVoxels) : 0.0;
+        std::printf("light: sun %g,%g, extinction %g/m: %llu voxels baked, %.1f steps each, %.3f s (%.0f ns per voxel)%s\n",
+                    lighting.sun.azimuth, lighting.sun.elevation, lighting.sun.extinction,
+                    static_cast<unsigned long long>(st.bake.litVoxels),
+                    st.bake.litVoxels ? double(st.bake.steps) / double(st.bake.litVoxels) : 0.0, st.bake.seconds, perVoxel * 1e9,
+                    o.lightGrid.empty() ? "" : (" -> " + o.lightGrid).c_str());
+        std::fflush(stdout);
+    };
     if (input.find('#') == std::string::npos) {
         volumes::checkVdbFile(input);  // a missing or damaged file is refused before any X server starts
         ensureDisplay(argc, argv);
         if (output.empty()) output = replaceExtension(input, ".png");
-        const auto st = renderVolume(input, grid, output, view, maxVoxels);
+        const auto st = renderVolume(input, grid, output, view, maxVoxels, lit ? &lighting : nullptr);
+        reportBake(st);
         std::cout << "render " << input << " (" << st.activeVoxels << " active voxels, stride " << st.stride << ") -> "
                   << output << "\n";
         return 0;
@@ -151,7 +213,7 @@ int runRender(RenderOptions o, int argc, char** argv)
     ensureDisplay(argc, argv);
     for (size_t i = 0; i < frames.size(); ++i) {
         const std::string png = framed(output, frames[i].first);
-        renderVolume(frames[i].second, grid, png, view, maxVoxels);
+        reportBake(renderVolume(frames[i].second, grid, png, view, maxVoxels, lit ? &lighting : nullptr));
         std::cout << "frame " << frames[i].first << " (" << i + 1 << "/" << frames.size() << ") -> " << png << "\n";
     }
     if (haveFfmpeg()) {
@@ -188,8 +250,17 @@ CommandSetup renderCommand(int argc, char** argv)
         render->add_option("--grid", o->grid, "Grid to render")->capture_default_str();
         render->add_option("--mesh", o->mesh, "Render this mesh (.obj, .ply, .stl) instead of a volume");
         render->add_option("--max-voxels", o->maxVoxels, "Box-filter larger grids down to at most this many voxels")->capture_default_str();
+        render->add_option("--sun", o->sun, "azimuth,elevation in degrees (the camera's convention): light the cloud by the sun's transmittance baked through it (default 300,35 when --extinction or --light-grid is given)");
+        render->add_option("--extinction", o->extinction, "Optical depth per metre at density 1 for the sun's light (and Cycles' volume density)")
+            ->capture_default_str()
+            ->each([o](const std::string&) { o->extinctionGiven = true; });
+        render->add_option("--light-grid", o->lightGrid, "Also write the baked transmittance as a fog grid `light` to this .vdb (one frame, --engine vtk)");
+        render->add_option("--engine", o->engine, "vtk (the default: VTK, lit with --sun) or cycles (Blender 3.4 headless: a sun, a sky and a Principled Volume reading the grid)")
+            ->capture_default_str();
+        render->add_option("--samples", o->samples, "Cycles samples per pixel")->capture_default_str();
         render->footer("With no DISPLAY, the render re-runs itself under xvfb-run (package xvfb). A sequence also gives an\n"
-                       "MP4 next to the PNGs when ffmpeg is installed.");
+                       "MP4 next to the PNGs when ffmpeg is installed (VTK). --engine cycles runs $VOXNOISE_BLENDER or blender on PATH;\n"
+                       "without Blender it exits 1 and says so.");
         return [o, argc, argv] { return runRender(*o, argc, argv); };
     };
 }

@@ -30,6 +30,7 @@
 #include <vtkVolumeProperty.h>
 #include <vtkWindowToImageFilter.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -71,6 +72,22 @@ void writeWindowPng(vtkRenderWindow* win, const std::string& pngPath)
 
 namespace {
 
+// The lit preview's colours (linear RGB as VTK blends them): a blue-grey sky light that reaches
+// every sample, and a warm sun scaled by the transmittance; a sample in full sun is white.
+constexpr double kSkyAmbient[3] = {0.30, 0.35, 0.45};
+constexpr double kSunColour[3] = {0.72, 0.67, 0.57};
+
+/// The sunlight a sample receives for the single-scattering transmittance T = exp(-tau): the
+/// multiple-scattering approximation of Wrenninge, Kulla and Lundqvist ("Oz: the great and
+/// volumetric", SIGGRAPH 2013 talk; Wrenninge, "Production Volume Rendering" course 2017):
+/// sum over octaves i of a^i exp(-b^i tau) with a = b = 1/2, three octaves, normalised to 1 at
+/// T = 1.  Light scattered more than once reaches deeper than Beer-Lambert alone, so the sunny side
+/// stays bright a little way in and the shadow side is lit a little.
+double sunlight(double t)
+{
+    return (t + 0.5 * std::sqrt(t) + 0.25 * std::sqrt(std::sqrt(t))) / 1.75;
+}
+
 void placeCamera(vtkRenderer* ren, const double* bounds, const View& view)
 {
     const double c[3] = {(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2};
@@ -110,9 +127,11 @@ vtkNew<vtkRenderWindow> makeWindow(vtkRenderer* ren, const View& view)
 }  // namespace
 
 VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& grid, const std::string& pngPath,
-                               const View& view, uint64_t maxVoxels)
+                               const View& view, uint64_t maxVoxels, const Lighting* lighting)
 {
-    const LoadedGrid g = loadGrid(vdbPath, grid, maxVoxels);
+    LightRequest request;
+    if (lighting) request = LightRequest{lighting->sun, lighting->lightGridPath};
+    const LoadedGrid g = loadGrid(vdbPath, grid, maxVoxels, lighting ? &request : nullptr);
     vtkNew<vtkSmartVolumeMapper> mapper;
     mapper->SetInputData(g.image);
     mapper->SetBlendModeToComposite();
@@ -122,9 +141,20 @@ VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& gr
     opacity->AddPoint(0.02 * hi, 0.0);
     opacity->AddPoint(hi, 0.6);
     vtkNew<vtkColorTransferFunction> color;
-    color->AddRGBPoint(0.0, 0.80, 0.84, 0.90);
-    color->AddRGBPoint(hi, 1.0, 1.0, 1.0);
     vtkNew<vtkVolumeProperty> prop;
+    if (g.lit) {
+        // Component 0 (transmittance T) through the colour function, component 1 (density)
+        // through the opacity function: colour = sky ambient + sun colour x T, linear in T.
+        prop->IndependentComponentsOff();
+        for (int i = 0; i <= 32; ++i) {
+            const double t = i / 32.0, sl = sunlight(t);
+            color->AddRGBPoint(t, std::min(1.0, kSkyAmbient[0] + kSunColour[0] * sl), std::min(1.0, kSkyAmbient[1] + kSunColour[1] * sl),
+                               std::min(1.0, kSkyAmbient[2] + kSunColour[2] * sl));
+        }
+    } else {
+        color->AddRGBPoint(0.0, 0.80, 0.84, 0.90);
+        color->AddRGBPoint(hi, 1.0, 1.0, 1.0);
+    }
     prop->SetScalarOpacity(opacity);
     prop->SetColor(color);
     prop->SetInterpolationTypeToLinear();
@@ -152,7 +182,7 @@ VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& gr
     sun->SetIntensity(1.0);
     ren->AddLight(sun);
     writeWindow(win, pngPath);
-    return {g.stride, g.activeVoxels, g.maxValue};
+    return {g.stride, g.activeVoxels, g.maxValue, g.bake};
 }
 
 void renderMesh(const io::Mesh& mesh, const std::string& pngPath, const View& view)

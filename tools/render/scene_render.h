@@ -2,6 +2,7 @@
 #pragma once
 
 #include <voxnoise/io/mesh.h>
+#include <voxnoise/volumes/light.h>
 
 #include <cstdint>
 #include <string>
@@ -25,13 +26,22 @@ struct VolumeRenderStats {
     int stride = 1;
     uint64_t activeVoxels = 0;
     float maxValue = 0;
+    volumes::LightBakeStats bake;  ///< a lit render's bake
+};
+
+/// A lit render: the sun's transmittance baked through the cloud (volumes/light.h), each sample
+/// coloured sky ambient + sun colour x transmittance; optionally the baked grid written as `light`.
+struct Lighting {
+    volumes::SunLight sun;
+    std::string lightGridPath;  ///< "" = not written
 };
 
 /// Volume-render grid @a grid of @a vdbPath into @a pngPath (written atomically) with a cloud
 /// transfer function (white, opacity rising with density), shading and a sky background.  Grids
 /// with more than @a maxVoxels voxels in their active box are box-filtered down first.
+/// With @a lighting, the cloud is lit (Lighting) instead of the flat white-to-grey of density.
 VolumeRenderStats renderVolume(const std::string& vdbPath, const std::string& grid, const std::string& pngPath,
-                               const View& view, uint64_t maxVoxels);
+                               const View& view, uint64_t maxVoxels, const Lighting* lighting = nullptr);
 
 /// Render a shaded mesh (as io::readMesh read it: .obj, .ply, .stl, ...) into @a pngPath; with its
 /// own normals when it has them, else with normals made by VTK (hard edges above 50 degrees).

@@ -9,7 +9,7 @@
 
 namespace voxnoise::render {
 
-LoadedGrid loadGrid(const std::string& path, const std::string& gridName, uint64_t maxVoxels)
+LoadedGrid loadGrid(const std::string& path, const std::string& gridName, uint64_t maxVoxels, const LightRequest* light)
 {
     volumes::DenseVolume v = volumes::readDenseVolume(path, gridName, maxVoxels);
     LoadedGrid out;
@@ -26,8 +26,20 @@ LoadedGrid loadGrid(const std::string& path, const std::string& gridName, uint64
     image->SetSpacing(v.spacing, v.spacing, v.spacing);
     auto values = vtkSmartPointer<vtkFloatArray>::New();
     values->SetName("values");
-    values->SetNumberOfTuples(vtkIdType(v.values.size()));
-    for (size_t i = 0; i < v.values.size(); ++i) values->SetValue(vtkIdType(i), v.values[i]);
+    if (light) {
+        const std::vector<float> t = volumes::bakeTransmittance(v, light->sun, &out.bake);
+        if (!light->lightGridPath.empty()) volumes::writeLightGrid(light->lightGridPath, v, t);
+        values->SetNumberOfComponents(2);
+        values->SetNumberOfTuples(vtkIdType(v.values.size()));
+        for (size_t i = 0; i < v.values.size(); ++i) {
+            values->SetTypedComponent(vtkIdType(i), 0, t[i]);
+            values->SetTypedComponent(vtkIdType(i), 1, v.values[i]);
+        }
+        out.lit = true;
+    } else {
+        values->SetNumberOfTuples(vtkIdType(v.values.size()));
+        for (size_t i = 0; i < v.values.size(); ++i) values->SetValue(vtkIdType(i), v.values[i]);
+    }
     image->GetPointData()->SetScalars(values);
     out.image = image;
     return out;
