@@ -237,6 +237,8 @@ std::vector<Case> cases()
     c.push_back(make("RenderVolume", "render IN/cloud_0001.vdb -o OUT/r.png --size 160x120", "r.png", kExe, true));
     c.push_back(make("RenderMesh", "render --mesh IN/mesh.obj -o OUT/r.png --size 160x120", "r.png", kExe, true));
     c.push_back(make("Plot", "plot IN/report/accuracy.csv -o OUT/p.png", "p.png", kRenderExe, true));
+    c.push_back(make("RenderLitLightGrid", "render IN/cloud_0001.vdb -o OUT/r.png --size 160x120 --sun 300,35 --light-grid OUT/l.vdb",
+                     "l.vdb", kExe, true));
 #endif
 #ifdef VOXNOISE_HAVE_GPU
     c.push_back(make("CrosscheckPng", "crosscheck --vertices 2000 --image-size 64 --png OUT/c.png", "c.png"));
@@ -244,6 +246,7 @@ std::vector<Case> cases()
     c.push_back(make("CrosscheckVdb", "crosscheck --vertices 2000 --vdb OUT/c.vdb", "c.vdb"));
 #endif
     c.push_back(make("ReportAccuracy", "report accuracy --quick --no-gpu --no-plot -o OUT", "accuracy.csv"));
+    c.push_back(make("ReportFigure", "report figure -o OUT", "figure.png"));
     c.push_back(make("FarmSlurm", "farm slurm IN/scene.json -o OUT --frames 1-2 --tiles 2 --dry-run", "farm/tasks.txt"));
     c.back().limitKiB = 0;  // its files are a few hundred bytes each
     c.back().lockedDir = "farm";

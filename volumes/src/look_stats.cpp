@@ -24,7 +24,8 @@ void lookStatistics(const openvdb::FloatGrid& density, const IndexBox& domain, F
             bool face = false;
             for (int a = 0; a < 3; ++a) face = face || c[a] == domain.lo[size_t(a)] || c[a] == domain.hi[size_t(a)];
             boundary += face && v > kBoundaryDensity ? 1 : 0;
-            if (mapOutline) column[size_t((c.x() - domain.lo[0]) * ny + (c.y() - domain.lo[1]))] = 1;
+            const int64_t x = c.x() - domain.lo[0], y = c.y() - domain.lo[1];
+            if (mapOutline && x >= 0 && x < nx && y >= 0 && y < ny) column[size_t(x * ny + y)] = 1;  // the fill keeps to the domain
         }
     st.maxValueVoxels = atTop;
     st.boundaryVoxels = boundary;
