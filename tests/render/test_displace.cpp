@@ -11,7 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include "mesh_checks.h"
 #include "render_test_util.h"
+
+#include <algorithm>
 
 #include <cmath>
 #include <fstream>
@@ -73,17 +76,23 @@ TEST(Displace, VerticesMoveByTheNoiseAtTheirOriginalPosition)
     // are compared corner by corner.
     TriMesh seen = readObj(dir() + "/sphere.obj");
     ASSERT_EQ(seen.points.size(), in.points.size());
-    voxnoise::volumes::computeNormals(seen);
+    // The direction: the corner-angle normal of the position (positionNormals); the value: the
+    // point evaluator's, which the batch path gives to a float rounding.  The file is Y-up (.obj):
+    // the noise is sampled at the scene point (x, -z, y).
+    const auto groups = voxnoise::volumes::groupByPosition(seen);
+    const auto normals = voxnoise::volumes::positionNormals(seen, groups);
     const auto disp = voxnoise::volumes::Displacement::fromScene(voxnoise::volumes::defaultScene(), 0.1, 1);
     const auto fractal = disp.makeFractal();
     double worst = 0, moved = 0;
     for (size_t t = 0; t < seen.triangles.size(); ++t)
         for (int c = 0; c < 3; ++c) {
             const size_t i = seen.triangles[t][size_t(c)], o = out.triangles[t][size_t(c)];
-            const double d = disp.at(seen.points[i], fractal);
+            const auto& p = seen.points[i];
+            const double d = disp.at({p[0], -p[2], p[1]}, fractal);
+            const auto& n = normals[groups.groupOf[i]];
             moved = std::max(moved, std::fabs(d));
             for (int a = 0; a < 3; ++a)
-                worst = std::max(worst, std::fabs(out.points[o][size_t(a)] - (seen.points[i][size_t(a)] + d * seen.normals[i][size_t(a)])));
+                worst = std::max(worst, std::fabs(out.points[o][size_t(a)] - (p[size_t(a)] + d * n[size_t(a)])));
         }
     EXPECT_LT(worst, 1e-6);
     EXPECT_GT(moved, 1e-2) << "the noise should move the vertices";
@@ -182,4 +191,130 @@ TEST(Displace, BadInputIsRefused)
     EXPECT_EQ(r.code, 2);
     r = run("displace --mesh " + dir() + "/s1.obj -o " + dir() + "/o.obj --amplitude nan");
     EXPECT_NE(r.code, 0);
+}
+
+// ---- issue 12: meshes with UV seams and split normals, through the files and the command.
+
+namespace {
+
+size_t countLines(const std::string& path, const std::string& prefix)
+{
+    std::ifstream f(path);
+    std::string line;
+    size_t n = 0;
+    while (std::getline(f, line)) n += line.compare(0, prefix.size(), prefix) == 0;
+    return n;
+}
+
+size_t distinctPositions(const TriMesh& m)
+{
+    const auto id = vmtest::positionIds(m);
+    return id.empty() ? 0 : *std::max_element(id.begin(), id.end()) + 1;
+}
+
+}  // namespace
+
+TEST(Displace, SeamsStayClosedAndTheStructureStaysInEveryFormat)
+{
+    const std::pair<const char*, TriMesh> meshes[] = {{"cube", vmtest::cubeWithFaceUvs()}, {"uvsphere", vmtest::uvSphere(12, 24)}};
+    for (const auto& [name, mesh] : meshes)
+        for (const std::string ext : {".obj", ".ply", ".stl"}) {
+            SCOPED_TRACE(std::string(name) + ext);
+            const std::string in = dir() + "/" + name + ext, out = dir() + "/" + name + "_d" + ext;
+            voxnoise::io::writeMesh(mesh, in);
+            const Result r = run("displace --mesh " + in + " -o " + out + " --amplitude 0.15");
+            ASSERT_EQ(r.code, 0) << r.err;
+            const TriMesh seen = voxnoise::io::readMesh(in), got = voxnoise::io::readMesh(out);
+            const size_t positions = distinctPositions(seen);
+            EXPECT_EQ(positions, name == std::string("cube") ? 8u : 11u * 24u + 2u);
+            EXPECT_NE(r.out.find(std::to_string(positions) + " positions (" + std::to_string(seen.points.size()) + " vertices"),
+                      std::string::npos) << r.out;
+            ASSERT_EQ(got.triangles.size(), seen.triangles.size());
+            // Gap 0: the vertices of one input position are at one output position, and watertight.
+            EXPECT_EQ(vmtest::outputPositionsPerGroup(seen, got), 1u);
+            EXPECT_EQ(distinctPositions(got), positions);
+            EXPECT_EQ(vmtest::openEdgesByPosition(got), 0u);
+            // The points moved (else the checks above say nothing).
+            double moved = 0;
+            for (size_t t = 0; t < seen.triangles.size(); ++t)
+                for (int c = 0; c < 3; ++c) {
+                    const auto& a = seen.points[seen.triangles[t][size_t(c)]];
+                    const auto& b = got.points[got.triangles[t][size_t(c)]];
+                    moved = std::max(moved, std::fabs(a[0] - b[0]) + std::fabs(a[1] - b[1]) + std::fabs(a[2] - b[2]));
+                }
+            EXPECT_GT(moved, 0.01);
+            if (ext == ".stl") continue;  // positions only
+            // UVs corner by corner as they were (the seam keeps its two sides), normals unit.
+            ASSERT_EQ(got.uvs.size(), got.points.size());
+            ASSERT_EQ(got.normals.size(), got.points.size());
+            for (size_t t = 0; t < seen.triangles.size(); ++t)
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_EQ(got.uvs[got.triangles[t][size_t(c)]], seen.uvs[seen.triangles[t][size_t(c)]]) << "triangle " << t;
+            for (const auto& n : got.normals) EXPECT_NEAR(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1.0, 1e-6);
+            if (ext == ".ply") {
+                EXPECT_EQ(got.points.size(), seen.points.size()) << "a PLY's vertices are kept one for one";
+            } else {
+                // OBJ: one v per position, the UVs as in the input, one (smooth) vn per position.
+                EXPECT_EQ(countLines(out, "v "), positions);
+                EXPECT_EQ(countLines(out, "vt "), countLines(in, "vt "));
+                EXPECT_EQ(countLines(out, "vn "), positions);
+            }
+        }
+}
+
+TEST(Displace, UpAxisDecidesWhereTheNoiseIsSampled)
+{
+    // The same surface as a Y-up OBJ and as a Z-up PLY: one result, turned.
+    TriMesh yUp = vmtest::uvSphere(10, 20);
+    for (auto& p : yUp.points) p = {p[0] + 0.3, p[1] * 1.5, p[2] - 0.2};
+    TriMesh zUp = yUp;
+    voxnoise::volumes::toSceneFrame(zUp, voxnoise::volumes::UpAxis::Y);
+    voxnoise::io::writeMesh(yUp, dir() + "/up_y.obj");
+    voxnoise::io::writeMesh(zUp, dir() + "/up_z.ply");
+    ASSERT_EQ(run("displace --mesh " + dir() + "/up_y.obj -o " + dir() + "/up_y_d.obj --amplitude 0.2").code, 0);
+    ASSERT_EQ(run("displace --mesh " + dir() + "/up_z.ply -o " + dir() + "/up_z_d.ply --amplitude 0.2").code, 0);
+    ASSERT_EQ(run("displace --mesh " + dir() + "/up_y.obj -o " + dir() + "/up_y_as_z.obj --amplitude 0.2 --up z").code, 0);
+    TriMesh a = voxnoise::io::readMesh(dir() + "/up_y_d.obj");
+    const TriMesh b = voxnoise::io::readMesh(dir() + "/up_z_d.ply"), c = voxnoise::io::readMesh(dir() + "/up_y_as_z.obj");
+    voxnoise::volumes::toSceneFrame(a, voxnoise::volumes::UpAxis::Y);
+    ASSERT_EQ(a.triangles.size(), b.triangles.size());
+    double same = 0, other = 0;
+    for (size_t t = 0; t < a.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k) {
+            const auto& pa = a.points[a.triangles[t][size_t(k)]];
+            const auto& pb = b.points[b.triangles[t][size_t(k)]];
+            auto pc = c.points[c.triangles[t][size_t(k)]];
+            pc = {pc[0], -pc[2], pc[1]};
+            for (int i = 0; i < 3; ++i) {
+                same = std::max(same, std::fabs(pa[size_t(i)] - pb[size_t(i)]));
+                other = std::max(other, std::fabs(pa[size_t(i)] - pc[size_t(i)]));
+            }
+        }
+    EXPECT_LT(same, 1e-5) << "a Y-up OBJ is displaced as its Z-up turn (float files: 1e-5)";
+    EXPECT_GT(other, 1e-2) << "--up z samples the noise elsewhere";
+    const Result r = run("displace --mesh " + dir() + "/up_y.obj -o " + dir() + "/x.obj --up x");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("--up must be y or z"), std::string::npos) << r.err;
+}
+
+TEST(Displace, FoldOverAdviceFollowsTheOptionsUsed)
+{
+    // fBm (signed) at 6 x the size of a unit octahedron sphere: the surface must fold.
+    writeObj(sphere(1), dir() + "/coarse.obj");
+    std::ofstream(dir() + "/fbm.json") << R"({"fractal": {"kind": "fbm"}})";
+    const std::string base = "displace " + dir() + "/fbm.json --mesh " + dir() + "/coarse.obj -o " + dir() + "/coarse_d.obj --amplitude 6";
+    Result r = run(base + " --subdivide 2");
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_NE(r.err.find("flipped"), std::string::npos) << r.out << r.err;
+    // Edges of a fifth of a noise feature: one more level is worth a try, never the level used.
+    EXPECT_NE(r.err.find("try --subdivide 3 "), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("--subdivide 2 "), std::string::npos) << "never the level already used\n" << r.err;
+    EXPECT_NE(r.err.find("--amplitude (now 6"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--volume"), std::string::npos) << r.err;
+    // Edges already far below the noise's features: subdividing is not advised at all.
+    r = run(base + " --subdivide 4");
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_NE(r.err.find("flipped"), std::string::npos) << r.out << r.err;
+    EXPECT_EQ(r.err.find("--subdivide"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--amplitude (now 6"), std::string::npos) << r.err;
 }

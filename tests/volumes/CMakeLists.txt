@@ -3,7 +3,7 @@
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 voxnoise_add_test(test_volumes LABEL volumes
-  SOURCES test_scene.cpp test_cloud_cli.cpp test_density.cpp test_writer.cpp test_serialize.cpp
+  SOURCES test_scene.cpp test_cloud_cli.cpp test_density.cpp test_writer.cpp test_serialize.cpp test_displace.cpp
   LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb)
 target_include_directories(test_volumes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # test_serialize.cpp is a white-box test of volumes/src/vdb_serialize.h (not a public header).

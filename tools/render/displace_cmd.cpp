@@ -10,13 +10,14 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <string>
 
 namespace voxnoise::render {
 
 namespace {
 
 struct Options {
-    std::string scene, mesh, output, frames, vdb, map, mapSize = "1024x1024";
+    std::string scene, mesh, output, frames, vdb, map, mapSize = "1024x1024", up;
     double amplitude = 0, voxelSize = 0, extent = 0, foldWarn = 0.01;
     int subdivideLevels = 0;
     bool volume = false, tileable = false;
@@ -47,6 +48,45 @@ double diagonal(const volumes::TriMesh& m)
 }
 
 std::string framed(const std::string& pattern, int frame) { return volumes::framePath(pattern, frame); }
+
+volumes::UpAxis parseUp(const std::string& up, const std::string& mesh)
+{
+    if (up.empty()) return volumes::conventionalUpAxis(mesh);
+    if (up == "y" || up == "Y") return volumes::UpAxis::Y;
+    if (up == "z" || up == "Z") return volumes::UpAxis::Z;
+    throw BadInput("--up must be y or z, got '" + up + "'");
+}
+
+/// Mean edge length, world units.
+double meanEdge(const volumes::TriMesh& m)
+{
+    double sum = 0;
+    for (const auto& t : m.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const auto& a = m.points[t[size_t(c)]];
+            const auto& b = m.points[t[size_t((c + 1) % 3)]];
+            sum += std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+        }
+    return m.triangles.empty() ? 0 : sum / (3.0 * double(m.triangles.size()));
+}
+
+/// What to try next against fold-overs, given what this run already used.  Folds come from
+/// triangles that are coarse against the noise (its features are about 1 / frequency across), or
+/// from an amplitude large against the surface's curvature; the volume path has neither limit.
+std::string foldAdvice(const Options& o, const volumes::TriMesh& base, double amp, double frequency)
+{
+    std::ostringstream a;
+    const double edge = meanEdge(base), feature = frequency > 0 ? 1.0 / frequency : 0;
+    a << "try ";
+    // Subdividing helps while an edge is more than a tenth of a noise feature, and the limit allows it.
+    if (o.subdivideLevels < 6 && feature > 0 && edge > 0.1 * feature) {
+        const int next = std::min(6, o.subdivideLevels + (edge > 0.4 * feature ? 2 : 1));
+        a << "--subdivide " << next << " (triangle edges average " << edge << ", noise features are about " << feature
+          << " across), or ";
+    }
+    a << "a smaller --amplitude (now " << amp << "; e.g. " << amp / 2 << "), or the volume path (--volume), which cannot fold";
+    return a.str();
+}
 
 int run(const Options& o)
 {
@@ -85,6 +125,10 @@ int run(const Options& o)
     if (base.skippedPrimitives)
         std::cerr << "voxnoise displace: warning: '" << o.mesh << "': " << base.skippedPrimitives
                   << " points or line segments are not triangles and are left out\n";
+    // Everything below works in the scene's Z-up frame (the noise is sampled there); the output is
+    // turned back into the input's frame.
+    const volumes::UpAxis up = parseUp(o.up, o.mesh);
+    volumes::toSceneFrame(base, up);
     if (o.subdivideLevels > 0) volumes::subdivide(base, o.subdivideLevels);
     const double amp = o.amplitude > 0 ? o.amplitude : 0.05 * diagonal(base);
     for (int frame = first; frame <= last; ++frame) {
@@ -92,7 +136,8 @@ int run(const Options& o)
         const std::string out = framed(o.output, frame);
         if (o.volume) {
             const double vs = o.voxelSize > 0 ? o.voxelSize : std::max(diagonal(base) / 128.0, amp / 60.0);
-            const auto r = volumes::displaceThroughVolume(base, disp, vs, o.vdb.empty() ? "" : framed(o.vdb, frame));
+            auto r = volumes::displaceThroughVolume(base, disp, vs, o.vdb.empty() ? "" : framed(o.vdb, frame));
+            volumes::fromSceneFrame(r.mesh, up);
             io::writeMesh(r.mesh, out);
             std::cout << "frame " << frame << ": volume path, voxel " << vs << ", band " << r.halfWidth << " voxels, "
                       << r.activeVoxels << " active voxels; |grad phi| before rebuild " << r.gradMinBefore << " .. "
@@ -101,21 +146,19 @@ int run(const Options& o)
                       << " non-manifold edges -> " << out << "\n";
         } else {
             volumes::TriMesh moved = base;
-            const auto d = volumes::displaceVertices(moved, disp);
+            volumes::VertexDisplaceStats st;
+            volumes::displaceVertices(moved, disp, &st);
             const uint64_t folds = volumes::countFoldOvers(base, moved);
-            double dmin = d.empty() ? 0 : d[0], dmax = dmin;
-            for (double v : d) {
-                dmin = std::min(dmin, v);
-                dmax = std::max(dmax, v);
-            }
+            volumes::fromSceneFrame(moved, up);
             io::writeMesh(moved, out);
-            std::cout << "frame " << frame << ": " << moved.points.size() << " vertices moved by " << dmin << " .. " << dmax
-                      << " (amplitude " << amp << "), " << folds << " of " << moved.triangles.size()
-                      << " triangles fold over -> " << out << "\n";
+            std::cout << "frame " << frame << ": " << st.positions << " positions (" << moved.points.size()
+                      << " vertices: UV seams and split normals share them) moved by " << st.dMin << " .. " << st.dMax
+                      << " (amplitude " << amp << "; noise " << st.noiseSeconds << " s), " << folds << " of "
+                      << moved.triangles.size() << " triangles fold over -> " << out << "\n";
             if (double(folds) > o.foldWarn * double(moved.triangles.size()))
                 std::cerr << "voxnoise displace: warning: " << folds << " triangles ("
-                          << 100.0 * double(folds) / double(moved.triangles.size())
-                          << "%) flipped; subdivide first (--subdivide 2) or use the volume path (--volume)\n";
+                          << 100.0 * double(folds) / double(moved.triangles.size()) << "%) flipped; "
+                          << foldAdvice(o, base, amp, scene.frequency) << "\n";
         }
     }
     return 0;
@@ -139,7 +182,15 @@ std::function<int()> setupDisplace(CLI::App& sub)
     sub.add_option("--map-size", o->mapSize, "Map size WxH")->capture_default_str();
     sub.add_option("--extent", o->extent, "Map side in world units (default 4 / frequency)");
     sub.add_flag("--tileable", o->tileable, "Make the map tile seamlessly (periodic noise; extent x frequency must be whole)");
+    sub.add_option("--up", o->up,
+                   "y or z: the input's up axis (default by format: y for .obj, .gltf, .glb, .fbx, as Blender's OBJ exporter "
+                   "writes; z for .ply and .stl, as Blender's PLY and STL exporters write). The noise is sampled in the "
+                   "scene's z-up frame; the output is written in the input's frame");
     sub.add_option("--foldover-warn", o->foldWarn, "Warn when more than this fraction of triangles flips")->capture_default_str();
+    sub.footer("Vertex path: vertices at one position (the two sides of a UV seam or of a hard edge) move as one point,\n"
+               "along the corner-angle-weighted normal of all faces around it, so no seam opens. The output keeps the\n"
+               "vertices, triangles and UVs and gets smooth normals of the moved surface (hard edges are smoothed);\n"
+               "polygons come out as triangles.");
     return [o] { return run(*o); };
 }
 

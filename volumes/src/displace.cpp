@@ -3,6 +3,8 @@
 
 #include <voxnoise/volumes/fill.h>
 
+#include <voxnoise/noise/batch.h>
+
 #include <voxnoise/io/atomic_file.h>
 #include <voxnoise/io/error.h>
 
@@ -27,12 +29,15 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
 #include <stdexcept>
 #include <unistd.h>
+#include <unordered_map>
 
 namespace voxnoise::volumes {
 
@@ -172,38 +177,148 @@ void subdivide(TriMesh& mesh, int levels)
     if (!normals) computeNormals(mesh);
 }
 
-std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp)
+PositionGroups groupByPosition(const TriMesh& mesh)
 {
-    // The file's normals when it has them (they agree across UV seams, so the seams do not open),
-    // made unit length; computed ones otherwise, and where a file normal is zero.
-    if (mesh.normals.size() != mesh.points.size()) {
-        computeNormals(mesh);
-    } else {
-        std::vector<V3> computed;
-        for (size_t i = 0; i < mesh.normals.size(); ++i) {
-            V3& n = mesh.normals[i];
-            const double len = std::sqrt(dot(n, n));
-            if (len > 0 && std::isfinite(len)) {
-                for (double& x : n) x /= len;
-                continue;
+    // Keyed by the bits of the three coordinates: "one position" means exactly one, as the test of
+    // issue 12 asks (gap 0).  A file writes a shared vertex once (OBJ v, PLY vertex), so its
+    // copies at seams are bit-identical after reading.
+    struct Key {
+        uint64_t b[3];
+        bool operator==(const Key& o) const { return b[0] == o.b[0] && b[1] == o.b[1] && b[2] == o.b[2]; }
+    };
+    struct Hash {
+        size_t operator()(const Key& k) const
+        {
+            uint64_t h = 0x9e3779b97f4a7c15ull;
+            for (uint64_t w : k.b) {
+                h = (h ^ w) * 0xff51afd7ed558ccdull;
+                h ^= h >> 32;
             }
-            if (computed.empty()) {
-                TriMesh copy;
-                copy.points = mesh.points;
-                copy.triangles = mesh.triangles;
-                computeNormals(copy);
-                computed.swap(copy.normals);
-            }
-            n = computed[i];
+            return size_t(h);
+        }
+    };
+    PositionGroups g;
+    g.groupOf.resize(mesh.points.size());
+    std::unordered_map<Key, uint32_t, Hash> index;
+    index.reserve(mesh.points.size());
+    for (size_t i = 0; i < mesh.points.size(); ++i) {
+        Key k{};
+        for (int a = 0; a < 3; ++a) {
+            const double x = mesh.points[i][size_t(a)] == 0 ? 0.0 : mesh.points[i][size_t(a)];  // -0 is +0
+            std::memcpy(&k.b[a], &x, 8);
+        }
+        auto [it, fresh] = index.emplace(k, uint32_t(g.positions.size()));
+        if (fresh) g.positions.push_back(mesh.points[i]);
+        g.groupOf[i] = it->second;
+    }
+    return g;
+}
+
+std::vector<V3> positionNormals(const TriMesh& mesh, const PositionGroups& groups, const std::vector<V3>* positions)
+{
+    const std::vector<V3>& pos = positions ? *positions : groups.positions;
+    std::vector<V3> n(pos.size(), V3{0, 0, 0});
+    // Serial, in triangle order: the sums (so the normals) are the same for any thread count.
+    for (const auto& t : mesh.triangles) {
+        const uint32_t g[3] = {groups.groupOf[t[0]], groups.groupOf[t[1]], groups.groupOf[t[2]]};
+        const V3 p[3] = {pos[g[0]], pos[g[1]], pos[g[2]]};
+        V3 fn = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        const double len = std::sqrt(dot(fn, fn));
+        if (!(len > 0) || !std::isfinite(len)) continue;  // degenerate: no direction to give
+        for (double& x : fn) x /= len;
+        for (int c = 0; c < 3; ++c) {
+            const V3 a = sub(p[(c + 1) % 3], p[c]), b = sub(p[(c + 2) % 3], p[c]);
+            const V3 axb = cross(a, b);
+            // atan2 of |a x b| and a.b: accurate for angles near 0 and pi, where acos is not.
+            const double angle = std::atan2(std::sqrt(dot(axb, axb)), dot(a, b));
+            for (int k = 0; k < 3; ++k) n[g[c]][size_t(k)] += angle * fn[size_t(k)];
         }
     }
+    for (auto& v : n) {
+        const double len = std::sqrt(dot(v, v));
+        if (len > 0 && std::isfinite(len))
+            for (double& x : v) x /= len;
+        else
+            v = {0, 0, 0};
+    }
+    return n;
+}
+
+void displacementAt(const Displacement& disp, const noise::Fractal& fractal, const double* xyz, size_t count, double* out)
+{
+    const size_t dims = disp.animated ? 4 : 3;
+    // Fixed chunks: each point's value is independent of the others, the chunk only sets the work
+    // per task and the size of the scratch buffers.
+    constexpr size_t kChunk = 4096;
+    const size_t chunks = (count + kChunk - 1) / kChunk;
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        const size_t i0 = c * kChunk, n = std::min(kChunk, count - i0);
+        std::vector<double> q(n * dims);
+        std::vector<float> v(n);
+        for (size_t i = 0; i < n; ++i) {
+            const double* p = xyz + 3 * (i0 + i);
+            for (size_t a = 0; a < 3; ++a) q[i * dims + a] = p[a] * disp.frequency + disp.offset[a];
+            if (dims == 4) q[i * dims + 3] = disp.w + disp.offset[3];
+        }
+        noise::evalPoints(fractal, q.data(), n, v.data());
+        for (size_t i = 0; i < n; ++i) out[i0 + i] = disp.amplitude * double(v[i]);
+    });
+}
+
+std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, VertexDisplaceStats* stats)
+{
+    const PositionGroups groups = groupByPosition(mesh);
+    const std::vector<V3> normals = positionNormals(mesh, groups);
     const noise::Fractal f = disp.makeFractal();
-    std::vector<double> d(mesh.points.size());
-    tbb::parallel_for(size_t(0), mesh.points.size(), [&](size_t i) { d[i] = disp.at(mesh.points[i], f); });
-    for (size_t i = 0; i < mesh.points.size(); ++i)
-        for (int a = 0; a < 3; ++a) mesh.points[i][size_t(a)] += d[i] * mesh.normals[i][size_t(a)];
-    computeNormals(mesh);
-    return d;
+    std::vector<double> d(groups.size());
+    const auto t0 = std::chrono::steady_clock::now();
+    displacementAt(disp, f, groups.positions.empty() ? nullptr : groups.positions[0].data(), groups.size(), d.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    std::vector<V3> moved = groups.positions;
+    for (size_t g = 0; g < moved.size(); ++g)
+        for (int a = 0; a < 3; ++a) moved[g][size_t(a)] += d[g] * normals[g][size_t(a)];
+    // Smooth normals of the moved surface, one per position, given to every vertex there.
+    const std::vector<V3> after = positionNormals(mesh, groups, &moved);
+    mesh.normals.resize(mesh.points.size());
+    std::vector<double> perVertex(mesh.points.size());
+    for (size_t i = 0; i < mesh.points.size(); ++i) {
+        const uint32_t g = groups.groupOf[i];
+        mesh.points[i] = moved[g];
+        mesh.normals[i] = after[g];
+        perVertex[i] = d[g];
+    }
+    if (stats) {
+        stats->positions = groups.size();
+        stats->dMin = d.empty() ? 0 : *std::min_element(d.begin(), d.end());
+        stats->dMax = d.empty() ? 0 : *std::max_element(d.begin(), d.end());
+        stats->noiseSeconds = std::chrono::duration<double>(t1 - t0).count();
+    }
+    return perVertex;
+}
+
+UpAxis conventionalUpAxis(const std::string& path)
+{
+    const size_t dot = path.rfind('.'), slash = path.rfind('/');
+    std::string e = dot == std::string::npos || (slash != std::string::npos && dot < slash) ? "" : path.substr(dot);
+    for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return e == ".obj" || e == ".gltf" || e == ".glb" || e == ".fbx" ? UpAxis::Y : UpAxis::Z;
+}
+
+void toSceneFrame(TriMesh& mesh, UpAxis up)
+{
+    if (up == UpAxis::Z) return;
+    // File (x, y, z), y up, -z forward  ->  scene (x, -z, y).
+    auto f = [](V3& v) { v = {v[0], -v[2], v[1]}; };
+    for (auto& p : mesh.points) f(p);
+    for (auto& n : mesh.normals) f(n);
+}
+
+void fromSceneFrame(TriMesh& mesh, UpAxis up)
+{
+    if (up == UpAxis::Z) return;
+    auto f = [](V3& v) { v = {v[0], v[2], -v[1]}; };
+    for (auto& p : mesh.points) f(p);
+    for (auto& n : mesh.normals) f(n);
 }
 
 uint64_t countFoldOvers(const TriMesh& before, const TriMesh& after)

@@ -51,9 +51,59 @@ void computeNormals(TriMesh& mesh);
 /// Throws std::invalid_argument when the result would pass 2^32 - 1 vertices.
 void subdivide(TriMesh& mesh, int levels);
 
-/// Move every vertex along its normal by d(p) at its original position; normals recomputed.
-/// Returns the displacements (world units), one per vertex, in vertex order.
-std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp);
+/// Vertices grouped by position: vertices whose coordinates are bit-identical (-0 = +0) are one
+/// point, whatever their UVs or normals (io::readMesh keeps a UV seam or a hard edge as two
+/// vertices at one position).  Groups are numbered in the order of their first vertex.
+struct PositionGroups {
+    std::vector<uint32_t> groupOf;             ///< group of each vertex
+    std::vector<std::array<double, 3>> positions;  ///< the position of each group
+    size_t size() const { return positions.size(); }
+};
+PositionGroups groupByPosition(const TriMesh& mesh);
+
+/// Unit normal of each position group: the mean of the normals of all triangles around the
+/// position, weighted by the triangle's angle at that corner (Thuermer and Wuethrich, "Computing
+/// vertex normals from polygonal facets", JGT 1998; Blender's default, its manual on the Weighted
+/// Normal modifier: "Corner Angle ... the method Blender uses by default").  Unlike an area
+/// weighting it does not change when a face is split into more triangles.  Zero for a position
+/// that no non-degenerate triangle uses.  @a positions replaces groups.positions when given.
+std::vector<std::array<double, 3>> positionNormals(const TriMesh& mesh, const PositionGroups& groups,
+                                                   const std::vector<std::array<double, 3>>* positions = nullptr);
+
+/// What displaceVertices did.
+struct VertexDisplaceStats {
+    uint64_t positions = 0;        ///< distinct positions moved (each once)
+    double dMin = 0, dMax = 0;     ///< range of d over the positions, world units
+    double noiseSeconds = 0;       ///< wall time of the noise evaluation alone
+};
+
+/// d(p) at @a count points (x, y, z interleaved) into @a out, through the batch point path
+/// (noise::evalPoints, in parallel chunks of fixed size, so any thread count gives the same bits):
+/// out[i] = amplitude * float(fractal(q_i)), q_i the mapping of at(), the float being what the batch
+/// contract gives.  It differs from at() by the float rounding of the noise only.
+void displacementAt(const Displacement& disp, const noise::Fractal& fractal, const double* xyz, size_t count,
+                    double* out);
+
+/// Move every position along its normal by d(p) at its original position.  Vertices that share a
+/// position (groupByPosition) get one displacement along one normal (positionNormals), so no UV
+/// seam or hard edge opens.  The file's normals are not used for the direction (they differ
+/// across a hard edge); afterwards every vertex gets the angle-weighted normal of its position on
+/// the moved surface (smooth shading; a hard edge of the input is smoothed).  UVs, faces and the
+/// vertex count stay.  Returns the displacements (world units), one per vertex, in vertex order.
+std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, VertexDisplaceStats* stats = nullptr);
+
+/// Which axis of a mesh file points up.  The scenes, the noise and `render` are Z-up; a Y-up file
+/// point (x, y, z) is the scene point (x, -z, y): the inverse of Blender's OBJ export (forward -Z,
+/// up Y), which writes a Blender point (x, y, z) as (x, z, -y).
+enum class UpAxis { Y, Z };
+/// The convention of the format: Y for .obj (Blender's OBJ exporter default, as most tools'),
+/// .gltf and .glb (the glTF specification) and .fbx; Z for .ply, .stl (Blender's PLY and STL
+/// exporters default to up Z) and anything else.
+UpAxis conventionalUpAxis(const std::string& path);
+/// Points and normals from the file's frame into the scene's Z-up frame, and back.  Exact (axis
+/// swaps and sign changes only): fromSceneFrame(toSceneFrame(m)) gives m's bits.
+void toSceneFrame(TriMesh& mesh, UpAxis up);
+void fromSceneFrame(TriMesh& mesh, UpAxis up);
 
 /// Triangles whose normal points against its normal before displacement (dot < 0): fold-overs.
 uint64_t countFoldOvers(const TriMesh& before, const TriMesh& after);
