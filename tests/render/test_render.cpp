@@ -15,6 +15,7 @@
 
 #include "render_test_util.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -213,4 +214,46 @@ TEST(Render, BadArgumentsAreRefused)
     r = run("render " + tmpDir() + "/nothing_####.vdb");
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("no files match"), std::string::npos) << r.err;
+}
+
+namespace {
+/// Rows and columns of @a img that hold mesh pixels (the mesh's warm colour has red above blue;
+/// the sky behind it has blue above red).
+std::pair<int, int> meshExtent(vtkImageData* img)
+{
+    int dims[3];
+    img->GetDimensions(dims);
+    int x0 = dims[0], x1 = -1, y0 = dims[1], y1 = -1;
+    for (int y = 0; y < dims[1]; ++y)
+        for (int x = 0; x < dims[0]; ++x) {
+            auto* p = static_cast<unsigned char*>(img->GetScalarPointer(x, y, 0));
+            if (p[0] > p[2] + 8) {
+                x0 = std::min(x0, x), x1 = std::max(x1, x);
+                y0 = std::min(y0, y), y1 = std::max(y1, y);
+            }
+        }
+    return {x1 - x0 + 1, y1 - y0 + 1};
+}
+}  // namespace
+
+TEST(Render, MeshStandsUpByItsFormatsUpAxis)
+{
+    // A post 2 tall along y, as a Y-up OBJ holds a standing object; seen from the side (azimuth
+    // 0, elevation 0, z up) it must stand, and read as Z-up it lies along y, seen end on.
+    const std::string obj = tmpDir() + "/post.obj";
+    std::ofstream f(obj);
+    for (int i = 0; i < 8; ++i) f << "v " << ((i & 1) ? 0.1 : -0.1) << " " << ((i & 2) ? 2.0 : 0.0) << " " << ((i & 4) ? 0.1 : -0.1) << "\n";
+    // The 6 faces of the box.
+    f << "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n";
+    f.close();
+    Result r = run("render --mesh " + obj + " -o " + tmpDir() + "/post_y.png --size 200x200 --camera 0,0");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto standing = meshExtent(readPng(tmpDir() + "/post_y.png"));
+    r = run("render --mesh " + obj + " -o " + tmpDir() + "/post_z.png --size 200x200 --camera 0,0 --up z");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto lying = meshExtent(readPng(tmpDir() + "/post_z.png"));
+    EXPECT_GT(standing.second, 3 * standing.first) << standing.first << " x " << standing.second;
+    EXPECT_LT(lying.second, 2 * lying.first) << lying.first << " x " << lying.second;
+    r = run("render --mesh " + obj + " --up w");
+    EXPECT_EQ(r.code, 2);
 }

@@ -14,6 +14,7 @@
 #include <voxnoise/io/error.h>
 #include <voxnoise/io/mesh.h>
 #include <voxnoise/version.h>
+#include <voxnoise/volumes/displace.h>
 #include <voxnoise/volumes/grid_io.h>
 
 #include <CLI/CLI.hpp>
@@ -111,7 +112,7 @@ View parseView(const std::string& size, const std::string& camera)
 }
 
 struct RenderOptions {
-    std::string input, output, grid = "density", size, camera, mesh;
+    std::string input, output, grid = "density", size, camera, mesh, up;
     uint64_t maxVoxels = 200ull * 200ull * 200ull;
 };
 
@@ -127,7 +128,13 @@ int runRender(RenderOptions o, int argc, char** argv)
         if (!input.empty()) throw BadInput("give either a .vdb file or --mesh, not both");
         // Read and checked before an X display is started for it (and again by the child that
         // ensureDisplay may run under xvfb-run).
-        const voxnoise::io::Mesh m = voxnoise::io::readMesh(mesh);
+        voxnoise::io::Mesh m = voxnoise::io::readMesh(mesh);
+        // Turned into the render's Z-up frame, so a Y-up export stands rather than lying on its back.
+        volumes::UpAxis up = volumes::conventionalUpAxis(mesh);
+        if (o.up == "y" || o.up == "Y") up = volumes::UpAxis::Y;
+        else if (o.up == "z" || o.up == "Z") up = volumes::UpAxis::Z;
+        else if (!o.up.empty()) throw BadInput("--up must be y or z, got '" + o.up + "'");
+        volumes::toSceneFrame(m, up);
         ensureDisplay(argc, argv);
         if (output.empty()) output = replaceExtension(mesh, ".png");
         renderMesh(m, output, view);
@@ -187,6 +194,8 @@ CommandSetup renderCommand(int argc, char** argv)
         render->add_option("--camera", o->camera, "azimuth,elevation[,distance]: degrees around and above the z-up centre (default 35,20; distance auto)");
         render->add_option("--grid", o->grid, "Grid to render")->capture_default_str();
         render->add_option("--mesh", o->mesh, "Render this mesh (.obj, .ply, .stl) instead of a volume");
+        render->add_option("--up", o->up, "With --mesh: y or z, the mesh's up axis (default by format: y for .obj, .gltf, .glb, "
+                                          ".fbx; z for .ply, .stl), turned to the render's z up");
         render->add_option("--max-voxels", o->maxVoxels, "Box-filter larger grids down to at most this many voxels")->capture_default_str();
         render->footer("With no DISPLAY, the render re-runs itself under xvfb-run (package xvfb). A sequence also gives an\n"
                        "MP4 next to the PNGs when ffmpeg is installed.");
