@@ -7,3 +7,21 @@ add_test(NAME blender.ImportsTheCloudSequence
           --python ${CMAKE_CURRENT_SOURCE_DIR}/check_import.py -- $<TARGET_FILE:voxnoise> ${CMAKE_CURRENT_BINARY_DIR}/work)
 set_tests_properties(blender.ImportsTheCloudSequence PROPERTIES LABELS volumes TIMEOUT 300
   FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
+
+# Issue 12: displacement of Blender's own Suzanne.  The fixture exports it (OBJ and PLY with
+# Blender's default options, and STL); test_suzanne checks the displaced files for cracks and
+# structure (GoogleTest); check_displace.py re-imports them in Blender.
+set(VOXNOISE_SUZANNE_DIR ${CMAKE_CURRENT_BINARY_DIR}/suzanne)
+add_test(NAME blender.ExportSuzanne
+  COMMAND ${VOXNOISE_BLENDER} -b --factory-startup --python-exit-code 1
+          --python ${CMAKE_CURRENT_SOURCE_DIR}/export_suzanne.py -- ${VOXNOISE_SUZANNE_DIR})
+set_tests_properties(blender.ExportSuzanne PROPERTIES LABELS tools TIMEOUT 120 FIXTURES_SETUP suzanne
+  FAIL_REGULAR_EXPRESSION "Traceback")
+voxnoise_add_test(test_suzanne LABEL tools SOURCES test_suzanne.cpp LIBS voxnoise::io
+  PROPERTIES FIXTURES_REQUIRED suzanne ENVIRONMENT VOXNOISE_SUZANNE_DIR=${VOXNOISE_SUZANNE_DIR})
+add_test(NAME blender.ReimportsDisplacedSuzanne
+  COMMAND ${VOXNOISE_BLENDER} -b --factory-startup --python-exit-code 1
+          --python ${CMAKE_CURRENT_SOURCE_DIR}/check_displace.py -- $<TARGET_FILE:voxnoise> ${VOXNOISE_SUZANNE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/displaced)
+set_tests_properties(blender.ReimportsDisplacedSuzanne PROPERTIES LABELS tools TIMEOUT 300 FIXTURES_REQUIRED suzanne
+  FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
