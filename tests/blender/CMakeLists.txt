@@ -10,7 +10,9 @@ set_tests_properties(blender.ImportsTheCloudSequence PROPERTIES LABELS volumes T
 
 # Issue 12: displacement of Blender's own Suzanne.  The fixture exports it (OBJ and PLY with
 # Blender's default options, and STL); test_suzanne checks the displaced files for cracks and
-# structure (GoogleTest); check_displace.py re-imports them in Blender.
+# structure (GoogleTest); check_displace.py re-imports them in Blender.  `displace` is in
+# voxnoise-render: without the renderer there is nothing to test.
+if(TARGET voxnoise-render)
 set(VOXNOISE_SUZANNE_DIR ${CMAKE_CURRENT_BINARY_DIR}/suzanne)
 add_test(NAME blender.ExportSuzanne
   COMMAND ${VOXNOISE_BLENDER} -b --factory-startup --python-exit-code 1
@@ -25,3 +27,4 @@ add_test(NAME blender.ReimportsDisplacedSuzanne
           ${CMAKE_CURRENT_BINARY_DIR}/displaced)
 set_tests_properties(blender.ReimportsDisplacedSuzanne PROPERTIES LABELS tools TIMEOUT 300 FIXTURES_REQUIRED suzanne
   FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
+endif()
