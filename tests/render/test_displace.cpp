@@ -318,3 +318,17 @@ TEST(Displace, FoldOverAdviceFollowsTheOptionsUsed)
     EXPECT_EQ(r.err.find("--subdivide"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--amplitude (now 6"), std::string::npos) << r.err;
 }
+
+TEST(Displace, KeepHardEdgesKeepsTheCubesFacesApart)
+{
+    voxnoise::io::writeMesh(vmtest::cubeWithFaceUvs(), dir() + "/hard.obj");
+    Result r = run("displace --mesh " + dir() + "/hard.obj -o " + dir() + "/hard_smooth.obj --amplitude 0.15");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(countLines(dir() + "/hard_smooth.obj", "vn "), 8u) << "smooth: one normal per corner";
+    r = run("displace --mesh " + dir() + "/hard.obj -o " + dir() + "/hard_kept.obj --amplitude 0.15 --keep-hard-edges");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(countLines(dir() + "/hard_kept.obj", "v "), 8u) << "still one point per corner";
+    EXPECT_GT(countLines(dir() + "/hard_kept.obj", "vn "), 8u) << "the faces keep normals of their own";
+    const TriMesh got = voxnoise::io::readMesh(dir() + "/hard_kept.obj");
+    EXPECT_EQ(vmtest::openEdgesByPosition(got), 0u);
+}

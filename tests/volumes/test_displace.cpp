@@ -153,3 +153,39 @@ TEST(DisplaceMesh, IsolatedAndDegeneratePointsStayPut)
     EXPECT_EQ(out.points[c - 1], m.points[c - 1]) << "no face gives it a direction";
     EXPECT_EQ(vmtest::outputPositionsPerGroup(m, out), 1u) << "the degenerate corner moves with the cube's corner";
 }
+
+TEST(DisplaceMesh, HardEdgesStayHardWhenAsked)
+{
+    // The cube's corners have three normals (hard edges): kept apart, each vertex's normal is that
+    // of its own (moved) square; the UV sphere's seam has one normal per position: still smooth.
+    const TriMesh cube = cubeWithFaceUvs();
+    TriMesh out = cube;
+    vol::displaceVertices(out, strongNoise(), nullptr, true);
+    EXPECT_EQ(vmtest::outputPositionsPerGroup(cube, out), 1u) << "the positions stay shared";
+    const auto g = vol::groupByPosition(out);
+    std::vector<std::set<std::array<double, 3>>> normalsAt(g.size());
+    for (size_t i = 0; i < out.points.size(); ++i) normalsAt[g.groupOf[i]].insert(out.normals[i]);
+    for (const auto& s : normalsAt) EXPECT_EQ(s.size(), 3u) << "three faces meet at each corner";
+    for (size_t t = 0; t < out.triangles.size(); ++t) {
+        // The moved square is nearly flat: its vertices' normals are within a few degrees of the
+        // triangle's own normal, and far from the smooth corner normal (55 degrees away).
+        const auto& a = out.points[out.triangles[t][0]];
+        const auto& b = out.points[out.triangles[t][1]];
+        const auto& c = out.points[out.triangles[t][2]];
+        const std::array<double, 3> u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        std::array<double, 3> n{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        for (double& x : n) x /= len;
+        for (uint32_t k : out.triangles[t]) {
+            const auto& m = out.normals[k];
+            EXPECT_GT(m[0] * n[0] + m[1] * n[1] + m[2] * n[2], 0.95) << "triangle " << t;
+        }
+    }
+    const TriMesh s = uvSphere(12, 24);
+    TriMesh smooth = s;
+    vol::displaceVertices(smooth, strongNoise(), nullptr, true);
+    const auto gs = vol::groupByPosition(smooth);
+    std::vector<std::set<std::array<double, 3>>> at(gs.size());
+    for (size_t i = 0; i < smooth.points.size(); ++i) at[gs.groupOf[i]].insert(smooth.normals[i]);
+    for (const auto& n : at) EXPECT_EQ(n.size(), 1u) << "a UV seam with one normal is no hard edge";
+}

@@ -20,7 +20,7 @@ struct Options {
     std::string scene, mesh, output, frames, vdb, map, mapSize = "1024x1024", up;
     double amplitude = 0, voxelSize = 0, extent = 0, foldWarn = 0.01;
     int subdivideLevels = 0;
-    bool volume = false, tileable = false;
+    bool volume = false, tileable = false, keepHardEdges = false;
 };
 
 struct BadInput : std::invalid_argument {
@@ -147,7 +147,7 @@ int run(const Options& o)
         } else {
             volumes::TriMesh moved = base;
             volumes::VertexDisplaceStats st;
-            volumes::displaceVertices(moved, disp, &st);
+            volumes::displaceVertices(moved, disp, &st, o.keepHardEdges);
             const uint64_t folds = volumes::countFoldOvers(base, moved);
             volumes::fromSceneFrame(moved, up);
             io::writeMesh(moved, out);
@@ -186,10 +186,14 @@ std::function<int()> setupDisplace(CLI::App& sub)
                    "y or z: the input's up axis (default by format: y for .obj, .gltf, .glb, .fbx, as Blender's OBJ exporter "
                    "writes; z for .ply and .stl, as Blender's PLY and STL exporters write). The noise is sampled in the "
                    "scene's z-up frame; the output is written in the input's frame");
+    sub.add_flag("--keep-hard-edges", o->keepHardEdges,
+                 "Vertex path: where the input's normals differ at one position (a hard edge, flat shading), keep them "
+                 "apart: each vertex's normal from its own faces (default: smooth normals, one per position)");
     sub.add_option("--foldover-warn", o->foldWarn, "Warn when more than this fraction of triangles flips")->capture_default_str();
     sub.footer("Vertex path: vertices at one position (the two sides of a UV seam or of a hard edge) move as one point,\n"
                "along the corner-angle-weighted normal of all faces around it, so no seam opens. The output keeps the\n"
-               "vertices, triangles and UVs and gets smooth normals of the moved surface (hard edges are smoothed);\n"
+               "vertices, triangles and UVs and gets smooth normals of the moved surface (hard edges are smoothed\n"
+               "unless --keep-hard-edges); "
                "polygons come out as triangles.");
     return [o] { return run(*o); };
 }

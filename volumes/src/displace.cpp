@@ -265,7 +265,7 @@ void displacementAt(const Displacement& disp, const noise::Fractal& fractal, con
     });
 }
 
-std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, VertexDisplaceStats* stats)
+std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, VertexDisplaceStats* stats, bool keepHardEdges)
 {
     const PositionGroups groups = groupByPosition(mesh);
     const std::vector<V3> normals = positionNormals(mesh, groups);
@@ -277,14 +277,37 @@ std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, Ve
     std::vector<V3> moved = groups.positions;
     for (size_t g = 0; g < moved.size(); ++g)
         for (int a = 0; a < 3; ++a) moved[g][size_t(a)] += d[g] * normals[g][size_t(a)];
+    // Hard positions: the input's vertices there have normals that differ (compared before the
+    // input's normals are replaced below).
+    std::vector<char> hard;
+    if (keepHardEdges && mesh.normals.size() == mesh.points.size()) {
+        hard.assign(groups.size(), 0);
+        std::vector<uint32_t> first(groups.size(), UINT32_MAX);
+        for (size_t i = 0; i < mesh.points.size(); ++i) {
+            uint32_t& f0 = first[groups.groupOf[i]];
+            if (f0 == UINT32_MAX) f0 = uint32_t(i);
+            else if (mesh.normals[i] != mesh.normals[f0]) hard[groups.groupOf[i]] = 1;
+        }
+    }
     // Smooth normals of the moved surface, one per position, given to every vertex there.
     const std::vector<V3> after = positionNormals(mesh, groups, &moved);
+    std::vector<V3> own;  // at hard positions: over the triangles of each vertex alone
+    if (std::find(hard.begin(), hard.end(), 1) != hard.end()) {
+        PositionGroups byVertex;  // every vertex its own group
+        byVertex.groupOf.resize(mesh.points.size());
+        byVertex.positions.resize(mesh.points.size());
+        for (size_t i = 0; i < mesh.points.size(); ++i) {
+            byVertex.groupOf[i] = uint32_t(i);
+            byVertex.positions[i] = moved[groups.groupOf[i]];
+        }
+        own = positionNormals(mesh, byVertex);
+    }
     mesh.normals.resize(mesh.points.size());
     std::vector<double> perVertex(mesh.points.size());
     for (size_t i = 0; i < mesh.points.size(); ++i) {
         const uint32_t g = groups.groupOf[i];
         mesh.points[i] = moved[g];
-        mesh.normals[i] = after[g];
+        mesh.normals[i] = !own.empty() && hard[g] && own[i] != V3{0, 0, 0} ? own[i] : after[g];
         perVertex[i] = d[g];
     }
     if (stats) {

@@ -88,9 +88,13 @@ void displacementAt(const Displacement& disp, const noise::Fractal& fractal, con
 /// position (groupByPosition) get one displacement along one normal (positionNormals), so no UV
 /// seam or hard edge opens.  The file's normals are not used for the direction (they differ
 /// across a hard edge); afterwards every vertex gets the angle-weighted normal of its position on
-/// the moved surface (smooth shading; a hard edge of the input is smoothed).  UVs, faces and the
-/// vertex count stay.  Returns the displacements (world units), one per vertex, in vertex order.
-std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, VertexDisplaceStats* stats = nullptr);
+/// the moved surface (smooth shading; a hard edge of the input is smoothed).  With
+/// @a keepHardEdges, a position where the input's vertices had different normals (a hard edge, a
+/// flat-shaded face) gives each of its vertices the corner-angle mean over the triangles that use
+/// that vertex only, so the edge stays hard (the smoothing groups are the file's).  UVs, faces and
+/// the vertex count stay.  Returns the displacements (world units), one per vertex, in vertex order.
+std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp, VertexDisplaceStats* stats = nullptr,
+                                     bool keepHardEdges = false);
 
 /// Which axis of a mesh file points up.  The scenes, the noise and `render` are Z-up; a Y-up file
 /// point (x, y, z) is the scene point (x, -z, y): the inverse of Blender's OBJ export (forward -Z,
