@@ -189,3 +189,17 @@ TEST(DisplaceMesh, HardEdgesStayHardWhenAsked)
     for (size_t i = 0; i < smooth.points.size(); ++i) at[gs.groupOf[i]].insert(smooth.normals[i]);
     for (const auto& n : at) EXPECT_EQ(n.size(), 1u) << "a UV seam with one normal is no hard edge";
 }
+
+TEST(DisplaceMesh, SubdividedSeamsStayClosed)
+{
+    // subdivide() gives each side of a seam midpoints of its own (their UVs differ), at the same
+    // position: bit-identical sums, so they are one point for the displacement.
+    for (TriMesh in : {cubeWithFaceUvs(), uvSphere(6, 12)}) {
+        vol::subdivide(in, 2);
+        EXPECT_EQ(vmtest::openEdgesByPosition(in), 0u);
+        TriMesh out = in;
+        vol::displaceVertices(out, strongNoise());
+        EXPECT_EQ(vmtest::outputPositionsPerGroup(in, out), 1u);
+        EXPECT_EQ(vmtest::openEdgesByPosition(out), 0u);
+    }
+}
