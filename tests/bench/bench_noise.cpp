@@ -13,6 +13,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -107,6 +108,58 @@ void runScalar(benchmark::State& state, const EvalT& ev)
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kVoxels));
 }
 
+/// Arbitrary points: 262,144 uniform random points in [-256, 256)^dims (fixed seed), the
+/// workload of issue 12's table (FastNoise2's GenPositionArray on the same count).
+constexpr size_t kRandomPoints = size_t(1) << 18;
+
+const std::vector<double>& randomPoints(int dims)
+{
+    static std::vector<double> pts[5];
+    std::vector<double>& v = pts[dims];
+    if (v.empty()) {
+        std::mt19937_64 rng(20261215u + uint64_t(dims));
+        std::uniform_real_distribution<double> u(-256.0, 256.0);
+        v.resize(kRandomPoints * size_t(dims));
+        for (double& x : v) x = u(rng);
+    }
+    return v;
+}
+
+std::vector<float>& pointOut()
+{
+    static std::vector<float> buf(kRandomPoints, 1.0f);
+    return buf;
+}
+
+/// One evalPoints call over all the random points per iteration.
+template <class EvalT>
+void runPoints(benchmark::State& state, const EvalT& ev, int dims)
+{
+    const std::vector<double>& pts = randomPoints(dims);
+    float* out = pointOut().data();
+    for (auto _ : state) {
+        evalPoints(ev, pts.data(), kRandomPoints, out);
+        benchmark::DoNotOptimize(out);
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kRandomPoints));
+    state.SetLabel(batchLabel(ev));
+}
+
+/// The same random points through a point evaluator, one call per point (the scalar path).
+template <class EvalT>
+void runPointsScalar(benchmark::State& state, const EvalT& ev, int dims)
+{
+    const std::vector<double>& pts = randomPoints(dims);
+    float* out = pointOut().data();
+    for (auto _ : state) {
+        for (size_t i = 0; i < kRandomPoints; ++i) out[i] = float(ev.eval(pts.data() + i * size_t(dims)));
+        benchmark::DoNotOptimize(out);
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kRandomPoints));
+}
+
 std::vector<Mode> modesOf(const VariantInfo& info, int dims)
 {
     std::vector<Mode> r = {Mode::Direct};
@@ -186,6 +239,31 @@ void registerAll()
         fs.octaves = 6;
         const Fractal f(NoiseSpec{}, fs, 3);
         runWholeGrid(st, f, 3);
+    });
+
+    // Arbitrary points (evalPoints), and the same points through the scalar evaluator.
+    for (int dims : {3, 4}) {
+        const std::string base = "noise/modified/" + std::to_string(dims) + "d/direct/";
+        benchmark::RegisterBenchmark((base + "points").c_str(), [dims](benchmark::State& st) {
+            const Noise n(NoiseSpec{}, dims);
+            runPoints(st, n, dims);
+        });
+        benchmark::RegisterBenchmark((base + "points-scalar").c_str(), [dims](benchmark::State& st) {
+            const Noise n(NoiseSpec{}, dims);
+            runPointsScalar(st, n, dims);
+        });
+    }
+    benchmark::RegisterBenchmark("fbm6/modified/3d/points", [](benchmark::State& st) {
+        FractalSpec fs;
+        fs.octaves = 6;
+        const Fractal f(NoiseSpec{}, fs, 3);
+        runPoints(st, f, 3);
+    });
+    benchmark::RegisterBenchmark("peer/libnoise/gradient3d/points", [](benchmark::State& st) {
+        struct {
+            double eval(const double* p) const { return noise::GradientCoherentNoise3D(p[0], p[1], p[2], 0, noise::QUALITY_STD); }
+        } gradient;
+        runPointsScalar(st, gradient, 3);
     });
 
     // Peers from Debian: libnoise 1.0 on the same 64^3 points, through the same loop as the

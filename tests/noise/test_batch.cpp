@@ -403,3 +403,157 @@ TEST(Batch, ConcurrentCallsGiveTheSameBits)
     b.join();
     for (size_t n = 0; n < grids.size(); ++n) EXPECT_TRUE(sameBits(want[n], got[n])) << "grid " << n;
 }
+
+namespace {
+
+/// Coordinates where a split can go wrong: around the fast path's bound 2^30 and the int32
+/// limit 2^31 (both signs, a few ulps either side), lattice points and their neighbours,
+/// -tiny (the split rounds up to the next lattice point), +-0, cells that are multiples of the
+/// hash rings 61 and 289 (where the quotient of the reduction is an integer), and magnitudes up
+/// to 1e18 (the exact path), where every double is an integer.
+std::vector<double> edgeCoordinates(std::mt19937_64& rng)
+{
+    std::vector<double> r = {0.0, -0.0, 1e-300, -1e-300, -1e-20, -1e-17, 0.5, -0.5, 1.0, -1.0};
+    for (double b : {1073741824.0, 2147483648.0, 4294967296.0, 9007199254740992.0 / 2, 9007199254740992.0}) {
+        for (double s : {1.0, -1.0}) {
+            double x = s * b;
+            for (int k = 0; k < 4; ++k) x = std::nextafter(x, 0.0);
+            for (int k = 0; k < 9; ++k) {
+                r.push_back(x);
+                r.push_back(x - s * 0.5);
+                r.push_back(x + s * 0.25);
+                x = std::nextafter(x, s * 1e300);
+            }
+        }
+    }
+    std::uniform_int_distribution<int64_t> cell(-(int64_t(1) << 30), int64_t(1) << 30);
+    std::uniform_real_distribution<double> frac(0.0, 1.0);
+    for (int64_t ring : {61, 289}) {
+        for (int i = 0; i < 40; ++i) {
+            const int64_t c = (cell(rng) / ring) * ring;  // a multiple of the ring, both signs
+            for (int64_t d : {-1, 0, 1}) {
+                r.push_back(double(c + d));
+                r.push_back(double(c + d) + frac(rng));
+            }
+        }
+    }
+    std::uniform_real_distribution<double> expo(-20.0, 18.0);
+    for (int i = 0; i < 200; ++i) {
+        const double x = std::pow(10.0, expo(rng));
+        r.push_back(i % 2 ? x : -x);
+    }
+    return r;
+}
+
+/// n points of @a dims coordinates: each coordinate drawn from @a coords or, one in three, uniform
+/// in [-256, 256) (so that blocks mix fast and exact lanes).
+std::vector<double> mixedPoints(const std::vector<double>& coords, int dims, size_t n, std::mt19937_64& rng)
+{
+    std::uniform_int_distribution<size_t> pick(0, coords.size() - 1);
+    std::uniform_real_distribution<double> u(-256.0, 256.0);
+    std::vector<double> pts;
+    for (size_t i = 0; i < n * size_t(dims); ++i) pts.push_back(i % 3 == 1 ? u(rng) : coords[pick(rng)]);
+    return pts;
+}
+
+std::vector<FractalSpec> pointFractals()
+{
+    std::vector<FractalSpec> r;
+    const struct {
+        FractalKind kind;
+        double octaves, lacunarity, gain;
+    } cases[] = {{FractalKind::Fbm, 6, 2, 0.5},         {FractalKind::Turbulence, 3.5, 2, 0.5},
+                 {FractalKind::Ridged, 5, 2.2, 0.5},    {FractalKind::None, 1, 2, 0.5},
+                 {FractalKind::Fbm, 4, 1.7, 0.6}};
+    for (const auto& c : cases) {
+        FractalSpec fs;
+        fs.kind = c.kind;
+        fs.octaves = c.octaves;
+        fs.lacunarity = c.lacunarity;
+        fs.gain = c.gain;
+        r.push_back(fs);
+    }
+    return r;
+}
+
+}  // namespace
+
+TEST(Batch, PointsAtSplitEdgesEqualPointEvaluator)
+{
+    std::mt19937_64 rng(424242);
+    const std::vector<double> coords = edgeCoordinates(rng);
+    for (int dims = 1; dims <= 4; ++dims) {
+        const size_t n = 777;  // several chunks and a partial lane block
+        const std::vector<double> pts = mixedPoints(coords, dims, n, rng);
+        for (const NoiseSpec& spec : allSpecs(dims)) {
+            const Noise noise(spec, dims);
+            std::vector<float> want(n);
+            for (size_t i = 0; i < n; ++i) want[i] = float(noise.eval(&pts[i * size_t(dims)]));
+            forEachTarget([&](const std::string& t) {
+                std::vector<float> got(n, -9.0f);
+                evalPoints(noise, pts.data(), n, got.data());
+                EXPECT_TRUE(sameBits(want, got)) << describe(spec, dims, t) << " edge points";
+            });
+        }
+    }
+}
+
+TEST(Batch, FractalPointsAtSplitEdgesEqualPointEvaluator)
+{
+    std::mt19937_64 rng(777);
+    const std::vector<double> coords = edgeCoordinates(rng);
+    for (int dims = 1; dims <= 4; ++dims) {
+        const size_t n = 531;
+        const std::vector<double> pts = mixedPoints(coords, dims, n, rng);
+        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+            for (const FractalSpec& fs : pointFractals()) {
+                NoiseSpec ns;
+                ns.hash = h;
+                const Fractal fr(ns, fs, dims);
+                std::vector<float> want(n);
+                for (size_t i = 0; i < n; ++i) want[i] = float(fr.eval(&pts[i * size_t(dims)]));
+                forEachTarget([&](const std::string& t) {
+                    std::vector<float> got(n, -9.0f);
+                    evalPoints(fr, pts.data(), n, got.data());
+                    EXPECT_TRUE(sameBits(want, got))
+                        << describe(ns, dims, t) << " fractal " << toString(fs.kind) << " edge points";
+                });
+            }
+    }
+}
+
+TEST(Batch, RandomPointsEqualPointEvaluator)
+{
+    // The benchmark's workload ([-256, 256)^d) and a wide one ([-2^31, 2^31)^d), every length
+    // from 0 to 40 (lane tails), plain noise and fBm.
+    std::mt19937_64 rng(99);
+    for (int dims = 1; dims <= 4; ++dims)
+        for (double range : {256.0, 2147483648.0}) {
+            std::uniform_real_distribution<double> u(-range, range);
+            std::vector<double> pts(4096 * size_t(dims));
+            for (double& x : pts) x = u(rng);
+            const Noise noise(NoiseSpec{}, dims);
+            FractalSpec fs;
+            const Fractal fr(NoiseSpec{}, fs, dims);
+            std::vector<float> want(4096), wantF(4096);
+            for (size_t i = 0; i < 4096; ++i) {
+                want[i] = float(noise.eval(&pts[i * size_t(dims)]));
+                wantF[i] = float(fr.eval(&pts[i * size_t(dims)]));
+            }
+            forEachTarget([&](const std::string& t) {
+                std::vector<float> got(4096), gotF(4096);
+                evalPoints(noise, pts.data(), 4096, got.data());
+                evalPoints(fr, pts.data(), 4096, gotF.data());
+                EXPECT_TRUE(sameBits(want, got)) << dims << "d range " << range << " " << t;
+                EXPECT_TRUE(sameBits(wantF, gotF)) << dims << "d range " << range << " fbm " << t;
+                for (size_t len = 0; len <= 40; ++len) {
+                    std::vector<float> part(len + 1, -3.0f);
+                    evalPoints(noise, pts.data(), len, part.data());
+                    EXPECT_TRUE(sameBits(std::vector<float>(want.begin(), want.begin() + long(len)),
+                                         std::vector<float>(part.begin(), part.begin() + long(len))))
+                        << dims << "d, " << len << " points, " << t;
+                    EXPECT_EQ(part[len], -3.0f) << "wrote past the end: " << len << " points, " << t;
+                }
+            });
+        }
+}
