@@ -27,7 +27,7 @@ namespace {
 
 using simd::KernelTable;
 
-const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr};
+const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr, nullptr};
 
 /// Targets this CPU runs, best first.
 std::vector<const KernelTable*> supportedTables()
@@ -368,9 +368,82 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
 
 constexpr size_t kPointChunk = 256;
 
+/// Whether any of the n doubles is an infinity or NaN (exponent all ones), without a branch per
+/// value, so that the scan vectorises.
+bool anyNonFinite(const double* x, size_t n)
+{
+    uint64_t bad = 0;
+    for (size_t i = 0; i < n; ++i) {
+        uint64_t b;
+        std::memcpy(&b, x + i, sizeof b);
+        bad |= uint64_t((b & 0x7ff0000000000000ull) == 0x7ff0000000000000ull);
+    }
+    return bad != 0;
+}
+
+/// The fused point path (the kernels split each coordinate themselves): no axis period, so that
+/// octaveCoordinate() is p L^i + o_i; false = not handled.
+bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, float* out)
+{
+    const KernelTable& kt = table();
+    const int dims = noise.dims();
+    const NoiseSpec& ns = noise.spec();
+    if (!kt.pointsFused || !batchVectorised(ns, dims)) return false;
+    for (int a = 0; a < dims; ++a)
+        if (ns.period[size_t(a)] != 0) return false;
+    simd::PointsFusedJob job{};
+    job.dims = dims;
+    job.hash = hashId(ns.hash);
+    if (!fractal) {
+        job.n = n;
+        job.pts = pts;
+        job.out = out;
+        kt.pointsFused(job);  // non-finite lanes give 0, as Noise::eval
+        return true;
+    }
+    Scratch& sc = scratch();
+    if (sc.values.size() < kPointChunk) {
+        sc.values.resize(kPointChunk);
+        sc.sum.resize(kPointChunk);
+        sc.prev.resize(kPointChunk);
+    }
+    const std::vector<OctaveInfo>& octaves = octavesOf(*fractal);
+    simd::AccumJob acc = accumJob(fractal->spec(), sc);
+    job.transform = true;
+    for (size_t c0 = 0; c0 < n; c0 += kPointChunk) {
+        const size_t m = std::min(kPointChunk, n - c0);
+        const double* p = pts + c0 * size_t(dims);
+        // Fractal::eval gives 0 for a non-finite point before any octave (ridged would not sum to
+        // 0 from zero octaves); an octave coordinate that overflows gives that octave 0, as in
+        // the kernel.
+        if (anyNonFinite(p, m * size_t(dims))) {
+            for (size_t i = 0; i < m; ++i) out[c0 + i] = float(fractal->eval(p + i * size_t(dims)));
+            continue;
+        }
+        if (octaves.empty()) std::fill(out + c0, out + c0 + m, 0.0f);
+        job.n = m;
+        job.pts = p;
+        job.out = sc.values.data();
+        acc.n = m;
+        for (size_t oi = 0; oi < octaves.size(); ++oi) {
+            const OctaveInfo& o = octaves[oi];
+            job.freq = o.freq;
+            for (int a = 0; a < dims; ++a) job.off[a] = double(o.index) * kOctaveOffset[a];
+            kt.pointsFused(job);
+            acc.first = o.index == 0;
+            acc.init = oi == 0;
+            acc.out = oi + 1 == octaves.size() ? out + c0 : nullptr;
+            acc.weight = o.weight;
+            kt.accumulate(acc);
+        }
+    }
+    return true;
+}
+
 /// The SIMD point path; false = not handled (then nothing was written).
 bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, float* out)
 {
+    if (fusedPoints(noise, fractal, pts, n, out)) return true;
     const KernelTable& kt = table();
     const int dims = noise.dims();
     if (!kt.points || !batchVectorised(noise.spec(), dims)) return false;

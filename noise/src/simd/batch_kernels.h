@@ -47,6 +47,21 @@ struct PointJob {
     float* out;
 };
 
+/// n points straight from their interleaved coordinates pts[i * dims + a], no axis period:
+/// q = p (transform false, as Noise::eval gets it) or q = p * freq + off[a] (octaveCoordinate()
+/// without a period, off[a] = double(index) * kOctaveOffset[a]).  Each q is split in the
+/// kernel; out[i] = (2/N) raw_N, or 0 where a q is not finite (the point evaluator's rule).
+struct PointsFusedJob {
+    int dims;
+    int hash;
+    size_t n;
+    const double* pts;
+    bool transform;
+    double freq;
+    double off[4];
+    float* out;
+};
+
 /// Fractal accumulation of one octave of float values v into double sums (fractal.cpp order):
 /// fbm: sum += weight * v; turbulence: sum += weight * |v|; ridged: Musgrave's step with prev.
 struct AccumJob {
@@ -77,6 +92,7 @@ struct KernelTable {
     void (*points)(const PointJob&);
     void (*accumulate)(const AccumJob&);
     void (*split)(const SplitJob&);
+    void (*pointsFused)(const PointsFusedJob&);
 };
 
 /// Lanes of the yz plane set up at once, and the scratch that needs: 18 plane arrays plus the
