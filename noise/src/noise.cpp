@@ -161,7 +161,7 @@ double modifiedKernel(const Noise& self, const double* p, const uint64_t* period
     splitAll<HashT>(p, period, N, s);
     RealT raw;
     if constexpr (M == Mode::Direct) {
-        raw = modifiedRawDirect<RealT, HashT, N>(s);
+        raw = modifiedRawDirectShared<RealT, HashT, N>(s);
     } else if constexpr (M == Mode::Factored) {
         raw = modifiedRawFactored<RealT, HashT, N>(s);
     } else {

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <sstream>
 
@@ -400,4 +401,52 @@ TEST(Modified, TableErrorShrinksLikeRMinus2)
     std::printf("table error perm289 3D rms: r=2 %.3e r=4 %.3e r=8 %.3e\n", rms[0], rms[1], rms[2]);
     EXPECT_GT(rms[0] / rms[1], 2.5);  // r = 2 is coarse: the h^2 term is not yet dominant
     EXPECT_GT(rms[1] / rms[2], 3.0);
+}
+
+namespace {
+
+template <class RealT, class HashT, int N>
+void expectSharedEqualsDirect(std::mt19937_64& rng)
+{
+    std::uniform_int_distribution<uint64_t> cell(0, HashT::kRing - 1);
+    std::uniform_real_distribution<double> frac(0.0, 1.0);
+    for (int i = 0; i < 4000; ++i) {
+        AxisSplit s[N];
+        for (int a = 0; a < N; ++a) {
+            const uint64_t c = cell(rng);
+            s[a].i0 = uint32_t(c);
+            s[a].i1 = uint32_t((c + 1) % HashT::kRing);
+            // Fractions in [0, 1), with 0 and values next to 1 among them.
+            s[a].f = i % 13 == 0 ? 0.0 : (i % 17 == 0 ? std::nextafter(1.0, 0.0) : frac(rng));
+        }
+        const RealT want = modifiedRawDirect<RealT, HashT, N>(s);
+        const RealT got = modifiedRawDirectShared<RealT, HashT, N>(s);
+        ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0)
+            << HashT::kName << " " << N << "d, sizeof " << sizeof(RealT) << ": " << double(want) << " vs " << double(got);
+    }
+}
+
+template <class HashT>
+void expectSharedEqualsDirectAllDims(std::mt19937_64& rng)
+{
+    expectSharedEqualsDirect<float, HashT, 1>(rng);
+    expectSharedEqualsDirect<float, HashT, 2>(rng);
+    expectSharedEqualsDirect<float, HashT, 3>(rng);
+    expectSharedEqualsDirect<float, HashT, 4>(rng);
+    expectSharedEqualsDirect<double, HashT, 3>(rng);
+    expectSharedEqualsDirect<double, HashT, 4>(rng);
+}
+
+}  // namespace
+
+TEST(Modified, SharedChainEqualsDirectBitForBit)
+{
+    std::mt19937_64 rng(2026);
+    expectSharedEqualsDirectAllDims<HashBbs61>(rng);
+    expectSharedEqualsDirectAllDims<HashPerm289>(rng);
+    expectSharedEqualsDirectAllDims<HashPcg>(rng);
+    // The table holds P itself for every chain sum (k < 2 ring).
+    for (uint32_t k = 0; k < 2 * HashBbs61::kRing; ++k) EXPECT_EQ(detail::permChain<HashBbs61>(k), HashBbs61::perm(k));
+    for (uint32_t k = 0; k < 2 * HashPerm289::kRing; ++k)
+        EXPECT_EQ(detail::permChain<HashPerm289>(k), HashPerm289::perm(k));
 }

@@ -13,7 +13,7 @@ struct HashBbs61 {
     static constexpr uint64_t kRing = 61;     ///< lattice coordinates may be reduced mod this
     static constexpr uint32_t kRange = 61;    ///< P takes values in [0, kRange)
     static constexpr const char* kName = "bbs61";
-    static inline uint32_t perm(uint32_t k)
+    static constexpr uint32_t perm(uint32_t k)
     {
         const uint32_t m = k % 61u;
         return (m * m) % 61u;
@@ -26,7 +26,7 @@ struct HashPerm289 {
     static constexpr uint64_t kRing = 289;
     static constexpr uint32_t kRange = 289;
     static constexpr const char* kName = "perm289";
-    static inline uint32_t perm(uint32_t k)
+    static constexpr uint32_t perm(uint32_t k)
     {
         const uint32_t m = k % 289u;
         return ((34u * m + 10u) * m) % 289u;
@@ -39,7 +39,7 @@ struct HashPcg {
     static constexpr uint64_t kRing = uint64_t(1) << 32;
     static constexpr uint32_t kRange = 65536;
     static constexpr const char* kName = "pcg";
-    static inline uint32_t perm(uint32_t v)
+    static constexpr uint32_t perm(uint32_t v)
     {
         const uint32_t state = v * 747796405u + 2891336453u;
         const uint32_t word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;

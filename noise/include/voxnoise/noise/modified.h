@@ -67,6 +67,67 @@ inline RealT modifiedRawDirect(const AxisSplit* split)
     return detail::nestedLerp<RealT, N>(v, s);
 }
 
+namespace detail {
+
+/// P(k) for every k below twice the ring, the largest sum the chain forms (a reduced lattice
+/// coordinate plus a previous hash), built at compile time from HashT::perm itself.
+template <class HashT>
+struct PermLut {
+    uint16_t v[2 * HashT::kRing];
+    constexpr PermLut() : v()
+    {
+        for (uint32_t k = 0; k < 2 * HashT::kRing; ++k) v[k] = static_cast<uint16_t>(HashT::perm(k));
+    }
+};
+template <class HashT>
+inline constexpr PermLut<HashT> kPermLut{};
+
+/// P(k) for a sum of the chain (k < 2 ring): one table load for the periodic hashes.
+template <class HashT>
+inline uint32_t permChain(uint32_t k)
+{
+    if constexpr (HashT::kRing <= 1024) return kPermLut<HashT>.v[k];
+    else return HashT::perm(k);
+}
+
+}  // namespace detail
+
+/// modifiedRawDirect() with the chained hashes of the 2^n corners computed as a tree, the
+/// trailing axes' partial chains shared (3D: 14 permutations instead of 24, 4D: 30 instead of
+/// 64), each one a table load for bbs61 and perm289.  The hashes are the same integers and the
+/// float operations the same, in the same order, so the result is the same bits
+/// (test_modified.cpp compares the two).  The point evaluator uses this one.
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawDirectShared(const AxisSplit* split)
+{
+    RealT f[N], g[N], s[N], v[1 << N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = static_cast<RealT>(split[a].f);
+        g[a] = f[a] - RealT(1);
+        s[a] = fadeQuintic(f[a]);
+    }
+    // h[c]: c's bit a = offset on axis a, built from the last axis down (chainHash's order).
+    uint32_t h[1 << N];
+    h[0] = detail::permChain<HashT>(split[N - 1].i0);
+    h[1] = detail::permChain<HashT>(split[N - 1].i1);
+    int count = 2;
+    for (int a = N - 2; a >= 0; --a) {
+        for (int c = count - 1; c >= 0; --c) {  // in place, from the top: h[c] is read before it is overwritten
+            const uint32_t t = h[c];
+            h[2 * c] = detail::permChain<HashT>(split[a].i0 + t);
+            h[2 * c + 1] = detail::permChain<HashT>(split[a].i1 + t);
+        }
+        count *= 2;
+    }
+    for (int c = 0; c < (1 << N); ++c) {
+        // f - 0 is f itself, bit for bit, so offset 0 takes f and offset 1 takes f - 1.
+        RealT dot = detail::signedTerm(h[c], 0, (c & 1) ? g[0] : f[0]);
+        for (int a = 1; a < N; ++a) dot = dot + detail::signedTerm(h[c], a, ((c >> a) & 1) ? g[a] : f[a]);
+        v[c] = dot;
+    }
+    return detail::nestedLerp<RealT, N>(v, s);
+}
+
 /// The three 2D functions of the factorisation on one lattice cell with explicit corner rows:
 /// t = raw_2 (bits 0, 1), gz and gw = fade-bilerp of the z (bit 2) and w (bit 3) gradient signs.
 template <class RealT>
