@@ -153,11 +153,49 @@ inline bool allFinite(const double* p, int n)
     return true;
 }
 
+constexpr double kSmallBound = 1073741824.0;  // 2^30
+
+/// splitAxis(p[a], 0, ring) for every axis where |p[a]| < 2^30 (false, and @a s not complete,
+/// otherwise; also for NaN and infinities): the same steps, with the cell in int32, whose
+/// remainder equals floorMod's int64 one there.
+template <class HashT, int N>
+inline bool splitSmall(const double* p, AxisSplit* s)
+{
+    for (int a = 0; a < N; ++a) {
+        if (!(std::fabs(p[a]) < kSmallBound)) return false;
+        double fl = std::floor(p[a]);
+        double f = p[a] - fl;
+        if (f >= 1.0) {  // p = -tiny: the lattice point above, as splitAxis()
+            f = 0.0;
+            fl += 1.0;
+        }
+        const int32_t c = static_cast<int32_t>(fl);
+        if constexpr (HashT::kRing == (uint64_t(1) << 32)) {
+            s[a].i0 = static_cast<uint32_t>(c);
+            s[a].i1 = s[a].i0 + 1u;
+        } else {
+            constexpr int32_t kR = static_cast<int32_t>(HashT::kRing);
+            int32_t r = c % kR;
+            if (r < 0) r += kR;
+            s[a].i0 = static_cast<uint32_t>(r);
+            s[a].i1 = static_cast<uint32_t>(r + 1 == kR ? 0 : r + 1);
+        }
+        s[a].f = f;
+    }
+    return true;
+}
+
 template <class RealT, class HashT, int N, Mode M>
 double modifiedKernel(const Noise& self, const double* p, const uint64_t* period)
 {
-    if (!allFinite(p, N)) return 0.0;
     AxisSplit s[N];
+    if constexpr (M == Mode::Direct) {
+        bool periodic = false;
+        for (int a = 0; a < N; ++a) periodic = periodic || period[a] != 0;
+        if (!periodic && splitSmall<HashT, N>(p, s))
+            return double(RealT(RealT(2) / RealT(N)) * modifiedRawDirectShared<RealT, HashT, N>(s));
+    }
+    if (!allFinite(p, N)) return 0.0;
     splitAll<HashT>(p, period, N, s);
     RealT raw;
     if constexpr (M == Mode::Direct) {

@@ -1,11 +1,15 @@
 /// @file test_noise.cpp  Tests of noise.h: the registry, validate(), non-finite inputs and large coordinates for every variant.
 #include <voxnoise/noise/noise.h>
 
+#include <voxnoise/noise/lattice.h>
+#include <voxnoise/noise/modified.h>
+
 #include "spec_reference.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <set>
@@ -294,4 +298,75 @@ TEST(Noise, FloatPathReturnsFloats)
             ASSERT_EQ(double(float(v)), v) << label(s, n);
         }
     });
+}
+
+namespace {
+
+/// modified_n restated from the layers: splitAxis per axis, then modifiedRawDirect (chainHash per
+/// corner), scaled by 2/n, as the spec composes them.
+template <class RealT, class HashT, int N>
+double referenceModified(const double* p)
+{
+    for (int a = 0; a < N; ++a)
+        if (!std::isfinite(p[a])) return 0.0;
+    AxisSplit s[N];
+    for (int a = 0; a < N; ++a) s[a] = splitAxis(p[a], 0, HashT::kRing);
+    return double(RealT(RealT(2) / RealT(N)) * modifiedRawDirect<RealT, HashT, N>(s));
+}
+
+template <class RealT, class HashT, int N>
+void expectEvalEqualsReference(const std::vector<double>& coords, std::mt19937_64& rng)
+{
+    NoiseSpec spec;
+    spec.hash = std::string(HashT::kName) == "bbs61" ? Hash::Bbs61 : (std::string(HashT::kName) == "perm289" ? Hash::Perm289 : Hash::Pcg);
+    spec.precision = sizeof(RealT) == 4 ? Precision::Float : Precision::Double;
+    const Noise n(spec, N);
+    std::uniform_int_distribution<size_t> pick(0, coords.size() - 1);
+    for (int i = 0; i < 3000; ++i) {
+        double p[N];
+        for (double& x : p) x = coords[pick(rng)];
+        const double want = referenceModified<RealT, HashT, N>(p), got = n.eval(p);
+        ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0) << HashT::kName << " " << N << "d " << p[0] << ": " << want
+                                                            << " vs " << got;
+    }
+}
+
+template <class HashT>
+void expectEvalEqualsReferenceAllDims(const std::vector<double>& coords, std::mt19937_64& rng)
+{
+    expectEvalEqualsReference<float, HashT, 1>(coords, rng);
+    expectEvalEqualsReference<float, HashT, 2>(coords, rng);
+    expectEvalEqualsReference<float, HashT, 3>(coords, rng);
+    expectEvalEqualsReference<float, HashT, 4>(coords, rng);
+    expectEvalEqualsReference<double, HashT, 3>(coords, rng);
+}
+
+}  // namespace
+
+TEST(Noise, ModifiedEvalEqualsTheLayersAtSplitEdges)
+{
+    // The point evaluator's int32 split below 2^30 and its exact split above must both give the
+    // layers' own result: around 2^30 and 2^31, -tiny, +-0, lattice points, ring multiples, huge.
+    std::vector<double> coords = {0.0, -0.0, -1e-20, 1e-20, 0.5, -0.5, 3.0, -3.0, 1e15 + 0.5, -1e18, 1e300,
+                                  std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()};
+    for (double b : {1073741824.0, 2147483648.0})
+        for (double sg : {1.0, -1.0}) {
+            double x = sg * b;
+            for (int k = 0; k < 3; ++k) x = std::nextafter(x, 0.0);
+            for (int k = 0; k < 7; ++k, x = std::nextafter(x, sg * 1e300)) {
+                coords.push_back(x);
+                coords.push_back(x - sg * 0.75);
+            }
+        }
+    for (int64_t m : {int64_t(61) * 17602325, int64_t(289) * 3715369, int64_t(61) * -17602325, int64_t(289) * -3715369})
+        for (int64_t d : {-1, 0, 1}) {
+            coords.push_back(double(m + d));
+            coords.push_back(double(m + d) + 0.375);
+        }
+    std::mt19937_64 rng(5150);
+    std::uniform_real_distribution<double> u(-300.0, 300.0);
+    for (int i = 0; i < 100; ++i) coords.push_back(u(rng));
+    expectEvalEqualsReferenceAllDims<HashBbs61>(coords, rng);
+    expectEvalEqualsReferenceAllDims<HashPerm289>(coords, rng);
+    expectEvalEqualsReferenceAllDims<HashPcg>(coords, rng);
 }

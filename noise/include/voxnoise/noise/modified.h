@@ -125,7 +125,14 @@ inline RealT modifiedRawDirectShared(const AxisSplit* split)
         for (int a = 1; a < N; ++a) dot = dot + detail::signedTerm(h[c], a, ((c >> a) & 1) ? g[a] : f[a]);
         v[c] = dot;
     }
-    return detail::nestedLerp<RealT, N>(v, s);
+    // detail::nestedLerp, written out here so that it is inlined with the rest (out of line, its
+    // loads of the just-stored corner values cost a third of the evaluation).
+    int width = 1 << N;
+    for (int a = 0; a < N; ++a) {
+        width >>= 1;
+        for (int j = 0; j < width; ++j) v[j] = lerp(s[a], v[2 * j], v[2 * j + 1]);
+    }
+    return v[0];
 }
 
 /// The three 2D functions of the factorisation on one lattice cell with explicit corner rows:
