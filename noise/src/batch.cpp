@@ -383,7 +383,9 @@ bool anyNonFinite(const double* x, size_t n)
 
 /// The fused point path (the kernels split each coordinate themselves): no axis period, so that
 /// octaveCoordinate() is p L^i + o_i; false = not handled.
-bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, float* out)
+/// @a outD (instead of @a out, fractals only): the double sums themselves, Fractal::eval's value.
+bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, float* out,
+                 double* outD = nullptr)
 {
     const KernelTable& kt = table();
     const int dims = noise.dims();
@@ -417,10 +419,17 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
         // 0 from zero octaves); an octave coordinate that overflows gives that octave 0, as in
         // the kernel.
         if (anyNonFinite(p, m * size_t(dims))) {
-            for (size_t i = 0; i < m; ++i) out[c0 + i] = float(fractal->eval(p + i * size_t(dims)));
+            for (size_t i = 0; i < m; ++i) {
+                const double v = fractal->eval(p + i * size_t(dims));
+                if (outD) outD[c0 + i] = v;
+                else out[c0 + i] = float(v);
+            }
             continue;
         }
-        if (octaves.empty()) std::fill(out + c0, out + c0 + m, 0.0f);
+        if (octaves.empty()) {
+            if (outD) std::fill(outD + c0, outD + c0 + m, 0.0);
+            else std::fill(out + c0, out + c0 + m, 0.0f);
+        }
         job.n = m;
         job.pts = p;
         job.out = sc.values.data();
@@ -432,10 +441,11 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
             kt.pointsFused(job);
             acc.first = o.index == 0;
             acc.init = oi == 0;
-            acc.out = oi + 1 == octaves.size() ? out + c0 : nullptr;
+            acc.out = oi + 1 == octaves.size() && !outD ? out + c0 : nullptr;
             acc.weight = o.weight;
             kt.accumulate(acc);
         }
+        if (outD && !octaves.empty()) std::copy(sc.sum.data(), sc.sum.data() + m, outD + c0);
     }
     return true;
 }
@@ -540,6 +550,27 @@ void evalPoints(const Fractal& fractal, const double* pts, size_t n, float* out)
 {
     if (simdPoints(fractal.noise(), &fractal, pts, n, out)) return;
     for (size_t i = 0; i < n; ++i) out[i] = float(fractal.eval(pts + i * size_t(fractal.dims())));
+}
+
+void evalPoints(const Fractal& fractal, const double* pts, size_t n, double* out)
+{
+    if (fusedPoints(fractal.noise(), &fractal, pts, n, nullptr, out)) return;
+    for (size_t i = 0; i < n; ++i) out[i] = fractal.eval(pts + i * size_t(fractal.dims()));
+}
+
+void evalPoints(const Noise& noise, const double* pts, size_t n, double* out)
+{
+    // Where the batch path runs, the point evaluator's value is a float widened (exactly).
+    if (!batchVectorised(noise.spec(), noise.dims())) {
+        for (size_t i = 0; i < n; ++i) out[i] = noise.eval(pts + i * size_t(noise.dims()));
+        return;
+    }
+    float buf[kPointChunk];
+    for (size_t c0 = 0; c0 < n; c0 += kPointChunk) {
+        const size_t m = std::min(kPointChunk, n - c0);
+        evalPoints(noise, pts + c0 * size_t(noise.dims()), m, buf);
+        for (size_t i = 0; i < m; ++i) out[c0 + i] = double(buf[i]);
+    }
 }
 
 const char* batchTarget() { return table().name; }

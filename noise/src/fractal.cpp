@@ -1,6 +1,8 @@
 /// @file fractal.cpp  Fractal sums and their validation.
 #include <voxnoise/noise/fractal.h>
 
+#include <voxnoise/noise/batch.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -142,7 +144,7 @@ double Fractal::eval(const double* p) const
 
 void Fractal::evalPoints(const double* pts, size_t n, double* out) const
 {
-    for (size_t i = 0; i < n; ++i) out[i] = eval(pts + i * size_t(dims()));
+    noise::evalPoints(*this, pts, n, out);  // the batch path (batch.h): the same values as eval
 }
 
 }  // namespace voxnoise::noise

@@ -1,6 +1,8 @@
 /// @file noise.cpp  Registry, names, validation and the kernel dispatch of the point evaluator.
 #include <voxnoise/noise/noise.h>
 
+#include <voxnoise/noise/batch.h>
+
 #include <voxnoise/noise/hash.h>
 #include <voxnoise/noise/lattice.h>
 #include <voxnoise/noise/modified.h>
@@ -302,7 +304,7 @@ Noise::Noise(const NoiseSpec& spec, int dims) : mSpec(spec), mDims(dims)
 
 void Noise::evalPoints(const double* pts, size_t n, double* out) const
 {
-    for (size_t i = 0; i < n; ++i) out[i] = eval(pts + i * size_t(mDims));
+    noise::evalPoints(*this, pts, n, out);  // the batch path (batch.h): the same values as eval
 }
 
 }  // namespace voxnoise::noise

@@ -557,3 +557,43 @@ TEST(Batch, RandomPointsEqualPointEvaluator)
             });
         }
 }
+
+TEST(Batch, DoublePointsEqualEvalBitForBit)
+{
+    // The double overloads (and Fractal::evalPoints / Noise::evalPoints, which call them) keep the
+    // fractal's double sum: every value equals eval() exactly, on every target.
+    std::mt19937_64 rng(31337);
+    std::vector<double> coords = edgeCoordinates(rng);
+    coords.push_back(std::numeric_limits<double>::infinity());
+    coords.push_back(std::numeric_limits<double>::quiet_NaN());
+    coords.push_back(1e308);  // finite, but L^i p overflows in the higher octaves
+    auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+    for (int dims = 1; dims <= 4; ++dims) {
+        const size_t n = 613;
+        const std::vector<double> pts = mixedPoints(coords, dims, n, rng);
+        for (const NoiseSpec& spec : allSpecs(dims)) {
+            NoiseSpec periodic = spec;
+            periodic.period[0] = 6;
+            for (const NoiseSpec& ns : {spec, periodic}) {
+                if (ns.mode == Mode::Table && ns.period[0] != 0) continue;
+                const Noise noise(ns, dims);
+                for (FractalSpec fs : pointFractals()) {
+                    if (ns.period[0] != 0) fs.lacunarity = 2;  // a period needs an integer lacunarity
+                    const Fractal fr(ns, fs, dims);
+                    forEachTarget([&](const std::string& t) {
+                        std::vector<double> got(n, -9.0), gotN(n, -9.0);
+                        fr.evalPoints(pts.data(), n, got.data());
+                        noise.evalPoints(pts.data(), n, gotN.data());
+                        size_t bad = 0, badN = 0;
+                        for (size_t i = 0; i < n; ++i) {
+                            bad += !same(got[i], fr.eval(&pts[i * size_t(dims)]));
+                            badN += !same(gotN[i], noise.eval(&pts[i * size_t(dims)]));
+                        }
+                        EXPECT_EQ(bad, 0u) << describe(ns, dims, t) << " " << toString(fs.kind) << " period " << ns.period[0];
+                        EXPECT_EQ(badN, 0u) << describe(ns, dims, t) << " noise, period " << ns.period[0];
+                    });
+                }
+            }
+        }
+    }
+}

@@ -42,6 +42,10 @@ void evalGrid(const Noise& noise, const GridSpec& grid, float* out);
 /// n points of noise.dims() interleaved coordinates; out[i] = float(noise.eval(point i)).
 void evalPoints(const Noise& noise, const double* pts, size_t n, float* out);
 void evalPoints(const Fractal& fractal, const double* pts, size_t n, float* out);
+/// As above with the values in double: out[i] = fractal.eval(point i) exactly (the sum of the
+/// octaves is formed in double); Fractal::evalPoints and Noise::evalPoints call these.
+void evalPoints(const Fractal& fractal, const double* pts, size_t n, double* out);
+void evalPoints(const Noise& noise, const double* pts, size_t n, double* out);
 
 /// The instruction set the batch kernels dispatched to on this CPU ("AVX-512", "AVX2", "SSE2",
 /// or "scalar" where no kernel is built).  Chosen once from the CPU (AVX-512 needs F, BW, DQ and
