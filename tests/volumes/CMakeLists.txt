@@ -11,3 +11,8 @@ target_include_directories(test_volumes PRIVATE ${PROJECT_SOURCE_DIR}/volumes/sr
 
 # grid_io.h's tests: their own folder, whose LABELS add `robust` to `volumes` (ctest -L robust).
 add_subdirectory(grid_io)
+
+# displace.h's batch noise (atPoints, DisplacementVolume) against at(), without the command line.
+voxnoise_add_test(test_displace_points LABEL volumes
+  SOURCES test_displace_points.cpp
+  LIBS voxnoise::volumes voxnoise::noise)

@@ -71,17 +71,27 @@ void addVdbPair(gpu::CrosscheckReport& rep, const gpu::CrosscheckConfig& cfg, do
     // central differences of step h and doubled for the cell's maximum, plus the GPU path's own
     // tolerance (x amplitude) and the float storage of the voxels.
     const noise::Fractal f = d.makeFractal();
-    double curvature = 0;
+    // Per vertex: p, then p +- h on each axis, through the batch point path in one call.
+    std::vector<std::array<double, 3>> stencil(7 * n);
     for (size_t i = 0; i < n; ++i) {
         const std::array<double, 3> p{rep.basePositions[3 * i], rep.basePositions[3 * i + 1], rep.basePositions[3 * i + 2]};
-        const double c = d.at(p, f);
-        double sum = 0;
+        stencil[7 * i] = p;
         for (size_t a = 0; a < 3; ++a) {
             auto q = p, r = p;
             q[a] += h;
             r[a] -= h;
-            sum += std::fabs(d.at(q, f) - 2 * c + d.at(r, f)) / (h * h);
+            stencil[7 * i + 1 + 2 * a] = q;
+            stencil[7 * i + 2 + 2 * a] = r;
         }
+    }
+    std::vector<double> dv(stencil.size());
+    d.atPoints(stencil.data(), stencil.size(), f, dv.data());
+    double curvature = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double c = dv[7 * i];
+        double sum = 0;
+        for (size_t a = 0; a < 3; ++a)
+            sum += std::fabs(dv[7 * i + 1 + 2 * a] - 2 * c + dv[7 * i + 2 + 2 * a]) / (h * h);
         curvature = std::max(curvature, sum);
     }
     const double bound = f.amplitudeBound() * std::fabs(double(cfg.amplitude));

@@ -65,11 +65,9 @@ CommandSetup sampleCommand()
             }
             const size_t n = pts.size() / size_t(dims);
             std::vector<double> out(n);
-            std::vector<double> q(static_cast<size_t>(dims));
-            for (size_t i = 0; i < n; ++i) {
-                for (int a = 0; a < dims; ++a) q[size_t(a)] = pts[i * size_t(dims) + size_t(a)] * setup.frequency;
-                out[i] = fractal->eval(q.data());
-            }
+            std::vector<double> q(pts.size());
+            for (size_t i = 0; i < q.size(); ++i) q[i] = pts[i] * setup.frequency;
+            fractal->evalPoints(q.data(), n, out.data());  // the batch path: eval's values, exactly
             std::string buf;
             char tmp[40];
             for (double v : out) {

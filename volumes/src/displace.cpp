@@ -60,6 +60,24 @@ double Displacement::at(const std::array<double, 3>& p, const noise::Fractal& f)
     return amplitude * f.eval(q);
 }
 
+void Displacement::atPoints(const std::array<double, 3>* pts, size_t n, const noise::Fractal& f, double* out) const
+{
+    // at()'s noise point, for a chunk of points at a time, then one batch call per chunk.
+    constexpr size_t kChunk = 1024;
+    const size_t dims = animated ? 4 : 3;
+    double q[kChunk * 4];
+    for (size_t c0 = 0; c0 < n; c0 += kChunk) {
+        const size_t m = std::min(kChunk, n - c0);
+        for (size_t i = 0; i < m; ++i) {
+            const std::array<double, 3>& p = pts[c0 + i];
+            for (size_t a = 0; a < 3; ++a) q[i * dims + a] = p[a] * frequency + offset[a];
+            if (dims == 4) q[i * 4 + 3] = w + offset[3];
+        }
+        f.evalPoints(q, m, out + c0);
+        for (size_t i = 0; i < m; ++i) out[c0 + i] = amplitude * out[c0 + i];
+    }
+}
+
 namespace {
 
 using V3 = std::array<double, 3>;
@@ -199,7 +217,9 @@ std::vector<double> displaceVertices(TriMesh& mesh, const Displacement& disp)
     }
     const noise::Fractal f = disp.makeFractal();
     std::vector<double> d(mesh.points.size());
-    tbb::parallel_for(size_t(0), mesh.points.size(), [&](size_t i) { d[i] = disp.at(mesh.points[i], f); });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        disp.atPoints(mesh.points.data() + r.begin(), r.size(), f, d.data() + r.begin());
+    });
     for (size_t i = 0; i < mesh.points.size(); ++i)
         for (int a = 0; a < 3; ++a) mesh.points[i][size_t(a)] += d[i] * mesh.normals[i][size_t(a)];
     computeNormals(mesh);
@@ -268,10 +288,17 @@ VolumeDisplaceResult displaceThroughVolume(const TriMesh& mesh, const Displaceme
     const noise::Fractal f = disp.makeFractal();
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(grid->tree());
     leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t) {
+        // One batch call per leaf (at()'s values, exactly).
+        std::array<double, 3> xyz[openvdb::FloatTree::LeafNodeType::SIZE];
+        double d[openvdb::FloatTree::LeafNodeType::SIZE];
+        size_t n = 0;
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const openvdb::Vec3d w = grid->indexToWorld(it.getCoord());
-            it.setValue(float(*it - disp.at({w.x(), w.y(), w.z()}, f)));
+            xyz[n++] = {w.x(), w.y(), w.z()};
         }
+        disp.atPoints(xyz, n, f, d);
+        n = 0;
+        for (auto it = leaf.beginValueOn(); it; ++it) it.setValue(float(*it - d[n++]));
     });
     const double inner = (r.halfWidth - 2) * voxelSize;
     gradientRange(*grid, inner, r.gradMinBefore, r.gradMaxBefore);
@@ -338,10 +365,17 @@ DisplacementVolume::DisplacementVolume(const Displacement& disp, const std::arra
         auto tree = std::make_shared<openvdb::FloatTree>(0.0f);
         openvdb::tree::ValueAccessor<openvdb::FloatTree> acc(*tree);
         const int64_t x = i0[0] + s;
-        for (int64_t y = i0[1]; y <= i1[1]; ++y)
-            for (int64_t z = i0[2]; z <= i1[2]; ++z)
-                acc.setValueOn(openvdb::Coord(int(x), int(y), int(z)),
-                               float(disp.at({double(x) * voxelSize, double(y) * voxelSize, double(z) * voxelSize}, f)));
+        // One batch call per row of z (at()'s values, exactly).
+        const size_t nz = size_t(i1[2] - i0[2] + 1);
+        std::vector<std::array<double, 3>> xyz(nz);
+        std::vector<double> d(nz);
+        for (int64_t y = i0[1]; y <= i1[1]; ++y) {
+            for (size_t k = 0; k < nz; ++k)
+                xyz[k] = {double(x) * voxelSize, double(y) * voxelSize, double(i0[2] + int64_t(k)) * voxelSize};
+            disp.atPoints(xyz.data(), nz, f, d.data());
+            for (size_t k = 0; k < nz; ++k)
+                acc.setValueOn(openvdb::Coord(int(x), int(y), int(i0[2] + int64_t(k))), float(d[k]));
+        }
         slabs[size_t(s)] = tree;
     });
     for (auto& t : slabs) grid->tree().merge(*t, openvdb::MERGE_ACTIVE_STATES);

@@ -39,6 +39,8 @@ struct Displacement {
 
     /// d(p) in world units.
     double at(const std::array<double, 3>& p, const noise::Fractal& fractal) const;
+    /// at() of the n points @a p into out[i], through the batch point path (the same values).
+    void atPoints(const std::array<double, 3>* p, size_t n, const noise::Fractal& fractal, double* out) const;
     /// The evaluator for at(); build once, share across threads (it is read-only).
     noise::Fractal makeFractal() const;
 };
