@@ -93,6 +93,28 @@ struct Bbs61 {
         return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
     }
     static constexpr bool kHasLastNot = true;
+    /// P(k) for k < 61 (a reduced lattice coordinate, the chain's first step): no reduction.
+    static VecU permBelowRing(VecU k)
+    {
+        alignas(64) static const uint32_t kSquares[32] = {0,  1,  4,  9,  16, 25, 36, 49, 3,  20, 39,
+                                                          60, 22, 47, 13, 42, 12, 45, 19, 56, 34, 14,
+                                                          57, 41, 27, 15, 5,  58, 52, 48, 46, 0};
+        const VecU idx = minU(k, 61u - k);
+        const __m512i lo = _mm512_load_si512(kSquares), hi = _mm512_load_si512(kSquares + 16);
+        return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
+    }
+    /// ~P(t + x) for t, x < 61 per lane: permLastNot() with x in a vector.
+    static VecU permNotSum(VecU t, VecU x) { return permLastNotD(VecI(t) + VecI(x) - 61); }
+    static VecU permLastNotD(VecI d)
+    {
+        alignas(64) static const uint32_t kNotSquares[32] = {
+            ~0u,  ~1u,  ~4u,  ~9u,  ~16u, ~25u, ~36u, ~49u, ~3u,  ~20u, ~39u, ~60u, ~22u, ~47u, ~13u, ~42u,
+            ~12u, ~45u, ~19u, ~56u, ~34u, ~14u, ~57u, ~41u, ~27u, ~15u, ~5u,  ~58u, ~52u, ~48u, ~46u, ~0u};
+        const VecU e = VecU(d < 0 ? -d : d);
+        const VecU idx = minU(e, 61u - e);
+        const __m512i lo = _mm512_load_si512(kNotSquares), hi = _mm512_load_si512(kNotSquares + 16);
+        return VecU(_mm512_permutex2var_epi32(lo, __m512i(idx), hi));
+    }
 #elif defined(__AVX2__)
     /// k < 122: m = k mod 61 by one conditional subtraction (min of k and k - 61, unsigned);
     /// m^2 < 3721 and floor(v / 61) = (v * 17190) >> 20 for all v < 3721 (the error
@@ -205,14 +227,14 @@ struct LaneFrac {
     VecF s[N];
 };
 
-/// (2/N) raw_N from the corner hashes h[c] (c's bit a = offset on axis a).
+/// (2/N) raw_N from the complements of the corner hashes, nh[c] = ~h[c] (c's bit a = offset on axis a).
 template <int N>
-inline VecF directFromHashes(const VecU* h, const LaneFrac<N>& fr)
+inline VecF directFromNotHashes(const VecU* nhs, const LaneFrac<N>& fr)
 {
     VecF v[1 << N];
 #pragma GCC unroll 16
     for (int c = 0; c < (1 << N); ++c) {
-        const VecU nh = ~h[c];
+        const VecU nh = nhs[c];
         VecF dot = signedTerm<0>(nh, fr.d[0][c & 1]);
         dot = dot + signedTerm<1>(nh, fr.d[1][(c >> 1) & 1]);
         dot = dot + signedTerm<2>(nh, fr.d[2][(c >> 2) & 1]);
@@ -220,6 +242,16 @@ inline VecF directFromHashes(const VecU* h, const LaneFrac<N>& fr)
         v[c] = dot;
     }
     return splatF(2.0f / float(N)) * nestedLerp<N>(v, fr.s);
+}
+
+/// (2/N) raw_N from the corner hashes h[c].
+template <int N>
+inline VecF directFromHashes(const VecU* h, const LaneFrac<N>& fr)
+{
+    VecU nh[1 << N];
+#pragma GCC unroll 16
+    for (int c = 0; c < (1 << N); ++c) nh[c] = ~h[c];
+    return directFromNotHashes<N>(nh, fr);
 }
 
 // ---- Grids: the yz plane (the lanes) is set up once per chunk with the partial chain
@@ -653,20 +685,34 @@ template <class HashT, int N>
 inline VecF pointsFromCells(const VecU (&k)[N][2], const LaneFrac<N>& fr)
 {
     // t[q]: hash of the trailing axes, q's bit j = offset on axis (N - L + j) at level L.
-    VecU t1[2], t2[4], t3[8];
-    t1[0] = HashT::perm(k[N - 1][0]);
-    t1[1] = HashT::perm(k[N - 1][1]);
+    // Where the hash has them (bbs61 on AVX-512), the first step skips the reduction (the cells
+    // are below the ring) and the last one returns ~h, the form the sign flips take.
+    auto first = [](VecU x) {
+        if constexpr (HashT::kHasLastNot) return HashT::permBelowRing(x);
+        else return HashT::perm(x);
+    };
+    auto lastNot = [](VecU t, VecU x) {
+        if constexpr (HashT::kHasLastNot) return HashT::permNotSum(t, x);
+        else return VecU(~HashT::perm(t + x));
+    };
+    VecU t1[2], t2[4];
+    t1[0] = first(k[N - 1][0]);
+    t1[1] = first(k[N - 1][1]);
 #pragma GCC unroll 4
     for (int q = 0; q < 4; ++q) t2[q] = HashT::perm(k[N - 2][q & 1] + t1[q >> 1]);
-#pragma GCC unroll 8
-    for (int q = 0; q < 8; ++q) t3[q] = HashT::perm(k[N - 3][q & 1] + t2[q >> 1]);
     if constexpr (N == 3) {
-        return directFromHashes<3>(t3, fr);
+        VecU nh[8];
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q) nh[q] = lastNot(t2[q >> 1], k[0][q & 1]);
+        return directFromNotHashes<3>(nh, fr);
     } else {
-        VecU h[16];
+        VecU t3[8];
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q) t3[q] = HashT::perm(k[1][q & 1] + t2[q >> 1]);
+        VecU nh[16];
 #pragma GCC unroll 16
-        for (int q = 0; q < 16; ++q) h[q] = HashT::perm(k[0][q & 1] + t3[q >> 1]);
-        return directFromHashes<4>(h, fr);
+        for (int q = 0; q < 16; ++q) nh[q] = lastNot(t3[q >> 1], k[0][q & 1]);
+        return directFromNotHashes<4>(nh, fr);
     }
 }
 
