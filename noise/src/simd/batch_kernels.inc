@@ -608,12 +608,13 @@ __attribute__((flatten)) void splitEntry(const SplitJob& job)
 // (lattice.h) performs, exactly or with the same rounding:
 //  - floor(q) is exact (roundscale, or floorSmall: q fits int32);
 //  - f = q - fl is the same double subtraction, float(f) the same round-to-nearest;
-//  - the cell reduction floorMod(fl, R) is exact in double: y = fl * RN(1/R) is within
-//    |fl/R| 2^-52 < 2^-27 of fl/R, while a quotient that is not an integer is at least 1/R
-//    (>= 1/289 > 2^-9) away from one, so floor(y) = floor(fl/R) there; at an integer quotient
-//    floor(y) may be one lower, which leaves r = fl - R floor(y) = R, and r = R becomes 0.
-//    R floor(y) and the subtraction are exact (integers below 2^53).  For pcg (ring 2^32) the
-//    cell is int32(fl) in two's complement, floorMod's power-of-two branch.
+//  - the cell reduction floorMod(fl, R) is exact in double: fl + 1/2 is exact, and
+//    x = (fl + 1/2) / R has the same floor as fl / R (fl is an integer) and a fractional part
+//    (j + 1/2) / R, j = 0 .. R-1, so x is at least 1/(2R) >= 1/578 > 2^-10 from any integer;
+//    y = (fl + 1/2) * RN(1/R) is within |x| 2^-51 < 2^-27 of x, hence floor(y) = floor(fl / R)
+//    and r = fl - R floor(y) lies in [0, R) with R floor(y) and the subtraction exact (integers
+//    below 2^53).  For pcg (ring 2^32) the cell is int32(fl) in two's complement, floorMod's
+//    power-of-two branch.
 // Any other lane (|q| >= 2^30, NaN, infinity, and -tiny, where f rounds to 1) sends its block
 // of 16 to splitAxis() itself, lane by lane.  test_batch.cpp compares both against the point
 // evaluator at and around every one of these edges.
@@ -646,10 +647,8 @@ inline VecL8 splitFast8(VecD8 q, VecD8& f, VecI8& cell)
         cell = __builtin_convertvector(fl, VecI8);
     } else {
         constexpr double kR = double(RingT);
-        const VecD8 quot = floorD(fl * (1.0 / kR));
-        VecD8 r = fl - quot * kR;
-        r = r >= kR ? r - kR : r;
-        cell = __builtin_convertvector(r, VecI8);
+        const VecD8 quot = floorD((fl + 0.5) * (1.0 / kR));
+        cell = __builtin_convertvector(fl - quot * kR, VecI8);
     }
     return ok;
 }
@@ -717,7 +716,7 @@ inline VecF pointsFromCells(const VecU (&k)[N][2], const LaneFrac<N>& fr)
 }
 
 /// One block of 16 points at p (16 * N doubles); false = some lane needs the exact split.
-template <class HashT, int N, uint64_t RingT>
+template <class HashT, int N, uint64_t RingT, bool TransformT>
 inline bool fusedBlockFast(const PointsFusedJob& job, const double* p, VecF& out)
 {
     VecU k[N][2];
@@ -726,7 +725,7 @@ inline bool fusedBlockFast(const PointsFusedJob& job, const double* p, VecF& out
 #pragma GCC unroll 4
     for (int a = 0; a < N; ++a) {
         VecD8 q[2] = {axisOf8<N>(p, a), axisOf8<N>(p + 8 * N, a)};
-        if (job.transform)
+        if constexpr (TransformT)
             for (VecD8& x : q) x = x * job.freq + job.off[a];
         VecD8 f[2];
         VecI8 c[2];
@@ -780,14 +779,14 @@ __attribute__((noinline, flatten)) VecF fusedBlockExact(const PointsFusedJob& jo
     return v;
 }
 
-template <class HashT, int N, uint64_t RingT>
-void pointsFusedT(const PointsFusedJob& job)
+template <class HashT, int N, uint64_t RingT, bool TransformT>
+void pointsFusedRun(const PointsFusedJob& job)
 {
     size_t i = 0;
     for (; i + kLanes <= job.n; i += kLanes) {
         const double* p = job.pts + i * N;
         VecF v;
-        if (!fusedBlockFast<HashT, N, RingT>(job, p, v)) v = fusedBlockExact<HashT, N, RingT>(job, p);
+        if (!fusedBlockFast<HashT, N, RingT, TransformT>(job, p, v)) v = fusedBlockExact<HashT, N, RingT>(job, p);
         storeF(job.out + i, v);
     }
     if (i == job.n) return;
@@ -798,10 +797,17 @@ void pointsFusedT(const PointsFusedJob& job)
         for (int a = 0; a < N; ++a) pad[l * N + a] = job.pts[src * N + size_t(a)];
     }
     VecF v;
-    if (!fusedBlockFast<HashT, N, RingT>(job, pad, v)) v = fusedBlockExact<HashT, N, RingT>(job, pad);
+    if (!fusedBlockFast<HashT, N, RingT, TransformT>(job, pad, v)) v = fusedBlockExact<HashT, N, RingT>(job, pad);
     float tmp[kLanes];
     storeF(tmp, v);
     std::memcpy(job.out + i, tmp, (job.n - i) * sizeof(float));
+}
+
+template <class HashT, int N, uint64_t RingT>
+void pointsFusedT(const PointsFusedJob& job)
+{
+    if (job.transform) pointsFusedRun<HashT, N, RingT, true>(job);
+    else pointsFusedRun<HashT, N, RingT, false>(job);
 }
 
 __attribute__((flatten)) void pointsFusedEntry(const PointsFusedJob& job)
