@@ -187,6 +187,43 @@ inline bool splitSmall(const double* p, AxisSplit* s)
     return true;
 }
 
+#if defined(__GNUC__)
+/// modifiedRawDirectShared<float, HashT, 3>() with the 8 corners on vector lanes: the same hashes,
+/// the same sign flips (exact) and the same float adds and lerps in the same order, per lane.
+template <class HashT>
+inline float modifiedRaw3Lanes(const AxisSplit* split)
+{
+    typedef float F8 __attribute__((vector_size(32)));
+    typedef float F4 __attribute__((vector_size(16)));
+    typedef uint32_t U8 __attribute__((vector_size(32)));
+    float f[3], g[3], s[3];
+    for (int a = 0; a < 3; ++a) {
+        f[a] = static_cast<float>(split[a].f);
+        g[a] = f[a] - 1.0f;
+        s[a] = fadeQuintic(f[a]);
+    }
+    using detail::permChain;
+    const uint32_t z0 = permChain<HashT>(split[2].i0), z1 = permChain<HashT>(split[2].i1);
+    const uint32_t t[4] = {permChain<HashT>(split[1].i0 + z0), permChain<HashT>(split[1].i1 + z0),
+                           permChain<HashT>(split[1].i0 + z1), permChain<HashT>(split[1].i1 + z1)};
+    const uint32_t x0 = split[0].i0, x1 = split[0].i1;
+    const U8 h = {permChain<HashT>(x0 + t[0]), permChain<HashT>(x1 + t[0]), permChain<HashT>(x0 + t[1]),
+                  permChain<HashT>(x1 + t[1]), permChain<HashT>(x0 + t[2]), permChain<HashT>(x1 + t[2]),
+                  permChain<HashT>(x0 + t[3]), permChain<HashT>(x1 + t[3])};
+    const U8 nh = ~h;
+    const U8 sign = U8{} + 0x80000000u;
+    const F8 dx = {f[0], g[0], f[0], g[0], f[0], g[0], f[0], g[0]};
+    const F8 dy = {f[1], f[1], g[1], g[1], f[1], f[1], g[1], g[1]};
+    const F8 dz = {f[2], f[2], f[2], f[2], g[2], g[2], g[2], g[2]};
+    // signedTerm: bit a of h clear negates (a flip of the sign bit, exact).
+    const F8 dot = (F8(U8(dx) ^ (nh << 31)) + F8(U8(dy) ^ ((nh << 30) & sign))) + F8(U8(dz) ^ ((nh << 29) & sign));
+    const F4 a = __builtin_shufflevector(dot, dot, 0, 2, 4, 6), b = __builtin_shufflevector(dot, dot, 1, 3, 5, 7);
+    const F4 v = a + s[0] * (b - a);  // lerp(s_x, corner, corner + x)
+    const float y0 = lerp(s[1], v[0], v[1]), y1 = lerp(s[1], v[2], v[3]);
+    return lerp(s[2], y0, y1);
+}
+#endif
+
 template <class RealT, class HashT, int N, Mode M>
 double modifiedKernel(const Noise& self, const double* p, const uint64_t* period)
 {
@@ -194,8 +231,13 @@ double modifiedKernel(const Noise& self, const double* p, const uint64_t* period
     if constexpr (M == Mode::Direct) {
         bool periodic = false;
         for (int a = 0; a < N; ++a) periodic = periodic || period[a] != 0;
-        if (!periodic && splitSmall<HashT, N>(p, s))
+        if (!periodic && splitSmall<HashT, N>(p, s)) {
+#if defined(__GNUC__)
+            if constexpr (N == 3 && sizeof(RealT) == sizeof(float))
+                return double(RealT(RealT(2) / RealT(N)) * modifiedRaw3Lanes<HashT>(s));
+#endif
             return double(RealT(RealT(2) / RealT(N)) * modifiedRawDirectShared<RealT, HashT, N>(s));
+        }
     }
     if (!allFinite(p, N)) return 0.0;
     splitAll<HashT>(p, period, N, s);
