@@ -93,11 +93,9 @@ TEST(DisplaceMesh, PointsMoveAlongTheirNormalByTheNoise)
     const auto n = vol::positionNormals(in, g);
     const auto f = disp.makeFractal();
     for (size_t i = 0; i < in.points.size(); ++i) {
-        // The batch path's value: the float of the point evaluator (batch.h's contract), times the amplitude.
+        // The batch path's value is at()'s, the point evaluator's double sum times the amplitude.
         const auto& p = in.points[i];
-        const double q[4] = {p[0] * disp.frequency + disp.offset[0], p[1] * disp.frequency + disp.offset[1],
-                             p[2] * disp.frequency + disp.offset[2], disp.w + disp.offset[3]};
-        EXPECT_EQ(d[i], disp.amplitude * double(float(f.eval(q)))) << "vertex " << i;
+        EXPECT_EQ(d[i], disp.at(p, f)) << "vertex " << i;
         for (int a = 0; a < 3; ++a)
             EXPECT_EQ(out.points[i][size_t(a)], p[size_t(a)] + d[i] * n[g.groupOf[i]][size_t(a)]) << "vertex " << i;
     }

@@ -39,6 +39,8 @@ struct Displacement {
 
     /// d(p) in world units.
     double at(const std::array<double, 3>& p, const noise::Fractal& fractal) const;
+    /// at() of the n points @a p into out[i], through the batch point path (the same values).
+    void atPoints(const std::array<double, 3>* p, size_t n, const noise::Fractal& fractal, double* out) const;
     /// The evaluator for at(); build once, share across threads (it is read-only).
     noise::Fractal makeFractal() const;
 };
@@ -78,9 +80,8 @@ struct VertexDisplaceStats {
 };
 
 /// d(p) at @a count points (x, y, z interleaved) into @a out, through the batch point path
-/// (noise::evalPoints, in parallel chunks of fixed size, so any thread count gives the same bits):
-/// out[i] = amplitude * float(fractal(q_i)), q_i the mapping of at(), the float being what the batch
-/// contract gives.  It differs from at() by the float rounding of the noise only.
+/// (Displacement::atPoints, in parallel chunks of fixed size, so any thread count gives the same
+/// bits): out[i] = at(p_i), bit for bit.
 void displacementAt(const Displacement& disp, const noise::Fractal& fractal, const double* xyz, size_t count,
                     double* out);
 
