@@ -98,7 +98,7 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                 size_t k2 = 0, taken = 0;
                 for (auto leaf = fog->tree().cbeginLeaf(); leaf; ++leaf, ++k2) {
                     if (volumes::serializeLeaf(*leaf, fog->background(), c, made[k2])) {
-                        pre.leaves.emplace(&*leaf, &made[k2]);
+                        pre.leaves.emplace(&*leaf, volumes::LeafBytes{made[k2].data(), made[k2].size()});
                         ++taken;
                     }
                 }

@@ -13,6 +13,7 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tree/NodeManager.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -156,18 +157,75 @@ VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* va
     }
 }
 
+/// Bytes appended in chunks that never move (a leaf's serialised bytes stay where they were put).
+class ByteArena {
+public:
+    LeafBytes append(const char* data, size_t n)
+    {
+        if (mChunks.empty() || mUsed + n > kChunk) {
+            mChunks.emplace_back(new char[kChunk]);
+            mUsed = 0;
+        }
+        char* at = mChunks.back().get() + mUsed;
+        std::memcpy(at, data, n);
+        mUsed += n;
+        return {at, n};
+    }
+
+private:
+    static constexpr size_t kChunk = size_t(1) << 20;
+    static_assert(kChunk >= kMaxLeafBytes);
+    std::vector<std::unique_ptr<char[]>> mChunks;
+    size_t mUsed = 0;
+};
+
+/// The serialised leaves of a frame, one arena per fill thread.
+using LeafArenas = tbb::enumerable_thread_specific<ByteArena>;
+
 struct Filled {
     openvdb::FloatGrid::Ptr density, temperature;
     FrameStats stats;
+    /// Where the leaves were serialised in the fill (their value buffers dropped): their bytes,
+    /// for the writer, and the arenas that hold them.  Null otherwise.
+    std::unique_ptr<PrecomputedLeaves> pre;
+    std::unique_ptr<LeafArenas> arenas;
 };
 
 /// The leaves of a frame before they go into a tree (fillLeaves), owned until then: the fill's
-/// whole output, with no file format in it.
+/// whole output.  Where the writer in use takes leaf bytes made ahead (leafBytesAhead), each leaf
+/// is serialised as it is made and only its bytes are kept (the leaf has no value buffer), and a
+/// leaf of one value, all active, which tools::prune would make a tile, is that tile from the
+/// start: a frame then holds about its file's size, not its tree's.
 struct FilledLeaves {
     std::vector<std::unique_ptr<FloatLeaf>> density, temperature;  ///< in candidate order, null where empty
     FrameStats stats;
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
+    bool valuesDropped = false;
+    uint32_t compression = 0;                             ///< the file's flags the bytes were made with
+    std::vector<LeafBytes> densityBytes, temperatureBytes;  ///< by candidate, where valuesDropped
+    std::vector<float> densityTile, temperatureTile;        ///< by candidate: a tile's value, NaN where none
+    std::vector<openvdb::Coord> candidateOrigins;           ///< where valuesDropped (the tiles' places)
+    std::unique_ptr<LeafArenas> arenas;
 };
+
+/// LeafNode::isConstant(min, max, state, tolerance 0) for the values of a leaf whose voxels are
+/// all active (the test tools::prune makes), in the same comparisons; tools::prune's tile then gets
+/// the leaf's median, which for values that all compare equal is values[0] (active values are above
+/// a threshold >= 0, so no -0 / +0 pair).
+bool constantLeaf(const float* v)
+{
+    float lo = v[0], hi = v[0];
+    for (int i = 1; i < 512; ++i) {
+        if (v[i] < lo) {
+            if ((hi - v[i]) > 0.0f) return false;
+            lo = v[i];
+        } else if (v[i] > hi) {
+            if ((v[i] - lo) > 0.0f) return false;
+            hi = v[i];
+        }
+    }
+    return true;
+}
 
 /// Upper bound of the density over the voxels [lo, hi] (index space, inclusive).
 double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
@@ -294,6 +352,7 @@ struct FrameFill {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     };
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
+    LeafArenas* arenas = nullptr;                  ///< where out.valuesDropped
 
     FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
         : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o)
@@ -466,6 +525,10 @@ private:
         }
         if (!any) return;
         addToRange(values, on);
+        if (mF.out.valuesDropped) {
+            keepLeafBytes(l, li, words, values);
+            return;
+        }
         const auto ta = std::chrono::steady_clock::now();
         auto leaf = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);  // allocation and first touch of the buffer
         mF.allocNanos += nanosSince(ta);
@@ -480,6 +543,35 @@ private:
             mF.out.temperature[li] = std::move(t);
         }
         mF.out.density[li] = std::move(leaf);
+    }
+
+    /// keepLeaf where the leaves are serialised here: the leaf's bytes into this thread's arena
+    /// and a leaf without values (or the tile tools::prune would make of it); the same for the
+    /// temperature twin.
+    void keepLeafBytes(int l, size_t li, const uint64_t* words, const float* values)
+    {
+        bool full = true;
+        for (int w = 0; w < 8; ++w) full = full && words[w] == ~uint64_t(0);
+        ByteArena& arena = mF.arenas->local();
+        FloatLeaf::NodeMaskType mask;
+        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+        auto keep = [&](const float* v, std::unique_ptr<FloatLeaf>& leaf, LeafBytes& bytes, float& tile) {
+            if (full && constantLeaf(v)) {
+                tile = v[0];
+                return;
+            }
+            alignas(64) char buf[kMaxLeafBytes];
+            bytes = arena.append(buf, serializeActiveValues(words, v, mF.out.compression, buf));
+            leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), origin(l), 0.0f, false);
+            leaf->setValueMask(mask);
+        };
+        keep(values, mF.out.density[li], mF.out.densityBytes[li], mF.out.densityTile[li]);
+        if (mS.temperature) {
+            const double* e = mB.e.data() + size_t(l) * 512;
+            alignas(64) float t[512];
+            for (int v = 0; v < 512; ++v) t[v] = (words[v >> 6] >> (v & 63)) & 1 ? float(e[v]) : 0.0f;
+            keep(t, mF.out.temperature[li], mF.out.temperatureBytes[li], mF.out.temperatureTile[li]);
+        }
     }
 
     void addToRange(const float* values, const uint8_t* on)
@@ -532,14 +624,51 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
     const std::vector<Run> runs = leafRuns(candidates);
     out.density.resize(candidates.size());
     if (s.temperature) out.temperature.resize(candidates.size());
+    out.compression = fileCompression(s);
+    out.valuesDropped = !s.half && leafBytesAhead(out.compression);
+    if (out.valuesDropped) {
+        const float none = std::numeric_limits<float>::quiet_NaN();
+        out.densityBytes.resize(candidates.size());
+        out.densityTile.assign(candidates.size(), none);
+        if (s.temperature) {
+            out.temperatureBytes.resize(candidates.size());
+            out.temperatureTile.assign(candidates.size(), none);
+        }
+        out.arenas = std::make_unique<LeafArenas>();
+    }
     FrameFill f(s, model, candidates, out);
+    f.arenas = out.arenas.get();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
         thread_local RunBuffers buffers;
         for (size_t ri = r.begin(); ri != r.end(); ++ri) RunFill(f, runs[ri], buffers).fill();
     });
     collectStatistics(f, out);
+    if (out.valuesDropped) out.candidateOrigins = std::move(candidates);
     out.stats.fillSeconds = seconds(t0);
     return out;
+}
+
+/// tools::prune (tolerance 0) above the leaf level: an internal node whose values are all one
+/// tile value and state becomes that tile, bottom up (TolerancePruneOp's operators for the root and
+/// the internal nodes whose children are internal nodes; its leaf-level test, which reads values,
+/// is not run: the fill made those tiles).
+using PruneOp = openvdb::tools::TolerancePruneOp<openvdb::FloatTree>;
+struct PruneAboveLeavesOp {
+    const PruneOp* op;
+    void operator()(openvdb::FloatTree::RootNodeType& root) const { (*op)(root); }
+    template <typename NodeT>
+    void operator()(NodeT& node) const
+    {
+        if constexpr (NodeT::LEVEL >= 2) (*op)(node);
+    }
+};
+
+void pruneAboveLeaves(openvdb::FloatTree& tree)
+{
+    using Upper = PruneAboveLeavesOp;
+    const PruneOp op(tree, 0.0f);
+    openvdb::tree::NodeManager<openvdb::FloatTree, openvdb::FloatTree::DEPTH - 2> nodes(tree);
+    nodes.foreachBottomUp(Upper{&op}, /*threaded=*/true, /*grainSize=*/1);
 }
 
 /// The grids of a frame from its leaves: a tree each, pruned, and the frame's summary completed.
@@ -559,15 +688,39 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         g->setSaveFloatAsHalf(s.half);
         return g;
     };
+    if (in.valuesDropped) {
+        out.pre = std::make_unique<PrecomputedLeaves>();
+        out.pre->compression = in.compression;
+        out.pre->valuesDropped = true;
+        out.arenas = std::move(in.arenas);
+    }
+    // The leaves without values (valuesDropped) and the tiles their constant twins became: the
+    // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
+    auto assemble = [&](openvdb::FloatGrid& grid, std::vector<std::unique_ptr<FloatLeaf>>& leaves,
+                        const std::vector<LeafBytes>& bytes, const std::vector<float>& tiles) {
+        auto& tree = grid.tree();
+        if (!in.valuesDropped) {
+            for (auto& l : leaves)
+                if (l) tree.addLeaf(l.release());
+            openvdb::tools::prune(tree);
+            return;
+        }
+        out.pre->leaves.reserve(out.pre->leaves.size() + leaves.size() / 2);
+        for (size_t i = 0; i < leaves.size(); ++i) {
+            if (leaves[i]) {
+                out.pre->leaves.emplace(leaves[i].get(), bytes[i]);
+                tree.addLeaf(leaves[i].release());
+            } else if (!std::isnan(tiles[i])) {
+                tree.addTile(1, in.candidateOrigins[i], tiles[i], true);
+            }
+        }
+        pruneAboveLeaves(tree);
+    };
     out.density = makeGrid(s.grid);
-    for (auto& l : in.density)
-        if (l) out.density->tree().addLeaf(l.release());
-    openvdb::tools::prune(out.density->tree());
+    assemble(*out.density, in.density, in.densityBytes, in.densityTile);
     if (s.temperature) {
         out.temperature = makeGrid("temperature");
-        for (auto& l : in.temperature)
-            if (l) out.temperature->tree().addLeaf(l.release());
-        openvdb::tools::prune(out.temperature->tree());
+        assemble(*out.temperature, in.temperature, in.temperatureBytes, in.temperatureTile);
     }
     st.activeVoxels = out.density->activeVoxelCount();
     st.activeLeaves = out.density->tree().leafCount();
@@ -575,7 +728,11 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         st.minValue = in.minValue;
         st.maxValue = in.maxValue;
     }
-    st.memoryBytes = out.density->memUsage() + (out.temperature ? out.temperature->memUsage() : 0);
+    // Grid::memUsage of the full tree: leaves without values lack SIZE floats each.
+    auto memory = [&](const openvdb::FloatGrid& g) {
+        return uint64_t(g.memUsage()) + (in.valuesDropped ? uint64_t(g.tree().leafCount()) * FloatLeaf::SIZE * sizeof(float) : 0);
+    };
+    st.memoryBytes = memory(*out.density) + (out.temperature ? memory(*out.temperature) : 0);
     st.fillSeconds += seconds(t0);
     return out;
 }
@@ -631,16 +788,22 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
     }
 
-    // io::File::write's bytes (Archive::write, seekable), built in memory with each leaf compressed
-    // once and in parallel (vdb_serialize.cpp), then one checked write through an AtomicFile:
-    // the frame is complete or absent, also on a full disk or a signal.
+    // io::File::write's bytes (Archive::write, seekable), with each leaf compressed once and in
+    // parallel (vdb_serialize.cpp), passed to an AtomicFile as they are made: the header, then
+    // each grid's compressed leaves straight from the compression buffers, so the whole file is
+    // never in memory beside the tree.  The frame is complete or absent, also on a full disk or a
+    // signal (an io::IoError from a write leaves the temporary removed).
+    io::AtomicFile out(file);
+    const ByteSink sink = [&out](const char* data, size_t n) { out.write(data, n); };
     try {
-        serializeVdb(scratch, grids, meta, fileCompression(s), pre);
+        serializeVdb(scratch, grids, meta, fileCompression(s), sink, pre);
+    } catch (const io::IoError&) {
+        throw;
     } catch (const std::exception& e) {
         throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
     }
-    io::writeFileAtomically(file, scratch.file.data(), scratch.file.size());
-    f.stats.fileBytes = uint64_t(scratch.file.size());
+    f.stats.fileBytes = uint64_t(out.size());
+    out.commit();
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
 }
@@ -650,7 +813,8 @@ FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, con
                          VdbScratch& scratch)
 {
     Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees
-    return writeFilled(s, frame, file, tile, filled, scratch, /*pre=*/nullptr);  // serializeVdb compresses the leaves
+    // The leaves' bytes made in the fill, or (pre null) serializeVdb compresses the leaves.
+    return writeFilled(s, frame, file, tile, filled, scratch, filled.pre.get());
 }
 
 }  // namespace

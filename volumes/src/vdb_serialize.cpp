@@ -50,6 +50,7 @@ using LeafMask = FloatLeaf::NodeMaskType;
 constexpr size_t kLeavesPerBlock = 64;
 constexpr size_t kMaskBytes = sizeof(LeafMask::Word) * LeafMask::WORD_COUNT;  ///< NodeMask::save of a leaf
 
+
 /// A seekable std::streambuf over a byte buffer that outlives it (its capacity is kept).
 class VectorBuf : public std::streambuf {
 public:
@@ -62,6 +63,19 @@ public:
         mPos = bytes.size();
     }
     size_t size() const { return mBytes->size(); }
+    /// Pass the bytes so far to @a sink and empty the buffer; stream positions go on counting
+    /// from the bytes passed (a later seek must not go back into them).
+    void flushTo(const ByteSink& sink)
+    {
+        if (mBytes->size() > 0) sink(mBytes->data(), mBytes->size());
+        mBase += mBytes->size();
+        mBytes->clear();
+        mPos = 0;
+    }
+    /// Bytes passed to a sink before the buffer's first byte.
+    size_t base() const { return mBase; }
+    /// Count @a n bytes passed to the sink by the caller (the buffer is empty).
+    void skip(size_t n) { mBase += n; }
 
 protected:
     std::streamsize xsputn(const char* data, std::streamsize n) override
@@ -82,16 +96,16 @@ protected:
     }
     pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
     {
-        const off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes->size());
+        const off_type base = dir == std::ios_base::beg ? -off_type(mBase) : dir == std::ios_base::cur ? off_type(mPos) : off_type(mBytes->size());
         if (base + off < 0) return pos_type(off_type(-1));
         mPos = size_t(base + off);
-        return pos_type(off_type(mPos));
+        return pos_type(off_type(mBase + mPos));
     }
     pos_type seekpos(pos_type p, std::ios_base::openmode mode) override { return seekoff(off_type(p), std::ios_base::beg, mode); }
 
 private:
     Bytes* mBytes = nullptr;
-    size_t mPos = 0;
+    size_t mPos = 0, mBase = 0;
 };
 
 #if VOXNOISE_FAST_VDB_WRITER
@@ -137,7 +151,10 @@ class ParallelArchive : public io::Archive {
 public:
     ParallelArchive(uint32_t compression, const PrecomputedLeaves* pre) : mPre(pre) { setCompression(compression); }
 
-    void writeAll(VdbScratch& scratch, std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const
+    /// @a sb: the buffer under @a os; with a @a sink, each float grid's leaf blocks go to it
+    /// directly, after the bytes before them.
+    void writeAll(VdbScratch& scratch, std::ostream& os, VectorBuf& sb, const ByteSink* sink, const openvdb::GridCPtrVec& grids,
+                  const openvdb::MetaMap& meta) const
     {
         io::StreamMetadata::Ptr fileMeta(new io::StreamMetadata);
         io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
@@ -150,7 +167,7 @@ public:
         for (const auto& grid : grids) {
             io::GridDescriptor gd(grid->getName(), grid->type(), grid->saveFloatAsHalf());
             if (auto floatGrid = openvdb::GridBase::constGrid<openvdb::FloatGrid>(grid)) {
-                writeFloatGrid(scratch, gd, *floatGrid, os, fileMeta);
+                writeFloatGrid(scratch, gd, *floatGrid, os, sb, sink, fileMeta);
             } else {
                 writeGrid(gd, grid, os, /*seekable=*/true);
             }
@@ -161,7 +178,7 @@ public:
 
 private:
     void writeFloatGrid(VdbScratch& scratch, io::GridDescriptor& gd, const openvdb::FloatGrid& grid, std::ostream& os,
-                        io::StreamMetadata::Ptr& fileMeta) const
+                        VectorBuf& sb, const ByteSink* sink, io::StreamMetadata::Ptr& fileMeta) const
     {
         // Archive::writeGrid: a grid-level copy of the stream metadata while this grid is written.
         io::StreamMetadata::Ptr gridMeta(new io::StreamMetadata(*fileMeta));
@@ -197,10 +214,27 @@ private:
         // volumes and level sets).
         const bool fast = !toHalf && gridCompression == compression();
         const PrecomputedLeaves* pre = fast && mPre && mPre->compression == gridCompression ? mPre : nullptr;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
+        // Leaves that are only bytes (the cloud fill's): their delayed-load entries here, and the
+        // bytes themselves go to the file from where they are, after the topology (no block copy).
+        std::vector<LeafBytes> direct;
+        if (pre && pre->valuesDropped) {
+            direct.resize(leafCount);
+            for (size_t i = 0; i < leafCount; ++i) {
+                const auto it = pre->leaves.find(&leaves.leaf(i));
+                if (it == pre->leaves.end()) throw std::logic_error("a leaf without values has no bytes");
+                direct[i] = it->second;
+                delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(direct[i].size - kMaskBytes - 1));
+            }
+        }
+        if (direct.empty()) tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
-                VectorBuf sb(scratch.blocks[b]);
-                std::ostream bos(&sb);
+                // Room for the block's leaves at their largest on the short path, so that the
+                // buffer is not regrown (each regrowth would leave the smaller copy to the
+                // allocator's cache, resident); kept for the next frame.
+                scratch.blocks[b].reserve(kLeavesPerBlock * kMaxLeafBytes);
+                VectorBuf bsb(scratch.blocks[b]);
+                std::ostream bos(&bsb);
                 io::setDataCompression(bos, gridCompression);
                 io::setGridBackgroundValuePtr(bos, &background);
                 const size_t end = std::min(leafCount, (b + 1) * kLeavesPerBlock);
@@ -209,22 +243,24 @@ private:
                     // The short path: serializeLeaf's bytes (mask, metadata byte, values), made ahead
                     // in the fill or here, without writeCompressedValues' per-leaf MaskCompress pass
                     // and heap buffers.
-                    const Bytes* made = nullptr;
+                    LeafBytes made;
                     if (pre) {
                         const auto it = pre->leaves.find(&leaf);
                         if (it != pre->leaves.end()) made = it->second;
+                        else if (mPre && mPre->valuesDropped) throw std::logic_error("a leaf without values has no bytes");
                     }
                     thread_local Bytes here;
                     here.clear();
-                    if (!made && fast && serializeLeaf(leaf, background, gridCompression, here)) made = &here;
-                    if (made) {
-                        bos.write(made->data(), std::streamsize(made->size()));
+                    if (!made.data && fast && serializeLeaf(leaf, background, gridCompression, here)) made = {here.data(), here.size()};
+                    if (made.data) {
+                        bos.write(made.data, std::streamsize(made.size));
                         delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                        if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made->size() - kMaskBytes - 1));
+                        if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size - kMaskBytes - 1));
                         continue;
                     }
+                    if (mPre && mPre->valuesDropped) throw std::logic_error("leaves without values need the fast writer's flags");
                     leaf.valueMask().save(bos);  // LeafNode::writeBuffers
-                    const size_t valuesAt = sb.size();
+                    const size_t valuesAt = bsb.size();
                     io::writeCompressedValues(bos, const_cast<float*>(leaf.buffer().data()), FloatLeaf::SIZE, leaf.valueMask(),
                                               LeafMask(), toHalf);
                     // populateDelayedLoadMetadata: the leaf's mask-compression metadata, and the bytes
@@ -234,7 +270,7 @@ private:
                         maskMeta = io::MaskCompress<float, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), background).metadata;
                     delayed.setMask(i, maskMeta);
                     if (sizes) {
-                        size_t bytes = sb.size() - valuesAt - valueHeaderBytes(maskMeta, maskCompressed);
+                        size_t bytes = bsb.size() - valuesAt - valueHeaderBytes(maskMeta, maskCompressed);
                         if (gridCompression != compression() || (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS)) {
                             // Archive sizes the leaf with the archive's flags, not the grid's (a fog
                             // volume or level set drops ZIP: the sizes are then those of ZIP data that
@@ -254,6 +290,13 @@ private:
         copy->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, delayed);
         if (io::getWriteGridStatsMetadata(os)) {
             copy->addStatsMetadata();
+            if (mPre && mPre->valuesDropped && leafCount > 0) {
+                // Grid::memUsage of the tree with its leaves' value buffers, as the file of the
+                // full tree says (LeafBuffer::memUsage adds SIZE values where they are allocated).
+                const auto mem = copy->template metaValue<int64_t>(openvdb::GridBase::META_FILE_MEM_BYTES);
+                copy->insertMeta(openvdb::GridBase::META_FILE_MEM_BYTES,
+                                 openvdb::Int64Metadata(mem + int64_t(leafCount) * int64_t(FloatLeaf::SIZE * sizeof(float))));
+            }
             copy->insertMeta(openvdb::GridBase::META_FILE_COMPRESSION,
                              openvdb::StringMetadata(io::compressionToString(io::getDataCompression(os))));
         }
@@ -261,11 +304,58 @@ private:
         grid.writeTransform(os);
         grid.writeTopology(os);
         gd.setBlockPos(os.tellp());
-        for (size_t b = 0; b < blockCount; ++b) os.write(scratch.blocks[b].data(), std::streamsize(scratch.blocks[b].size()));
-        gd.setEndPos(os.tellp());
-        os.seekp(offsetPos, std::ios_base::beg);
-        gd.writeStreamPos(os);
-        gd.seekToEnd(os);
+        if (!direct.empty()) {
+            size_t leafBytes = 0;
+            for (const LeafBytes& b : direct) leafBytes += b.size;
+            gd.setEndPos(gd.getBlockPos() + int64_t(leafBytes));
+            os.seekp(offsetPos, std::ios_base::beg);
+            gd.writeStreamPos(os);
+            os.seekp(0, std::ios_base::end);
+            if (sink) {
+                // Gathered into writes of about 4 MiB (scratch.file is the staging buffer).
+                constexpr size_t kStage = size_t(4) << 20;
+                os.flush();
+                if (!os) throw std::runtime_error("serialising the grid's header failed");
+                sb.flushTo(*sink);
+                Bytes& stage = scratch.file;
+                stage.reserve(kStage + kMaxLeafBytes);
+                for (const LeafBytes& b : direct) {
+                    const size_t at = stage.size();
+                    stage.resize(at + b.size);
+                    std::memcpy(stage.data() + at, b.data, b.size);
+                    if (stage.size() >= kStage) {
+                        (*sink)(stage.data(), stage.size());
+                        stage.clear();
+                    }
+                }
+                if (stage.size() > 0) (*sink)(stage.data(), stage.size());
+                stage.clear();
+                sb.skip(leafBytes);
+            } else {
+                for (const LeafBytes& b : direct) os.write(b.data, std::streamsize(b.size));
+            }
+        } else if (sink) {
+            // The blocks' sizes are known, so the end position is patched in before any block is
+            // passed on: the bytes of the in-memory path below, in the same order.
+            size_t blockBytes = 0;
+            for (size_t b = 0; b < blockCount; ++b) blockBytes += scratch.blocks[b].size();
+            gd.setEndPos(gd.getBlockPos() + int64_t(blockBytes));
+            os.seekp(offsetPos, std::ios_base::beg);
+            gd.writeStreamPos(os);
+            os.seekp(0, std::ios_base::end);
+            os.flush();
+            if (!os) throw std::runtime_error("serialising the grid's header failed");
+            sb.flushTo(*sink);
+            for (size_t b = 0; b < blockCount; ++b)
+                if (scratch.blocks[b].size() > 0) (*sink)(scratch.blocks[b].data(), scratch.blocks[b].size());
+            sb.skip(blockBytes);
+        } else {
+            for (size_t b = 0; b < blockCount; ++b) os.write(scratch.blocks[b].data(), std::streamsize(scratch.blocks[b].size()));
+            gd.setEndPos(os.tellp());
+            os.seekp(offsetPos, std::ios_base::beg);
+            gd.writeStreamPos(os);
+            gd.seekToEnd(os);
+        }
         io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
     }
 
@@ -314,6 +404,9 @@ void writeThroughOpenVdb(Bytes& out, const openvdb::GridCPtrVec& grids, const op
     }
 }
 
+void serializeInto(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,
+                   const ByteSink* sink, const PrecomputedLeaves* pre);
+
 }  // namespace
 
 void Bytes::resize(size_t n)
@@ -328,31 +421,42 @@ void Bytes::resize(size_t n)
     mSize = n;
 }
 
-bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
+void Bytes::reserve(size_t n)
+{
+    if (n <= mCapacity) return;
+    const size_t size = mSize;
+    resize(n);
+    mSize = size;
+}
+
+bool leafBytesAhead(uint32_t compression)
+{
+#if VOXNOISE_FAST_VDB_WRITER
+    return kFastWriterVerified && vdbWriter() == VdbWriter::Fast && shortPathFlags(compression);
+#else
+    (void)compression;
+    return false;
+#endif
+}
+
+size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t compression, char* buf)
 {
 #if !VOXNOISE_FAST_VDB_WRITER
-    (void)leaf, (void)background, (void)compression, (void)out;
-    return false;
+    (void)mask, (void)v, (void)compression, (void)buf;
+    throw std::logic_error("serializeActiveValues: no fast writer in this build");
 #else
-    if (!kFastWriterVerified) return false;
-    if (!shortPathFlags(compression) || leaf.valueMask().isOff() || !inactiveValuesAreBackground(leaf, background)) return false;
+    static_assert(kMaxLeafBytes == kMaskBytes + 1 + 8 + FloatLeaf::SIZE * sizeof(float) + BLOSC_MAX_OVERHEAD);
     // The bytes of LeafNode::writeBuffers -> io::writeCompressedValues -> io::writeData for this
-    // case, built in a per-thread buffer without a stream: the value mask (NodeMask::save: its
-    // words), the metadata byte, then the active values, through io::bloscToStream's Blosc call
-    // (OpenVDB 10 io/Compression.cc: clevel 9, byte shuffle, typesize 4, LZ4, one block, one
-    // thread; int64 size first, negative with the raw bytes where Blosc cannot compress) or raw.
-    alignas(64) static thread_local char buf[kMaskBytes + 1 + 8 + FloatLeaf::SIZE * sizeof(float) + BLOSC_MAX_OVERHEAD];
-    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
-        const LeafMask::Word word = leaf.valueMask().template getWord<LeafMask::Word>(w);
-        std::memcpy(buf + w * sizeof word, &word, sizeof word);
-    }
+    // case, built without a stream: the value mask (NodeMask::save: its words), the metadata byte,
+    // then the active values, through io::bloscToStream's Blosc call (OpenVDB 10
+    // io/Compression.cc: clevel 9, byte shuffle, typesize 4, LZ4, one block, one thread; int64
+    // size first, negative with the raw bytes where Blosc cannot compress) or raw.
+    std::memcpy(buf, mask, kMaskBytes);
     buf[kMaskBytes] = char(io::NO_MASK_OR_INACTIVE_VALS);
     alignas(64) float active[FloatLeaf::SIZE];
     openvdb::Index n = 0;
-    const float* v = leaf.buffer().data();
     for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
-        for (uint64_t on = leaf.valueMask().template getWord<uint64_t>(w); on != 0; on &= on - 1)
-            active[n++] = v[w * 64 + openvdb::Index(__builtin_ctzll(on))];
+        for (uint64_t on = mask[w]; on != 0; on &= on - 1) active[n++] = v[w * 64 + openvdb::Index(__builtin_ctzll(on))];
     }
     const size_t inBytes = size_t(n) * sizeof(float);
     char* p = buf + kMaskBytes + 1;
@@ -374,7 +478,22 @@ bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression
         std::memcpy(p, active, inBytes);
         size = inBytes;
     }
-    const size_t total = kMaskBytes + 1 + size, at = out.size();
+    return kMaskBytes + 1 + size;
+#endif
+}
+
+bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
+{
+#if !VOXNOISE_FAST_VDB_WRITER
+    (void)leaf, (void)background, (void)compression, (void)out;
+    return false;
+#else
+    if (!kFastWriterVerified) return false;
+    if (!shortPathFlags(compression) || leaf.valueMask().isOff() || !inactiveValuesAreBackground(leaf, background)) return false;
+    alignas(64) static thread_local char buf[kMaxLeafBytes];
+    uint64_t mask[LeafMask::WORD_COUNT];
+    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) mask[w] = leaf.valueMask().template getWord<uint64_t>(w);
+    const size_t total = serializeActiveValues(mask, leaf.buffer().data(), compression, buf), at = out.size();
     out.resize(at + total);  // one allocation of the exact size for an empty buffer
     std::memcpy(out.data() + at, buf, total);
     return true;
@@ -384,8 +503,23 @@ bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,
                   const PrecomputedLeaves* pre)
 {
+    serializeInto(scratch, grids, meta, compression, nullptr, pre);
+}
+
+void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,
+                  const ByteSink& sink, const PrecomputedLeaves* pre)
+{
+    serializeInto(scratch, grids, meta, compression, &sink, pre);
+}
+
+namespace {
+
+void serializeInto(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,
+                   const ByteSink* sink, const PrecomputedLeaves* pre)
+{
     if (vdbWriter() == VdbWriter::OpenVdb) {
         writeThroughOpenVdb(scratch.file, grids, meta, compression);
+        if (sink && scratch.file.size() > 0) (*sink)(scratch.file.data(), scratch.file.size());
         return;
     }
 #if VOXNOISE_FAST_VDB_WRITER
@@ -400,7 +534,7 @@ void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const 
     VectorBuf sb(scratch.file);
     std::ostream os(&sb);
     if (plain) {
-        ParallelArchive(compression, pre).writeAll(scratch, os, grids, meta);
+        ParallelArchive(compression, pre).writeAll(scratch, os, sb, sink, grids, meta);
     } else {
         struct Plain : io::Archive {
             void writeTo(std::ostream& o, const openvdb::GridCPtrVec& g, const openvdb::MetaMap& m) const { write(o, g, true, m); }
@@ -408,11 +542,16 @@ void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const 
         archive.setCompression(compression);
         archive.writeTo(os, grids, meta);
     }
+    os.flush();
     if (!os) throw std::runtime_error("serialising the grids failed");
+    if (sink) sb.flushTo(*sink);
 #else
     (void)pre;
+    if (sink && scratch.file.size() > 0) (*sink)(scratch.file.data(), scratch.file.size());
 #endif
 }
+
+}  // namespace
 
 bool fastVdbWriterAvailable() { return kFastWriterVerified; }
 

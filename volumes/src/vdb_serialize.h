@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -39,6 +40,8 @@ public:
     void clear() { mSize = 0; }
     /// Makes the size @a n, keeping the first min(size, n) bytes; new bytes are indeterminate.
     void resize(size_t n);
+    /// Room for @a n bytes without a reallocation (only the pages written become resident).
+    void reserve(size_t n);
 
 private:
     std::unique_ptr<char[]> mData;
@@ -65,12 +68,37 @@ struct VdbScratch {
     std::vector<Bytes> blocks;  ///< the leaf data of one block of leaves each
 };
 
-/// Leaf bytes made ahead of serializeVdb by a caller that has them, by leaf address (the cloud fill
-/// no longer does: compressing in the writer's loop measured as fast, docs/PERFORMANCE.md).
-struct PrecomputedLeaves {
-    uint32_t compression = 0;                               ///< the flags they were made with
-    std::unordered_map<const void*, const Bytes*> leaves;  ///< leaf -> its serializeLeaf bytes
+/// The serialised bytes of one leaf, held elsewhere.
+struct LeafBytes {
+    const char* data = nullptr;
+    size_t size = 0;
 };
+
+/// Leaf bytes made ahead of serializeVdb by a caller that has them, by leaf address: the cloud fill
+/// compresses each leaf as it is made and keeps only its bytes (the tree's leaves then have no
+/// value buffer: @a valuesDropped).
+struct PrecomputedLeaves {
+    uint32_t compression = 0;                           ///< the flags they were made with
+    std::unordered_map<const void*, LeafBytes> leaves;  ///< leaf -> its serializeLeaf bytes
+    /// The grids' leaves were made with LeafNode's PartialCreate (no value buffer): each must be
+    /// found in @a leaves (else serializeVdb throws), and the statistics' file_mem_bytes count the
+    /// value buffer of each, as Grid::memUsage of the full tree does.
+    bool valuesDropped = false;
+};
+
+/// serializeLeaf's largest output for a float leaf: mask, metadata byte, size word, the values
+/// with Blosc's overhead.
+constexpr size_t kMaxLeafBytes = 64 + 1 + 8 + 512 * sizeof(float) + 16;
+
+/// True when serializeActiveValues makes the leaf bytes of grids written with @a compression
+/// (half floats off) by the writer in use now: the fast writer, Blosc or no codec with mask
+/// compression, no ZIP.
+bool leafBytesAhead(uint32_t compression);
+
+/// serializeLeaf's bytes for a leaf of value mask @a mask (8 words) whose inactive values are all
+/// the background, with values @a values (512), written to @a out (room for kMaxLeafBytes);
+/// returns their count.  Only where leafBytesAhead(compression).
+size_t serializeActiveValues(const uint64_t* mask, const float* values, uint32_t compression, char* out);
 
 /// The bytes Tree::writeBuffers writes for @a leaf (fast writer only: false without it) (its value mask, then its values as
 /// io::writeCompressedValues writes them) in a float grid of background @a background written
@@ -91,6 +119,16 @@ bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float backgroun
 /// other types, and grids that share a tree, go through Archive's own code.
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
                   uint32_t compression, const PrecomputedLeaves* pre = nullptr);
+
+/// Receives the bytes of a file in order (an io::AtomicFile's write).
+using ByteSink = std::function<void(const char* data, size_t n)>;
+
+/// serializeVdb's bytes, handed to @a sink as they are made instead of gathered in scratch.file:
+/// the fast writer passes each float grid's compressed leaf blocks straight from scratch.blocks
+/// (the file is never held whole, so a frame's write needs its tree and its compressed leaves
+/// only); the other paths build the file in scratch.file and then pass it on.
+void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
+                  uint32_t compression, const ByteSink& sink, const PrecomputedLeaves* pre = nullptr);
 
 
 }  // namespace voxnoise::volumes
