@@ -4,31 +4,46 @@
 #include <voxnoise/volumes/scene.h>
 #include <voxnoise/volumes/tiles.h>
 
+#include <algorithm>
 #include <set>
+#include <vector>
 
 using namespace farmtest;
 namespace vv = voxnoise::volumes;
 
-TEST(Tiles, PartitionCoversEveryLeafOnceAlignedToInternalNodes)
+// tileRange: every item in exactly one tile, tiles in order and contiguous, and each tile's work
+// within one item of the mean (the cut is by the work before an item, in integers).
+TEST(Tiles, RangesCoverEveryItemOnceBalancedByWork)
 {
-    vv::Scene s = vv::defaultScene();
-    const auto box = vv::domainIndexBox(s);
-    for (int n : {1, 2, 3, 8}) {
-        for (int64_t x = box.lo[0] & ~7; x <= box.hi[0]; x += 8)
-            for (int64_t y = box.lo[1] & ~7; y <= box.hi[1]; y += 8)
-                for (int64_t z = box.lo[2] & ~7; z <= box.hi[2]; z += 8) {
-                    int owners = 0, owner = 0;
-                    for (int i = 1; i <= n; ++i)
-                        if (vv::leafInTile(s, {i, n}, x, y, z)) {
-                            ++owners;
-                            owner = i;
-                        }
-                    ASSERT_EQ(owners, 1) << "leaf " << x << "," << y << "," << z << " with " << n << " tiles";
-                    // The whole 128^3 node of this leaf has the same owner.
-                    // Floor to a multiple of 128 (x may be negative: a left shift of a negative value is UB).
-                    const int64_t nx = x - (x & 127), ny = y - (y & 127), nz = z - (z & 127);
-                    ASSERT_TRUE(vv::leafInTile(s, {owner, n}, nx, ny, nz));
+    std::vector<std::vector<uint64_t>> works = {{}, {0, 0, 0}, {5}, std::vector<uint64_t>(1000, 1)};
+    uint64_t x = 12345;
+    std::vector<uint64_t> uneven;
+    for (int i = 0; i < 5000; ++i) {
+        x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+        uneven.push_back((x >> 40) % 97 * ((i / 700) % 3));  // stretches of no work, as empty space
+    }
+    works.push_back(uneven);
+    for (const auto& work : works) {
+        uint64_t total = 0, largest = 0;
+        for (uint64_t w : work) {
+            total += w;
+            largest = std::max(largest, w);
+        }
+        for (int n : {1, 2, 3, 7, 16}) {
+            size_t next = 0;
+            for (int i = 1; i <= n; ++i) {
+                const auto [first, last] = vv::tileRange(work, {i, n});
+                ASSERT_LE(first, last);
+                if (first < last) {
+                    ASSERT_EQ(first, next) << "tile " << i << "/" << n;
+                    next = last;
                 }
+                uint64_t w = 0;
+                for (size_t k = first; k < last; ++k) w += work[k];
+                EXPECT_LE(double(w), double(total) / n + double(largest)) << "tile " << i << "/" << n;
+            }
+            EXPECT_EQ(next, total == 0 && n > 0 ? (work.empty() ? 0 : work.size()) : work.size()) << n << " tiles";
+        }
     }
 }
 
@@ -73,7 +88,7 @@ TEST_P(TileMerge, MergedTilesEqualTheUntiledFrameBitForBit)
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Tiles, TileMerge, ::testing::Values(2, 3, 8));
+INSTANTIATE_TEST_SUITE_P(Tiles, TileMerge, ::testing::Values(2, 3, 8, 16));
 
 TEST(Tiles, IncompleteOrMismatchedSetIsRefused)
 {

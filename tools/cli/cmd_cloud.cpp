@@ -103,6 +103,17 @@ public:
                      rate(voxelsPerSecond).c_str(), eta);
         std::fflush(stderr);
     }
+    /// Inside a frame (from a fill thread; the fill calls one at a time): its leaves done and an ETA.
+    void leaves(int frame, uint64_t done, uint64_t total, double seconds)
+    {
+        if (!mTty) return;
+        const double eta = done > 0 ? seconds * double(total - std::min(done, total)) / double(done) : 0.0;
+        std::fprintf(stderr, "\r\033[Kframe %d: %llu of %llu leaves (%.0f%%)  ETA %.0f s", frame,
+                     static_cast<unsigned long long>(done), static_cast<unsigned long long>(total),
+                     100.0 * double(done) / double(std::max<uint64_t>(1, total)), eta);
+        std::fflush(stderr);
+    }
+    bool tty() const { return mTty; }
     void done()
     {
         if (mTty) std::fprintf(stderr, "\r\033[K");
@@ -349,6 +360,8 @@ int runCloud(const CloudOptions& o)
         progress.bar(processed, activeSum / std::max(1e-9, elapsed), elapsed / written * double(total - processed));
     };
     FrameSequenceWriter writer(report);
+    if (progress.tty())  // a terminal and not --quiet: leaves done and an ETA once a frame takes more than a second
+        writer.setProgress([&progress](int frame, uint64_t done, uint64_t all, double secs) { progress.leaves(frame, done, all, secs); });
     for (int frame = first; frame <= last; ++frame) {
         const std::string file = outputFile(frame);
         if (!o.force && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
@@ -400,7 +413,7 @@ CommandSetup cloudCommand()
                        "UUID. Default: $VOXNOISE_VDB_WRITER, else fast where built")
             ->check(CLI::IsMember({"fast", "openvdb"}));
         sub.add_option("--tile", o->tile,
-                       "I/N: fill only spatial tile I of N (blocks of 128^3 voxels) into NAME.tileIIII-of-NNNN.vdb; "
+                       "I/N: fill only spatial tile I of N (runs of leaves cut by estimated work) into NAME.tileIIII-of-NNNN.vdb; "
                        "join them with voxnoise merge");
         sub.footer("Writes one .vdb per frame (names end in the zero-padded frame number, e.g. out/cloud_0001.vdb),\n"
                    "each to a temporary file renamed when complete; a rerun skips complete frames.  A folder holding\n"

@@ -295,13 +295,30 @@ std::vector<openvdb::Coord> candidateLeaves(const Scene& s, const DensityModel& 
                 for (int64_t x = b0[0]; x <= b1[0]; ++x)
                     for (int64_t y = b0[1]; y <= b1[1]; ++y)
                         for (int64_t z = b0[2]; z <= b1[2]; ++z) {
-                            if (!leafInTile(s, tile, x * kLeafDim, y * kLeafDim, z * kLeafDim)) continue;
                             const int64_t l[3] = {x, y, z};
                             voxelRange(l, l, v0, v1);
                             if (boxBound(model, v0, v1) <= s.threshold) continue;
                             candidates.emplace_back(int(x * kLeafDim), int(y * kLeafDim), int(z * kLeafDim));
                         }
             }
+    if (tile.tiled()) {
+        // Tile I of N: the candidates whose share of the frame's estimated work falls in
+        // [(I-1)/N, I/N) (tiles.h, tileRange), the same cut in every tile's run.
+        // The work of a leaf, estimated: the envelope pass for every candidate (1), and the
+        // noise, composition and compression (6 more, measured at voxel 0.01 on the default
+        // scene) where the envelope at the leaf's centre lets the noise pass, as it does in the
+        // shape's body; leaves at its rim pass in a few voxels only.
+        std::vector<uint64_t> work(candidates.size());
+        const double vs = s.voxelSize;
+        for (size_t i = 0; i < candidates.size(); ++i) {
+            const openvdb::Coord& c = candidates[i];
+            const double p[3] = {(c.x() + 3.5) * vs, (c.y() + 3.5) * vs, (c.z() + 3.5) * vs};
+            work[i] = model.densityBound(shapeEnvelope(s, p)) > s.threshold ? 7 : 1;
+        }
+        const auto [first, last] = tileRange(work, tile);
+        candidates.erase(candidates.begin() + std::ptrdiff_t(last), candidates.end());
+        candidates.erase(candidates.begin(), candidates.begin() + std::ptrdiff_t(first));
+    }
     return candidates;
 }
 
@@ -613,7 +630,40 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
 /// The fill: a scene and a frame (and optionally a tile) into leaves and statistics. The leaves'
 /// file bytes are the writer's (serializeVdb compresses them in its own parallel loop: measured as
 /// fast as compressing them here, docs/PERFORMANCE.md "Cloud fill", fifth session).
-FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
+/// What a fill reports its progress to (FrameSequenceWriter::setProgress).
+struct FillProgress {
+    FrameSequenceWriter::Progress report;
+    double after = 1.0;
+};
+
+/// Calls a FillProgress from the fill's threads: one at a time (a thread that finds another
+/// reporting goes on filling) and at most every 0.25 s.
+class ProgressTicker {
+public:
+    ProgressTicker(const FillProgress* p, int frame, uint64_t total) : mP(p && p->report ? p : nullptr), mFrame(frame), mTotal(total) {}
+    void add(uint64_t leaves)
+    {
+        if (!mP) return;
+        const uint64_t done = mDone.fetch_add(leaves) + leaves;
+        const double t = seconds(mStart);
+        if (t < mP->after || t < mNext.load(std::memory_order_relaxed)) return;
+        std::unique_lock<std::mutex> lock(mMutex, std::try_to_lock);
+        if (!lock.owns_lock() || t < mNext.load()) return;
+        mNext = t + 0.25;
+        mP->report(mFrame, done, mTotal, t);
+    }
+
+private:
+    const FillProgress* mP;
+    int mFrame;
+    uint64_t mTotal;
+    std::atomic<uint64_t> mDone{0};
+    std::atomic<double> mNext{0.0};
+    std::mutex mMutex;
+    std::chrono::steady_clock::time_point mStart = std::chrono::steady_clock::now();
+};
+
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillProgress* progress = nullptr)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
@@ -638,9 +688,13 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
     }
     FrameFill f(s, model, candidates, out);
     f.arenas = out.arenas.get();
+    ProgressTicker ticker(progress, frame, candidates.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
         thread_local RunBuffers buffers;
-        for (size_t ri = r.begin(); ri != r.end(); ++ri) RunFill(f, runs[ri], buffers).fill();
+        for (size_t ri = r.begin(); ri != r.end(); ++ri) {
+            RunFill(f, runs[ri], buffers).fill();
+            ticker.add(uint64_t(runs[ri].leaves));
+        }
     });
     collectStatistics(f, out);
     if (out.valuesDropped) out.candidateOrigins = std::move(candidates);
@@ -748,10 +802,18 @@ MemoryEstimate estimateMemory(const Scene& s)
     if (!activeRegion(s, lo, hi)) return est;
     double leaves = 1;
     for (int a = 0; a < 3; ++a) leaves *= double(floorDiv(hi[a], kLeafDim) - floorDiv(lo[a], kLeafDim) + 1);
-    // A float leaf: sizeof (masks, origin, buffer bookkeeping) + 512 values, plus 128 bytes for the
-    // internal nodes' share and allocator overhead; every leaf of the bounding box counts, so this
-    // is an upper bound (the default cloud estimates 10.0 MiB, Grid::memUsage gives 2.4 MiB).
-    const double perLeaf = double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128) * (s.temperature ? 2.0 : 1.0);
+    // Every leaf of the bounding box counts, so this is an upper bound (the default cloud at voxel
+    // 0.005 estimates 4.5 GiB and peaks at 0.3 GB).  Where the fill serialises the leaves
+    // (leafBytesAhead: Blosc or no codec, no half floats, the fast writer) a frame holds per leaf
+    // a leaf node without values, its bytes (at most kMaxLeafBytes) and 48 bytes of bookkeeping
+    // (candidate origin, pointer, byte span, tile value); the writer streams those bytes to the
+    // file.  Otherwise the leaf with its 512 values, 128 bytes for the internal nodes' share and
+    // allocator overhead, and the writer's compressed copy (kMaxLeafBytes).  Per frame: a run of
+    // frames also holds the previous frame while it is written.
+    const bool ahead = !s.half && leafBytesAhead(fileCompression(s));
+    const double perGrid = ahead ? double(sizeof(FloatLeaf) + kMaxLeafBytes + 48)
+                                 : double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128 + kMaxLeafBytes);
+    const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0);
     est.leaves = uint64_t(leaves);
     est.bytes = uint64_t(std::min(leaves * perLeaf, 1.8e19));
     return est;
@@ -793,6 +855,8 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     // each grid's compressed leaves straight from the compression buffers, so the whole file is
     // never in memory beside the tree.  The frame is complete or absent, also on a full disk or a
     // signal (an io::IoError from a write leaves the temporary removed).
+    if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
+        throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
     io::AtomicFile out(file);
     const ByteSink sink = [&out](const char* data, size_t n) { out.write(data, n); };
     try {
@@ -831,6 +895,7 @@ struct FrameSequenceWriter::Impl {
     std::future<FrameStats> pending;
     std::string pendingFile;
     VdbScratch scratch;  ///< used by one write at a time, kept across the frames
+    FillProgress progress;
 
     void collect()
     {
@@ -854,7 +919,7 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 {
     // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
     // next frame's leaves.
-    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile));
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, &mImpl->progress));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;
@@ -867,6 +932,12 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 }
 
 void FrameSequenceWriter::finish() { mImpl->collect(); }
+
+void FrameSequenceWriter::setProgress(Progress progress, double after)
+{
+    mImpl->progress.report = std::move(progress);
+    mImpl->progress.after = after;
+}
 
 std::string temporaryPath(const std::string& file) { return io::temporaryPath(file); }
 int removeStaleTemporaries(const std::string& file) { return io::removeStaleTemporaries(file); }

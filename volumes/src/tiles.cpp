@@ -65,18 +65,29 @@ int64_t tileBlocks(const Scene& scene)
     return g.n[0] * g.n[1] * g.n[2];
 }
 
-bool leafInTile(const Scene& scene, const Tile& tile, int64_t x, int64_t y, int64_t z)
+/// Wide enough that N times any sum of 64-bit works cannot overflow (a GCC / Clang extension).
+__extension__ typedef unsigned __int128 Wide;
+
+std::pair<size_t, size_t> tileRange(const std::vector<uint64_t>& work, const Tile& tile)
 {
-    if (!tile.tiled()) return true;
-    const BlockGrid g = blockGrid(scene);
-    const int64_t b[3] = {floorDiv(x, kTileBlockVoxels) - g.lo[0], floorDiv(y, kTileBlockVoxels) - g.lo[1],
-                          floorDiv(z, kTileBlockVoxels) - g.lo[2]};
-    for (int a = 0; a < 3; ++a)
-        if (b[a] < 0 || b[a] >= g.n[a]) return false;
-    const int64_t id = (b[0] * g.n[1] + b[1]) * g.n[2] + b[2];  // x-major
-    const int64_t total = g.n[0] * g.n[1] * g.n[2];
-    const int64_t first = (int64_t(tile.index) - 1) * total / tile.count, last = int64_t(tile.index) * total / tile.count;
-    return id >= first && id < last;
+    const Wide n = unsigned(tile.count);
+    Wide total = 0;
+    for (uint64_t w : work) total += w;
+    if (total == 0) return tile.index == 1 ? std::pair<size_t, size_t>{0, work.size()} : std::pair<size_t, size_t>{0, 0};
+    auto owner = [&](Wide before) { return std::min<Wide>(n, before * n / total + 1); };
+    size_t first = work.size(), last = work.size();
+    Wide before = 0;
+    for (size_t i = 0; i < work.size(); ++i) {
+        const Wide o = owner(before);
+        if (o == unsigned(tile.index) && first == work.size()) first = i;
+        if (o > unsigned(tile.index)) {
+            last = i;
+            break;
+        }
+        before += work[i];
+    }
+    if (first == work.size()) first = last = std::min(first, last);
+    return {first, last};
 }
 
 std::string tilePath(const std::string& framePath, const Tile& tile)
@@ -168,10 +179,15 @@ uint64_t mergeTiles(const TileSet& set)
             frame = frs;
             fileMeta = meta->copyMeta();
         } else {
-            if (s != scene) throw io::InputError("'" + set.files[i] + "' was made from a different scene than tile 1; rerun it");
+            // Either file may be the odd one (a damaged tile 1 too): both are named.
+            const std::string first = " ('" + set.files[0] + "')";
+            if (s != scene)
+                throw io::InputError("'" + set.files[i] + "' was made from a different scene than tile 1" + first + "; rerun it");
             if (v != version)
-                throw io::InputError("'" + set.files[i] + "' was made by voxnoise " + v + ", tile 1 by " + version + "; rerun it");
-            if (frs != frame) throw io::InputError("'" + set.files[i] + "' is frame " + frs + ", tile 1 frame " + frame);
+                throw io::InputError("'" + set.files[i] + "' was made by voxnoise " + v + ", tile 1" + first + " by " + version +
+                                     "; rerun it");
+            if (frs != frame)
+                throw io::InputError("'" + set.files[i] + "' is frame " + frs + ", tile 1" + first + " frame " + frame);
         }
         for (const auto& base : *contents.grids) {
             auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
@@ -182,7 +198,9 @@ uint64_t mergeTiles(const TileSet& set)
                 merged[g->getName()] = g;
                 order.push_back(g->getName());
             } else {
-                // Disjoint by construction (no internal node is split): the merge only moves nodes.
+                // No leaf is in two tiles: the merge moves leaves and active tiles into inactive
+                // places, joining the internal nodes two tiles share; the prune below then makes
+                // the tiles of nodes that only the whole frame has constant.
                 it->second->tree().merge(g->tree(), openvdb::MERGE_ACTIVE_STATES);
             }
         }

@@ -42,7 +42,9 @@ struct FrameStats {
     double allocCpuSeconds = 0;  ///< density leaf allocation + first touch, summed over the threads
 };
 
-/// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches.
+/// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches
+/// (where the fill serialises its leaves, each costs its file bytes at most and a leaf node
+/// without values: fill.cpp).
 struct MemoryEstimate {
     uint64_t leaves = 0;
     uint64_t bytes = 0;
@@ -87,6 +89,13 @@ public:
     FrameSequenceWriter& operator=(const FrameSequenceWriter&) = delete;
 
     void submit(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
+
+    /// Progress inside a frame's fill: @a progress(frame, leaves done, leaves to do, seconds so
+    /// far) from one of the fill's threads, one call at a time, once the fill has run for
+    /// @a after seconds and then at most every 0.25 s (the leaves are the fill's candidate
+    /// leaves; a frame is that many, in any order).
+    using Progress = std::function<void(int frame, uint64_t done, uint64_t total, double seconds)>;
+    void setProgress(Progress progress, double after = 1.0);
     /// Wait for the write in flight, if any (its done() runs here); submit may follow.
     void finish();
 

@@ -1,16 +1,18 @@
-/// @file tiles.h  Spatial tiles of one frame, for scale-out: a partition aligned to VDB internal nodes, and the merge.
+/// @file tiles.h  Spatial tiles of one frame, for scale-out: a partition of the fill's work, and the merge.
 ///
-/// The domain's voxels are grouped into blocks of 128^3 (the level-1 internal nodes of OpenVDB's
-/// 5-4-3 tree), numbered x-major over the blocks that meet the domain; tile I of N (1 <= I <= N)
-/// takes the contiguous run of blocks [(I-1) B / N, I B / N).  No voxel is in two tiles and no
-/// internal node is split, so each tile is filled, pruned and written on its own, and the merge
-/// of all N tiles is bit-identical (topology and values) to the untiled frame.
+/// Tile I of N (1 <= I <= N) takes a contiguous run of the frame's candidate leaves (the leaves
+/// the fill visits, in its order: 64^3 blocks x-major, then their leaves), cut so that each tile
+/// gets about 1/N of the frame's estimated work (tileRange); the cut depends on the scene and
+/// frame only, so every tile's run makes the same one.  No leaf is in two tiles, so each tile is
+/// filled and written on its own, and the merge of all N tiles (which joins internal nodes that
+/// two tiles share and prunes) is bit-identical (topology and values) to the untiled frame.
 #pragma once
 
 #include <voxnoise/volumes/scene.h>
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace voxnoise::volumes {
@@ -24,14 +26,17 @@ struct Tile {
 /// "I/N" with 1 <= I <= N <= 4096; throws std::invalid_argument with what is allowed.
 Tile parseTile(const std::string& text);
 
-/// Edge of a partition block in voxels (OpenVDB's level-1 internal node).
+/// Edge in voxels of the blocks tileBlocks counts (OpenVDB's level-1 internal node).
 constexpr int64_t kTileBlockVoxels = 128;
 
-/// Number of partition blocks that meet the scene's domain.
+/// Number of 128^3 blocks that meet the scene's domain (kept in a tile's metadata).
 int64_t tileBlocks(const Scene& scene);
 
-/// True when the leaf with origin (x, y, z) (index space, multiples of 8) belongs to @a tile.
-bool leafInTile(const Scene& scene, const Tile& tile, int64_t x, int64_t y, int64_t z);
+/// The items [first, last) of tile @a tile when items of work @a work[i] are cut in order into
+/// tile.count runs: item i (with W_i the work of the items before it and W the total) goes to tile
+/// min(N, floor(N W_i / W) + 1), in integers, so each item is in exactly one tile and a tile's work
+/// exceeds W / N by less than one item's.  With no work at all, tile 1 takes every item.
+std::pair<size_t, size_t> tileRange(const std::vector<uint64_t>& work, const Tile& tile);
 
 /// "out/cloud_0001.vdb" -> "out/cloud_0001.tile0003-of-0008.vdb".
 std::string tilePath(const std::string& framePath, const Tile& tile);
