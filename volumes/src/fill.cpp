@@ -304,16 +304,18 @@ std::vector<openvdb::Coord> candidateLeaves(const Scene& s, const DensityModel& 
     if (tile.tiled()) {
         // Tile I of N: the candidates whose share of the frame's estimated work falls in
         // [(I-1)/N, I/N) (tiles.h, tileRange), the same cut in every tile's run.
-        // The work of a leaf, estimated: the envelope pass for every candidate (1), and the
-        // noise, composition and compression (6 more, measured at voxel 0.01 on the default
-        // scene) where the envelope at the leaf's centre lets the noise pass, as it does in the
-        // shape's body; leaves at its rim pass in a few voxels only.
+        // The work of a leaf, estimated: the envelope pass for every candidate (1); where the
+        // envelope e at the leaf's centre lets the noise pass (the shape's body; leaves at its rim
+        // pass in a few voxels only) the base noise (4 more), and the erosion noise and the
+        // compression, which follow the active voxels and so grow with e (up to 6 more).  Fitted
+        // on the default scene at voxel 0.01 (docs/PERFORMANCE.md, "Balanced tiles").
         std::vector<uint64_t> work(candidates.size());
         const double vs = s.voxelSize;
         for (size_t i = 0; i < candidates.size(); ++i) {
             const openvdb::Coord& c = candidates[i];
             const double p[3] = {(c.x() + 3.5) * vs, (c.y() + 3.5) * vs, (c.z() + 3.5) * vs};
-            work[i] = model.densityBound(shapeEnvelope(s, p)) > s.threshold ? 7 : 1;
+            const double e = shapeEnvelope(s, p);
+            work[i] = model.densityBound(e) > s.threshold ? 5 + uint64_t(6.0 * e) : 1;
         }
         const auto [first, last] = tileRange(work, tile);
         candidates.erase(candidates.begin() + std::ptrdiff_t(last), candidates.end());
