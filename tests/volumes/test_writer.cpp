@@ -180,10 +180,15 @@ TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
     const vntest::TempDir dir;
     const std::string small = kSmall;
     const std::string body = small.substr(1, small.size() - 2);
+    // Blosc at full precision (the first two and the default cloud, whose core is 1.0) goes
+    // through the fill's leaf bytes (leaves without values, constant leaves as tiles); half
+    // floats and no codec through full leaves.
     const std::string cases[] = {
         small,
+        "{" + body + R"(, "outputs": {"temperature": true}})",
         "{" + body + R"(, "outputs": {"temperature": true, "half": true}})",
         "{" + body + R"(, "outputs": {"codec": "none", "temperature": true}})",
+        "{}",
     };
     for (const std::string& json : cases) {
         SCOPED_TRACE(json);
