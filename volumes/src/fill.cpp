@@ -14,6 +14,7 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tree/NodeManager.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -157,18 +158,75 @@ VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* va
     }
 }
 
+/// Bytes appended in chunks that never move (a leaf's serialised bytes stay where they were put).
+class ByteArena {
+public:
+    LeafBytes append(const char* data, size_t n)
+    {
+        if (mChunks.empty() || mUsed + n > kChunk) {
+            mChunks.emplace_back(new char[kChunk]);
+            mUsed = 0;
+        }
+        char* at = mChunks.back().get() + mUsed;
+        std::memcpy(at, data, n);
+        mUsed += n;
+        return {at, n};
+    }
+
+private:
+    static constexpr size_t kChunk = size_t(1) << 20;
+    static_assert(kChunk >= kMaxLeafBytes);
+    std::vector<std::unique_ptr<char[]>> mChunks;
+    size_t mUsed = 0;
+};
+
+/// The serialised leaves of a frame, one arena per fill thread.
+using LeafArenas = tbb::enumerable_thread_specific<ByteArena>;
+
 struct Filled {
     openvdb::FloatGrid::Ptr density, temperature;
     FrameStats stats;
+    /// Where the leaves were serialised in the fill (their value buffers dropped): their bytes,
+    /// for the writer, and the arenas that hold them.  Null otherwise.
+    std::unique_ptr<PrecomputedLeaves> pre;
+    std::unique_ptr<LeafArenas> arenas;
 };
 
 /// The leaves of a frame before they go into a tree (fillLeaves), owned until then: the fill's
-/// whole output, with no file format in it.
+/// whole output.  Where the writer in use takes leaf bytes made ahead (leafBytesAhead), each leaf
+/// is serialised as it is made and only its bytes are kept (the leaf has no value buffer), and a
+/// leaf of one value, all active, which tools::prune would make a tile, is that tile from the
+/// start: a frame then holds about its file's size, not its tree's.
 struct FilledLeaves {
     std::vector<std::unique_ptr<FloatLeaf>> density, temperature;  ///< in candidate order, null where empty
     FrameStats stats;
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
+    bool valuesDropped = false;
+    uint32_t compression = 0;                             ///< the file's flags the bytes were made with
+    std::vector<LeafBytes> densityBytes, temperatureBytes;  ///< by candidate, where valuesDropped
+    std::vector<float> densityTile, temperatureTile;        ///< by candidate: a tile's value, NaN where none
+    std::vector<openvdb::Coord> candidateOrigins;           ///< where valuesDropped (the tiles' places)
+    std::unique_ptr<LeafArenas> arenas;
 };
+
+/// LeafNode::isConstant(min, max, state, tolerance 0) for the values of a leaf whose voxels are
+/// all active (the test tools::prune makes), in the same comparisons; tools::prune's tile then gets
+/// the leaf's median, which for values that all compare equal is values[0] (active values are above
+/// a threshold >= 0, so no -0 / +0 pair).
+bool constantLeaf(const float* v)
+{
+    float lo = v[0], hi = v[0];
+    for (int i = 1; i < 512; ++i) {
+        if (v[i] < lo) {
+            if ((hi - v[i]) > 0.0f) return false;
+            lo = v[i];
+        } else if (v[i] > hi) {
+            if ((v[i] - lo) > 0.0f) return false;
+            hi = v[i];
+        }
+    }
+    return true;
+}
 
 /// Upper bound of the density over the voxels [lo, hi] (index space, inclusive).
 double boxBound(const DensityModel& m, const int64_t lo[3], const int64_t hi[3])
@@ -238,13 +296,32 @@ std::vector<openvdb::Coord> candidateLeaves(const Scene& s, const DensityModel& 
                 for (int64_t x = b0[0]; x <= b1[0]; ++x)
                     for (int64_t y = b0[1]; y <= b1[1]; ++y)
                         for (int64_t z = b0[2]; z <= b1[2]; ++z) {
-                            if (!leafInTile(s, tile, x * kLeafDim, y * kLeafDim, z * kLeafDim)) continue;
                             const int64_t l[3] = {x, y, z};
                             voxelRange(l, l, v0, v1);
                             if (boxBound(model, v0, v1) <= s.threshold) continue;
                             candidates.emplace_back(int(x * kLeafDim), int(y * kLeafDim), int(z * kLeafDim));
                         }
             }
+    if (tile.tiled()) {
+        // Tile I of N: the candidates whose share of the frame's estimated work falls in
+        // [(I-1)/N, I/N) (tiles.h, tileRange), the same cut in every tile's run.
+        // The work of a leaf, estimated: the envelope pass for every candidate (1); where the
+        // envelope e at the leaf's centre lets the noise pass (the shape's body; leaves at its rim
+        // pass in a few voxels only) the base noise (4 more), and the erosion noise and the
+        // compression, which follow the active voxels and so grow with e (up to 6 more).  Fitted
+        // on the default scene at voxel 0.01 (docs/PERFORMANCE.md, "Balanced tiles").
+        std::vector<uint64_t> work(candidates.size());
+        const double vs = s.voxelSize;
+        for (size_t i = 0; i < candidates.size(); ++i) {
+            const openvdb::Coord& c = candidates[i];
+            const double p[3] = {(c.x() + 3.5) * vs, (c.y() + 3.5) * vs, (c.z() + 3.5) * vs};
+            const double e = shapeEnvelope(s, p);
+            work[i] = model.densityBound(e) > s.threshold ? 5 + uint64_t(6.0 * e) : 1;
+        }
+        const auto [first, last] = tileRange(work, tile);
+        candidates.erase(candidates.begin() + std::ptrdiff_t(last), candidates.end());
+        candidates.erase(candidates.begin(), candidates.begin() + std::ptrdiff_t(first));
+    }
     return candidates;
 }
 
@@ -295,9 +372,11 @@ struct FrameFill {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     };
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
+    LeafArenas* arenas = nullptr;                  ///< where out.valuesDropped
+    LookAccumulator look;                          ///< the look figures, leaf by leaf (look_stats.h)
 
     FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
-        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain)
     {
     }
 };
@@ -467,6 +546,11 @@ private:
         }
         if (!any) return;
         addToRange(values, on);
+        mF.look.addLeaf(origin(l), values, on);
+        if (mF.out.valuesDropped) {
+            keepLeafBytes(l, li, words, values);
+            return;
+        }
         const auto ta = std::chrono::steady_clock::now();
         auto leaf = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);  // allocation and first touch of the buffer
         mF.allocNanos += nanosSince(ta);
@@ -481,6 +565,35 @@ private:
             mF.out.temperature[li] = std::move(t);
         }
         mF.out.density[li] = std::move(leaf);
+    }
+
+    /// keepLeaf where the leaves are serialised here: the leaf's bytes into this thread's arena
+    /// and a leaf without values (or the tile tools::prune would make of it); the same for the
+    /// temperature twin.
+    void keepLeafBytes(int l, size_t li, const uint64_t* words, const float* values)
+    {
+        bool full = true;
+        for (int w = 0; w < 8; ++w) full = full && words[w] == ~uint64_t(0);
+        ByteArena& arena = mF.arenas->local();
+        FloatLeaf::NodeMaskType mask;
+        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+        auto keep = [&](const float* v, std::unique_ptr<FloatLeaf>& leaf, LeafBytes& bytes, float& tile) {
+            if (full && constantLeaf(v)) {
+                tile = v[0];
+                return;
+            }
+            alignas(64) char buf[kMaxLeafBytes];
+            bytes = arena.append(buf, serializeActiveValues(words, v, mF.out.compression, buf));
+            leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), origin(l), 0.0f, false);
+            leaf->setValueMask(mask);
+        };
+        keep(values, mF.out.density[li], mF.out.densityBytes[li], mF.out.densityTile[li]);
+        if (mS.temperature) {
+            const double* e = mB.e.data() + size_t(l) * 512;
+            alignas(64) float t[512];
+            for (int v = 0; v < 512; ++v) t[v] = (words[v >> 6] >> (v & 63)) & 1 ? float(e[v]) : 0.0f;
+            keep(t, mF.out.temperature[li], mF.out.temperatureBytes[li], mF.out.temperatureTile[li]);
+        }
     }
 
     void addToRange(const float* values, const uint8_t* on)
@@ -517,12 +630,46 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
         out.minValue = std::min(out.minValue, acc.lo);
         out.maxValue = std::max(out.maxValue, acc.hi);
     }
+    f.look.finish(out.maxValue, st);
 }
 
 /// The fill: a scene and a frame (and optionally a tile) into leaves and statistics. The leaves'
 /// file bytes are the writer's (serializeVdb compresses them in its own parallel loop: measured as
 /// fast as compressing them here, docs/PERFORMANCE.md "Cloud fill", fifth session).
-FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
+/// What a fill reports its progress to (FrameSequenceWriter::setProgress).
+struct FillProgress {
+    FrameSequenceWriter::Progress report;
+    double after = 1.0;
+};
+
+/// Calls a FillProgress from the fill's threads: one at a time (a thread that finds another
+/// reporting goes on filling) and at most every 0.25 s.
+class ProgressTicker {
+public:
+    ProgressTicker(const FillProgress* p, int frame, uint64_t total) : mP(p && p->report ? p : nullptr), mFrame(frame), mTotal(total) {}
+    void add(uint64_t leaves)
+    {
+        if (!mP) return;
+        const uint64_t done = mDone.fetch_add(leaves) + leaves;
+        const double t = seconds(mStart);
+        if (t < mP->after || t < mNext.load(std::memory_order_relaxed)) return;
+        std::unique_lock<std::mutex> lock(mMutex, std::try_to_lock);
+        if (!lock.owns_lock() || t < mNext.load()) return;
+        mNext = t + 0.25;
+        mP->report(mFrame, done, mTotal, t);
+    }
+
+private:
+    const FillProgress* mP;
+    int mFrame;
+    uint64_t mTotal;
+    std::atomic<uint64_t> mDone{0};
+    std::atomic<double> mNext{0.0};
+    std::mutex mMutex;
+    std::chrono::steady_clock::time_point mStart = std::chrono::steady_clock::now();
+};
+
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillProgress* progress = nullptr)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
@@ -533,14 +680,55 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile)
     const std::vector<Run> runs = leafRuns(candidates);
     out.density.resize(candidates.size());
     if (s.temperature) out.temperature.resize(candidates.size());
+    out.compression = fileCompression(s);
+    out.valuesDropped = !s.half && leafBytesAhead(out.compression);
+    if (out.valuesDropped) {
+        const float none = std::numeric_limits<float>::quiet_NaN();
+        out.densityBytes.resize(candidates.size());
+        out.densityTile.assign(candidates.size(), none);
+        if (s.temperature) {
+            out.temperatureBytes.resize(candidates.size());
+            out.temperatureTile.assign(candidates.size(), none);
+        }
+        out.arenas = std::make_unique<LeafArenas>();
+    }
     FrameFill f(s, model, candidates, out);
+    f.arenas = out.arenas.get();
+    ProgressTicker ticker(progress, frame, candidates.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
         thread_local RunBuffers buffers;
-        for (size_t ri = r.begin(); ri != r.end(); ++ri) RunFill(f, runs[ri], buffers).fill();
+        for (size_t ri = r.begin(); ri != r.end(); ++ri) {
+            RunFill(f, runs[ri], buffers).fill();
+            ticker.add(uint64_t(runs[ri].leaves));
+        }
     });
     collectStatistics(f, out);
+    if (out.valuesDropped) out.candidateOrigins = std::move(candidates);
     out.stats.fillSeconds = seconds(t0);
     return out;
+}
+
+/// tools::prune (tolerance 0) above the leaf level: an internal node whose values are all one
+/// tile value and state becomes that tile, bottom up (TolerancePruneOp's operators for the root and
+/// the internal nodes whose children are internal nodes; its leaf-level test, which reads values,
+/// is not run: the fill made those tiles).
+using PruneOp = openvdb::tools::TolerancePruneOp<openvdb::FloatTree>;
+struct PruneAboveLeavesOp {
+    const PruneOp* op;
+    void operator()(openvdb::FloatTree::RootNodeType& root) const { (*op)(root); }
+    template <typename NodeT>
+    void operator()(NodeT& node) const
+    {
+        if constexpr (NodeT::LEVEL >= 2) (*op)(node);
+    }
+};
+
+void pruneAboveLeaves(openvdb::FloatTree& tree)
+{
+    using Upper = PruneAboveLeavesOp;
+    const PruneOp op(tree, 0.0f);
+    openvdb::tree::NodeManager<openvdb::FloatTree, openvdb::FloatTree::DEPTH - 2> nodes(tree);
+    nodes.foreachBottomUp(Upper{&op}, /*threaded=*/true, /*grainSize=*/1);
 }
 
 /// The grids of a frame from its leaves: a tree each, pruned, and the frame's summary completed.
@@ -560,15 +748,39 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         g->setSaveFloatAsHalf(s.half);
         return g;
     };
+    if (in.valuesDropped) {
+        out.pre = std::make_unique<PrecomputedLeaves>();
+        out.pre->compression = in.compression;
+        out.pre->valuesDropped = true;
+        out.arenas = std::move(in.arenas);
+    }
+    // The leaves without values (valuesDropped) and the tiles their constant twins became: the
+    // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
+    auto assemble = [&](openvdb::FloatGrid& grid, std::vector<std::unique_ptr<FloatLeaf>>& leaves,
+                        const std::vector<LeafBytes>& bytes, const std::vector<float>& tiles) {
+        auto& tree = grid.tree();
+        if (!in.valuesDropped) {
+            for (auto& l : leaves)
+                if (l) tree.addLeaf(l.release());
+            openvdb::tools::prune(tree);
+            return;
+        }
+        out.pre->leaves.reserve(out.pre->leaves.size() + leaves.size() / 2);
+        for (size_t i = 0; i < leaves.size(); ++i) {
+            if (leaves[i]) {
+                out.pre->leaves.emplace(leaves[i].get(), bytes[i]);
+                tree.addLeaf(leaves[i].release());
+            } else if (!std::isnan(tiles[i])) {
+                tree.addTile(1, in.candidateOrigins[i], tiles[i], true);
+            }
+        }
+        pruneAboveLeaves(tree);
+    };
     out.density = makeGrid(s.grid);
-    for (auto& l : in.density)
-        if (l) out.density->tree().addLeaf(l.release());
-    openvdb::tools::prune(out.density->tree());
+    assemble(*out.density, in.density, in.densityBytes, in.densityTile);
     if (s.temperature) {
         out.temperature = makeGrid("temperature");
-        for (auto& l : in.temperature)
-            if (l) out.temperature->tree().addLeaf(l.release());
-        openvdb::tools::prune(out.temperature->tree());
+        assemble(*out.temperature, in.temperature, in.temperatureBytes, in.temperatureTile);
     }
     st.activeVoxels = out.density->activeVoxelCount();
     st.activeLeaves = out.density->tree().leafCount();
@@ -576,8 +788,11 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         st.minValue = in.minValue;
         st.maxValue = in.maxValue;
     }
-    lookStatistics(*out.density, domainIndexBox(s), st);
-    st.memoryBytes = out.density->memUsage() + (out.temperature ? out.temperature->memUsage() : 0);
+    // Grid::memUsage of the full tree: leaves without values lack SIZE floats each.
+    auto memory = [&](const openvdb::FloatGrid& g) {
+        return uint64_t(g.memUsage()) + (in.valuesDropped ? uint64_t(g.tree().leafCount()) * FloatLeaf::SIZE * sizeof(float) : 0);
+    };
+    st.memoryBytes = memory(*out.density) + (out.temperature ? memory(*out.temperature) : 0);
     st.fillSeconds += seconds(t0);
     return out;
 }
@@ -593,10 +808,18 @@ MemoryEstimate estimateMemory(const Scene& s)
     if (!activeRegion(s, lo, hi)) return est;
     double leaves = 1;
     for (int a = 0; a < 3; ++a) leaves *= double(floorDiv(hi[a], kLeafDim) - floorDiv(lo[a], kLeafDim) + 1);
-    // A float leaf: sizeof (masks, origin, buffer bookkeeping) + 512 values, plus 128 bytes for the
-    // internal nodes' share and allocator overhead; every leaf of the bounding box counts, so this
-    // is an upper bound (the default cloud estimates 10.0 MiB, Grid::memUsage gives 2.4 MiB).
-    const double perLeaf = double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128) * (s.temperature ? 2.0 : 1.0);
+    // Every leaf of the bounding box counts, so this is an upper bound (the default cloud at voxel
+    // 0.005 estimates 4.5 GiB and peaks at 0.3 GB).  Where the fill serialises the leaves
+    // (leafBytesAhead: Blosc or no codec, no half floats, the fast writer) a frame holds per leaf
+    // a leaf node without values, its bytes (at most kMaxLeafBytes) and 48 bytes of bookkeeping
+    // (candidate origin, pointer, byte span, tile value); the writer streams those bytes to the
+    // file.  Otherwise the leaf with its 512 values, 128 bytes for the internal nodes' share and
+    // allocator overhead, and the writer's compressed copy (kMaxLeafBytes).  Per frame: a run of
+    // frames also holds the previous frame while it is written.
+    const bool ahead = !s.half && leafBytesAhead(fileCompression(s));
+    const double perGrid = ahead ? double(sizeof(FloatLeaf) + kMaxLeafBytes + 48)
+                                 : double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128 + kMaxLeafBytes);
+    const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0);
     est.leaves = uint64_t(leaves);
     est.bytes = uint64_t(std::min(leaves * perLeaf, 1.8e19));
     return est;
@@ -633,16 +856,24 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
     }
 
-    // io::File::write's bytes (Archive::write, seekable), built in memory with each leaf compressed
-    // once and in parallel (vdb_serialize.cpp), then one checked write through an AtomicFile:
-    // the frame is complete or absent, also on a full disk or a signal.
+    // io::File::write's bytes (Archive::write, seekable), with each leaf compressed once and in
+    // parallel (vdb_serialize.cpp), passed to an AtomicFile as they are made: the header, then
+    // each grid's compressed leaves straight from the compression buffers, so the whole file is
+    // never in memory beside the tree.  The frame is complete or absent, also on a full disk or a
+    // signal (an io::IoError from a write leaves the temporary removed).
+    if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
+        throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
+    io::AtomicFile out(file);
+    const ByteSink sink = [&out](const char* data, size_t n) { out.write(data, n); };
     try {
-        serializeVdb(scratch, grids, meta, fileCompression(s), pre);
+        serializeVdb(scratch, grids, meta, fileCompression(s), sink, pre);
+    } catch (const io::IoError&) {
+        throw;
     } catch (const std::exception& e) {
         throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
     }
-    io::writeFileAtomically(file, scratch.file.data(), scratch.file.size());
-    f.stats.fileBytes = uint64_t(scratch.file.size());
+    f.stats.fileBytes = uint64_t(out.size());
+    out.commit();
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
 }
@@ -652,7 +883,8 @@ FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, con
                          VdbScratch& scratch)
 {
     Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees
-    return writeFilled(s, frame, file, tile, filled, scratch, /*pre=*/nullptr);  // serializeVdb compresses the leaves
+    // The leaves' bytes made in the fill, or (pre null) serializeVdb compresses the leaves.
+    return writeFilled(s, frame, file, tile, filled, scratch, filled.pre.get());
 }
 
 }  // namespace
@@ -669,6 +901,7 @@ struct FrameSequenceWriter::Impl {
     std::future<FrameStats> pending;
     std::string pendingFile;
     VdbScratch scratch;  ///< used by one write at a time, kept across the frames
+    FillProgress progress;
 
     void collect()
     {
@@ -692,7 +925,7 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 {
     // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
     // next frame's leaves.
-    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile));
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, &mImpl->progress));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;
@@ -705,6 +938,12 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 }
 
 void FrameSequenceWriter::finish() { mImpl->collect(); }
+
+void FrameSequenceWriter::setProgress(Progress progress, double after)
+{
+    mImpl->progress.report = std::move(progress);
+    mImpl->progress.after = after;
+}
 
 std::string temporaryPath(const std::string& file) { return io::temporaryPath(file); }
 int removeStaleTemporaries(const std::string& file) { return io::removeStaleTemporaries(file); }
