@@ -6,7 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <climits>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <set>
 #include <string>
+#include <utility>
 
 using namespace voxnoise::volumes;
 
@@ -86,4 +93,61 @@ TEST(Look, WispyKeepsEveryOctaveItAsksFor)
     EXPECT_EQ(st.octaves, st.octavesRequested);
     EXPECT_EQ(st.erosionOctavesRequested, 2);
     EXPECT_EQ(st.erosionOctaves, st.erosionOctavesRequested);
+}
+
+namespace {
+
+/// The three figures again, from a frame file read back with OpenVDB (tiles made voxels): what
+/// the fill's LookAccumulator must give, though it sees the leaves only while they are made.
+FrameStats figuresOfFile(const std::string& file, const Scene& s)
+{
+    const vntest::VdbFile f = vntest::readVdb(file);
+    openvdb::FloatGrid::Ptr g = f.density->deepCopy();
+    g->tree().voxelizeActiveTiles();
+    const IndexBox box = domainIndexBox(s);
+    float top = -std::numeric_limits<float>::infinity();
+    for (auto it = g->cbeginValueOn(); it; ++it) top = std::max(top, *it);
+    FrameStats st;
+    std::set<std::pair<int, int>> columns;
+    for (auto it = g->cbeginValueOn(); it; ++it) {
+        const openvdb::Coord c = it.getCoord();
+        st.maxValueVoxels += *it >= top - 1e-3f ? 1 : 0;
+        bool face = false;
+        for (int a = 0; a < 3; ++a) face = face || c[a] == box.lo[size_t(a)] || c[a] == box.hi[size_t(a)];
+        st.boundaryVoxels += face && *it > 1e-3f ? 1 : 0;
+        columns.insert({c.x(), c.y()});
+    }
+    int x0 = INT32_MAX, x1 = INT32_MIN, y0 = INT32_MAX, y1 = INT32_MIN;
+    for (const auto& [x, y] : columns) {
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+    st.outlineCover = columns.empty() ? -1 : double(columns.size()) / (double(x1 - x0 + 1) * double(y1 - y0 + 1));
+    return st;
+}
+
+}  // namespace
+
+TEST(Look, TheFillsFiguresAreThoseOfTheFileItWrites)
+{
+    // The default, and a cloud so dense that its core saturates to one float value (a plateau: many
+    // voxels at the top, constant leaves stored as tiles), at a coarse voxel size.
+    const char* scenes[] = {
+        R"({"domain": {"voxelSize": 0.04}, "animation": {"frames": [1, 1]}})",
+        R"({"domain": {"voxelSize": 0.04}, "animation": {"frames": [1, 1]}, "density": {"amplitude": 100.0, "remap": [0.0, 0.0001]}})",
+    };
+    for (const char* text : scenes) {
+        SCOPED_TRACE(text);
+        vntest::TempDir dir;
+        const std::string scenePath = dir / "scene.json";
+        std::ofstream(scenePath) << text;
+        const auto r = vntest::run("cloud " + scenePath + " -o " + (dir / "out") + " --frames 1 --quiet", dir);
+        ASSERT_EQ(r.code, 0) << r.err;
+        const Scene s = parseScene(text, "scene.json");
+        const FrameStats fill = fillFrame(s, 1);
+        const FrameStats file = figuresOfFile(dir / "out/cloud_0001.vdb", s);
+        ASSERT_GT(fill.activeVoxels, 1000u);
+        EXPECT_EQ(fill.maxValueVoxels, file.maxValueVoxels);
+        EXPECT_EQ(fill.boundaryVoxels, file.boundaryVoxels);
+        EXPECT_EQ(fill.outlineCover, file.outlineCover);
+    }
 }
