@@ -55,14 +55,7 @@ TEST_P(Suzanne, DisplacesWithoutCracks)
     EXPECT_EQ(vmtest::outputPositionsPerGroup(seen, got), 1u);
     EXPECT_EQ(distinctPositions(got), positions);
     EXPECT_EQ(vmtest::openEdgesByPosition(got), vmtest::openEdgesByPosition(seen));
-    double moved = 0;
-    for (size_t t = 0; t < seen.triangles.size(); ++t)
-        for (int c = 0; c < 3; ++c) {
-            const auto& a = seen.points[seen.triangles[t][size_t(c)]];
-            const auto& b = got.points[got.triangles[t][size_t(c)]];
-            moved = std::max(moved, std::fabs(a[0] - b[0]) + std::fabs(a[1] - b[1]) + std::fabs(a[2] - b[2]));
-        }
-    EXPECT_GT(moved, 0.005);
+    EXPECT_GT(vmtest::largestCornerMove(seen, got), 0.005);
     if (ext == ".stl") return;
     ASSERT_EQ(seen.uvs.size(), seen.points.size()) << "Blender's default export has UVs";
     ASSERT_EQ(got.uvs.size(), got.points.size());

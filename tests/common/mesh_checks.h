@@ -129,4 +129,18 @@ inline size_t outputPositionsPerGroup(const Mesh& in, const Mesh& out)
     return worst;
 }
 
+/// The largest L1 move of a triangle corner between @a in and @a out (the same faces in the same
+/// order): a displacement test's proof that something moved, without which its gap checks say nothing.
+inline double largestCornerMove(const Mesh& in, const Mesh& out)
+{
+    double moved = 0;
+    for (size_t t = 0; t < in.triangles.size() && t < out.triangles.size(); ++t)
+        for (int c = 0; c < 3; ++c) {
+            const auto& a = in.points[in.triangles[t][size_t(c)]];
+            const auto& b = out.points[out.triangles[t][size_t(c)]];
+            moved = std::max(moved, std::fabs(a[0] - b[0]) + std::fabs(a[1] - b[1]) + std::fabs(a[2] - b[2]));
+        }
+    return moved;
+}
+
 }  // namespace vmtest

@@ -235,14 +235,7 @@ TEST(Displace, SeamsStayClosedAndTheStructureStaysInEveryFormat)
             EXPECT_EQ(distinctPositions(got), positions);
             EXPECT_EQ(vmtest::openEdgesByPosition(got), 0u);
             // The points moved (else the checks above say nothing).
-            double moved = 0;
-            for (size_t t = 0; t < seen.triangles.size(); ++t)
-                for (int c = 0; c < 3; ++c) {
-                    const auto& a = seen.points[seen.triangles[t][size_t(c)]];
-                    const auto& b = got.points[got.triangles[t][size_t(c)]];
-                    moved = std::max(moved, std::fabs(a[0] - b[0]) + std::fabs(a[1] - b[1]) + std::fabs(a[2] - b[2]));
-                }
-            EXPECT_GT(moved, 0.01);
+            EXPECT_GT(vmtest::largestCornerMove(seen, got), 0.01);
             if (ext == ".stl") continue;  // positions only
             // UVs corner by corner as they were (the seam keeps its two sides), normals unit.
             ASSERT_EQ(got.uvs.size(), got.points.size());
