@@ -7,6 +7,7 @@ find_package(PNG QUIET)
 voxnoise_require(PNG_FOUND "libpng (PNG images)" libpng-dev "the io module (always on)")
 add_library(voxnoise_io STATIC
   src/atomic_file.cpp
+  src/folder.cpp
   src/image.cpp
   src/mesh.cpp
 )

@@ -10,7 +10,7 @@ function(voxnoise_robust_executable name)
   add_dependencies(${name} voxnoise)
 endfunction()
 
-voxnoise_robust_executable(test_atomic_file test_atomic_file.cpp test_image.cpp)
+voxnoise_robust_executable(test_atomic_file test_atomic_file.cpp test_folder.cpp test_image.cpp)
 target_link_libraries(test_atomic_file PRIVATE voxnoise::io PNG::PNG)
 add_test(NAME robust.atomic_file COMMAND test_atomic_file)
 set_tests_properties(robust.atomic_file PROPERTIES LABELS "io;robust" TIMEOUT 120)

@@ -298,6 +298,8 @@ std::vector<Case> cases()
 #endif
     c.push_back(make("ReportAccuracy", "report accuracy --quick --no-gpu --no-plot -o OUT", "accuracy.csv"));
     c.push_back(make("ReportFigure", "report figure -o OUT", "figure.png"));
+    // A folder the command makes for its output is taken back when the write fails.
+    c.push_back(make("ReportFigureNewFolder", "report figure -o OUT/new/figures", "new/figures/figure.png"));
     c.push_back(make("FarmSlurm", "farm slurm IN/scene.json -o OUT --frames 1-2 --tiles 2 --dry-run", "farm/tasks.txt"));
     c.back().limitKiB = 0;  // its files are a few hundred bytes each
     c.back().lockedDir = "farm";
@@ -332,6 +334,7 @@ std::string leftovers(const std::string& dir, const std::vector<std::string>& be
         if (name.find(".tmp") != std::string::npos) bad += "temporary " + rel + "; ";
         else if (e.is_regular_file() && e.file_size() == 0) bad += "empty file " + rel + "; ";
         else if (e.is_regular_file() && name != ".voxnoise.lock") bad += "new file " + rel + "; ";
+        else if (e.is_directory() && fs::is_empty(e.path())) bad += "new empty folder " + rel + "; ";
     }
     return bad;
 }

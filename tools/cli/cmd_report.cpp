@@ -10,6 +10,7 @@
 #include "report/report_io.h"
 #include "report/stability.h"
 
+#include <voxnoise/io/folder.h>
 #include <voxnoise/volumes/scene.h>
 
 #include <fstream>
@@ -64,17 +65,23 @@ volumes::Scene loadScene(const std::string& path)
     }
 }
 
+/// The report's folder, made if needed; taken back (when still empty) if the report fails.
+std::unique_ptr<io::MadeFolders> outputFolder(const std::string& dir)
+{
+    try {
+        return std::make_unique<io::MadeFolders>(dir);
+    } catch (const std::exception& e) {
+        throw UsageError(e.what(), kExitFailure);
+    }
+}
+
 int runAccuracy(const std::string& scenePath, const std::string& dir, bool quick, bool noGpu, bool noPlot)
 {
     report::AccuracyOptions opt;
     opt.scene = loadScene(scenePath);
     opt.quick = quick;
     opt.gpu = !noGpu;
-    try {
-        report::makeDirs(dir);
-    } catch (const std::exception& e) {
-        throw UsageError(e.what(), kExitFailure);
-    }
+    const auto made = outputFolder(dir);
     report::AccuracyReport rep = report::runAccuracy(opt);
     std::string plotLine;
     const std::string render = report::selfDir() + "voxnoise-render";
@@ -104,16 +111,13 @@ int runAccuracy(const std::string& scenePath, const std::string& dir, bool quick
         std::cout << "  " << r.path << ": max " << report::num(r.maxAbs) << ", rms " << report::num(r.rms) << ", "
                   << report::num(r.nsPerPoint) << " ns/voxel" << (r.pareto ? "  [pareto]" : "") << "\n";
     for (const auto& s : rep.notes) std::cout << "  note: " << s << "\n";
+    made->keep();
     return kExitOk;
 }
 
 int runStability(const std::string& dir, bool noGpu)
 {
-    try {
-        report::makeDirs(dir);
-    } catch (const std::exception& e) {
-        throw UsageError(e.what(), kExitFailure);
-    }
+    const auto made = outputFolder(dir);
     report::StabilityContext ctx;
     ctx.voxnoiseExe = report::selfDir() + "voxnoise";
     ctx.scratchDir = dir;
@@ -135,19 +139,17 @@ int runStability(const std::string& dir, bool noGpu)
     report::writeStabilityFiles(rows, dir, head);
     for (const char* f : {"bad_voxelSize-zero.json", "bad_voxelSize-nan.json", "bad_gain-inf.json", "good.json"})
         std::remove((dir + "/" + f).c_str());
+    made->keep();
     std::cout << "stability: " << rows.size() << " rows, " << failed << " failed -> " << dir << "/stability.csv, stability.md\n";
     return failed == 0 ? kExitOk : kExitFailure;
 }
 
 int runFigureReport(const std::string& dir)
 {
-    try {
-        report::makeDirs(dir);
-    } catch (const std::exception& e) {
-        throw UsageError(e.what(), kExitFailure);
-    }
+    const auto made = outputFolder(dir);
     const report::FigureReport rep = report::runFigure();
     report::writeFigureFiles(rep, dir, header("Perlin 1985, improved and modified noise side by side"));
+    made->keep();
     std::cout << "figure: " << rep.slices.size() << " slices -> " << dir << "/figure.png, figure.md\n" << rep.verdict << "\n";
     return kExitOk;
 }

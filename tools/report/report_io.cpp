@@ -91,23 +91,6 @@ std::string selfDir()
     return dir.substr(0, dir.rfind('/') + 1);
 }
 
-void makeDirs(const std::string& dir)
-{
-    std::string cur;
-    std::stringstream ss(dir);
-    std::string part;
-    if (!dir.empty() && dir[0] == '/') cur = "/";
-    while (std::getline(ss, part, '/')) {
-        if (part.empty()) continue;
-        cur += part + "/";
-        if (mkdir(cur.c_str(), 0777) != 0 && errno != EEXIST)
-            throw std::runtime_error("cannot create folder '" + cur + "': " + std::strerror(errno));
-    }
-    struct stat st{};
-    if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-        throw std::runtime_error("'" + dir + "' is not a folder");
-}
-
 void writeText(const std::string& path, const std::string& text)
 {
     io::AtomicFile f(path);

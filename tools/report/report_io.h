@@ -22,8 +22,6 @@ std::string mdCell(const std::string& s);
 /// The folder of the running executable (/proc/self/exe), with a trailing '/'.
 std::string selfDir();
 
-/// mkdir -p; throws std::runtime_error naming the folder when it cannot be made.
-void makeDirs(const std::string& dir);
 /// Writes @a text to @a path through an io::AtomicFile; throws io::IoError naming the file and the cause.
 void writeText(const std::string& path, const std::string& text);
 
