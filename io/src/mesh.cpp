@@ -300,8 +300,19 @@ public:
     void Close(Assimp::IOStream* s) override { delete s; }
 };
 
-/// Appends mesh @a m of the scene, its positions moved by @a xf (the node's world transform).
-void appendMesh(const aiMesh& m, const aiMatrix4x4& xf, bool identity, Mesh& out, bool& haveNormals, bool& haveUvs)
+/// The faces of one aiMesh as the file gave them (before Triangulate): sizes and corners.
+struct Faces {
+    std::vector<uint32_t> sizes, corners;
+};
+
+/// What collect() gathers besides the mesh: which attributes every part had, and the polygons.
+struct Gather {
+    bool haveNormals = true, haveUvs = true, haveColors = true;
+    const std::vector<Faces>* polygons = nullptr;  ///< per aiMesh; null when the file had only triangles
+};
+
+/// Appends mesh @a m (index @a mi) of the scene, its positions moved by @a xf (the node's world transform).
+void appendMesh(const aiMesh& m, unsigned mi, const aiMatrix4x4& xf, bool identity, Mesh& out, Gather& g)
 {
     const uint64_t base = out.points.size();
     if (base + m.mNumVertices > uint64_t(UINT32_MAX)) throw std::length_error("more than 2^32 - 1 vertices");
@@ -315,9 +326,28 @@ void appendMesh(const aiMesh& m, const aiMatrix4x4& xf, bool identity, Mesh& out
             out.normals.push_back({double(n.x), double(n.y), double(n.z)});
         }
         if (m.mTextureCoords[0]) out.uvs.push_back({double(m.mTextureCoords[0][i].x), double(m.mTextureCoords[0][i].y)});
+        if (m.mColors[0]) {
+            const aiColor4D c = m.mColors[0][i];
+            out.colors.push_back({float(c.r), float(c.g), float(c.b), float(c.a)});
+        }
     }
-    haveNormals = haveNormals && m.mNormals;
-    haveUvs = haveUvs && m.mTextureCoords[0];
+    g.haveNormals = g.haveNormals && m.mNormals;
+    g.haveUvs = g.haveUvs && m.mTextureCoords[0];
+    g.haveColors = g.haveColors && m.mColors[0];
+    if (g.polygons && mi < g.polygons->size()) {
+        const Faces& f = (*g.polygons)[mi];
+        size_t at = 0;
+        for (uint32_t n : f.sizes) {
+            for (uint32_t c = 0; c < n; ++c) {
+                const uint32_t idx = f.corners[at + c];
+                if (idx >= m.mNumVertices)
+                    throw InputError("a face uses vertex " + std::to_string(idx) + " of " + std::to_string(m.mNumVertices));
+                out.faceCorners.push_back(uint32_t(base + idx));
+            }
+            out.faceSizes.push_back(n);
+            at += n;
+        }
+    }
     for (unsigned f = 0; f < m.mNumFaces; ++f) {
         const aiFace& face = m.mFaces[f];
         if (face.mNumIndices != 3) {
@@ -344,7 +374,7 @@ void appendMesh(const aiMesh& m, const aiMatrix4x4& xf, bool identity, Mesh& out
 void weld(Mesh& m)
 {
     struct Key {
-        double v[7];
+        double v[11];
         bool operator==(const Key& o) const { return std::memcmp(v, o.v, sizeof v) == 0; }
     };
     struct Hash {
@@ -372,18 +402,33 @@ void weld(Mesh& m)
                 std::copy(m.points[c].begin(), m.points[c].end(), k.v);
                 if (!m.normals.empty()) std::copy(m.normals[c].begin(), m.normals[c].end(), k.v + 3);
                 if (!m.uvs.empty()) std::copy(m.uvs[c].begin(), m.uvs[c].end(), k.v + 5);
+                if (!m.colors.empty()) std::copy(m.colors[c].begin(), m.colors[c].end(), k.v + 7);
                 for (double& x : k.v) x = x == 0 ? 0.0 : x;  // -0 and +0 are the same vertex
                 auto [it, fresh] = index.emplace(k, uint32_t(out.points.size()));
                 if (fresh) {
                     out.points.push_back(m.points[c]);
                     if (!m.normals.empty()) out.normals.push_back(m.normals[c]);
                     if (!m.uvs.empty()) out.uvs.push_back(m.uvs[c]);
+                    if (!m.colors.empty()) out.colors.push_back(m.colors[c]);
                 }
                 remap[c] = it->second;
             }
             c = remap[c];
         }
     out.triangles = std::move(m.triangles);
+    // The polygons' corners are the triangles' corners (Triangulate adds no vertex); a corner that
+    // no triangle uses (a degenerate polygon Triangulate dropped) leaves the faces out: the file
+    // is then written as its triangles.
+    out.faceSizes = std::move(m.faceSizes);
+    out.faceCorners = std::move(m.faceCorners);
+    for (uint32_t& c : out.faceCorners) {
+        if (c >= remap.size() || remap[c] == UINT32_MAX) {
+            out.faceSizes.clear();
+            out.faceCorners.clear();
+            break;
+        }
+        c = remap[c];
+    }
     m = std::move(out);
 }
 
@@ -400,8 +445,7 @@ bool noVertexShared(const Mesh& m)
     return true;
 }
 
-void collect(const aiScene& s, const aiNode& node, const aiMatrix4x4& parent, Mesh& out, bool& haveNormals, bool& haveUvs,
-             int depth)
+void collect(const aiScene& s, const aiNode& node, const aiMatrix4x4& parent, Mesh& out, Gather& g, int depth)
 {
     if (depth > 256) throw InputError("the node tree is more than 256 levels deep");
     const aiMatrix4x4 xf = parent * node.mTransformation;
@@ -409,10 +453,10 @@ void collect(const aiScene& s, const aiNode& node, const aiMatrix4x4& parent, Me
     for (unsigned i = 0; i < node.mNumMeshes; ++i) {
         const unsigned mi = node.mMeshes[i];
         if (mi >= s.mNumMeshes || !s.mMeshes[mi]) throw InputError("a node names mesh " + std::to_string(mi) + " of " + std::to_string(s.mNumMeshes));
-        appendMesh(*s.mMeshes[mi], xf, identity, out, haveNormals, haveUvs);
+        appendMesh(*s.mMeshes[mi], mi, xf, identity, out, g);
     }
     for (unsigned c = 0; c < node.mNumChildren; ++c)
-        if (node.mChildren[c]) collect(s, *node.mChildren[c], xf, out, haveNormals, haveUvs, depth + 1);
+        if (node.mChildren[c]) collect(s, *node.mChildren[c], xf, out, g, depth + 1);
 }
 
 // The formats read from the checked bytes in memory; the others (glTF with external buffers,
@@ -433,6 +477,20 @@ void validateMesh(const Mesh& m, const std::string& what)
         fail(std::to_string(m.normals.size()) + " normals for " + std::to_string(m.points.size()) + " vertices");
     if (!m.uvs.empty() && m.uvs.size() != m.points.size())
         fail(std::to_string(m.uvs.size()) + " UVs for " + std::to_string(m.points.size()) + " vertices");
+    if (!m.colors.empty() && m.colors.size() != m.points.size())
+        fail(std::to_string(m.colors.size()) + " colours for " + std::to_string(m.points.size()) + " vertices");
+    if (!m.faceSizes.empty() || !m.faceCorners.empty()) {
+        uint64_t total = 0;
+        for (size_t f = 0; f < m.faceSizes.size(); ++f) {
+            if (m.faceSizes[f] < 3) fail("face " + std::to_string(f) + " has " + std::to_string(m.faceSizes[f]) + " corners");
+            total += m.faceSizes[f];
+        }
+        if (total != m.faceCorners.size())
+            fail("the faces have " + std::to_string(total) + " corners in all but " + std::to_string(m.faceCorners.size()) + " are given");
+        for (size_t c = 0; c < m.faceCorners.size(); ++c)
+            if (m.faceCorners[c] >= m.points.size())
+                fail("a face uses vertex " + std::to_string(m.faceCorners[c]) + ", but there are only " + std::to_string(m.points.size()));
+    }
     for (size_t i = 0; i < m.points.size(); ++i) {
         for (double x : m.points[i]) {
             if (!std::isfinite(x)) fail("vertex " + std::to_string(i) + " has a non-finite coordinate (" + std::to_string(x) + ")");
@@ -450,6 +508,9 @@ void validateMesh(const Mesh& m, const std::string& what)
         if (!m.uvs.empty())
             for (double x : m.uvs[i])
                 if (!std::isfinite(x)) fail("the UV of vertex " + std::to_string(i) + " is not finite");
+        if (!m.colors.empty())
+            for (float x : m.colors[i])
+                if (!std::isfinite(x)) fail("the colour of vertex " + std::to_string(i) + " is not finite");
     }
     for (size_t t = 0; t < m.triangles.size(); ++t)
         for (uint32_t c : m.triangles[t])
@@ -476,6 +537,7 @@ Mesh readMesh(const std::string& path)
     // lines), ImproveCacheLocality (reorders vertices), SortByPType (points and lines are skipped
     // below).
     const aiScene* scene = nullptr;
+    std::vector<Faces> filePolygons;
     auto why = [&] {
         std::string w = importer.GetErrorString();
         if (w.size() > 300) w = w.substr(0, 300) + "...";
@@ -510,7 +572,21 @@ Mesh readMesh(const std::string& path)
             mesh->mPrimitiveTypes = types;
             polygons = polygons || (types & aiPrimitiveType_POLYGON);
         }
-        if (polygons) scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
+        if (polygons) {
+            // The faces as the file gave them, kept so that writeMesh can give quads back as quads.
+            filePolygons.resize(scene->mNumMeshes);
+            for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+                const aiMesh* mesh = scene->mMeshes[i];
+                if (!mesh) continue;
+                for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+                    const aiFace& face = mesh->mFaces[f];
+                    if (face.mNumIndices < 3) continue;  // points and lines: skipped below as well
+                    filePolygons[i].sizes.push_back(face.mNumIndices);
+                    filePolygons[i].corners.insert(filePolygons[i].corners.end(), face.mIndices, face.mIndices + face.mNumIndices);
+                }
+            }
+            scene = importer.ApplyPostProcessing(aiProcess_Triangulate);
+        }
     } catch (const std::bad_alloc&) {
         bad(path, "declares more data than fits in memory (damaged?)");
     } catch (const InputError&) {
@@ -521,9 +597,10 @@ Mesh readMesh(const std::string& path)
     if (!scene) bad(path, why());
     if (!scene->mRootNode || scene->mNumMeshes == 0) bad(path, "has no meshes");
     Mesh m;
-    bool haveNormals = true, haveUvs = true;
+    Gather g;
+    if (!filePolygons.empty()) g.polygons = &filePolygons;
     try {
-        collect(*scene, *scene->mRootNode, aiMatrix4x4(), m, haveNormals, haveUvs, 0);
+        collect(*scene, *scene->mRootNode, aiMatrix4x4(), m, g, 0);
     } catch (const InputError& e) {
         bad(path, e.what());
     } catch (const std::length_error& e) {
@@ -532,8 +609,9 @@ Mesh readMesh(const std::string& path)
         bad(path, "declares more data than fits in memory (damaged?)");
     }
     // A vertex attribute that only some of the file's meshes have is not kept (none is invented).
-    if (!haveNormals || m.normals.size() != m.points.size()) m.normals.clear();
-    if (!haveUvs || m.uvs.size() != m.points.size()) m.uvs.clear();
+    if (!g.haveNormals || m.normals.size() != m.points.size()) m.normals.clear();
+    if (!g.haveUvs || m.uvs.size() != m.points.size()) m.uvs.clear();
+    if (!g.haveColors || m.colors.size() != m.points.size()) m.colors.clear();
     // STL's normals belong to facets, not vertices: computeNormals makes vertex normals instead.
     if (ext == ".stl") m.normals.clear();
     importer.FreeScene();
@@ -545,28 +623,107 @@ Mesh readMesh(const std::string& path)
     return m;
 }
 
+namespace {
+
+/// Fills one aiMesh under a fresh scene's root from @a mesh (the writer's and the probe's scene).
+void fillScene(aiScene& scene, const Mesh& mesh, const std::string& ext);
+
+/// Binary little-endian PLY written here: x y z, [nx ny nz], [s t], red green blue alpha (uchar),
+/// faces as `list uchar int` (or `list uint int` past 255 corners).  Used only for meshes with
+/// vertex colours and only while Assimp's own binary PLY exporter writes them wrong, which
+/// assimpPlyColoursWork() finds out at run time.
+std::string plyBytes(const Mesh& m)
+{
+    const bool normals = !m.normals.empty(), uvs = !m.uvs.empty(), colors = !m.colors.empty();
+    const bool polygons = !m.faceSizes.empty();
+    const size_t faces = polygons ? m.faceSizes.size() : m.triangles.size();
+    uint32_t maxCorners = 3;
+    for (uint32_t n : m.faceSizes) maxCorners = std::max(maxCorners, n);
+    std::string h = "ply\nformat binary_little_endian 1.0\ncomment written by VoxNoise\nelement vertex " +
+                    std::to_string(m.points.size()) + "\nproperty float x\nproperty float y\nproperty float z\n";
+    if (normals) h += "property float nx\nproperty float ny\nproperty float nz\n";
+    if (uvs) h += "property float s\nproperty float t\n";
+    if (colors) h += "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
+    h += "element face " + std::to_string(faces) + "\nproperty list " + (maxCorners > 255 ? "uint" : "uchar") +
+         " int vertex_indices\nend_header\n";
+    std::string out = h;
+    out.reserve(h.size() + m.points.size() * 36 + faces * 13);
+    auto put = [&out](const auto v) {  // little-endian, whatever the host
+        using T = decltype(v);
+        uint32_t w = 0;
+        if constexpr (sizeof(T) == 4) std::memcpy(&w, &v, 4);
+        for (size_t b = 0; b < sizeof(T); ++b) out.push_back(char((sizeof(T) == 4 ? w : uint32_t(v)) >> (8 * b) & 0xff));
+    };
+    auto byte = [](float x) { return uint8_t(std::lround(std::clamp(x, 0.0f, 1.0f) * 255.0f)); };
+    for (size_t i = 0; i < m.points.size(); ++i) {
+        for (double x : m.points[i]) put(float(x));
+        if (normals)
+            for (double x : m.normals[i]) put(float(x));
+        if (uvs)
+            for (double x : m.uvs[i]) put(float(x));
+        if (colors)
+            for (float x : m.colors[i]) put(byte(x));
+    }
+    auto count = [&](uint32_t n) {
+        if (maxCorners > 255) put(n);
+        else put(uint8_t(n));
+    };
+    if (polygons) {
+        size_t at = 0;
+        for (uint32_t n : m.faceSizes) {
+            count(n);
+            for (uint32_t c = 0; c < n; ++c) put(int32_t(m.faceCorners[at + c]));
+            at += n;
+        }
+    } else {
+        for (const auto& t : m.triangles) {
+            count(3);
+            for (uint32_t c : t) put(int32_t(c));
+        }
+    }
+    return out;
+}
+
+/// Assimp 5.2's binary PLY exporter declares colours `uchar` in the header and then writes four
+/// floats per vertex (seen here: Debian 12's libassimp5 5.2.5), which no reader (Assimp's own
+/// included) reads back.  A one-vertex probe tells whether this Assimp is that one: its file must
+/// be exactly as long as a uchar colour makes it.  When a fixed Assimp is installed, the library
+/// writes coloured PLY again.
+bool assimpPlyColoursWork()
+{
+    static const bool works = [] {
+        Mesh probe;
+        probe.points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+        probe.triangles = {{0, 1, 2}};
+        probe.colors = {{1, 0, 0, 1}, {0, 1, 0, 1}, {0, 0, 1, 1}};
+        aiScene scene;
+        fillScene(scene, probe, ".ply");
+        Assimp::Exporter exporter;
+        const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, "plyb", 0);
+        if (!blob || !blob->data) return false;
+        const std::string bytes(static_cast<const char*>(blob->data), blob->size);
+        const size_t body = bytes.find("end_header\n");
+        // 3 vertices of 3 floats + 4 uchar, one face of a uchar count and 3 ints.
+        return body != std::string::npos && bytes.size() - (body + 11) == 3 * (12 + 4) + 1 + 12;
+    }();
+    return works;
+}
+
+}  // namespace
+
 bool isWritableMeshPath(const std::string& path)
 {
     const std::string e = lowerExtension(path);
     return e == ".obj" || e == ".ply" || e == ".stl";
 }
 
-void writeMesh(const Mesh& mesh, const std::string& path)
+namespace {
+
+void fillScene(aiScene& scene, const Mesh& mesh, const std::string& ext)
 {
-    const std::string ext = lowerExtension(path);
-    // Binary PLY and STL: exact floats, a third of the size of text.  OBJ without its .mtl file:
-    // nothing here has materials.
-    const char* format = ext == ".obj" ? "objnomtl" : ext == ".ply" ? "plyb" : ext == ".stl" ? "stlb" : nullptr;
-    if (!format) throw InputError(fileMessage(path, "is no mesh file name to write: give .obj, .ply or .stl"));
-    try {
-        validateMesh(mesh, path);
-    } catch (const InputError& e) {
-        throw IoError(std::string(e.what()) + "; not written");
-    }
     // One aiMesh under the root node, one default material (every exporter needs one).  The scene
     // is not marked AI_SCENE_FLAGS_NON_VERBOSE_FORMAT: marked, the exporter splits the shared
     // vertices and joins them again with an epsilon, which reorders and may merge them.
-    aiScene scene;
     scene.mRootNode = new aiNode();
     scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
     scene.mNumMaterials = 1;
@@ -592,12 +749,56 @@ void writeMesh(const Mesh& mesh, const std::string& path)
         for (size_t i = 0; i < mesh.uvs.size(); ++i)
             m->mTextureCoords[0][i] = aiVector3D(ai_real(mesh.uvs[i][0]), ai_real(mesh.uvs[i][1]), 0);
     }
-    m->mNumFaces = unsigned(mesh.triangles.size());
-    m->mFaces = new aiFace[mesh.triangles.size()];
-    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-        m->mFaces[f].mNumIndices = 3;
-        m->mFaces[f].mIndices = new unsigned[3]{mesh.triangles[f][0], mesh.triangles[f][1], mesh.triangles[f][2]};
+    if (!mesh.colors.empty() && ext == ".ply") {
+        m->mColors[0] = new aiColor4D[mesh.colors.size()];
+        for (size_t i = 0; i < mesh.colors.size(); ++i)
+            m->mColors[0][i] = aiColor4D(mesh.colors[i][0], mesh.colors[i][1], mesh.colors[i][2], mesh.colors[i][3]);
     }
+    if (!mesh.faceSizes.empty() && ext != ".stl") {
+        // The file's own faces (quads stay quads); STL holds triangles only.
+        m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE | aiPrimitiveType_POLYGON;
+        m->mNumFaces = unsigned(mesh.faceSizes.size());
+        m->mFaces = new aiFace[mesh.faceSizes.size()];
+        size_t at = 0;
+        for (size_t f = 0; f < mesh.faceSizes.size(); ++f) {
+            const uint32_t n = mesh.faceSizes[f];
+            m->mFaces[f].mNumIndices = n;
+            m->mFaces[f].mIndices = new unsigned[n];
+            for (uint32_t c = 0; c < n; ++c) m->mFaces[f].mIndices[c] = mesh.faceCorners[at + c];
+            at += n;
+        }
+    } else {
+        m->mNumFaces = unsigned(mesh.triangles.size());
+        m->mFaces = new aiFace[mesh.triangles.size()];
+        for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+            m->mFaces[f].mNumIndices = 3;
+            m->mFaces[f].mIndices = new unsigned[3]{mesh.triangles[f][0], mesh.triangles[f][1], mesh.triangles[f][2]};
+        }
+    }
+}
+
+}  // namespace
+
+void writeMesh(const Mesh& mesh, const std::string& path)
+{
+    const std::string ext = lowerExtension(path);
+    // Binary PLY and STL: exact floats, a third of the size of text.  OBJ without its .mtl file:
+    // nothing here has materials.
+    const char* format = ext == ".obj" ? "objnomtl" : ext == ".ply" ? "plyb" : ext == ".stl" ? "stlb" : nullptr;
+    if (!format) throw InputError(fileMessage(path, "is no mesh file name to write: give .obj, .ply or .stl"));
+    try {
+        validateMesh(mesh, path);
+    } catch (const InputError& e) {
+        throw IoError(std::string(e.what()) + "; not written");
+    }
+    if (ext == ".ply" && !mesh.colors.empty() && !assimpPlyColoursWork()) {
+        AtomicFile out(path);
+        out.write(plyBytes(mesh));
+        out.commit();
+        return;
+    }
+    aiScene scene;
+    fillScene(scene, mesh, ext);
     Assimp::Exporter exporter;
     const aiExportDataBlob* blob = exporter.ExportToBlob(&scene, format, 0);
     if (!blob || !blob->data || blob->size == 0)

@@ -11,7 +11,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
+#include <vector>
 
 using voxnoise::io::InputError;
 using voxnoise::io::IoError;
@@ -24,9 +26,13 @@ namespace {
 /// A folder per test (ctest runs each test in a process of its own, side by side).
 std::string dir()
 {
-    static const std::string d =
-        iotest::testDir(std::string("voxnoise_io_mesh_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    return d;
+    // One per test also when the tests run in one process (gtest_filter): a folder is made empty
+    // on the first call of each test.
+    static std::map<std::string, std::string> made;
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    auto it = made.find(name);
+    if (it == made.end()) it = made.emplace(name, iotest::testDir("voxnoise_io_mesh_" + name)).first;
+    return it->second;
 }
 
 /// The message of the InputError that reading @a path throws ("" when it reads).
@@ -144,6 +150,113 @@ TEST(MeshIo, ObjWithVtVnAndPolygons)
     // Negative (relative) indices are OBJ too.
     std::ofstream(dir() + "/rel.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n";
     EXPECT_EQ(readMesh(dir() + "/rel.obj").triangles.size(), 1u);
+}
+
+/// A cube of six quads, each with UVs of its own (24 vertices at 8 positions), as Blender writes it.
+std::string quadCubeObj()
+{
+    std::string s = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+                    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n";
+    const int faces[6][4] = {{1, 4, 3, 2}, {5, 6, 7, 8}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 4, 8, 7}, {4, 1, 5, 8}};
+    for (const auto& f : faces) {
+        s += "f";
+        for (int c = 0; c < 4; ++c) s += " " + std::to_string(f[c]) + "/" + std::to_string(c + 1);
+        s += "\n";
+    }
+    return s;
+}
+
+/// The corners' positions of each face, face by face.
+std::vector<std::vector<Mesh::Vec3>> facePositions(const Mesh& m)
+{
+    std::vector<std::vector<Mesh::Vec3>> out;
+    size_t at = 0;
+    for (uint32_t n : m.faceSizes) {
+        out.emplace_back();
+        for (uint32_t c = 0; c < n; ++c) out.back().push_back(m.points[m.faceCorners[at + c]]);
+        at += n;
+    }
+    return out;
+}
+
+TEST(MeshIo, QuadsComeBackAsQuadsInObjAndPly)
+{
+    const std::string p = dir() + "/cube.obj";
+    std::ofstream(p) << quadCubeObj();
+    const Mesh m = readMesh(p);
+    ASSERT_EQ(m.faceSizes, std::vector<uint32_t>(6, 4u)) << "the file's six quads";
+    EXPECT_EQ(m.faceCorners.size(), 24u);
+    EXPECT_EQ(m.triangles.size(), 12u) << "and their triangulation";
+    EXPECT_EQ(m.points.size(), 20u);  // 8 positions; the per-face UVs split them where they differ
+    for (const char* ext : {".obj", ".ply"}) {
+        SCOPED_TRACE(ext);
+        const std::string q = dir() + "/cube_out" + ext;
+        writeMesh(m, q);
+        const Mesh back = readMesh(q);
+        EXPECT_EQ(back.faceSizes, m.faceSizes);
+        EXPECT_EQ(back.triangles.size(), 12u);
+        EXPECT_EQ(facePositions(back), facePositions(m)) << "the same faces, corner by corner, in order";
+        if (std::string(ext) == ".obj") {
+            // In the text: six `f` lines of four corners, no triangle.
+            std::ifstream in(q);
+            int quads = 0, other = 0;
+            for (std::string line; std::getline(in, line);)
+                if (line.rfind("f ", 0) == 0) {
+                    int corners = 0;
+                    for (size_t i = 1; i < line.size(); ++i) corners += line[i - 1] == ' ' && line[i] != ' ';
+                    (corners == 4 ? quads : other)++;
+                }
+            EXPECT_EQ(quads, 6);
+            EXPECT_EQ(other, 0);
+        }
+    }
+    // STL holds triangles only.
+    writeMesh(m, dir() + "/cube_out.stl");
+    const Mesh stl = readMesh(dir() + "/cube_out.stl");
+    EXPECT_TRUE(stl.faceSizes.empty());
+    EXPECT_EQ(stl.triangles.size(), 12u);
+    // A mesh of triangles only has no faces of its own.
+    std::ofstream(dir() + "/tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    EXPECT_TRUE(readMesh(dir() + "/tri.obj").faceSizes.empty());
+}
+
+TEST(MeshIo, PlyVertexColoursAreKept)
+{
+    const std::string p = dir() + "/col.ply";
+    std::ofstream(p) << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                        "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n"
+                        "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 128\n0 1 0 51 102 153 255\n4 0 1 2 3\n";
+    const Mesh m = readMesh(p);
+    ASSERT_EQ(m.colors.size(), 4u);
+    EXPECT_FLOAT_EQ(m.colors[0][0], 1.0f);
+    EXPECT_FLOAT_EQ(m.colors[1][1], 1.0f);
+    EXPECT_NEAR(m.colors[2][3], 128 / 255.0, 1e-6);
+    EXPECT_NEAR(m.colors[3][2], 153 / 255.0, 1e-6);
+    ASSERT_EQ(m.faceSizes, std::vector<uint32_t>{4u});
+    writeMesh(m, dir() + "/col_out.ply");
+    const Mesh back = readMesh(dir() + "/col_out.ply");
+    ASSERT_EQ(back.colors.size(), 4u);
+    for (size_t i = 0; i < 4; ++i)
+        for (size_t k = 0; k < 4; ++k) EXPECT_NEAR(back.colors[i][k], m.colors[i][k], 0.5 / 255 + 1e-6) << i << " " << k;
+    EXPECT_EQ(back.faceSizes, m.faceSizes);
+}
+
+TEST(MeshIo, FacesAndColoursThatDoNotAddUpAreRefusedByTheWriter)
+{
+    Mesh m;
+    m.points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};
+    m.faceSizes = {4};
+    m.faceCorners = {0, 1, 2};  // one corner short
+    EXPECT_THROW(writeMesh(m, dir() + "/bad.obj"), IoError);
+    m.faceCorners = {0, 1, 2, 7};  // out of range
+    EXPECT_THROW(writeMesh(m, dir() + "/bad.obj"), IoError);
+    m.faceCorners = {0, 1, 2, 3};
+    m.colors = {{1, 0, 0, 1}};  // one colour for four vertices
+    EXPECT_THROW(writeMesh(m, dir() + "/bad.ply"), IoError);
+    EXPECT_FALSE(std::filesystem::exists(dir() + "/bad.obj"));
+    EXPECT_FALSE(std::filesystem::exists(dir() + "/bad.ply"));
 }
 
 TEST(MeshIo, DamagedFilesAreInputErrorsNamingTheFile)

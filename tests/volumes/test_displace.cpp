@@ -201,3 +201,39 @@ TEST(DisplaceMesh, SubdividedSeamsStayClosed)
         EXPECT_EQ(vmtest::openEdgesByPosition(out), 0u);
     }
 }
+
+TEST(DisplaceMesh, QuadsAndColoursGoThroughTheVertexPath)
+{
+    // The cube's faces as the quads a file gives (io::Mesh::faceSizes), and a colour per vertex.
+    TriMesh in = cubeWithFaceUvs();
+    for (uint32_t f = 0; f < 6; ++f) {
+        in.faceSizes.push_back(4);
+        for (uint32_t k = 0; k < 4; ++k) in.faceCorners.push_back(4 * f + k);
+    }
+    for (size_t i = 0; i < in.points.size(); ++i) in.colors.push_back({float(i) / 24.0f, 0.5f, 1.0f, 1.0f});
+    TriMesh out = in;
+    vol::displaceVertices(out, strongNoise());
+    EXPECT_EQ(out.faceSizes, in.faceSizes) << "the quads stay quads";
+    EXPECT_EQ(out.faceCorners, in.faceCorners);
+    EXPECT_EQ(out.colors, in.colors) << "colours are not the displacement's to change";
+    EXPECT_GT(vmtest::largestCornerMove(in, out), 0.0);
+    // Subdivision makes triangles: the quads are dropped, and the colours follow the new vertices.
+    TriMesh sub = in;
+    vol::subdivide(sub, 1);
+    EXPECT_TRUE(sub.faceSizes.empty());
+    EXPECT_TRUE(sub.faceCorners.empty());
+    ASSERT_EQ(sub.colors.size(), sub.points.size());
+    // The midpoint of vertices 0 and 1 (one edge of the first face) has the mean of their colours.
+    bool found = false;
+    for (size_t i = in.points.size(); i < sub.points.size(); ++i) {
+        const auto& p = sub.points[i];
+        const auto& a = in.points[0];
+        const auto& b = in.points[1];
+        if (p[0] == 0.5 * (a[0] + b[0]) && p[1] == 0.5 * (a[1] + b[1]) && p[2] == 0.5 * (a[2] + b[2]) &&
+            sub.uvs[i][0] == 0.5 * (in.uvs[0][0] + in.uvs[1][0]) && sub.uvs[i][1] == 0.5 * (in.uvs[0][1] + in.uvs[1][1])) {
+            EXPECT_FLOAT_EQ(sub.colors[i][0], 0.5f * (in.colors[0][0] + in.colors[1][0]));
+            found = true;
+        }
+    }
+    EXPECT_TRUE(found) << "no midpoint of the first edge";
+}

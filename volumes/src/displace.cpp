@@ -150,8 +150,15 @@ void subdivide(TriMesh& mesh, int levels)
 {
     const bool normals = !mesh.normals.empty() && mesh.normals.size() == mesh.points.size();
     const bool uvs = !mesh.uvs.empty() && mesh.uvs.size() == mesh.points.size();
+    const bool colors = !mesh.colors.empty() && mesh.colors.size() == mesh.points.size();
     if (!normals) mesh.normals.clear();
     if (!uvs) mesh.uvs.clear();
+    if (!colors) mesh.colors.clear();
+    if (levels > 0) {
+        // The subdivided surface is triangles: the file's quads are no faces of it any more.
+        mesh.faceSizes.clear();
+        mesh.faceCorners.clear();
+    }
     for (int l = 0; l < levels; ++l) {
         // Each triangle adds at most three midpoints.
         if (uint64_t(mesh.points.size()) + 3 * uint64_t(mesh.triangles.size()) > uint64_t(UINT32_MAX))
@@ -176,6 +183,10 @@ void subdivide(TriMesh& mesh, int levels)
             if (uvs) {
                 const auto ua = mesh.uvs[a], ub = mesh.uvs[b];
                 mesh.uvs.push_back({0.5 * (ua[0] + ub[0]), 0.5 * (ua[1] + ub[1])});
+            }
+            if (colors) {
+                const auto ca = mesh.colors[a], cb = mesh.colors[b];
+                mesh.colors.push_back({0.5f * (ca[0] + cb[0]), 0.5f * (ca[1] + cb[1]), 0.5f * (ca[2] + cb[2]), 0.5f * (ca[3] + cb[3])});
             }
             const uint32_t id = uint32_t(mesh.points.size() - 1);
             mid.emplace(key, id);

@@ -32,6 +32,17 @@ struct Mesh {
     std::vector<Vec3> normals;        ///< empty, or one per vertex (unit length from computeNormals)
     std::vector<Vec2> uvs;            ///< empty, or one per vertex: the first texture coordinate set
     std::vector<Triangle> triangles;  ///< counter-clockwise seen from outside, indices into points
+    /// The file's faces as it gave them, when some had more than three corners (quads, n-gons):
+    /// face k has faceSizes[k] corners, the next ones of faceCorners (indices into points).
+    /// Empty when every face is a triangle (the faces are then `triangles`).  `triangles` always
+    /// holds the triangulation, which normals, rendering and the checks use; writeMesh writes
+    /// these faces instead to OBJ and PLY, so that quads come back as quads.  Anything that
+    /// changes the topology (subdivision, the volume path) clears them.
+    std::vector<uint32_t> faceSizes;
+    std::vector<uint32_t> faceCorners;
+    /// Empty, or one RGBA colour per vertex (a PLY's red/green/blue/alpha, an OBJ's `v x y z r g b`),
+    /// in [0, 1]; kept through displacement and written back to PLY.
+    std::vector<std::array<float, 4>> colors;
     /// Points and line segments of the file, which a triangle mesh does not keep (readMesh only),
     /// so that a caller can say so rather than lose them silently.
     uint64_t skippedPrimitives = 0;
@@ -46,7 +57,8 @@ struct Mesh {
 Mesh readMesh(const std::string& path);
 
 /// Writes @a mesh by the extension of @a path: .obj (with vt / vn when the mesh has UVs /
-/// normals), .ply (binary, with normals and UVs), .stl (binary; positions only).  Written whole
+/// normals; its faces as polygons when it has them), .ply (binary, with normals, UVs and
+/// colours; polygons too), .stl (binary; positions and triangles only).  Written whole
 /// or not at all (AtomicFile).  Throws InputError for another extension, IoError when the mesh
 /// has a non-finite coordinate or an index out of range, or when writing fails.
 void writeMesh(const Mesh& mesh, const std::string& path);
@@ -55,8 +67,8 @@ void writeMesh(const Mesh& mesh, const std::string& path);
 bool isWritableMeshPath(const std::string& path);
 
 /// Throws InputError "'@a what': ..." unless @a mesh has at least one triangle, every index in
-/// range, finite coordinates within +-1e15, and normals and UVs that are empty or one per vertex
-/// and finite.
+/// range, finite coordinates within +-1e15, normals, UVs and colours that are empty or one per
+/// vertex and finite, and faces (when given) of at least three corners in range that add up.
 void validateMesh(const Mesh& mesh, const std::string& what);
 
 }  // namespace voxnoise::io
