@@ -7,7 +7,7 @@ It displaces the default OBJ and PLY exports through the real command line (defa
   - the vertex count: the OBJ one vertex per position (505: Suzanne's 507 vertices, two pairs of
     which coincide; the OBJ writer gives one `v` per position), the PLY as many as Blender's import
     of its own PLY (556, split at the UV seams);
-  - a UV layer, with the UVs of the input; the 968 triangles;
+  - a UV layer, with the UVs of the input; the input's faces (quads as quads); the 968 triangles;
   - no new hole: the edges (by position) used by other than two faces are Suzanne's own 42;
   - it stands as the input did (the bounding box within 0.1 of Suzanne's) and it moved;
   - the OBJ and the PLY give the same surface in Blender (the noise is sampled in the scene's
@@ -94,6 +94,9 @@ for ext, want_vertices in ((".obj", info["positions"]), (".ply", None)):
     check(displaced.uv_layers >= 1, "%s: a UV layer" % ext)
     check(displaced.uvs == original.uvs, "%s: the UVs of the input (%d distinct, input %d)"
           % (ext, len(displaced.uvs), len(original.uvs)))
+    sizes = lambda m: sorted(len(p) for p in m.polygons)
+    check(sizes(displaced) == sizes(original), "%s: the input's faces (%d polygons, %d quads; input %d, %d)"
+          % (ext, len(displaced.polygons), sizes(displaced).count(4), len(original.polygons), sizes(original).count(4)))
     tris = sum(len(p) - 2 for p in displaced.polygons)
     check(tris == info["triangles"], "%s: %d triangles (want %d)" % (ext, tris, info["triangles"]))
     positions = len({tuple(co) for co in displaced.co})

@@ -60,9 +60,13 @@ TEST_P(Suzanne, DisplacesWithoutCracks)
     ASSERT_EQ(seen.uvs.size(), seen.points.size()) << "Blender's default export has UVs";
     ASSERT_EQ(got.uvs.size(), got.points.size());
     ASSERT_EQ(got.normals.size(), got.points.size());
-    for (size_t t = 0; t < seen.triangles.size(); ++t)
-        for (int c = 0; c < 3; ++c)
-            ASSERT_EQ(got.uvs[got.triangles[t][size_t(c)]], seen.uvs[seen.triangles[t][size_t(c)]]) << "triangle " << t;
+    // Blender writes Suzanne's quads as quads, and they come back as quads (a reader may split a
+    // moved quad along the other diagonal, so the faces are compared, corner by corner).
+    EXPECT_FALSE(seen.faceSizes.empty()) << "Blender's Suzanne has quads";
+    EXPECT_EQ(got.faceSizes, seen.faceSizes);
+    const auto cs = vmtest::faceCornerVertices(seen), cg = vmtest::faceCornerVertices(got);
+    ASSERT_EQ(cg.size(), cs.size());
+    for (size_t k = 0; k < cs.size(); ++k) ASSERT_EQ(got.uvs[cg[k]], seen.uvs[cs[k]]) << "face corner " << k;
     for (const auto& n : got.normals) EXPECT_NEAR(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1.0, 1e-6);
     if (ext == ".ply") {
         EXPECT_EQ(got.points.size(), seen.points.size()) << "the PLY's vertices one for one";

@@ -113,33 +113,43 @@ inline size_t openEdgesByPosition(const Mesh& m)
     return bad;
 }
 
+/// The vertex of every face corner, face by face: the file's faces when the mesh has them (quads
+/// stay quads; a reader triangulates a moved quad along either diagonal), else its triangles.
+inline std::vector<uint32_t> faceCornerVertices(const Mesh& m)
+{
+    if (!m.faceSizes.empty()) return m.faceCorners;
+    std::vector<uint32_t> out;
+    for (const auto& t : m.triangles) out.insert(out.end(), t.begin(), t.end());
+    return out;
+}
+
 /// The largest number of distinct output positions that the vertices of one input position end
 /// up at (1: no seam opened; the gap is exactly 0).  Input and output correspond corner by corner
-/// of their triangles (the same faces in the same order), so that a mesh read back from a file,
-/// whose vertices the reader may have welded or reordered, can be compared too.
+/// of their faces (the same faces in the same order), so that a mesh read back from a file,
+/// whose vertices the reader may have welded or reordered, can be compared too; 0 when the faces differ.
 inline size_t outputPositionsPerGroup(const Mesh& in, const Mesh& out)
 {
     const auto idIn = positionIds(in), idOut = positionIds(out);
     std::vector<std::set<uint32_t>> at(in.points.size());
-    if (in.triangles.size() != out.triangles.size()) return 0;
-    for (size_t t = 0; t < in.triangles.size(); ++t)
-        for (int c = 0; c < 3; ++c) at[idIn[in.triangles[t][size_t(c)]]].insert(idOut[out.triangles[t][size_t(c)]]);
+    const auto ci = faceCornerVertices(in), co = faceCornerVertices(out);
+    if (ci.size() != co.size() || in.faceSizes != out.faceSizes) return 0;
+    for (size_t k = 0; k < ci.size(); ++k) at[idIn[ci[k]]].insert(idOut[co[k]]);
     size_t worst = 0;
     for (const auto& s : at) worst = std::max(worst, s.size());
     return worst;
 }
 
-/// The largest L1 move of a triangle corner between @a in and @a out (the same faces in the same
+/// The largest L1 move of a face corner between @a in and @a out (the same faces in the same
 /// order): a displacement test's proof that something moved, without which its gap checks say nothing.
 inline double largestCornerMove(const Mesh& in, const Mesh& out)
 {
     double moved = 0;
-    for (size_t t = 0; t < in.triangles.size() && t < out.triangles.size(); ++t)
-        for (int c = 0; c < 3; ++c) {
-            const auto& a = in.points[in.triangles[t][size_t(c)]];
-            const auto& b = out.points[out.triangles[t][size_t(c)]];
-            moved = std::max(moved, std::fabs(a[0] - b[0]) + std::fabs(a[1] - b[1]) + std::fabs(a[2] - b[2]));
-        }
+    const auto ci = faceCornerVertices(in), co = faceCornerVertices(out);
+    for (size_t k = 0; k < ci.size() && k < co.size(); ++k) {
+        const auto& a = in.points[ci[k]];
+        const auto& b = out.points[co[k]];
+        moved = std::max(moved, std::fabs(a[0] - b[0]) + std::fabs(a[1] - b[1]) + std::fabs(a[2] - b[2]));
+    }
     return moved;
 }
 
