@@ -10,6 +10,7 @@
 #include <voxnoise/noise/hash.h>
 #include <voxnoise/noise/lattice.h>
 
+#include "fractal_grad.h"
 #include "simd/batch_kernels.h"
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <new>
+#include <stdexcept>
 #include <vector>
 
 namespace voxnoise::noise {
@@ -27,7 +29,7 @@ namespace {
 
 using simd::KernelTable;
 
-const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr, nullptr};
+const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
 
 /// Targets this CPU runs, best first.
 std::vector<const KernelTable*> supportedTables()
@@ -522,6 +524,110 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
     return true;
 }
 
+/// Throws Noise::evalGrad's message where the noise has no gradient.
+void requireGradient(const Noise& noise)
+{
+    if (hasGradient(noise.spec(), noise.dims())) return;
+    const double zero[4] = {0, 0, 0, 0};
+    double g[4];
+    noise.evalGrad(zero, g);  // throws std::invalid_argument with the reason and what to use
+    throw std::logic_error("hasGradient() and Noise::evalGrad disagree");
+}
+
+/// The gradient path for noise alone (fractal null) or a fractal: values and gradients per point
+/// as Noise::evalGrad / Fractal::evalGrad give them, in ValueT / GradT.  SIMD where
+/// batchVectorised() and the kernels have a gradient entry; the octaves are summed in double per
+/// point with the accumulation Fractal::evalGrad uses (fractal_grad.h), so the same bits.
+template <class ValueT, class GradT>
+void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, ValueT* value, GradT* grad)
+{
+    requireGradient(noise);
+    const int dims = noise.dims();
+    const size_t nd = size_t(dims);
+    const KernelTable& kt = table();
+    auto scalar = [&](size_t begin, size_t end) {
+        double g[4];
+        for (size_t i = begin; i < end; ++i) {
+            const double v = fractal ? fractal->evalGrad(pts + i * nd, g) : noise.evalGrad(pts + i * nd, g);
+            value[i] = ValueT(v);
+            for (size_t a = 0; a < nd; ++a) grad[i * nd + a] = GradT(g[a]);
+        }
+    };
+    if (!kt.pointsGrad || !batchVectorised(noise.spec(), dims)) {
+        scalar(0, n);
+        return;
+    }
+    const NoiseSpec& ns = noise.spec();
+    Scratch& sc = scratch();
+    for (int a = 0; a < dims; ++a) sc.axis[a].resize(kPointChunk);
+    if (sc.q.size() < kPointChunk) sc.q.resize(kPointChunk);
+    thread_local AlignedVector<float> vals, grads;
+    thread_local std::vector<detail::FractalGradState> states;
+    vals.resize(kPointChunk);
+    grads.resize(4 * kPointChunk);
+    static const std::vector<OctaveInfo> kNone;
+    const std::vector<OctaveInfo>& octaves = fractal ? octavesOf(*fractal) : kNone;
+    simd::PointGradJob job{};
+    job.dims = dims;
+    job.hash = hashId(ns.hash);
+    for (int a = 0; a < dims; ++a) {
+        job.axis[a] = sc.axis[a].data();
+        job.grad[a] = grads.data() + size_t(a) * kPointChunk;
+    }
+    job.value = vals.data();
+    const FractalSpec* fs = fractal ? &fractal->spec() : nullptr;
+    const double ridgeNorm =
+        fs && fs->kind == FractalKind::Ridged && fs->normalize ? 1.0 / (fs->ridgeOffset * fs->ridgeOffset) : 1.0;
+
+    for (size_t c0 = 0; c0 < n; c0 += kPointChunk) {
+        const size_t m = std::min(kPointChunk, n - c0);
+        const double* p = pts + c0 * nd;
+        bool finite = !anyNonFinite(p, m * nd);
+        if (fractal && finite)
+            for (const OctaveInfo& o : octaves)
+                for (size_t i = 0; i < m && finite; ++i)
+                    for (int a = 0; a < dims; ++a)
+                        finite = finite && std::isfinite(octaveCoordinate(p[i * nd + size_t(a)], ns.period[size_t(a)],
+                                                                          o.freq, o.index, a));
+        if (!finite) {  // the point evaluator's rule for non-finite input, chunk by chunk
+            scalar(c0, c0 + m);
+            continue;
+        }
+        job.n = m;
+        if (!fractal) {
+            for (int a = 0; a < dims; ++a) {
+                for (size_t i = 0; i < m; ++i) sc.q[i] = p[i * nd + size_t(a)];
+                splitInto(kt, sc.axis[a], sc.q.data(), m, ns.period[size_t(a)], job.hash);
+            }
+            kt.pointsGrad(job);
+            for (size_t i = 0; i < m; ++i) {
+                value[c0 + i] = ValueT(vals[i]);
+                for (size_t a = 0; a < nd; ++a) grad[(c0 + i) * nd + a] = GradT(job.grad[a][i]);
+            }
+            continue;
+        }
+        states.assign(m, detail::FractalGradState{});
+        for (const OctaveInfo& o : octaves) {
+            for (int a = 0; a < dims; ++a) {
+                for (size_t i = 0; i < m; ++i)
+                    sc.q[i] = octaveCoordinate(p[i * nd + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a);
+                splitInto(kt, sc.axis[a], sc.q.data(), m, o.period[a], job.hash);
+            }
+            kt.pointsGrad(job);
+            for (size_t i = 0; i < m; ++i) {
+                double g[4];
+                for (size_t a = 0; a < nd; ++a) g[a] = double(job.grad[a][i]);
+                detail::accumulateOctaveGrad(fs->kind, *fs, ridgeNorm, o.weight, o.freq, o.index == 0, double(vals[i]),
+                                             g, dims, states[i]);
+            }
+        }
+        for (size_t i = 0; i < m; ++i) {
+            value[c0 + i] = ValueT(states[i].sum);
+            for (size_t a = 0; a < nd; ++a) grad[(c0 + i) * nd + a] = GradT(states[i].grad[a]);
+        }
+    }
+}
+
 }  // namespace
 
 bool batchVectorised(const NoiseSpec& spec, int dims)
@@ -590,6 +696,26 @@ bool setBatchTarget(const std::string& name)
             return true;
         }
     return false;
+}
+
+void evalPointsGrad(const Noise& noise, const double* pts, size_t n, float* value, float* grad)
+{
+    pointsGrad(noise, nullptr, pts, n, value, grad);
+}
+
+void evalPointsGrad(const Noise& noise, const double* pts, size_t n, double* value, double* grad)
+{
+    pointsGrad(noise, nullptr, pts, n, value, grad);
+}
+
+void evalPointsGrad(const Fractal& fractal, const double* pts, size_t n, float* value, float* grad)
+{
+    pointsGrad(fractal.noise(), &fractal, pts, n, value, grad);
+}
+
+void evalPointsGrad(const Fractal& fractal, const double* pts, size_t n, double* value, double* grad)
+{
+    pointsGrad(fractal.noise(), &fractal, pts, n, value, grad);
 }
 
 }  // namespace voxnoise::noise

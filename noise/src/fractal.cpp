@@ -3,6 +3,8 @@
 
 #include <voxnoise/noise/batch.h>
 
+#include "fractal_grad.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -140,6 +142,28 @@ double Fractal::eval(const double* p) const
         }
     }
     return sum;
+}
+
+double Fractal::evalGrad(const double* p, double* grad) const
+{
+    const int n = dims();
+    if (!hasGradient(mNoise.spec(), n)) {
+        double none[4];
+        mNoise.evalGrad(p, none);  // throws with the noise's own reason
+    }
+    for (int a = 0; a < n; ++a) grad[a] = 0.0;
+    for (int a = 0; a < n; ++a)
+        if (!std::isfinite(p[a])) return 0.0;
+    double q[4], g[4];
+    detail::FractalGradState st;
+    for (const Octave& o : mOctaves) {
+        for (int a = 0; a < n; ++a)
+            q[a] = octaveCoordinate(p[a], mNoise.spec().period[size_t(a)], o.freq, o.index, a);
+        const double v = mNoise.evalGrad(q, o.period.data(), g);
+        detail::accumulateOctaveGrad(mSpec.kind, mSpec, mRidgeNorm, o.weight, o.freq, o.index == 0, v, g, n, st);
+    }
+    for (int a = 0; a < n; ++a) grad[a] = st.grad[a];
+    return st.sum;
 }
 
 void Fractal::evalPoints(const double* pts, size_t n, double* out) const

@@ -3,6 +3,7 @@
 
 #include <voxnoise/noise/batch.h>
 
+#include <voxnoise/noise/derivative.h>
 #include <voxnoise/noise/hash.h>
 #include <voxnoise/noise/lattice.h>
 #include <voxnoise/noise/modified.h>
@@ -253,6 +254,85 @@ double modifiedKernel(const Noise& self, const double* p, const uint64_t* period
     return double(RealT(RealT(2) / RealT(N)) * raw);
 }
 
+/// modifiedKernel() with the gradient: the same split (splitSmall where that kernel takes it)
+/// and the same raw value (derivative.h), scaled by the same float(2 / N), so the value is the
+/// value kernel's bit for bit; d modified / d p = (2 / N) d raw / d f.
+template <class RealT, class HashT, int N, Mode M>
+double modifiedGradKernel(const Noise&, const double* p, const uint64_t* period, double* grad)
+{
+    AxisSplit s[N];
+    bool split = false;
+    if constexpr (M == Mode::Direct) {
+        bool periodic = false;
+        for (int a = 0; a < N; ++a) periodic = periodic || period[a] != 0;
+        split = !periodic && splitSmall<HashT, N>(p, s);
+    }
+    if (!split) {
+        if (!allFinite(p, N)) {
+            for (int a = 0; a < N; ++a) grad[a] = 0.0;
+            return 0.0;
+        }
+        splitAll<HashT>(p, period, N, s);
+    }
+    RealT g[N];
+    RealT raw;
+    if constexpr (M == Mode::Direct) raw = modifiedRawDirectGrad<RealT, HashT, N>(s, g);
+    else raw = modifiedRawFactoredGrad<RealT, HashT, N>(s, g);
+    const RealT scale = RealT(RealT(2) / RealT(N));
+    for (int a = 0; a < N; ++a) grad[a] = double(scale * g[a]);
+    return double(scale * raw);
+}
+
+template <class RealT, int N>
+double improvedGradKernel(const Noise&, const double* p, const uint64_t*, double* grad)
+{
+    if (!allFinite(p, N)) {
+        for (int a = 0; a < N; ++a) grad[a] = 0.0;
+        return 0.0;
+    }
+    AxisSplit s[N];
+    for (int a = 0; a < N; ++a) s[a] = splitAxis(p[a], 0, 256);
+    RealT g[N];
+    const RealT v = improvedNoiseGrad<RealT, N>(s, g);
+    for (int a = 0; a < N; ++a) grad[a] = double(g[a]);
+    return double(v);
+}
+
+template <class RealT, class HashT, int N>
+Noise::GradFn pickGradHashed(const NoiseSpec& spec)
+{
+    if (spec.mode == Mode::Direct) return &modifiedGradKernel<RealT, HashT, N, Mode::Direct>;
+    if constexpr (N >= 3)
+        if (spec.mode == Mode::Factored) return &modifiedGradKernel<RealT, HashT, N, Mode::Factored>;
+    return nullptr;
+}
+
+template <class RealT, int N>
+Noise::GradFn pickGradDims(const NoiseSpec& spec)
+{
+    if (spec.variant == Variant::Improved) return &improvedGradKernel<RealT, N>;
+    if (spec.variant != Variant::Modified) return nullptr;
+    switch (spec.hash) {
+        case Hash::Bbs61: return pickGradHashed<RealT, HashBbs61, N>(spec);
+        case Hash::Perm289: return pickGradHashed<RealT, HashPerm289, N>(spec);
+        case Hash::Pcg: return pickGradHashed<RealT, HashPcg, N>(spec);
+    }
+    return nullptr;
+}
+
+/// The gradient kernel of a validated spec, or null where hasGradient() is false.
+template <class RealT>
+Noise::GradFn pickGrad(const NoiseSpec& spec, int dims)
+{
+    switch (dims) {
+        case 1: return pickGradDims<RealT, 1>(spec);
+        case 2: return pickGradDims<RealT, 2>(spec);
+        case 3: return pickGradDims<RealT, 3>(spec);
+        case 4: return pickGradDims<RealT, 4>(spec);
+    }
+    return nullptr;
+}
+
 template <class RealT, class HashT, int N, bool CubicT>
 double valueKernel(const Noise&, const double* p, const uint64_t* period)
 {
@@ -342,6 +422,33 @@ Noise::Noise(const NoiseSpec& spec, int dims) : mSpec(spec), mDims(dims)
         mSpec.period = {};
     if (spec.variant == Variant::Modified && spec.mode == Mode::Table) mTable = sharedTable(spec.hash, spec.tableRes);
     mFn = spec.precision == Precision::Float ? pickKernel<float>(mSpec, dims) : pickKernel<double>(mSpec, dims);
+    if (hasGradient(mSpec, dims))
+        mGradFn = spec.precision == Precision::Float ? pickGrad<float>(mSpec, dims) : pickGrad<double>(mSpec, dims);
+}
+
+bool hasGradient(const NoiseSpec& spec, int dims)
+{
+    try {
+        validate(spec, dims);
+    } catch (const std::invalid_argument&) {
+        return false;
+    }
+    if (spec.variant == Variant::Improved) return true;
+    return spec.variant == Variant::Modified && (spec.mode == Mode::Direct || spec.mode == Mode::Factored);
+}
+
+double Noise::evalGrad(const double* p, const uint64_t* period, double* grad) const
+{
+    if (!mGradFn) {
+        if (mSpec.variant == Variant::Modified && mSpec.mode == Mode::Table)
+            throw std::invalid_argument(
+                "mode 'table' has no analytic gradient (its bilinear texels have a slope that jumps at every "
+                "texel edge); use --mode factored, the same noise without the table, or --mode direct");
+        throw std::invalid_argument(std::string("noise '") + toString(mSpec.variant) +
+                                    "' has no analytic gradient; use 'modified' (modes direct, factored) or "
+                                    "'improved'");
+    }
+    return mGradFn(*this, p, period, grad);
 }
 
 void Noise::evalPoints(const double* pts, size_t n, double* out) const

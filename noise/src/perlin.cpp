@@ -1,6 +1,7 @@
 /// @file perlin.cpp  Perlin 1985 and Perlin 2002 "improved" noise.
 #include <voxnoise/noise/perlin.h>
 
+#include <voxnoise/noise/derivative.h>
 #include <voxnoise/noise/modified.h>
 
 #include <array>
@@ -145,6 +146,63 @@ RealT improved4(int X, int Y, int Z, int W, RealT x, RealT y, RealT z, RealT w)
                           lerp(a, grad4(p[ABB + 1], x, y1, z1, w1), grad4(p[BBB + 1], x1, y1, z1, w1)))));
 }
 
+/// The gradient of grad3(hash, x, y, z): the edge vector it picks (two axes, signs +-1).
+template <class RealT>
+inline void grad3Vector(int hash, RealT* g)
+{
+    const int h = hash & 15;
+    g[0] = g[1] = g[2] = RealT(0);
+    const int ua = h < 8 ? 0 : 1;
+    const int va = h < 4 ? 1 : (h == 12 || h == 14 ? 0 : 2);
+    g[ua] = (h & 1) == 0 ? RealT(1) : RealT(-1);
+    g[va] = (h & 2) == 0 ? RealT(1) : RealT(-1);
+}
+
+/// The gradient of grad4(hash, x, y, z, w): three axes of the 4D edge vector, signs +-1.
+template <class RealT>
+inline void grad4Vector(int hash, RealT* g)
+{
+    const int h = hash & 31;
+    static constexpr int kAxes[4][3] = {{0, 1, 2}, {3, 0, 1}, {2, 3, 0}, {1, 2, 3}};
+    const int* ax = kAxes[h >> 3];
+    g[0] = g[1] = g[2] = g[3] = RealT(0);
+    g[ax[0]] = (h & 4) == 0 ? RealT(-1) : RealT(1);
+    g[ax[1]] = (h & 2) == 0 ? RealT(-1) : RealT(1);
+    g[ax[2]] = (h & 1) == 0 ? RealT(-1) : RealT(1);
+}
+
+/// improved3/improved4 with the gradient: corner c (bit a = offset on axis a) hashes to
+/// p[..p[p[X + o_x] + Y + o_y].. + W + o_w], the reference's AA/AB/BA/.. names, and the corners
+/// are blended in the reference's lerp order (x innermost), so the value is the same bits.
+template <class RealT, int N>
+RealT improvedGradN(const int* I, const RealT* f, RealT* grad)
+{
+    const int* p = permTable().p;
+    RealT s[N], ds[N], f1[N];
+    for (int a = 0; a < N; ++a) {
+        s[a] = fadeQuintic(f[a]);
+        ds[a] = fadeQuinticDeriv(f[a]);
+        f1[a] = f[a] - RealT(1);
+    }
+    Dual<RealT, N> v[1 << N];
+    for (int c = 0; c < (1 << N); ++c) {
+        int h = p[I[0] + (c & 1)];
+        for (int a = 1; a < N; ++a) h = p[h + I[a] + ((c >> a) & 1)];
+        RealT d[N];
+        for (int a = 0; a < N; ++a) d[a] = ((c >> a) & 1) ? f1[a] : f[a];
+        if constexpr (N == 4) {
+            v[c].v = grad4(h, d[0], d[1], d[2], d[3]);
+            grad4Vector(h, v[c].d);
+        } else {
+            v[c].v = grad3(h, d[0], d[1], d[2]);
+            grad3Vector(h, v[c].d);
+        }
+    }
+    const Dual<RealT, N> r = nestedLerpGrad<RealT, N, N>(v, s, ds);
+    for (int a = 0; a < N; ++a) grad[a] = r.d[a];
+    return r.v;
+}
+
 }  // namespace
 
 const int* perlinPermutation() { return permTable().p; }
@@ -189,6 +247,25 @@ RealT improvedNoise(const AxisSplit* split)
     else return improved3<RealT>(I[0], I[1], I[2], f[0], f[1], f[2]);
 }
 
+template <class RealT, int N>
+RealT improvedNoiseGrad(const AxisSplit* split, RealT* grad)
+{
+    int I[4] = {0, 0, 0, 0};
+    RealT f[4] = {0, 0, 0, 0};
+    for (int a = 0; a < N; ++a) {
+        I[a] = int(split[a].i0);
+        f[a] = static_cast<RealT>(split[a].f);
+    }
+    if constexpr (N == 4) {
+        return improvedGradN<RealT, 4>(I, f, grad);
+    } else {
+        RealT g[3];  // 1D and 2D are the 3D noise at y = 0, z = 0: its partials along the first N axes
+        const RealT v = improvedGradN<RealT, 3>(I, f, g);
+        for (int a = 0; a < N; ++a) grad[a] = g[a];
+        return v;
+    }
+}
+
 template float perlin1985<float, 1>(const AxisSplit*);
 template float perlin1985<float, 2>(const AxisSplit*);
 template float perlin1985<float, 3>(const AxisSplit*);
@@ -203,5 +280,13 @@ template double improvedNoise<double, 1>(const AxisSplit*);
 template double improvedNoise<double, 2>(const AxisSplit*);
 template double improvedNoise<double, 3>(const AxisSplit*);
 template double improvedNoise<double, 4>(const AxisSplit*);
+template float improvedNoiseGrad<float, 1>(const AxisSplit*, float*);
+template float improvedNoiseGrad<float, 2>(const AxisSplit*, float*);
+template float improvedNoiseGrad<float, 3>(const AxisSplit*, float*);
+template float improvedNoiseGrad<float, 4>(const AxisSplit*, float*);
+template double improvedNoiseGrad<double, 1>(const AxisSplit*, double*);
+template double improvedNoiseGrad<double, 2>(const AxisSplit*, double*);
+template double improvedNoiseGrad<double, 3>(const AxisSplit*, double*);
+template double improvedNoiseGrad<double, 4>(const AxisSplit*, double*);
 
 }  // namespace voxnoise::noise

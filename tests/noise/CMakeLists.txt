@@ -8,4 +8,5 @@ voxnoise_add_test(test_noise LABEL noise
     test_perlin.cpp
     test_noise.cpp
     test_fractal.cpp
+    test_derivative.cpp
   LIBS voxnoise::noise)

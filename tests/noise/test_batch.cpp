@@ -597,3 +597,116 @@ TEST(Batch, DoublePointsEqualEvalBitForBit)
         }
     }
 }
+
+namespace {
+
+/// The specs with a gradient in @a dims dimensions: allSpecs() where hasGradient(), plus improved.
+std::vector<NoiseSpec> gradSpecs(int dims)
+{
+    std::vector<NoiseSpec> r;
+    for (const NoiseSpec& s : allSpecs(dims))
+        if (hasGradient(s, dims)) r.push_back(s);
+    for (Precision p : {Precision::Float, Precision::Double}) {
+        NoiseSpec s;
+        s.variant = Variant::Improved;
+        s.precision = p;
+        r.push_back(s);
+    }
+    return r;
+}
+
+template <class T>
+bool sameValue(T a, T b)
+{
+    return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+/// evalPointsGrad in ValueT against evalPoints (values) and the scalar evalGrad (gradients).
+template <class ValueT, class EvalT>
+size_t gradMismatches(const EvalT& ev, const std::vector<double>& pts, size_t n, int dims)
+{
+    std::vector<ValueT> value(n + 1, ValueT(-9)), grad(n * size_t(dims) + 1, ValueT(-9)), want(n);
+    evalPointsGrad(ev, pts.data(), n, value.data(), grad.data());
+    evalPoints(ev, pts.data(), n, want.data());
+    size_t bad = 0;
+    for (size_t i = 0; i < n; ++i) {
+        double g[4];
+        ev.evalGrad(&pts[i * size_t(dims)], g);
+        bad += !sameValue(value[i], want[i]);
+        for (int a = 0; a < dims; ++a) bad += !sameValue(grad[i * size_t(dims) + size_t(a)], ValueT(g[a]));
+    }
+    bad += value[n] != ValueT(-9) || grad[n * size_t(dims)] != ValueT(-9);  // nothing written past the end
+    return bad;
+}
+
+}  // namespace
+
+TEST(Batch, PointsGradEqualEvalPointsAndEvalGradBitForBit)
+{
+    // Values equal evalPoints' in the same type, gradients the scalar evalGrad's, bit for bit, on
+    // every target: plain and edge coordinates (2^30, 2^31, 2^32, 2^53, -tiny), non-finite ones
+    // and overflowing octaves, every hash and mode with a gradient, with and without a period.
+    std::mt19937_64 rng(4242);
+    std::vector<double> coords = edgeCoordinates(rng);
+    coords.push_back(std::numeric_limits<double>::infinity());
+    coords.push_back(std::numeric_limits<double>::quiet_NaN());
+    coords.push_back(1e308);
+    for (int dims = 1; dims <= 4; ++dims) {
+        const size_t n = 300;
+        const std::vector<double> pts = mixedPoints(coords, dims, n, rng);
+        for (const NoiseSpec& spec : gradSpecs(dims)) {
+            NoiseSpec periodic = spec;
+            periodic.period[0] = spec.variant == Variant::Modified ? 6 : 0;
+            for (const NoiseSpec& ns : {spec, periodic}) {
+                const Noise noise(ns, dims);
+                forEachTarget([&](const std::string& t) {
+                    EXPECT_EQ(gradMismatches<float>(noise, pts, n, dims), 0u) << describe(ns, dims, t) << " float";
+                    EXPECT_EQ(gradMismatches<double>(noise, pts, n, dims), 0u) << describe(ns, dims, t) << " double";
+                    for (FractalSpec fs : pointFractals()) {
+                        if (ns.period[0] != 0) fs.lacunarity = 2;
+                        const Fractal fr(ns, fs, dims);
+                        EXPECT_EQ(gradMismatches<float>(fr, pts, n, dims), 0u)
+                            << describe(ns, dims, t) << " " << toString(fs.kind) << " float";
+                        EXPECT_EQ(gradMismatches<double>(fr, pts, n, dims), 0u)
+                            << describe(ns, dims, t) << " " << toString(fs.kind) << " double";
+                    }
+                });
+            }
+        }
+    }
+}
+
+TEST(Batch, PointsGradOfRandomPointsAndEveryLength)
+{
+    // The SIMD path's lane tails: every length 0 to 40, 3D and 4D, noise and fbm.
+    std::mt19937_64 rng(77);
+    for (int dims : {3, 4}) {
+        std::uniform_real_distribution<double> u(-256, 256);
+        std::vector<double> pts(64 * size_t(dims));
+        for (double& x : pts) x = u(rng);
+        const Noise noise(NoiseSpec{}, dims);
+        const Fractal fr(NoiseSpec{}, FractalSpec{}, dims);
+        forEachTarget([&](const std::string& t) {
+            for (size_t len = 0; len <= 40; ++len) {
+                EXPECT_EQ(gradMismatches<float>(noise, pts, len, dims), 0u) << dims << "d " << len << " " << t;
+                EXPECT_EQ(gradMismatches<float>(fr, pts, len, dims), 0u) << dims << "d fbm " << len << " " << t;
+            }
+        });
+    }
+}
+
+TEST(Batch, PointsGradRefusesSpecsWithoutGradient)
+{
+    NoiseSpec s;
+    s.mode = Mode::Table;
+    const Noise table(s, 3);
+    const double p[3] = {0.1, 0.2, 0.3};
+    float v, g[3];
+    EXPECT_THROW(evalPointsGrad(table, p, 1, &v, g), std::invalid_argument);
+    EXPECT_THROW(evalPointsGrad(table, p, 0, &v, g), std::invalid_argument);  // also with no points
+    s.mode = Mode::Direct;
+    s.variant = Variant::ValueLinear;
+    const Fractal fr(s, FractalSpec{}, 3);
+    double vd, gd[3];
+    EXPECT_THROW(evalPointsGrad(fr, p, 1, &vd, gd), std::invalid_argument);
+}

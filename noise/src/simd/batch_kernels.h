@@ -62,6 +62,18 @@ struct PointsFusedJob {
     float* out;
 };
 
+/// n points of modified noise (float, direct) with the gradient, data per axis as PointJob:
+/// value[i] = (2/N) raw_N and grad[a][i] = (2/N) d raw_N / d f_a, the operations of
+/// modifiedRawDirectGrad() (derivative.h) in its order, so the same bits.
+struct PointGradJob {
+    int dims;
+    int hash;
+    size_t n;
+    AxisData axis[4];
+    float* value;
+    float* grad[4];
+};
+
 /// Fractal accumulation of one octave of float values v into double sums (fractal.cpp order):
 /// fbm: sum += weight * v; turbulence: sum += weight * |v|; ridged: Musgrave's step with prev.
 struct AccumJob {
@@ -93,6 +105,7 @@ struct KernelTable {
     void (*accumulate)(const AccumJob&);
     void (*split)(const SplitJob&);
     void (*pointsFused)(const PointsFusedJob&);
+    void (*pointsGrad)(const PointGradJob&);
 };
 
 /// Lanes of the yz plane set up at once, and the scratch that needs: 18 plane arrays plus the

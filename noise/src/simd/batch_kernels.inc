@@ -495,6 +495,121 @@ void pointsDirect(const PointJob& job)
     std::memcpy(job.out + p, tmp, (job.n - p) * sizeof(float));
 }
 
+// ---- Points with the gradient: modifiedRawDirectGrad() (derivative.h) on lanes.  Each corner
+// carries its value and its sign vector (+-1 per axis, an exact sign flip of 1.0f), and the
+// nested lerps carry the gradient by the product rule, lerpAxisV repeating derivative.h's
+// lerpAxis() operation for operation.
+
+template <int N>
+struct DualV {
+    VecF v;
+    VecF d[N];
+};
+
+template <int N>
+inline DualV<N> lerpAxisV(VecF s, VecF ds, int axis, const DualV<N>& A, const DualV<N>& B)
+{
+    DualV<N> r;
+    const VecF diff = B.v - A.v;
+    r.v = A.v + s * diff;
+#pragma GCC unroll 4
+    for (int k = 0; k < N; ++k) r.d[k] = A.d[k] + s * (B.d[k] - A.d[k]);
+    r.d[axis] = r.d[axis] + ds * diff;
+    return r;
+}
+
+/// Value and gradient of the 16 points at index p0 of the axis arrays.
+template <class HashT, int N>
+inline void pointsGradBlock(const AxisData* ax, size_t p0, VecF& value, VecF* grad)
+{
+    VecU k[N][2];
+    VecF d[N][2], s[N], ds[N];
+    for (int a = 0; a < N; ++a) {
+        k[a][0] = loadU(ax[a].i0 + p0);
+        k[a][1] = loadU(ax[a].i1 + p0);
+        const VecF f = loadF(ax[a].f + p0), fm1 = loadF(ax[a].fm1 + p0);
+        d[a][0] = f;
+        d[a][1] = fm1;
+        s[a] = loadF(ax[a].s + p0);
+        ds[a] = splatF(30.0f) * f * f * fm1 * fm1;  // fadeQuinticDeriv: 30 t t (t - 1) (t - 1)
+    }
+    VecU part[1 << N];  // the chain hash per corner, as pointsBlock()
+    part[0] = HashT::perm(k[N - 1][0]);
+    part[1] = HashT::perm(k[N - 1][1]);
+    int count = 2;
+    for (int a = N - 2; a >= 0; --a) {
+        VecU next[1 << N];
+        for (int c = 0; c < count; ++c) {
+            next[2 * c] = HashT::perm(k[a][0] + part[c]);
+            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
+        }
+        count *= 2;
+        for (int c = 0; c < count; ++c) part[c] = next[c];
+    }
+    const VecU one = VecU(splatF(1.0f));
+    DualV<N> v[1 << N];
+#pragma GCC unroll 16
+    for (int c = 0; c < (1 << N); ++c) {
+        const VecU nh = ~part[c];
+        VecF dot = signedTerm<0>(nh, d[0][c & 1]);
+        dot = dot + signedTerm<1>(nh, d[1][(c >> 1) & 1]);
+        dot = dot + signedTerm<2>(nh, d[2][(c >> 2) & 1]);
+        if constexpr (N == 4) dot = dot + signedTerm<3>(nh, d[3][(c >> 3) & 1]);
+        v[c].v = dot;
+        v[c].d[0] = VecF(one ^ (nh << 31));  // gradBit: +1, or -1 where the bit is clear
+        v[c].d[1] = VecF(one ^ ((nh << 30) & 0x80000000u));
+        v[c].d[2] = VecF(one ^ ((nh << 29) & 0x80000000u));
+        if constexpr (N == 4) v[c].d[3] = VecF(one ^ ((nh << 28) & 0x80000000u));
+    }
+    int width = 1 << N;
+#pragma GCC unroll 4
+    for (int a = 0; a < N; ++a) {
+        width >>= 1;
+#pragma GCC unroll 8
+        for (int j = 0; j < width; ++j) v[j] = lerpAxisV<N>(s[a], ds[a], a, v[2 * j], v[2 * j + 1]);
+    }
+    const VecF scale = splatF(2.0f / float(N));
+    value = scale * v[0].v;
+    for (int a = 0; a < N; ++a) grad[a] = scale * v[0].d[a];
+}
+
+template <class HashT, int N>
+void pointsGradDirect(const PointGradJob& job)
+{
+    size_t p = 0;
+    VecF value, grad[N];
+    for (; p + kLanes <= job.n; p += kLanes) {
+        pointsGradBlock<HashT, N>(job.axis, p, value, grad);
+        storeF(job.value + p, value);
+        for (int a = 0; a < N; ++a) storeF(job.grad[a] + p, grad[a]);
+    }
+    if (p == job.n) return;
+    // Tail: the remaining points copied into padded lanes (padding repeats the last point).
+    alignas(64) uint32_t i0[4][kLanes], i1[4][kLanes];
+    alignas(64) float f[4][kLanes], fm1[4][kLanes], s[4][kLanes];
+    AxisData ax[4];
+    for (int a = 0; a < N; ++a) {
+        for (int l = 0; l < kLanes; ++l) {
+            const size_t q = (p + size_t(l) < job.n) ? p + size_t(l) : job.n - 1;
+            i0[a][l] = job.axis[a].i0[q];
+            i1[a][l] = job.axis[a].i1[q];
+            f[a][l] = job.axis[a].f[q];
+            fm1[a][l] = job.axis[a].fm1[q];
+            s[a][l] = job.axis[a].s[q];
+        }
+        ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
+    }
+    pointsGradBlock<HashT, N>(ax, 0, value, grad);
+    float tmp[kLanes];
+    const size_t rest = job.n - p;
+    storeF(tmp, value);
+    std::memcpy(job.value + p, tmp, rest * sizeof(float));
+    for (int a = 0; a < N; ++a) {
+        storeF(tmp, grad[a]);
+        std::memcpy(job.grad[a] + p, tmp, rest * sizeof(float));
+    }
+}
+
 template <template <class, int> class KernelT, class JobT>
 void byHashDims(const JobT& job)
 {
@@ -518,7 +633,13 @@ struct PointsK {
     static void run(const PointJob& j) { pointsDirect<HashT, N>(j); }
 };
 
+template <class HashT, int N>
+struct PointsGradK {
+    static void run(const PointGradJob& j) { pointsGradDirect<HashT, N>(j); }
+};
+
 void gridEntry(const GridJob& job) { byHashDims<GridK>(job); }
+void pointsGradEntry(const PointGradJob& job) { byHashDims<PointsGradK>(job); }
 void pointsEntry(const PointJob& job) { byHashDims<PointsK>(job); }
 
 // ---- Lattice split of a row of coordinates: lattice.h's own splitAxis(), compiled here so that
@@ -911,6 +1032,6 @@ void accumulateEntry(const AccumJob& job)
 }  // namespace
 
 const KernelTable kTable = {VOXNOISE_SIMD_NAME, &gridEntry, &pointsEntry, &accumulateEntry, &splitEntry,
-                             &pointsFusedEntry};
+                             &pointsFusedEntry, &pointsGradEntry};
 
 }  // namespace voxnoise::noise::simd::VOXNOISE_SIMD_NS

@@ -47,6 +47,17 @@ void evalPoints(const Fractal& fractal, const double* pts, size_t n, float* out)
 void evalPoints(const Fractal& fractal, const double* pts, size_t n, double* out);
 void evalPoints(const Noise& noise, const double* pts, size_t n, double* out);
 
+/// Values and gradients of n points (noise.dims() interleaved coordinates each): value[i] is
+/// evalPoints()' value for point i in the same type, bit for bit, and grad[i * dims + a] the
+/// partial derivative d value / d p_a that Noise::evalGrad / Fractal::evalGrad give (converted
+/// to the output type), bit for bit: where the SIMD kernels run (the vectorised specs above) they
+/// perform the scalar path's float operations in its order.  Throws std::invalid_argument where
+/// the noise has no gradient (hasGradient()).
+void evalPointsGrad(const Noise& noise, const double* pts, size_t n, float* value, float* grad);
+void evalPointsGrad(const Noise& noise, const double* pts, size_t n, double* value, double* grad);
+void evalPointsGrad(const Fractal& fractal, const double* pts, size_t n, float* value, float* grad);
+void evalPointsGrad(const Fractal& fractal, const double* pts, size_t n, double* value, double* grad);
+
 /// The instruction set the batch kernels dispatched to on this CPU ("AVX-512", "AVX2", "SSE2",
 /// or "scalar" where no kernel is built).  Chosen once from the CPU (AVX-512 needs F, BW, DQ and
 /// VL), unless the environment variable VOXNOISE_SIMD names a lower one that the CPU runs.

@@ -67,6 +67,11 @@ public:
     Fractal(const NoiseSpec& noise, const FractalSpec& spec, int dims);
 
     double eval(const double* p) const;
+    /// The value and its gradient: returns exactly eval(p) and writes the dims() partial
+    /// derivatives d value / d p_a into @a grad (the chain rule over the octaves, freq L^i; at the
+    /// kinks of |n| the derivative of +n is taken, see noise/src/fractal_grad.h).  Throws
+    /// std::invalid_argument where the noise has no gradient (hasGradient()).
+    double evalGrad(const double* p, double* grad) const;
     void evalPoints(const double* pts, size_t n, double* out) const;
 
     int dims() const { return mNoise.dims(); }

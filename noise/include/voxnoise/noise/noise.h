@@ -64,6 +64,12 @@ int modeMinDims(Mode m);
 /// @a dims dimensions (unknown combination, mode or hash the variant lacks, table res < 1, ...).
 void validate(const NoiseSpec& spec, int dims);
 
+/// Whether Noise::evalGrad runs for this spec: `modified` in modes direct (1D-4D) and factored
+/// (3D, 4D), and `improved` (1D-4D), both precisions.  Mode `table` has none: its bilinear texels
+/// give a gradient that jumps at every texel edge, not the noise's; the factored mode is the same
+/// function without the table's quantisation.  value-* and perlin1985 have none yet.
+bool hasGradient(const NoiseSpec& spec, int dims);
+
 struct ModifiedTable;
 
 /// A point evaluator, built once from a validated spec.  Values are in [-1, 1], except `improved`
@@ -81,6 +87,13 @@ public:
     double eval(const double* p) const { return mFn(*this, p, mSpec.period.data()); }
     /// As eval, with other axis periods (the fractal scales them per octave).
     double eval(const double* p, const uint64_t* period) const { return mFn(*this, p, period); }
+    /// The value and its gradient in one call: returns exactly eval(p) and writes the dims()
+    /// partial derivatives d value / d p_a (noise units) into @a grad, computed in the spec's
+    /// precision (float: widened exactly).  A non-finite point gives 0 and a zero gradient.
+    /// Throws std::invalid_argument when !hasGradient(spec(), dims()).
+    double evalGrad(const double* p, double* grad) const { return evalGrad(p, mSpec.period.data(), grad); }
+    /// As evalGrad, with other axis periods (the fractal scales them per octave).
+    double evalGrad(const double* p, const uint64_t* period, double* grad) const;
     /// n points stored as n * dims() interleaved coordinates.
     void evalPoints(const double* pts, size_t n, double* out) const;
 
@@ -88,11 +101,13 @@ public:
     const ModifiedTable* table() const { return mTable.get(); }
 
     using KernelFn = double (*)(const Noise&, const double*, const uint64_t*);
+    using GradFn = double (*)(const Noise&, const double*, const uint64_t*, double*);
 
 private:
     NoiseSpec mSpec;
     int mDims;
     KernelFn mFn;
+    GradFn mGradFn = nullptr;  ///< null where !hasGradient()
     std::shared_ptr<const ModifiedTable> mTable;
 };
 

@@ -28,4 +28,10 @@ RealT perlin1985(const AxisSplit* split);
 template <class RealT, int N>
 RealT improvedNoise(const AxisSplit* split);
 
+/// improvedNoise() and its gradient d/dp_a for a < N in @a grad: the value bit for bit (the same
+/// grad3/grad4 terms and lerps), the gradient by the product rule over the corners
+/// (derivative.h): each corner's term is linear with Perlin's edge vector as its gradient.
+template <class RealT, int N>
+RealT improvedNoiseGrad(const AxisSplit* split, RealT* grad);
+
 }  // namespace voxnoise::noise
