@@ -147,13 +147,17 @@ double Fractal::eval(const double* p) const
 double Fractal::evalGrad(const double* p, double* grad) const
 {
     const int n = dims();
-    if (!hasGradient(mNoise.spec(), n)) {
-        double none[4];
-        mNoise.evalGrad(p, none);  // throws with the noise's own reason
-    }
     for (int a = 0; a < n; ++a) grad[a] = 0.0;
-    for (int a = 0; a < n; ++a)
-        if (!std::isfinite(p[a])) return 0.0;
+    bool finite = true;
+    for (int a = 0; a < n; ++a) finite = finite && std::isfinite(p[a]);
+    // A noise without a gradient throws from its first octave's evalGrad; where no octave runs,
+    // ask here, so that the refusal does not depend on the point.
+    if ((!finite || mOctaves.empty()) && !hasGradient(mNoise.spec(), n)) {
+        const double zero[4] = {0, 0, 0, 0};
+        double none[4];
+        mNoise.evalGrad(zero, none);  // throws with the noise's own reason
+    }
+    if (!finite) return 0.0;
     double q[4], g[4];
     detail::FractalGradState st;
     for (const Octave& o : mOctaves) {

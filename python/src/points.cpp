@@ -56,7 +56,10 @@ void checkSomeDimension(const tools::NoiseSetup& setup)
     noise::validate(setup.noise, noise::variantInfo(setup.noise.variant).maxDims);  // throws its message
 }
 
-py::array sample(const py::array& points, const std::vector<std::string>& args, bool float32)
+/// With @a gradient, returns (values, gradients): gradients[i, a] = d values[i] / d points[i, a]
+/// from noise::evalPointsGrad (the values are the same bits as without), times --frequency
+/// (values are the noise at p * frequency).
+py::object sample(const py::array& points, const std::vector<std::string>& args, bool float32, bool gradient)
 {
     const tools::NoiseSetup setup = parseNoiseArgs(args);
     checkSomeDimension(setup);
@@ -80,8 +83,16 @@ py::array sample(const py::array& points, const std::vector<std::string>& args, 
         throw std::invalid_argument("points: " + std::to_string(dims) + " coordinates per point, a " + std::to_string(dims) +
                                     "D point, but " + e.what());
     }
+    if (gradient && !noise::hasGradient(setup.noise, dims)) {
+        const double zero[4] = {0, 0, 0, 0};
+        double g[4];
+        fractal->evalGrad(zero, g);  // throws the library's message: which noises have a gradient
+    }
     py::array out = float32 ? py::array(py::array_t<float>(py::ssize_t(n))) : py::array(py::array_t<double>(py::ssize_t(n)));
-    if (n == 0) return out;
+    const std::vector<py::ssize_t> gshape = {py::ssize_t(n), py::ssize_t(dims)};
+    py::array gout;
+    if (gradient) gout = float32 ? py::array(py::array_t<float>(gshape)) : py::array(py::array_t<double>(gshape));
+    if (n == 0) return gradient ? py::object(py::make_tuple(out, gout)) : py::object(out);
 
     const auto* base = static_cast<const char*>(points.data());
     const py::ssize_t s0 = points.strides(0), s1 = points.strides(1);
@@ -112,7 +123,23 @@ py::array sample(const py::array& points, const std::vector<std::string>& args, 
                 }
             pts = copy.data();
         }
-        if (float32) {
+        if (gradient) {
+            const size_t ng = n * size_t(dims);
+            const double f = setup.frequency;
+            if (float32) {
+                auto* g = static_cast<float*>(gout.mutable_data());
+                noise::evalPointsGrad(*fractal, pts, n, static_cast<float*>(outData), g);
+                if (f != 1.0)
+                    for (size_t i = 0; i < ng; ++i) g[i] = float(double(g[i]) * f);
+            } else {
+                auto* g = static_cast<double*>(gout.mutable_data());
+                // The batch case's values are the noise's floats widened, as below (-0 stays -0).
+                if (batch) noise::evalPointsGrad(fractal->noise(), pts, n, static_cast<double*>(outData), g);
+                else noise::evalPointsGrad(*fractal, pts, n, static_cast<double*>(outData), g);
+                if (f != 1.0)
+                    for (size_t i = 0; i < ng; ++i) g[i] *= f;
+            }
+        } else if (float32) {
             noise::evalPoints(*fractal, pts, n, static_cast<float*>(outData));
         } else if (batch) {
             std::vector<float> values(n);
@@ -123,7 +150,7 @@ py::array sample(const py::array& points, const std::vector<std::string>& args, 
             fractal->evalPoints(pts, n, static_cast<double*>(outData));
         }
     }
-    return out;
+    return gradient ? py::object(py::make_tuple(out, gout)) : py::object(out);
 }
 
 /// The C++ batch path alone (noise::evalPoints into floats, C-contiguous float64 points, no
@@ -190,7 +217,7 @@ py::array_t<float> grid(const std::vector<double>& origin, const std::vector<dou
 
 void bindPoints(py::module_& m)
 {
-    m.def("_sample", &sample, py::arg("points"), py::arg("args"), py::arg("float32"));
+    m.def("_sample", &sample, py::arg("points"), py::arg("args"), py::arg("float32"), py::arg("gradient") = false);
     m.def("_eval_points_raw", &evalPointsRaw, py::arg("points"), py::arg("args"));
     m.def("_grid", &grid, py::arg("origin"), py::arg("step"), py::arg("shape"), py::arg("first"), py::arg("args"));
     m.def("batch_target", [] { return std::string(noise::batchTarget()); },

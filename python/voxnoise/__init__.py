@@ -78,10 +78,13 @@ def sample(points, noise="modified", hash=None, mode=None, precision=None, fract
     the float values of the library's batch path (noise::evalPoints), which grid() and the cloud
     fills also give.  As the command line, a point with a non-finite coordinate gives 0.  The
     evaluation runs without the GIL.
+
+    With ``gradient=True`` returns ``(values, gradients)``: the same values, and the analytic
+    gradient, an array of ``points.shape`` in ``dtype`` whose row i holds d value / d point_a
+    (noise::evalPointsGrad; times ``frequency``, since the noise is taken at points * frequency).
+    Gradients exist for noise "modified" (modes direct and factored) and "improved", alone or
+    under any fractal; other choices raise ValueError saying which to use.
     """
-    if gradient:
-        raise NotImplementedError("gradient=True: the library has no analytic derivatives of the noise yet "
-                                  "(voxnoise sample has none either); take finite differences of sample() meanwhile")
     dt = _np.dtype(dtype)
     if dt not in (_np.float32, _np.float64):
         raise TypeError("dtype: float32 or float64, got %s" % dt)
@@ -89,7 +92,7 @@ def sample(points, noise="modified", hash=None, mode=None, precision=None, fract
         points = _np.asarray(points, dtype=_np.float64)
     args = _noise_args(noise, hash, mode, table_res, precision, period, frequency, fractal, octaves, lacunarity, gain,
                        footprint)
-    return _core._sample(points, args, dt == _np.float32)
+    return _core._sample(points, args, dt == _np.float32, bool(gradient))
 
 
 def grid(origin, step, shape, noise="modified", hash=None, mode=None, precision=None, fractal=None, *, period=None,

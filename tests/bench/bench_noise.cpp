@@ -160,6 +160,23 @@ void runPointsScalar(benchmark::State& state, const EvalT& ev, int dims)
     state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kRandomPoints));
 }
 
+/// One evalPointsGrad call over all the random points per iteration (float values and gradients).
+template <class EvalT>
+void runPointsGrad(benchmark::State& state, const EvalT& ev, int dims)
+{
+    const std::vector<double>& pts = randomPoints(dims);
+    float* out = pointOut().data();
+    static std::vector<float> grad(kRandomPoints * 4, 1.0f);
+    for (auto _ : state) {
+        evalPointsGrad(ev, pts.data(), kRandomPoints, out, grad.data());
+        benchmark::DoNotOptimize(out);
+        benchmark::DoNotOptimize(grad.data());
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(kRandomPoints));
+    state.SetLabel(batchLabel(ev));
+}
+
 std::vector<Mode> modesOf(const VariantInfo& info, int dims)
 {
     std::vector<Mode> r = {Mode::Direct};
@@ -284,6 +301,36 @@ void registerAll()
     });
 }
 
+/// Value against value + gradient on the same random points (evalPoints / evalPointsGrad, one
+/// call per iteration, float outputs): names end in /value and /value+grad, so that the ratio of
+/// a pair reads as the cost of the gradient.
+void registerGradient()
+{
+    for (int dims : {3, 4}) {
+        const std::string d = std::to_string(dims) + "d";
+        benchmark::RegisterBenchmark(("grad/modified/" + d + "/points/value").c_str(), [dims](benchmark::State& st) {
+            const Noise n(NoiseSpec{}, dims);
+            runPoints(st, n, dims);
+        });
+        benchmark::RegisterBenchmark(("grad/modified/" + d + "/points/value+grad").c_str(), [dims](benchmark::State& st) {
+            const Noise n(NoiseSpec{}, dims);
+            runPointsGrad(st, n, dims);
+        });
+        benchmark::RegisterBenchmark(("grad/fbm6/modified/" + d + "/points/value").c_str(), [dims](benchmark::State& st) {
+            FractalSpec fs;
+            fs.octaves = 6;
+            const Fractal f(NoiseSpec{}, fs, dims);
+            runPoints(st, f, dims);
+        });
+        benchmark::RegisterBenchmark(("grad/fbm6/modified/" + d + "/points/value+grad").c_str(), [dims](benchmark::State& st) {
+            FractalSpec fs;
+            fs.octaves = 6;
+            const Fractal f(NoiseSpec{}, fs, dims);
+            runPointsGrad(st, f, dims);
+        });
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
@@ -309,6 +356,7 @@ int main(int argc, char** argv)
     if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 2;
     benchmark::AddCustomContext("voxnoise_batch_target", batchTarget());
     registerAll();
+    registerGradient();
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     return 0;

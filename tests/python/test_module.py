@@ -195,8 +195,65 @@ def test_wrong_shapes_dtypes_and_names_raise():
         voxnoise.sample(np.zeros((2, 3)), noise="simplex")
     with pytest.raises(ValueError):
         voxnoise.sample([["a", "b", "c"]])
-    with pytest.raises(NotImplementedError, match="derivatives"):
-        voxnoise.sample(np.zeros((2, 3)), gradient=True)
+    with pytest.raises(ValueError, match="--mode factored"):
+        voxnoise.sample(np.zeros((2, 3)), mode="table", gradient=True)
+    with pytest.raises(ValueError, match="no analytic gradient"):
+        voxnoise.sample(np.zeros((2, 3)), noise="value-cubic", fractal="fbm", gradient=True)
+
+
+GRADIENT_CASES = [
+    (1, ["--noise", "improved"]),
+    (2, ["--precision", "double"]),
+    (3, []),
+    (3, ["--mode", "factored", "--hash", "pcg"]),
+    (3, ["--fractal", "fbm", "--octaves", "6"]),
+    (3, ["--noise", "improved", "--fractal", "ridged", "--octaves", "4", "--precision", "double"]),
+    (4, ["--fractal", "turbulence", "--octaves", "3", "--frequency", "0.7"]),
+    (4, ["--hash", "perm289", "--period", "8,8,8,8", "--precision", "double"]),
+]
+
+
+@pytest.mark.parametrize("dims,args", GRADIENT_CASES)
+def test_sample_gradient_keeps_the_values_and_has_the_points_shape(dims, args):
+    pts = rng_points(1000, dims, seed=17)
+    for dt in (np.float64, np.float32):
+        want = voxnoise.sample(pts, dtype=dt, **kwargs_of(args))
+        values, grads = voxnoise.sample(pts, dtype=dt, gradient=True, **kwargs_of(args))
+        assert values.tobytes() == want.tobytes()  # the same values, bit for bit
+        assert grads.shape == pts.shape and grads.dtype == dt
+        assert np.all(np.isfinite(grads)) and np.abs(grads).max() > 0.1
+
+
+@pytest.mark.parametrize("dims,args", [c for c in GRADIENT_CASES if "double" in c[1] and "ridged" not in c[1]] +
+                         [(3, ["--precision", "double", "--fractal", "fbm", "--octaves", "4", "--frequency", "1.5"])])
+def test_sample_gradient_matches_central_differences(dims, args):
+    """Double precision, smooth cases (the kinks of turbulence and ridged are tests/noise's):
+    within tests/noise/test_derivative.cpp's bound h^2 M3 / 6 + delta / h, with M3 = 400 f^3 per
+    unit weight (f the octave's frequency, --frequency folded in; the weights 0.5^i taken
+    unnormalised, which only widens it), delta = 8.5 * 2^-52 (|q| + 4) + 3e-14 per octave for the
+    rounding of the octave coordinate q and of the noise, and h = 2^-14."""
+    pts = rng_points(300, dims, seed=23)
+    kw = kwargs_of(args)
+    _, grads = voxnoise.sample(pts, gradient=True, **kw)
+    h = 2.0 ** -14
+    freq = float(kw.get("frequency", 1.0))
+    octaves = int(kw.get("octaves", 1))
+    m3 = sum(0.5 ** i * (freq * 2.0 ** i) ** 3 for i in range(octaves)) * 400
+    delta = octaves * (8.5 * 2.0 ** -52 * (20 * freq * 2.0 ** (octaves - 1) + 4) + 3e-14)
+    bound = h * h * m3 / 6 + delta / h
+    for a in range(dims):
+        step = np.zeros(dims)
+        step[a] = h
+        cd = (voxnoise.sample(pts + step, **kw) - voxnoise.sample(pts - step, **kw)) / (2 * h)
+        assert np.abs(cd - grads[:, a]).max() <= bound, (a, np.abs(cd - grads[:, a]).max(), bound)
+
+
+def test_sample_gradient_folds_in_the_frequency():
+    """sample(p, frequency=f) is the noise at p * f, so its gradient is f times the gradient there."""
+    pts = rng_points(500, 3, seed=29)
+    _, g1 = voxnoise.sample(pts * 2.5, precision="double", fractal="fbm", gradient=True)
+    _, g2 = voxnoise.sample(pts, precision="double", fractal="fbm", frequency=2.5, gradient=True)
+    np.testing.assert_allclose(g2, 2.5 * g1, rtol=1e-15, atol=0)
 
 
 def test_sample_releases_the_gil():
