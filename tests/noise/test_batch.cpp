@@ -652,7 +652,7 @@ TEST(Batch, PointsGradEqualEvalPointsAndEvalGradBitForBit)
     coords.push_back(std::numeric_limits<double>::quiet_NaN());
     coords.push_back(1e308);
     for (int dims = 1; dims <= 4; ++dims) {
-        const size_t n = 300;
+        const size_t n = 150;  // more than one lane block, a tail; 2 chunks would need 257
         const std::vector<double> pts = mixedPoints(coords, dims, n, rng);
         for (const NoiseSpec& spec : gradSpecs(dims)) {
             NoiseSpec periodic = spec;
@@ -678,11 +678,11 @@ TEST(Batch, PointsGradEqualEvalPointsAndEvalGradBitForBit)
 
 TEST(Batch, PointsGradOfRandomPointsAndEveryLength)
 {
-    // The SIMD path's lane tails: every length 0 to 40, 3D and 4D, noise and fbm.
+    // The SIMD path's lane tails (every length 0 to 40) and chunks, 3D and 4D, noise and fbm.
     std::mt19937_64 rng(77);
     for (int dims : {3, 4}) {
         std::uniform_real_distribution<double> u(-256, 256);
-        std::vector<double> pts(64 * size_t(dims));
+        std::vector<double> pts(600 * size_t(dims));
         for (double& x : pts) x = u(rng);
         const Noise noise(NoiseSpec{}, dims);
         const Fractal fr(NoiseSpec{}, FractalSpec{}, dims);
@@ -691,6 +691,9 @@ TEST(Batch, PointsGradOfRandomPointsAndEveryLength)
                 EXPECT_EQ(gradMismatches<float>(noise, pts, len, dims), 0u) << dims << "d " << len << " " << t;
                 EXPECT_EQ(gradMismatches<float>(fr, pts, len, dims), 0u) << dims << "d fbm " << len << " " << t;
             }
+            // Across the 256-point chunks of the batch path.
+            EXPECT_EQ(gradMismatches<float>(noise, pts, 600, dims), 0u) << dims << "d 600 " << t;
+            EXPECT_EQ(gradMismatches<double>(fr, pts, 600, dims), 0u) << dims << "d fbm 600 " << t;
         });
     }
 }
