@@ -9,7 +9,11 @@ add_library(voxnoise::noise ALIAS voxnoise_noise)
 # Batch kernels, one copy per x86-64 level, picked at run time (noise/src/batch.cpp); only these
 # three files get -m flags, so the binary still runs on any x86-64.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_sources(voxnoise_noise PRIVATE src/simd/batch_avx512.cpp src/simd/batch_avx2.cpp src/simd/batch_sse2.cpp)
+  target_sources(voxnoise_noise PRIVATE src/simd/batch_avx512.cpp src/simd/batch_avx2.cpp src/simd/batch_sse2.cpp
+    src/simd/batch_avx512vbmi.cpp)
+  # The same kernels with VBMI (vpermb / vpermi2b): bbs61 points hashed on byte lanes.
+  set_source_files_properties(src/simd/batch_avx512vbmi.cpp PROPERTIES COMPILE_OPTIONS
+    "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx512vbmi;-mprefer-vector-width=512")
   set_source_files_properties(src/simd/batch_avx512.cpp PROPERTIES COMPILE_OPTIONS
     "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mprefer-vector-width=512")
   # -Wno-psabi: the 64-byte vector types never cross these files' interface (batch_kernels.h).

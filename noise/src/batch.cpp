@@ -36,8 +36,10 @@ std::vector<const KernelTable*> supportedTables()
 #if defined(VOXNOISE_HAVE_X86_SIMD)
     __builtin_cpu_init();
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
+        if (__builtin_cpu_supports("avx512vbmi")) r.push_back(&simd::avx512vbmi::kTable);
         r.push_back(&simd::avx512::kTable);
+    }
     if (__builtin_cpu_supports("avx2")) r.push_back(&simd::avx2::kTable);
     r.push_back(&simd::sse2::kTable);  // the x86-64 baseline
 #endif

@@ -162,7 +162,7 @@ TEST(Batch, TargetIsReported)
         __builtin_cpu_init();
         if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
             __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
-            EXPECT_STREQ(batchTarget(), "AVX-512");
+            EXPECT_STREQ(batchTarget(), __builtin_cpu_supports("avx512vbmi") ? "AVX-512-VBMI" : "AVX-512");
         else if (__builtin_cpu_supports("avx2"))
             EXPECT_STREQ(batchTarget(), "AVX2");
         else
@@ -595,5 +595,46 @@ TEST(Batch, DoublePointsEqualEvalBitForBit)
                 }
             }
         }
+    }
+}
+
+TEST(Batch, PointBlocksOf64WithExactLanesEqualPointEvaluator)
+{
+    // The VBMI kernel hashes bbs61 points 64 at a time and redoes a 64-block with any lane off
+    // its fast path 16 points at a time: one edge coordinate (2^30, -tiny, NaN, 2^31 + 0.5, ...)
+    // placed at a different point and axis of each block, lengths around multiples of 64.
+    std::mt19937_64 rng(6464);
+    const double edges[] = {1073741824.0, -1073741824.0, std::nextafter(1073741824.0, 0.0), -1e-20, -0.0,
+                            2147483648.5, 1e18, std::numeric_limits<double>::quiet_NaN(),
+                            std::numeric_limits<double>::infinity(), -1e-300, 60.999999999, -61.0};
+    for (int dims = 3; dims <= 4; ++dims) {
+        const size_t n = 64 * 14 + 37;
+        std::uniform_real_distribution<double> u(-256.0, 256.0);
+        std::vector<double> pts(n * size_t(dims));
+        for (double& x : pts) x = u(rng);
+        for (size_t b = 0; b < 12; ++b) pts[(64 * b + (b * 23) % 64) * size_t(dims) + b % size_t(dims)] = edges[b];
+        const Noise noise(NoiseSpec{}, dims);
+        FractalSpec fs;
+        const Fractal fr(NoiseSpec{}, fs, dims);
+        std::vector<float> want(n), wantF(n);
+        for (size_t i = 0; i < n; ++i) {
+            want[i] = float(noise.eval(&pts[i * size_t(dims)]));
+            wantF[i] = float(fr.eval(&pts[i * size_t(dims)]));
+        }
+        forEachTarget([&](const std::string& t) {
+            std::vector<float> got(n), gotF(n);
+            evalPoints(noise, pts.data(), n, got.data());
+            evalPoints(fr, pts.data(), n, gotF.data());
+            EXPECT_TRUE(sameBits(want, got)) << dims << "d " << t;
+            EXPECT_TRUE(sameBits(wantF, gotF)) << dims << "d fbm " << t;
+            for (size_t len : {size_t(63), size_t(64), size_t(65), size_t(127), size_t(128), size_t(129), size_t(150)}) {
+                std::vector<float> part(len + 1, -3.0f);
+                evalPoints(noise, pts.data() + 64 * 12 * size_t(dims), len, part.data());
+                EXPECT_TRUE(sameBits(std::vector<float>(want.begin() + 64 * 12, want.begin() + 64 * 12 + long(len)),
+                                     std::vector<float>(part.begin(), part.begin() + long(len))))
+                    << dims << "d, " << len << " points, " << t;
+                EXPECT_EQ(part[len], -3.0f) << "wrote past the end: " << len << " points, " << t;
+            }
+        });
     }
 }

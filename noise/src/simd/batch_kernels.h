@@ -104,6 +104,7 @@ constexpr size_t kChunkLanes = 256;
 constexpr size_t kArrayStride = kChunkLanes + 16;
 constexpr size_t kScratchWords = kArrayStride * 84;
 
+namespace avx512vbmi { extern const KernelTable kTable; }
 namespace avx512 { extern const KernelTable kTable; }
 namespace avx2 { extern const KernelTable kTable; }
 namespace sse2 { extern const KernelTable kTable; }

@@ -810,8 +810,219 @@ void pointsFusedT(const PointsFusedJob& job)
     else pointsFusedRun<HashT, N, RingT, false>(job);
 }
 
+#if defined(__AVX512VBMI__)
+// ---- bbs61 points on byte lanes (AVX-512 VBMI, the AVX-512-VBMI target).
+//
+// Every input of the bbs61 chain is below 128: a reduced cell is in [0, 61) and a hash in
+// [0, 61), so a sum of the two is below 122.  One vpermi2b (_mm512_permutex2var_epi8) looks 64
+// byte lanes up in a 128-entry table, so a block of 64 points is hashed in byte lanes: the 14
+// (3D) or 30 (4D) permutations of the chain become 14 or 30 byte adds and table lookups per 64
+// points instead of five dword operations each per 16.  The last lookup returns, instead of
+// h = P(k), the byte whose bits 7, 6, 5, 4 are set where bits 0, 1, 2, 3 of h are clear (where
+// signedTerm() flips the sign of the axis's term); one vpermb per 16 points moves those bytes
+// into the top byte of dword lanes, where bit 31 - a is the flip of axis a.  The split, the
+// sign flips, the dot products and the lerps are the operations of fusedBlockFast() and
+// directFromNotHashes(), lane for lane, so the values are the same bits.
+
+/// P(k mod 61) for k < 128 (bbs61's permutation on the chain's sums), as bytes.
+struct Bbs61Bytes {
+    alignas(64) uint8_t perm[128];
+    alignas(64) uint8_t flips[128];  ///< bit 7 - a set where bit a of P(k mod 61) is clear
+    /// vpermb indices: byte 4 j + 3 = 16 b + j (sub-block b's byte j to the top of dword j).
+    /// A constant, not built on the stack per block: 16 byte stores read back as one vector
+    /// miss store forwarding (measured: the first vpermb after it took 11% of the samples).
+    alignas(64) uint8_t widen[4][64];
+    constexpr Bbs61Bytes() : perm(), flips(), widen()
+    {
+        for (int b = 0; b < 4; ++b)
+            for (int j = 0; j < 16; ++j) widen[b][4 * j + 3] = uint8_t(16 * b + j);
+        for (int k = 0; k < 128; ++k) {
+            const int m = k % 61;
+            const int h = (m * m) % 61;
+            perm[k] = uint8_t(h);
+            int f = 0;
+            for (int a = 0; a < 4; ++a)
+                if (!((h >> a) & 1)) f |= 0x80 >> a;
+            flips[k] = uint8_t(f);
+        }
+    }
+};
+constexpr Bbs61Bytes kBbs61Bytes{};
+
+/// 16 cells (int32 in [0, 61)) as 16 bytes (vpmovdb; the masked forms of the intrinsics, as
+/// floorD(): GCC 12 warns about the unmasked ones' undefined pass-through operand).
+typedef uint8_t VecB16 __attribute__((vector_size(16)));
+typedef uint8_t VecB32 __attribute__((vector_size(32)));
+typedef uint8_t VecB64 __attribute__((vector_size(64)));
+inline VecB16 cellBytes(VecI c) { return VecB16(_mm512_maskz_cvtepi32_epi8(__mmask16(0xffff), __m512i(c))); }
+
+inline __m512i joinBytes(VecB16 a, VecB16 b, VecB16 c, VecB16 d)
+{
+    const VecB32 lo = __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18,
+                                              19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
+    const VecB32 hi = __builtin_shufflevector(c, d, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18,
+                                              19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
+    return __m512i(__builtin_shufflevector(
+        lo, hi, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28,
+        29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53, 54, 55, 56,
+        57, 58, 59, 60, 61, 62, 63));
+}
+
+/// vpermb: byte l of the result is t[idx[l] mod 64].
+inline __m512i permBytes(__m512i idx, __m512i t) { return _mm512_maskz_permutexvar_epi8(~__mmask64(0), idx, t); }
+
+/// splitFast8<61>() in fewer instructions, the same bits: fl = floor(q), f = q - fl and the
+/// cell fl - 61 floor((fl + 1/2) RN(1/61)) (the argument above pointsFromCells()' callers:
+/// splitFast8), with two fused multiply-adds that round exactly as the separate operations
+/// did: fma(fl, c, c/2) = RN(fl c + c/2) = RN((fl + 1/2) c), because c/2 = RN(1/61)/2 is exact
+/// and so is fl + 1/2 (|fl| < 2^30); fma(-61, quot, fl) = fl - 61 quot, an integer below 2^31
+/// (exact either way).  No lane check here: bbs61Block64() checks |q| < 2^30 (NaN fails too)
+/// and float(f) < 1 for the whole block.
+inline void splitVbmi8(__m512d q, __m256& ff, __m256i& cell)
+{
+    const __m512d fl = __m512d(floorD(VecD8(q)));
+    ff = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(q, fl));
+    const double c = 1.0 / 61.0;
+    const __m512d quot = __m512d(floorD(VecD8(_mm512_fmadd_pd(fl, _mm512_set1_pd(c), _mm512_set1_pd(0.5 * c)))));
+    cell = _mm512_maskz_cvttpd_epi32(__mmask8(0xff), _mm512_fnmadd_pd(quot, _mm512_set1_pd(61.0), fl));
+}
+
+/// One block of 64 points (64 * N doubles at p); false = some lane needs the exact split (the
+/// caller then redoes the block 16 points at a time through the existing path).
+template <int N, bool TransformT>
+inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
+{
+    VecF fd[4][N];  // f per sub-block of 16 points and axis
+    VecF fs[4][N];  // fade s(f)
+    VecB16 kb[N][4];
+    __m512d big = _mm512_setzero_pd();  // max |q| of the block (vrangepd; NaN stays NaN)
+    __mmask16 below1 = 0xffff;          // float(f) < 1 (false for NaN, and for -tiny)
+#pragma GCC unroll 4
+    for (int b = 0; b < 4; ++b) {
+        const double* pb = p + 16 * N * b;
+#pragma GCC unroll 4
+        for (int a = 0; a < N; ++a) {
+            VecD8 q[2] = {axisOf8<N>(pb, a), axisOf8<N>(pb + 8 * N, a)};
+            if constexpr (TransformT)
+                for (VecD8& x : q) x = x * job.freq + job.off[a];
+            big = _mm512_range_pd(big, _mm512_range_pd(__m512d(q[0]), __m512d(q[1]), 0x0b), 0x0b);  // max |.|
+            __m256 f8[2];
+            __m256i c8[2];
+            splitVbmi8(__m512d(q[0]), f8[0], c8[0]);
+            splitVbmi8(__m512d(q[1]), f8[1], c8[1]);
+            const VecF ff = joinF(VecF8(f8[0]), VecF8(f8[1]));
+            below1 = _mm512_mask_cmp_ps_mask(below1, __m512(ff), _mm512_set1_ps(1.0f), _CMP_LT_OQ);
+            fd[b][a] = ff;
+            fs[b][a] = ff * ff * ff * (ff * (ff * 6.0f - 15.0f) + 10.0f);  // fadeQuintic
+            kb[a][b] = cellBytes(joinI(VecI8(c8[0]), VecI8(c8[1])));
+        }
+    }
+    const __mmask8 small = _mm512_cmp_pd_mask(big, _mm512_set1_pd(kFastBound), _CMP_LT_OQ);
+    if (below1 != 0xffff || small != 0xff) return false;
+
+    const __m512i tLo = _mm512_load_si512(kBbs61Bytes.perm), tHi = _mm512_load_si512(kBbs61Bytes.perm + 64);
+    const __m512i sLo = _mm512_load_si512(kBbs61Bytes.flips), sHi = _mm512_load_si512(kBbs61Bytes.flips + 64);
+    __m512i k[N][2];
+    const __m512i one = _mm512_set1_epi8(1), m61 = _mm512_set1_epi8(61);
+#pragma GCC unroll 4
+    for (int a = 0; a < N; ++a) {
+        k[a][0] = joinBytes(kb[a][0], kb[a][1], kb[a][2], kb[a][3]);
+        const __m512i up = _mm512_add_epi8(k[a][0], one);  // i1 = i0 + 1, 61 wraps to 0:
+        k[a][1] = _mm512_min_epu8(up, _mm512_sub_epi8(up, m61));  // min(u, u - 61) unsigned
+    }
+    // The chain from the last axis down, as pointsFromCells(): t[q], q's bit j = offset on
+    // axis N - L + j at level L; cells < 64, so the first step is a one-register vpermb.
+    __m512i t1[2], t2[4];
+    t1[0] = permBytes(k[N - 1][0], tLo);
+    t1[1] = permBytes(k[N - 1][1], tLo);
+#pragma GCC unroll 4
+    for (int q = 0; q < 4; ++q)
+        t2[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[N - 2][q & 1], t1[q >> 1]), tHi);
+    constexpr int kCorners = 1 << N;
+    __m512i flips[kCorners];
+    if constexpr (N == 3) {
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q)
+            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t2[q >> 1]), sHi);
+    } else {
+        __m512i t3[8];
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q)
+            t3[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[1][q & 1], t2[q >> 1]), tHi);
+#pragma GCC unroll 16
+        for (int q = 0; q < 16; ++q)
+            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t3[q >> 1]), sHi);
+    }
+    // Sub-block b: byte 16 b + j of a flips vector goes to the top byte of dword j, where bit
+    // 31 - a is the flip of axis a; d ^ ((w << a) & sign) is one vpternlogd after the shift.
+    const __m512i sign = _mm512_set1_epi32(int(0x80000000u));
+#pragma GCC unroll 1
+    for (int b = 0; b < 4; ++b) {
+        const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
+        VecF d[N][2];
+#pragma GCC unroll 4
+        for (int a = 0; a < N; ++a) {
+            d[a][0] = fd[b][a];
+            d[a][1] = fd[b][a] - 1.0f;
+        }
+        VecF v[kCorners];
+#pragma GCC unroll 16
+        for (int c = 0; c < kCorners; ++c) {
+            const __m512i w = _mm512_maskz_permutexvar_epi8(__mmask64(0x8888888888888888ull), widen, flips[c]);
+            __m512i t[N];
+            t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[0][c & 1]), sign, 0x6c);  // (w & sign) ^ d
+#pragma GCC unroll 4
+            for (int a = 1; a < N; ++a)
+                t[a] = _mm512_ternarylogic_epi32(__m512i(VecU(w) << unsigned(a)), __m512i(d[a][(c >> a) & 1]), sign, 0x6c);
+            VecF dot = VecF(t[0]) + VecF(t[1]);
+            dot = dot + VecF(t[2]);
+            if constexpr (N == 4) dot = dot + VecF(t[3]);
+            v[c] = dot;
+        }
+        storeF(out + 16 * b, splatF(2.0f / float(N)) * nestedLerp<N>(v, fs[b]));
+    }
+    return true;
+}
+
+template <int N, bool TransformT>
+void bbs61PointsRun(const PointsFusedJob& job)
+{
+    size_t i = 0;
+    for (; i + 4 * kLanes <= job.n; i += 4 * kLanes) {
+        const double* p = job.pts + i * N;
+        if (bbs61Block64<N, TransformT>(job, p, job.out + i)) continue;
+        for (int b = 0; b < 4; ++b) {  // a block with an exact-path lane: 16 points at a time
+            const double* pb = p + 16 * N * b;
+            VecF v;
+            if (!fusedBlockFast<Bbs61, N, 61, TransformT>(job, pb, v)) v = fusedBlockExact<Bbs61, N, 61>(job, pb);
+            storeF(job.out + i + 16 * b, v);
+        }
+    }
+    if (i == job.n) return;
+    PointsFusedJob rest = job;  // the last 0-63 points through the 16-lane path
+    rest.n = job.n - i;
+    rest.pts = job.pts + i * N;
+    rest.out = job.out + i;
+    pointsFusedRun<Bbs61, N, 61, TransformT>(rest);
+}
+
+template <int N>
+void bbs61PointsT(const PointsFusedJob& job)
+{
+    if (job.transform) bbs61PointsRun<N, true>(job);
+    else bbs61PointsRun<N, false>(job);
+}
+#endif  // __AVX512VBMI__
+
 __attribute__((flatten)) void pointsFusedEntry(const PointsFusedJob& job)
 {
+#if defined(__AVX512VBMI__)
+    if (job.hash == kHashBbs61) {
+        if (job.dims == 3) bbs61PointsT<3>(job);
+        else bbs61PointsT<4>(job);
+        return;
+    }
+#endif
     if (job.dims == 3) {
         if (job.hash == kHashBbs61) pointsFusedT<Bbs61, 3, 61>(job);
         else if (job.hash == kHashPerm289) pointsFusedT<Perm289, 3, 289>(job);
