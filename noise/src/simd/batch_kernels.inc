@@ -624,8 +624,10 @@ constexpr double kFastBound = 1073741824.0;  // 2^30
 inline VecD8 floorD(VecD8 x)
 {
 #if defined(__AVX512F__)
-    // The masked form: GCC 12 warns about the unmasked one's undefined pass-through operand.
-    return VecD8(_mm512_mask_roundscale_pd(__m512d(x), __mmask8(0xff), __m512d(x), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+    // The zero-masked form: GCC 12 warns about the unmasked one's undefined pass-through
+    // operand, and the merge-masked one makes the compiler copy x first (46 vmovapd per 64
+    // points in the VBMI kernel).
+    return VecD8(_mm512_maskz_roundscale_pd(__mmask8(0xff), __m512d(x), _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
 #else
     return floorSmall(x);  // every lane that is used has |x| < 2^30
 #endif
