@@ -889,6 +889,33 @@ inline void splitVbmi8(__m512d q, __m256& ff, __m256i& cell)
     cell = _mm512_maskz_cvttpd_epi32(__mmask8(0xff), _mm512_fnmadd_pd(quot, _mm512_set1_pd(61.0), fl));
 }
 
+/// The N axes of 8 points (8 N doubles at p), de-interleaved with two-source permutes straight
+/// from the loads (axisOf8() through a local array made GCC copy every block to the stack and
+/// read it back).
+template <int N>
+inline void axesOf8(const double* p, __m512d (&q)[N])
+{
+    const __m512d v0 = _mm512_loadu_pd(p), v1 = _mm512_loadu_pd(p + 8), v2 = _mm512_loadu_pd(p + 16);
+    if constexpr (N == 3) {
+        q[0] = _mm512_permutex2var_pd(_mm512_permutex2var_pd(v0, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), v1),
+                                      _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13), v2);
+        q[1] = _mm512_permutex2var_pd(_mm512_permutex2var_pd(v0, _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), v1),
+                                      _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14), v2);
+        q[2] = _mm512_permutex2var_pd(_mm512_permutex2var_pd(v0, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), v1),
+                                      _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15), v2);
+    } else {
+        const __m512d v3 = _mm512_loadu_pd(p + 24);
+        const __m512i lo = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13), hi = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
+        const __m512d a01 = _mm512_permutex2var_pd(v0, lo, v1), b01 = _mm512_permutex2var_pd(v2, lo, v3);
+        const __m512d a23 = _mm512_permutex2var_pd(v0, hi, v1), b23 = _mm512_permutex2var_pd(v2, hi, v3);
+        const __m512i first = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11), second = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+        q[0] = _mm512_permutex2var_pd(a01, first, b01);
+        q[1] = _mm512_permutex2var_pd(a01, second, b01);
+        q[2] = _mm512_permutex2var_pd(a23, first, b23);
+        q[3] = _mm512_permutex2var_pd(a23, second, b23);
+    }
+}
+
 /// One block of 64 points (64 * N doubles at p); false = some lane needs the exact split (the
 /// caller then redoes the block 16 points at a time through the existing path).
 template <int N, bool TransformT>
@@ -902,9 +929,12 @@ inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
 #pragma GCC unroll 4
     for (int b = 0; b < 4; ++b) {
         const double* pb = p + 16 * N * b;
+        __m512d qa[N], qb[N];
+        axesOf8<N>(pb, qa);
+        axesOf8<N>(pb + 8 * N, qb);
 #pragma GCC unroll 4
         for (int a = 0; a < N; ++a) {
-            VecD8 q[2] = {axisOf8<N>(pb, a), axisOf8<N>(pb + 8 * N, a)};
+            VecD8 q[2] = {VecD8(qa[a]), VecD8(qb[a])};
             if constexpr (TransformT)
                 for (VecD8& x : q) x = x * job.freq + job.off[a];
             big = _mm512_range_pd(big, _mm512_range_pd(__m512d(q[0]), __m512d(q[1]), 0x0b), 0x0b);  // max |.|
