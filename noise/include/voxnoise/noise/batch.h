@@ -47,9 +47,9 @@ void evalPoints(const Fractal& fractal, const double* pts, size_t n, float* out)
 void evalPoints(const Fractal& fractal, const double* pts, size_t n, double* out);
 void evalPoints(const Noise& noise, const double* pts, size_t n, double* out);
 
-/// The instruction set the batch kernels dispatched to on this CPU ("AVX-512", "AVX2", "SSE2",
-/// or "scalar" where no kernel is built).  Chosen once from the CPU (AVX-512 needs F, BW, DQ and
-/// VL), unless the environment variable VOXNOISE_SIMD names a lower one that the CPU runs.
+/// The instruction set the batch kernels dispatched to on this CPU ("AVX-512-VBMI", "AVX-512",
+/// "AVX2", "SSE2", or "scalar" where no kernel is built).  Chosen once from the CPU (AVX-512 needs
+/// F, BW, DQ and VL; AVX-512-VBMI also VBMI), unless the environment variable VOXNOISE_SIMD names a lower one that the CPU runs.
 const char* batchTarget();
 /// The targets this CPU can run, best first, always ending with "scalar" (the point evaluator).
 std::vector<std::string> batchTargets();
