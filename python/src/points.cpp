@@ -221,7 +221,7 @@ void bindPoints(py::module_& m)
     m.def("_eval_points_raw", &evalPointsRaw, py::arg("points"), py::arg("args"));
     m.def("_grid", &grid, py::arg("origin"), py::arg("step"), py::arg("shape"), py::arg("first"), py::arg("args"));
     m.def("batch_target", [] { return std::string(noise::batchTarget()); },
-          "The instruction set of the batch kernels on this CPU (AVX-512, AVX2, SSE2 or scalar)");
+          "The instruction set of the batch kernels on this CPU (AVX-512-VBMI, AVX-512, AVX2, SSE2 or scalar)");
     m.def("noise_names", [] {
         std::vector<std::string> names;
         for (const noise::VariantInfo& v : noise::variantRegistry()) names.emplace_back(v.name);
