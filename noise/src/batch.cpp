@@ -29,7 +29,7 @@ namespace {
 
 using simd::KernelTable;
 
-const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
+const KernelTable kScalarTable = {"scalar", nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
 
 /// Targets this CPU runs, best first.
 std::vector<const KernelTable*> supportedTables()
@@ -575,6 +575,16 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
         job.grad[a] = grads.data() + size_t(a) * kPointChunk;
     }
     job.value = vals.data();
+    bool periodic = false;
+    for (int a = 0; a < dims; ++a) periodic = periodic || ns.period[size_t(a)] != 0;
+    // Without a period the kernel splits the coordinates itself (octaveCoordinate() is then
+    // p L^i + o_i, formed in the kernel the same way): the same cells and fractions.
+    const bool fused = kt.pointsGradFused && !periodic;
+    simd::PointsGradFusedJob fjob{};
+    fjob.dims = dims;
+    fjob.hash = job.hash;
+    fjob.value = job.value;
+    for (int a = 0; a < dims; ++a) fjob.grad[a] = job.grad[a];
     const FractalSpec* fs = fractal ? &fractal->spec() : nullptr;
     const double ridgeNorm =
         fs && fs->kind == FractalKind::Ridged && fs->normalize ? 1.0 / (fs->ridgeOffset * fs->ridgeOffset) : 1.0;
@@ -594,12 +604,19 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
             continue;
         }
         job.n = m;
+        fjob.n = m;
+        fjob.pts = p;
         if (!fractal) {
-            for (int a = 0; a < dims; ++a) {
-                for (size_t i = 0; i < m; ++i) sc.q[i] = p[i * nd + size_t(a)];
-                splitInto(kt, sc.axis[a], sc.q.data(), m, ns.period[size_t(a)], job.hash);
+            if (fused) {
+                fjob.transform = false;
+                kt.pointsGradFused(fjob);
+            } else {
+                for (int a = 0; a < dims; ++a) {
+                    for (size_t i = 0; i < m; ++i) sc.q[i] = p[i * nd + size_t(a)];
+                    splitInto(kt, sc.axis[a], sc.q.data(), m, ns.period[size_t(a)], job.hash);
+                }
+                kt.pointsGrad(job);
             }
-            kt.pointsGrad(job);
             for (size_t i = 0; i < m; ++i) {
                 value[c0 + i] = ValueT(vals[i]);
                 for (size_t a = 0; a < nd; ++a) grad[(c0 + i) * nd + a] = GradT(job.grad[a][i]);
@@ -608,12 +625,19 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
         }
         states.assign(m, detail::FractalGradState{});
         for (const OctaveInfo& o : octaves) {
-            for (int a = 0; a < dims; ++a) {
-                for (size_t i = 0; i < m; ++i)
-                    sc.q[i] = octaveCoordinate(p[i * nd + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a);
-                splitInto(kt, sc.axis[a], sc.q.data(), m, o.period[a], job.hash);
+            if (fused) {
+                fjob.transform = true;
+                fjob.freq = o.freq;
+                for (int a = 0; a < dims; ++a) fjob.off[a] = double(o.index) * kOctaveOffset[a];
+                kt.pointsGradFused(fjob);
+            } else {
+                for (int a = 0; a < dims; ++a) {
+                    for (size_t i = 0; i < m; ++i)
+                        sc.q[i] = octaveCoordinate(p[i * nd + size_t(a)], ns.period[size_t(a)], o.freq, o.index, a);
+                    splitInto(kt, sc.axis[a], sc.q.data(), m, o.period[a], job.hash);
+                }
+                kt.pointsGrad(job);
             }
-            kt.pointsGrad(job);
             for (size_t i = 0; i < m; ++i) {
                 double g[4];
                 for (size_t a = 0; a < nd; ++a) g[a] = double(job.grad[a][i]);

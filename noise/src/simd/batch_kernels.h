@@ -74,6 +74,21 @@ struct PointGradJob {
     float* grad[4];
 };
 
+/// PointGradJob's values and gradients straight from interleaved coordinates, q = p or
+/// q = p * freq + off[a] as PointsFusedJob (no axis period); a non-finite q gives 0 and a zero
+/// gradient.
+struct PointsGradFusedJob {
+    int dims;
+    int hash;
+    size_t n;
+    const double* pts;
+    bool transform;
+    double freq;
+    double off[4];
+    float* value;
+    float* grad[4];
+};
+
 /// Fractal accumulation of one octave of float values v into double sums (fractal.cpp order):
 /// fbm: sum += weight * v; turbulence: sum += weight * |v|; ridged: Musgrave's step with prev.
 struct AccumJob {
@@ -106,6 +121,7 @@ struct KernelTable {
     void (*split)(const SplitJob&);
     void (*pointsFused)(const PointsFusedJob&);
     void (*pointsGrad)(const PointGradJob&);
+    void (*pointsGradFused)(const PointsGradFusedJob&);
 };
 
 /// Lanes of the yz plane set up at once, and the scratch that needs: 18 plane arrays plus the

@@ -518,21 +518,12 @@ inline DualV<N> lerpAxisV(VecF s, VecF ds, int axis, const DualV<N>& A, const Du
     return r;
 }
 
-/// Value and gradient of the 16 points at index p0 of the axis arrays.
+/// Value and gradient from the lanes' cells k and fractions d[a] = {f, f - 1}, fades s.
 template <class HashT, int N>
-inline void pointsGradBlock(const AxisData* ax, size_t p0, VecF& value, VecF* grad)
+inline void pointsGradCore(const VecU (&k)[N][2], const VecF (&d)[N][2], const VecF* s, VecF& value, VecF* grad)
 {
-    VecU k[N][2];
-    VecF d[N][2], s[N], ds[N];
-    for (int a = 0; a < N; ++a) {
-        k[a][0] = loadU(ax[a].i0 + p0);
-        k[a][1] = loadU(ax[a].i1 + p0);
-        const VecF f = loadF(ax[a].f + p0), fm1 = loadF(ax[a].fm1 + p0);
-        d[a][0] = f;
-        d[a][1] = fm1;
-        s[a] = loadF(ax[a].s + p0);
-        ds[a] = splatF(30.0f) * f * f * fm1 * fm1;  // fadeQuinticDeriv: 30 t t (t - 1) (t - 1)
-    }
+    VecF ds[N];
+    for (int a = 0; a < N; ++a) ds[a] = splatF(30.0f) * d[a][0] * d[a][0] * d[a][1] * d[a][1];  // fadeQuinticDeriv
     VecU part[1 << N];  // the chain hash per corner, as pointsBlock()
     part[0] = HashT::perm(k[N - 1][0]);
     part[1] = HashT::perm(k[N - 1][1]);
@@ -571,6 +562,22 @@ inline void pointsGradBlock(const AxisData* ax, size_t p0, VecF& value, VecF* gr
     const VecF scale = splatF(2.0f / float(N));
     value = scale * v[0].v;
     for (int a = 0; a < N; ++a) grad[a] = scale * v[0].d[a];
+}
+
+/// Value and gradient of the 16 points at index p0 of the axis arrays.
+template <class HashT, int N>
+inline void pointsGradBlock(const AxisData* ax, size_t p0, VecF& value, VecF* grad)
+{
+    VecU k[N][2];
+    VecF d[N][2], s[N];
+    for (int a = 0; a < N; ++a) {
+        k[a][0] = loadU(ax[a].i0 + p0);
+        k[a][1] = loadU(ax[a].i1 + p0);
+        d[a][0] = loadF(ax[a].f + p0);
+        d[a][1] = loadF(ax[a].fm1 + p0);
+        s[a] = loadF(ax[a].s + p0);
+    }
+    pointsGradCore<HashT, N>(k, d, s, value, grad);
 }
 
 template <class HashT, int N>
@@ -944,6 +951,124 @@ __attribute__((flatten)) void pointsFusedEntry(const PointsFusedJob& job)
     }
 }
 
+// ---- Points with the gradient straight from interleaved coordinates: the fused split above
+// (fusedBlockFast's steps, the same cells and fractions) feeding pointsGradCore(); blocks with a
+// lane off the fast path take splitAxis() lane by lane (fusedBlockExact's way).
+
+template <class HashT, int N, uint64_t RingT, bool TransformT>
+inline bool gradFusedBlockFast(const PointsGradFusedJob& job, const double* p, VecF& value, VecF* grad)
+{
+    VecU k[N][2];
+    VecF d[N][2], s[N];
+    VecL8 ok = VecL8{} - 1;
+#pragma GCC unroll 4
+    for (int a = 0; a < N; ++a) {
+        VecD8 q[2] = {axisOf8<N>(p, a), axisOf8<N>(p + 8 * N, a)};
+        if constexpr (TransformT)
+            for (VecD8& x : q) x = x * job.freq + job.off[a];
+        VecD8 f[2];
+        VecI8 c[2];
+        ok &= splitFast8<RingT>(q[0], f[0], c[0]);
+        ok &= splitFast8<RingT>(q[1], f[1], c[1]);
+        const VecF ff = joinF(__builtin_convertvector(f[0], VecF8), __builtin_convertvector(f[1], VecF8));
+        const VecU i0 = VecU(joinI(c[0], c[1]));
+        k[a][0] = i0;
+        if constexpr (RingT == (uint64_t(1) << 32)) k[a][1] = i0 + 1u;
+        else k[a][1] = i0 + 1u == uint32_t(RingT) ? VecU{} : i0 + 1u;
+        d[a][0] = ff;
+        d[a][1] = ff - 1.0f;
+        s[a] = ff * ff * ff * (ff * (ff * 6.0f - 15.0f) + 10.0f);  // fadeQuintic
+    }
+    bool all = true;
+    for (int l = 0; l < 8; ++l) all = all && ok[l] != 0;
+    if (!all) return false;
+    pointsGradCore<HashT, N>(k, d, s, value, grad);
+    return true;
+}
+
+template <class HashT, int N, uint64_t RingT>
+__attribute__((noinline, flatten)) void gradFusedBlockExact(const PointsGradFusedJob& job, const double* p, VecF& value,
+                                                            VecF* grad)
+{
+    alignas(64) uint32_t i0[N][kLanes], i1[N][kLanes];
+    alignas(64) float f[N][kLanes], fm1[N][kLanes], s[N][kLanes];
+    bool zero[kLanes] = {};
+    for (int l = 0; l < kLanes; ++l)
+        for (int a = 0; a < N; ++a) {
+            double q = p[l * N + a];
+            if (job.transform) q = q * job.freq + job.off[a];
+            if (!(q - q == 0.0)) {  // not finite: the point evaluator's 0 and zero gradient
+                zero[l] = true;
+                q = 0.0;
+            }
+            const AxisSplit sp = splitAxis(q, 0, RingT);
+            const float ff = static_cast<float>(sp.f);
+            i0[a][l] = sp.i0;
+            i1[a][l] = sp.i1;
+            f[a][l] = ff;
+            fm1[a][l] = ff - 1.0f;
+            s[a][l] = fadeQuintic(ff);
+        }
+    AxisData ax[N];
+    for (int a = 0; a < N; ++a) ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
+    pointsGradBlock<HashT, N>(ax, 0, value, grad);
+    for (int l = 0; l < kLanes; ++l)
+        if (zero[l]) {
+            value[l] = 0.0f;
+            for (int a = 0; a < N; ++a) grad[a][l] = 0.0f;
+        }
+}
+
+template <class HashT, int N, uint64_t RingT, bool TransformT>
+void pointsGradFusedRun(const PointsGradFusedJob& job)
+{
+    size_t i = 0;
+    VecF value, grad[N];
+    for (; i + kLanes <= job.n; i += kLanes) {
+        const double* p = job.pts + i * N;
+        if (!gradFusedBlockFast<HashT, N, RingT, TransformT>(job, p, value, grad))
+            gradFusedBlockExact<HashT, N, RingT>(job, p, value, grad);
+        storeF(job.value + i, value);
+        for (int a = 0; a < N; ++a) storeF(job.grad[a] + i, grad[a]);
+    }
+    if (i == job.n) return;
+    double pad[kLanes * N];  // the remaining points padded with copies of the last one
+    for (int l = 0; l < kLanes; ++l) {
+        const size_t src = (i + size_t(l) < job.n) ? i + size_t(l) : job.n - 1;
+        for (int a = 0; a < N; ++a) pad[l * N + a] = job.pts[src * N + size_t(a)];
+    }
+    if (!gradFusedBlockFast<HashT, N, RingT, TransformT>(job, pad, value, grad))
+        gradFusedBlockExact<HashT, N, RingT>(job, pad, value, grad);
+    float tmp[kLanes];
+    const size_t rest = job.n - i;
+    storeF(tmp, value);
+    std::memcpy(job.value + i, tmp, rest * sizeof(float));
+    for (int a = 0; a < N; ++a) {
+        storeF(tmp, grad[a]);
+        std::memcpy(job.grad[a] + i, tmp, rest * sizeof(float));
+    }
+}
+
+template <class HashT, int N, uint64_t RingT>
+void pointsGradFusedT(const PointsGradFusedJob& job)
+{
+    if (job.transform) pointsGradFusedRun<HashT, N, RingT, true>(job);
+    else pointsGradFusedRun<HashT, N, RingT, false>(job);
+}
+
+__attribute__((flatten)) void pointsGradFusedEntry(const PointsGradFusedJob& job)
+{
+    if (job.dims == 3) {
+        if (job.hash == kHashBbs61) pointsGradFusedT<Bbs61, 3, 61>(job);
+        else if (job.hash == kHashPerm289) pointsGradFusedT<Perm289, 3, 289>(job);
+        else pointsGradFusedT<Pcg, 3, uint64_t(1) << 32>(job);
+    } else {
+        if (job.hash == kHashBbs61) pointsGradFusedT<Bbs61, 4, 61>(job);
+        else if (job.hash == kHashPerm289) pointsGradFusedT<Perm289, 4, 289>(job);
+        else pointsGradFusedT<Pcg, 4, uint64_t(1) << 32>(job);
+    }
+}
+
 // ---- Fractal sums, in double, in fractal.cpp's order of operations.
 
 typedef uint64_t VecU64 __attribute__((vector_size(64)));
@@ -1032,6 +1157,6 @@ void accumulateEntry(const AccumJob& job)
 }  // namespace
 
 const KernelTable kTable = {VOXNOISE_SIMD_NAME, &gridEntry, &pointsEntry, &accumulateEntry, &splitEntry,
-                             &pointsFusedEntry, &pointsGradEntry};
+                             &pointsFusedEntry, &pointsGradEntry, &pointsGradFusedEntry};
 
 }  // namespace voxnoise::noise::simd::VOXNOISE_SIMD_NS
