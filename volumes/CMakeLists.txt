@@ -25,6 +25,7 @@ add_library(voxnoise_volumes STATIC
   src/vdb_serialize.cpp
   src/displace.cpp
   src/tiles.cpp
+  src/velocity.cpp
 )
 add_library(voxnoise::volumes ALIAS voxnoise_volumes)
 # The leaf loops of density.cpp call sqrt: without errno (no value changes, sqrt is exact either

@@ -7,6 +7,12 @@ add_test(NAME blender.ImportsTheCloudSequence
           --python ${CMAKE_CURRENT_SOURCE_DIR}/check_import.py -- $<TARGET_FILE:voxnoise> ${CMAKE_CURRENT_BINARY_DIR}/work)
 set_tests_properties(blender.ImportsTheCloudSequence PROPERTIES LABELS volumes TIMEOUT 300
   FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
+# The velocity grid (volumes/velocity.h) as the volume's velocity, and a motion-blurred Cycles frame.
+add_test(NAME blender.VelocityGridBlursTheCloud
+  COMMAND ${VOXNOISE_BLENDER} -b --factory-startup --python-exit-code 1
+          --python ${CMAKE_CURRENT_SOURCE_DIR}/check_velocity.py -- $<TARGET_FILE:voxnoise> ${CMAKE_CURRENT_BINARY_DIR}/work_velocity)
+set_tests_properties(blender.VelocityGridBlursTheCloud PROPERTIES LABELS volumes TIMEOUT 300
+  FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
 # `voxnoise render --engine cycles` (tools/render/cycles.cpp) through the same Blender.
 add_test(NAME blender.CyclesRendersTheCloudLitBySun
   COMMAND ${VOXNOISE_BLENDER} -b --factory-startup --python-exit-code 1

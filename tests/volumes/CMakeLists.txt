@@ -17,3 +17,9 @@ add_subdirectory(grid_io)
 voxnoise_add_test(test_displace_points LABEL volumes
   SOURCES test_displace_points.cpp
   LIBS voxnoise::volumes voxnoise::noise)
+
+# velocity.h: the curl-noise velocity grid (scene keys, the file, curl, divergence, determinism).
+voxnoise_add_test(test_velocity LABEL volumes
+  SOURCES test_velocity.cpp
+  LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb)
+target_include_directories(test_velocity PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -30,6 +30,7 @@ struct CloudOptions {
     std::string scene, output = "out", frames, maxMemory, tile, vdbWriter;
     int threads = 0;
     bool half = false, force = false, quiet = false, printScene = false, reference = false;
+    bool velocity = false;  ///< --velocity: sets /velocity/enabled
 };
 
 std::string mib(uint64_t b)
@@ -246,6 +247,7 @@ int runCloud(const CloudOptions& o)
         throw UsageError(e.what());
     }
     if (o.half) setHalf(scene, true);
+    if (o.velocity) setVelocity(scene, true);
     chooseVdbWriter(o.vdbWriter);
     if (o.printScene) {
         std::cout << scene.json << "\n";
@@ -363,6 +365,15 @@ int runCloud(const CloudOptions& o)
                           static_cast<unsigned long long>(st.boundaryVoxels), 100.0 * st.outlineCover);
             progress.line(buf);
         }
+        if (scene.velocity && st.activeVoxels > 0) {  // the velocity grid's cost (velocity.h), CPU time over the threads
+            std::snprintf(buf, sizeof buf,
+                          "frame %d velocity: curl noise at %llu active voxels (%d of %d octaves), %.3f s CPU (%.0f ns per "
+                          "active voxel; the density's noise %.0f ns)",
+                          st.frame, static_cast<unsigned long long>(st.activeVoxels), st.velocityOctaves,
+                          st.velocityOctavesRequested, st.velocityCpuSeconds,
+                          1e9 * st.velocityCpuSeconds / double(st.activeVoxels), 1e9 * st.noiseCpuSeconds / double(st.activeVoxels));
+            progress.line(buf);
+        }
         const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - loopStart).count();
         const int processed = written + skipped;
         progress.bar(processed, activeSum / std::max(1e-9, elapsed), elapsed / written * double(total - processed));
@@ -410,6 +421,7 @@ CommandSetup cloudCommand()
         sub.add_option("--threads", o->threads, "Worker threads of the fill, 0 = all cores (the voxels are the same for any count); the previous frame's tree and file are made on one more thread beside them")
             ->capture_default_str();
         sub.add_flag("--half", o->half, "Store 16-bit floats (sets /outputs/half)");
+        sub.add_flag("--velocity", o->velocity, "Also write a 'velocity' grid, curl noise for motion blur (sets /velocity/enabled)");
         sub.add_flag("--force", o->force, "Redo frames whose file is already complete, and overwrite frames of another scene");
         sub.add_flag("--quiet", o->quiet, "Print nothing but errors and warnings");
         sub.add_flag("--print-scene", o->printScene, "Print the scene that would run, every default filled in, and exit");

@@ -1,6 +1,7 @@
 /// @file fill.cpp  The sparse fill (TBB over 8^3 leaves, batch noise per leaf) and the atomic .vdb writer.
 #include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/velocity.h>
 
 #include <voxnoise/io/atomic_file.h>
 #include <voxnoise/io/error.h>
@@ -45,6 +46,7 @@ namespace voxnoise::volumes {
 namespace {
 
 using FloatLeaf = openvdb::FloatTree::LeafNodeType;
+using Vec3Leaf = openvdb::Vec3STree::LeafNodeType;  ///< the velocity grid's (velocity.h)
 constexpr int kLeafDim = 8;
 constexpr int kBlockLeaves = 8;  ///< a block of 8^3 leaves (64^3 voxels) is tested before its leaves
 constexpr int kRunLeaves = 8;    ///< leaves per evalGrid call (a run along x)
@@ -185,6 +187,7 @@ using LeafArenas = tbb::enumerable_thread_specific<ByteArena>;
 
 struct Filled {
     openvdb::FloatGrid::Ptr density, temperature;
+    openvdb::Vec3SGrid::Ptr velocity;
     FrameStats stats;
     /// Where the leaves were serialised in the fill (their value buffers dropped): their bytes,
     /// for the writer, and the arenas that hold them.  Null otherwise.
@@ -199,6 +202,7 @@ struct Filled {
 /// start: a frame then holds about its file's size, not its tree's.
 struct FilledLeaves {
     std::vector<std::unique_ptr<FloatLeaf>> density, temperature;  ///< in candidate order, null where empty
+    std::vector<std::unique_ptr<Vec3Leaf>> velocity;                ///< full leaves on the density's active voxels
     FrameStats stats;
     float minValue = std::numeric_limits<float>::infinity(), maxValue = -std::numeric_limits<float>::infinity();
     bool valuesDropped = false;
@@ -367,7 +371,8 @@ struct FrameFill {
     const std::vector<openvdb::Coord>& candidates;
     FilledLeaves& out;
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
-    std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
+    std::atomic<int64_t> noiseNanos{0}, allocNanos{0}, velocityNanos{0};
+    const VelocityModel* velocity = nullptr;       ///< where the scene writes a velocity grid
     struct Range {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     };
@@ -547,6 +552,7 @@ private:
         if (!any) return;
         addToRange(values, on);
         mF.look.addLeaf(origin(l), values, on);
+        if (mF.velocity) keepVelocity(l, li, words);
         if (mF.out.valuesDropped) {
             keepLeafBytes(l, li, words, values);
             return;
@@ -596,6 +602,23 @@ private:
         }
     }
 
+    /// The velocity twin of a finished leaf (velocity.h), on its active voxels: a full leaf also
+    /// where the density's leaf became a tile or bytes (curl noise is never constant).
+    void keepVelocity(int l, size_t li, const uint64_t* words)
+    {
+        const auto tv = std::chrono::steady_clock::now();
+        const openvdb::Coord& c = origin(l);
+        const int64_t o[3] = {c.x(), c.y(), c.z()};
+        auto leaf = std::make_unique<Vec3Leaf>(c, openvdb::Vec3s(0.0f), false);
+        static_assert(sizeof(openvdb::Vec3s) == 3 * sizeof(float));
+        mF.velocity->leafVelocity(o, words, reinterpret_cast<float*>(leaf->buffer().data()));
+        Vec3Leaf::NodeMaskType mask;
+        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
+        leaf->setValueMask(mask);
+        mF.out.velocity[li] = std::move(leaf);
+        mF.velocityNanos += nanosSince(tv);
+    }
+
     void addToRange(const float* values, const uint8_t* on)
     {
         float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
@@ -626,6 +649,7 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
     st.voxelsEvaluated = f.baseVoxels.load();
     st.noiseCpuSeconds = double(f.noiseNanos.load()) * 1e-9;
     st.allocCpuSeconds = double(f.allocNanos.load()) * 1e-9;
+    st.velocityCpuSeconds = double(f.velocityNanos.load()) * 1e-9;
     for (const FrameFill::Range& acc : f.range) {  // what tools::minMax of the tree gives, from the leaf loop
         out.minValue = std::min(out.minValue, acc.lo);
         out.maxValue = std::max(out.maxValue, acc.hi);
@@ -680,6 +704,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     const std::vector<Run> runs = leafRuns(candidates);
     out.density.resize(candidates.size());
     if (s.temperature) out.temperature.resize(candidates.size());
+    if (s.velocity) out.velocity.resize(candidates.size());
     out.compression = fileCompression(s);
     out.valuesDropped = !s.half && leafBytesAhead(out.compression);
     if (out.valuesDropped) {
@@ -694,6 +719,13 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     }
     FrameFill f(s, model, candidates, out);
     f.arenas = out.arenas.get();
+    std::unique_ptr<VelocityModel> velocity;
+    if (s.velocity) {
+        velocity = std::make_unique<VelocityModel>(s, frame);
+        out.stats.velocityOctaves = velocity->potential().octavesEvaluated();
+        out.stats.velocityOctavesRequested = velocity->potential().octavesRequested();
+    }
+    f.velocity = velocity.get();
     ProgressTicker ticker(progress, frame, candidates.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
         thread_local RunBuffers buffers;
@@ -782,6 +814,16 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         out.temperature = makeGrid("temperature");
         assemble(*out.temperature, in.temperature, in.temperatureBytes, in.temperatureTile);
     }
+    if (s.velocity) {
+        out.velocity = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+        out.velocity->setName(kVelocityGridName);
+        out.velocity->setTransform(openvdb::math::Transform::createLinearTransform(vs));
+        out.velocity->setSaveFloatAsHalf(s.half);
+        // World units per second, world axes (velocity.h); Blender's Volume.velocity_unit "SECOND".
+        out.velocity->insertMeta("voxnoise_velocity_unit", openvdb::StringMetadata("world units per second"));
+        for (auto& l : in.velocity)
+            if (l) out.velocity->tree().addLeaf(l.release());
+    }
     st.activeVoxels = out.density->activeVoxelCount();
     st.activeLeaves = out.density->tree().leafCount();
     if (st.activeVoxels > 0) {
@@ -792,7 +834,8 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
     auto memory = [&](const openvdb::FloatGrid& g) {
         return uint64_t(g.memUsage()) + (in.valuesDropped ? uint64_t(g.tree().leafCount()) * FloatLeaf::SIZE * sizeof(float) : 0);
     };
-    st.memoryBytes = memory(*out.density) + (out.temperature ? memory(*out.temperature) : 0);
+    st.memoryBytes = memory(*out.density) + (out.temperature ? memory(*out.temperature) : 0) +
+                     (out.velocity ? uint64_t(out.velocity->memUsage()) : 0);
     st.fillSeconds += seconds(t0);
     return out;
 }
@@ -819,7 +862,7 @@ MemoryEstimate estimateMemory(const Scene& s)
     const bool ahead = !s.half && leafBytesAhead(fileCompression(s));
     const double perGrid = ahead ? double(sizeof(FloatLeaf) + kMaxLeafBytes + 48)
                                  : double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128 + kMaxLeafBytes);
-    const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0);
+    const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0) + (s.velocity ? double(sizeof(Vec3Leaf) + 512 * 12 + 128 + 3 * kMaxLeafBytes) : 0.0);
     est.leaves = uint64_t(leaves);
     est.bytes = uint64_t(std::min(leaves * perLeaf, 1.8e19));
     return est;
@@ -836,6 +879,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     const auto t0 = std::chrono::steady_clock::now();
     openvdb::GridCPtrVec grids{f.density};
     if (f.temperature) grids.push_back(f.temperature);
+    if (f.velocity) grids.push_back(f.velocity);
 
     openvdb::MetaMap meta;
     meta.insertMeta("creator", openvdb::StringMetadata("voxnoise " VOXNOISE_VERSION_STRING));

@@ -116,6 +116,12 @@ const std::vector<Field>& fields()
         {"animation/evolution", Type::Number, 0.25, -1e4, 1e4, false, false, {}, "speed along the 4th noise axis w, lattice units per second; 0 = 3D noise"},
         {"animation/loop", Type::Integer, 0, 0, 1e6, false, false, {}, "loop length L in frames (0 = none): frame f equals frame f + L"},
 
+        {"velocity/enabled", Type::Bool, false, 0, 0, false, false, {}, "also write a 'velocity' vec3 grid on the density's active voxels: wind + scale * curl of a noise potential, world units per second (Blender's motion blur; --velocity sets it)"},
+        {"velocity/scale", Type::Number, 1.0, 0, 1e4, false, false, {}, "speed of the curl part in world units per second: v = wind + scale * curl_q psi, psi three fBm fields in noise units q"},
+        {"velocity/frequency", Type::Number, 0.5, 0, 1e6, true, false, {}, "lattice units per world unit of the potential's first octave (the size of the swirls)"},
+        {"velocity/octaves", Type::Number, 2.0, 0, 16, true, false, {}, "octaves of the potential's fBm (fractal/lacunarity and gain; band-limited with fractal/bandLimit)"},
+        {"velocity/wind", Type::Bool, true, 0, 0, false, false, {}, "add animation/wind (the drift of the noise through the shape, the density's own motion) to the velocity"},
+
         {"outputs/path", Type::String, "cloud_####.vdb", 0, 0, false, false, {}, "file name pattern in the output folder; one run of '#' becomes the zero-padded frame number"},
         {"outputs/grid", Type::String, "density", 0, 0, false, false, {}, "name of the density grid (Blender's Principled Volume reads 'density')"},
         {"outputs/temperature", Type::Bool, false, 0, 0, false, false, {}, "also write a 'temperature' grid: the shape envelope e at the active voxels"},
@@ -378,6 +384,12 @@ Scene build(const Context& cx, const json& j)
     s.evolution = at("/animation/evolution").get<double>();
     s.loop = at("/animation/loop").get<int>();
 
+    s.velocity = at("/velocity/enabled").get<bool>();
+    s.velocityScale = at("/velocity/scale").get<double>();
+    s.velocityFrequency = at("/velocity/frequency").get<double>();
+    s.velocityOctaves = at("/velocity/octaves").get<double>();
+    s.velocityWind = at("/velocity/wind").get<bool>();
+
     s.path = at("/outputs/path").get<std::string>();
     s.grid = at("/outputs/grid").get<std::string>();
     s.temperature = at("/outputs/temperature").get<bool>();
@@ -429,6 +441,9 @@ Scene build(const Context& cx, const json& j)
     if (s.temperature && s.grid == "temperature")
         cx.fail("/outputs/grid", "cannot be \"temperature\" while /outputs/temperature is true (two grids of one name)");
 
+    if (s.velocity && s.grid == "velocity")
+        cx.fail("/outputs/grid", "cannot be \"velocity\" while /velocity/enabled is true (two grids of one name)");
+
     // Loop: the w axis gets period K, and evolution is snapped so that L frames span exactly K.
     s.evolutionUsed = s.evolution;
     if (s.loop > 0) {
@@ -460,6 +475,15 @@ Scene build(const Context& cx, const json& j)
         cx.fail("/fractal", e.what());
     }
 
+    // The velocity's curl takes the noise's analytic gradients (velocity.h), which not every noise has.
+    if (s.velocity && !noise::hasGradient(s.noise, s.noiseDims())) {
+        if (s.noise.mode == noise::Mode::Table && s.noise.variant == noise::Variant::Modified)
+            cx.fail("/noise/mode", "\"table\" has no analytic gradient (its bilinear texels have no continuous slope), which "
+                                   "/velocity/enabled needs; use direct or factored, or turn the velocity off");
+        cx.fail("/noise/variant", std::string("\"") + noise::toString(s.noise.variant) +
+                                      "\" has no analytic gradient, which /velocity/enabled needs (the curl of the potential); "
+                                      "use modified (direct or factored) or improved, or turn the velocity off");
+    }
     s.json = j.dump(2);
     return s;
 }
@@ -576,6 +600,14 @@ void setHalf(Scene& s, bool half)
     json j = json::parse(s.json);
     j["outputs"]["half"] = half;
     s.half = half;
+    s.json = j.dump(2);
+}
+
+void setVelocity(Scene& s, bool on)
+{
+    json j = json::parse(s.json);
+    j["velocity"]["enabled"] = on;
+    s.velocity = on;
     s.json = j.dump(2);
 }
 

@@ -160,6 +160,7 @@ uint64_t mergeTiles(const TileSet& set)
                                  ") before merging");
     openvdb::MetaMap::Ptr fileMeta;
     std::map<std::string, openvdb::FloatGrid::Ptr> merged;  // by grid name
+    std::map<std::string, openvdb::Vec3SGrid::Ptr> mergedVec;  // the velocity grid, by name
     std::vector<std::string> order;
     std::string scene, version, frame;
     for (size_t i = 0; i < set.files.size(); ++i) {
@@ -191,7 +192,21 @@ uint64_t mergeTiles(const TileSet& set)
         }
         for (const auto& base : *contents.grids) {
             auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-            if (!g) continue;
+            if (!g) {
+                // The velocity grid (velocity.h): its leaves are never constant, and the untiled
+                // write does not prune it, so its tiles are only joined.
+                auto v = openvdb::gridPtrCast<openvdb::Vec3SGrid>(base);
+                if (!v) continue;
+                auto vit = mergedVec.find(v->getName());
+                if (vit == mergedVec.end()) {
+                    if (i != 0) throw io::InputError("'" + set.files[i] + "' has a grid '" + v->getName() + "' that tile 1 lacks");
+                    mergedVec[v->getName()] = v;
+                    order.push_back(v->getName());
+                } else {
+                    vit->second->tree().merge(v->tree(), openvdb::MERGE_ACTIVE_STATES);
+                }
+                continue;
+            }
             auto it = merged.find(g->getName());
             if (it == merged.end()) {
                 if (i != 0) throw io::InputError("'" + set.files[i] + "' has a grid '" + g->getName() + "' that tile 1 lacks");
@@ -207,6 +222,10 @@ uint64_t mergeTiles(const TileSet& set)
     }
     openvdb::GridPtrVec grids;
     for (const std::string& name : order) {
+        if (mergedVec.count(name)) {
+            grids.push_back(mergedVec[name]);
+            continue;
+        }
         openvdb::tools::prune(merged[name]->tree());
         grids.push_back(merged[name]);
     }

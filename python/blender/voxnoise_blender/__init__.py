@@ -207,6 +207,8 @@ class OBJECT_OT_voxnoise_cloud_add(bpy.types.Operator):
         ("AUTO", "Automatic", "The Python module where it imports, else the voxnoise executable"),
         ("MODULE", "Python module", "The voxnoise Python module"),
         ("EXECUTABLE", "Executable", "The voxnoise command line")])
+    velocity: BoolProperty(name="Velocity", default=False,
+                           description="Also write a 'velocity' grid (curl noise, world units per second) for motion blur")
     replace_active: BoolProperty(name="Replace Active", default=False,
                                  description="Regenerate the active VoxNoise cloud: its files are replaced and reloaded")
 
@@ -237,6 +239,8 @@ class OBJECT_OT_voxnoise_cloud_add(bpy.types.Operator):
         scene = _canonical_scene(module, exe, _preset_path(self.preset))
         lo, hi = scene["domain"]["min"], scene["domain"]["max"]
         scene["domain"]["voxelSize"] = max(hi[a] - lo[a] for a in range(3)) / self.resolution
+        if self.velocity:
+            scene.setdefault("velocity", {})["enabled"] = True
         target = context.active_object if self.replace_active else None
         if target is not None and (target.type != "VOLUME" or _FOLDER_KEY not in target):
             raise RuntimeError("VoxNoise: the active object %r is not a VoxNoise cloud; turn off Replace Active"
@@ -284,10 +288,12 @@ class OBJECT_OT_voxnoise_cloud_add(bpy.types.Operator):
         context.scene.frame_set(self.frame_start)
         vol.grids.load()
         names = {g.name for g in vol.grids}
-        # Motion blur reads the velocity grid (Volume.velocity_grid, Blender 3.4); voxnoise cloud writes
-        # none today, so this is for files of a scene that does.
+        # Motion blur reads the velocity grid (Volume.velocity_grid, Blender 3.4), written by a scene
+        # with /velocity/enabled (volumes/velocity.h) in world units per second: Blender's default
+        # unit, FRAME, would read them as per frame (24 times the blur at 24 fps).
         if "velocity" in names and hasattr(vol, "velocity_grid"):
             vol.velocity_grid = "velocity"
+            vol.velocity_unit = "SECOND"
         if target is None:
             for o in context.view_layer.objects:
                 o.select_set(False)

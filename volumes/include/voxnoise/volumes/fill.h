@@ -40,6 +40,8 @@ struct FrameStats {
     double fillSeconds = 0, writeSeconds = 0;
     double noiseCpuSeconds = 0;  ///< evalGrid time summed over the worker threads (part of fill)
     double allocCpuSeconds = 0;  ///< density leaf allocation + first touch, summed over the threads
+    double velocityCpuSeconds = 0;  ///< the velocity leaves (velocity.h), summed over the threads (part of fill)
+    int velocityOctaves = 0, velocityOctavesRequested = 0;  ///< the potential's, after / before its band limit (0: no velocity)
     // How the frame looks (look_stats.h): a plateau, a cut by the domain box, a slab seen from above.
     uint64_t maxValueVoxels = 0;  ///< active voxels within 1e-3 of maxValue
     uint64_t boundaryVoxels = 0;  ///< active voxels on the domain's faces with density above 1e-3

@@ -1,7 +1,7 @@
 /// @file scene.h  Cloud scenes: the JSON schema (one table that also makes the reference), parsing, validation.
 ///
-/// A scene is a JSON object with the sections domain, noise, fractal, shape, density, animation
-/// and outputs (docs/SCENES.md lists every key).  Parsing fills in every default and checks every
+/// A scene is a JSON object with the sections domain, noise, fractal, shape, density, animation,
+/// velocity and outputs (docs/SCENES.md lists every key).  Parsing fills in every default and checks every
 /// value before any work starts; a bad scene throws SceneError with the JSON path, the line in the
 /// file and what is allowed.
 #pragma once
@@ -69,6 +69,12 @@ struct Scene {
     Vec3 wind{};
     double evolution = 0;             ///< lattice units per second along w (as given)
     int loop = 0;                     ///< loop length in frames, 0 = none
+    // velocity (velocity.h: the curl of a noise potential, for motion blur)
+    bool velocity = false;
+    double velocityScale = 0;      ///< world units per second per unit of curl (noise units)
+    double velocityFrequency = 0;  ///< lattice units per world unit of the potential's first octave
+    double velocityOctaves = 0;
+    bool velocityWind = false;     ///< add animation/wind to the curl
     // outputs
     std::string path;
     std::string grid;
@@ -103,6 +109,8 @@ Scene defaultScene();
 Scene loadSceneFile(const std::string& path);
 /// Set outputs/half (the --half flag), keeping Scene::json in step.
 void setHalf(Scene& s, bool half);
+/// Set velocity/enabled (the --velocity flag), keeping Scene::json in step.
+void setVelocity(Scene& s, bool on);
 
 /// Domain voxel index range, inclusive: voxel (i, j, k) has its centre at world (i, j, k) * voxelSize.
 struct IndexBox {
