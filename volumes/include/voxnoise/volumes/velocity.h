@@ -44,7 +44,8 @@ constexpr double kVelocityOffset[3][4] = {
 /// stored grid is read by differences (renderers advect with it, the divergence figure is taken by
 /// central differences), whose error grows as (voxel / wavelength)^2: measured on the test sphere,
 /// 3 octaves at Fv = 1, voxel 0.04 (a last octave of 0.16 lattice units per voxel) give 2.1% divergence
-/// against |J| with the density's band limit, and the default (Fv 0.5, 2 octaves) 0.22%.
+/// against |J| with the density's band limit, 0.43% with this one; the default (Fv 0.5, 2 octaves,
+/// both kept) 0.22% (tests/volumes/test_velocity.cpp prints them).
 constexpr double kVelocityBandFactor = 4.0;
 
 /// Name of the grid (Blender's default velocity name: its OpenVDB import picks "velocity").
