@@ -66,5 +66,31 @@ check(abs(front - sky_front) > 0.02, "the cloud differs from the sky (%.3f again
 # Measured 0.567 against 0.401 (48 x 32, 4 samples); the margin asked: 25%.
 check(front > 1.25 * back, "lit from the camera's side brighter than lit from behind (%.3f against %.3f)" % (front, back))
 
+# A cloud with a velocity grid (voxnoise cloud --velocity) is motion-blurred by default, and not
+# with --no-motion-blur: the render says so and the two pictures differ (Cycles' fixed seed makes
+# two renders of one set-up identical, so any difference is the blur).
+with open(scene_json, "w") as f:
+    f.write("""{
+  "domain": {"min": [-1.2, -1.2, -1.2], "max": [1.2, 1.2, 1.2], "voxelSize": 0.06},
+  "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 1.0, "height": {"enabled": false}},
+  "density": {"coverage": 2.0},
+  "animation": {"frames": [1, 1], "fps": 24},
+  "velocity": {"enabled": true, "scale": 40.0}
+}""")
+subprocess.run([voxnoise, "cloud", scene_json, "-o", os.path.join(work, "moving"), "--force", "--quiet"], check=True)
+moving = os.path.join(work, "moving", "cloud_0001.vdb")
+pictures = {}
+for name, extra in (("blurred", []), ("sharp", ["--no-motion-blur"])):
+    png = os.path.join(work, name + ".png")
+    r = subprocess.run([voxnoise, "render", moving, "-o", png, "--engine", "cycles", "--size", "48x32", "--samples", "4",
+                        "--camera", "0,0", "--sun", "0,10", "--extinction", "20"] + extra, capture_output=True, text=True)
+    check(r.returncode == 0, "%s: voxnoise render --engine cycles exits 0 (%d: %s)" % (name, r.returncode, r.stderr[-400:]))
+    said = "motion blur from the velocity grid" in r.stdout
+    check(said == (name == "blurred"), "%s: the render %s motion blur (%r)" % (name, "says" if name == "blurred" else "has no", r.stdout))
+    pictures[name] = list(bpy.data.images.load(png).pixels)
+diff = sum(abs(a - b) for a, b in zip(pictures["blurred"], pictures["sharp"])) / len(pictures["sharp"])
+print("mean pixel difference, blurred against sharp: %.4f" % diff)
+check(diff > 1e-3, "the velocity grid blurs the picture (mean difference %.4f)" % diff)
+
 if failures:
     raise SystemExit("Cycles render check: %d failed: %s" % (len(failures), "; ".join(failures)))

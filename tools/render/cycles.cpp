@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <iostream>
 #include <sstream>
 #include <unistd.h>
 
@@ -29,7 +30,8 @@ a = sys.argv[sys.argv.index("--") + 1:]
 grid, samples, width, height = a[0], int(a[1]), int(a[2]), int(a[3])
 cam_az, cam_el, cam_dist = float(a[4]), float(a[5]), float(a[6])
 sun_az, sun_el, extinction = float(a[7]), float(a[8]), float(a[9])
-pairs = list(zip(a[10::2], a[11::2]))
+fps, motion_blur = float(a[10]), a[11] == "1"
+pairs = list(zip(a[12::2], a[13::2]))
 
 def direction(az, el):
     az, el = math.radians(az), math.radians(el)
@@ -58,6 +60,16 @@ for vdb, png in pairs:
     pv.inputs["Anisotropy"].default_value = 0.3      # clouds scatter forwards
     nt.links.new(pv.outputs["Volume"], out.inputs["Volume"])
     obj.data.materials.append(mat)
+    # The velocity grid (voxnoise cloud --velocity: world units per second) drives Cycles' motion
+    # blur.  Blender 3.4 picks the grid named velocity but reads it per frame unless told SECOND.
+    if fps > 0:
+        scene.render.fps, scene.render.fps_base = max(1, round(fps)), max(1, round(fps)) / fps
+    if motion_blur and "velocity" in [g.name for g in obj.data.grids] and hasattr(obj.data, "velocity_grid"):
+        obj.data.velocity_grid = "velocity"
+        obj.data.velocity_unit = "SECOND"
+        scene.render.use_motion_blur = True
+        scene.render.motion_blur_shutter = 0.5
+        print("voxnoise-cycles: motion blur from the velocity grid of %s" % vdb)
 
     corners = [obj.matrix_world @ Vector(c) for c in obj.bound_box]
     lo = Vector([min(c[i] for c in corners) for i in range(3)])
@@ -164,7 +176,7 @@ void renderCycles(const std::vector<std::pair<std::string, std::string>>& frames
     cmd << quote(blender) << " -b --factory-startup --python-exit-code 1 --python " << quote(script.tempPath()) << " -- "
         << quote(o.grid) << ' ' << o.samples << ' ' << o.view.width << ' ' << o.view.height << ' ' << o.view.azimuth << ' '
         << o.view.elevation << ' ' << o.view.distance << ' ' << o.sun.azimuth << ' ' << o.sun.elevation << ' '
-        << o.sun.extinction;
+        << o.sun.extinction << ' ' << o.fps << ' ' << (o.motionBlur ? 1 : 0);
     for (const auto& [vdb, png] : frames) {
         pngs.push_back(std::make_unique<io::AtomicFile>(png, /*keepExtension=*/true));
         cmd << ' ' << quote(vdb) << ' ' << quote(pngs.back()->tempPath());
@@ -180,6 +192,10 @@ void renderCycles(const std::vector<std::pair<std::string, std::string>>& frames
         throw io::IoError("Blender (" + blender + ") failed rendering with Cycles (exit status " + std::to_string(status) +
                           "); its last lines:\n" + tail(output, 8).substr(0, 2000));
     for (auto& png : pngs) png->commit();
+    // What the script says it did beyond the picture (motion blur from a velocity grid).
+    std::istringstream lines(output);
+    for (std::string line; std::getline(lines, line);)
+        if (line.rfind("voxnoise-cycles: motion blur", 0) == 0) std::cout << line.substr(17) << "\n";
 }
 
 }  // namespace voxnoise::render

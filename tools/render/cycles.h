@@ -14,6 +14,11 @@ struct CyclesOptions {
     volumes::SunLight sun;  ///< the sun lamp's direction; extinction is the Principled Volume's density (1/m at density 1)
     int samples = 32;
     std::string grid = "density";
+    /// Frames per second of the sequence (the scene's animation/fps): Blender's scene rate, which
+    /// turns the velocity grid's world units per second into motion blur.  0: Blender's default.
+    double fps = 0;
+    /// Motion blur from the file's `velocity` grid, when it has one (shutter: half a frame).
+    bool motionBlur = true;
 };
 
 /// The Blender to run: $VOXNOISE_BLENDER, else `blender` on PATH; "" when there is none.

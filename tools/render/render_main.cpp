@@ -17,6 +17,7 @@
 #include <voxnoise/version.h>
 #include <voxnoise/volumes/displace.h>
 #include <voxnoise/volumes/grid_io.h>
+#include <voxnoise/volumes/scene.h>
 
 #include <CLI/CLI.hpp>
 
@@ -120,6 +121,7 @@ struct RenderOptions {
     double extinction = volumes::SunLight{}.extinction;
     int samples = 32;
     bool extinctionGiven = false;
+    bool noMotionBlur = false;
 };
 
 /// --sun AZIMUTH,ELEVATION (degrees; the camera's convention) and --extinction into a SunLight.
@@ -189,6 +191,14 @@ int runRender(RenderOptions o, int argc, char** argv)
         co.sun = lighting.sun;
         co.samples = o.samples;
         co.grid = grid;
+        co.motionBlur = !o.noMotionBlur;
+        // The frame rate of the scene that wrote the first file: velocity is in units per second.
+        try {
+            const std::string text = volumes::sceneOfVdb(pairs.front().first);
+            if (!text.empty()) co.fps = volumes::parseScene(text, pairs.front().first).fps;
+        } catch (const std::exception&) {
+            // a file without a readable scene renders at Blender's default rate
+        }
         renderCycles(pairs, co);
         for (const auto& pr : pairs) std::cout << "cycles " << pr.first << " -> " << pr.second << "\n";
         return 0;
@@ -267,6 +277,9 @@ CommandSetup renderCommand(int argc, char** argv)
         render->add_option("--engine", o->engine, "vtk (the default: VTK, lit with --sun) or cycles (Blender 3.4 headless: a sun, a sky and a Principled Volume reading the grid)")
             ->capture_default_str();
         render->add_option("--samples", o->samples, "Cycles samples per pixel")->capture_default_str();
+        render->add_flag("--no-motion-blur", o->noMotionBlur,
+                         "Cycles: no motion blur (by default a file with a `velocity` grid, voxnoise cloud --velocity, is blurred "
+                         "over half a frame at the scene's fps)");
         render->footer("With no DISPLAY, the render re-runs itself under xvfb-run (package xvfb). A sequence also gives an\n"
                        "MP4 next to the PNGs when ffmpeg is installed (VTK). --engine cycles runs $VOXNOISE_BLENDER or blender on PATH;\n"
                        "without Blender it exits 1 and says so.");
