@@ -40,6 +40,7 @@ set(VOXNOISE_GPU_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/modified.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fractal.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/points.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/points_grad.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/displace.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/render.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/render.frag

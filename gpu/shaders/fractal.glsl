@@ -75,3 +75,56 @@ double vn_fractal(dvec4 p, int n)
 
 // fBm under the name of its C++ twin (the octave table decides fbm, turbulence or ridged).
 double vn_fbm(dvec4 p, int n) { return vn_fractal(p, n); }
+
+#if VN_MODE == 0
+// vn_fractal's value and its gradient d/dp (components a < n), by the chain rule: octave i samples
+// q = L^i p + o_i (the period reduction of vn_octaveCoordinate shifts p by whole periods, so
+// dq/dp = L^i), hence d(octave)/dp = L^i grad modified(q).  The value is vn_fractal's, operation for
+// operation in double; the gradient sum runs in double too.
+//   fbm:        sum w v                    -> sum w L^i g
+//   turbulence: sum w |v|                  -> sum w sign(v) L^i g   (sign(0) = 0: the kink of |v|)
+//   ridged:     sum w s(v) m norm, s = (offset - |v|)^2, m = clamp(gain s_prev, 0, 1) (1 at octave 0)
+//               -> sum w norm (ds m + s dm), ds = -2 (offset - |v|) sign(v) L^i g,
+//                  dm = gain ds_prev inside the clamp's open interval, else 0.
+double vn_fractalGrad(dvec4 p, int n, out dvec4 grad)
+{
+    grad = dvec4(0.0lf);
+    for (int a = 0; a < n; ++a)
+        if (isnan(p[a]) || isinf(p[a])) return 0.0lf;
+    double sum = 0.0lf;
+    dvec4 gsum = dvec4(0.0lf);
+    double prevSignal = 1.0lf;
+    dvec4 prevSignalGrad = dvec4(0.0lf);
+    for (int o = 0; o < vn_octaveCount; ++o) {
+        dvec4 q = dvec4(0.0lf);
+        for (int a = 0; a < n; ++a)
+            q[a] = vn_octaveCoordinate(p[a], vn_basePeriod[a], vn_octaveFreq[o], vn_octaveIndex[o], a);
+        vec4 gq;
+        double v = double(vn_modifiedGrad(q, vn_octavePeriod[o], n, gq));
+        dvec4 gv = dvec4(gq) * vn_octaveFreq[o];
+        if (vn_fractalKind == 0) {
+            sum += vn_octaveWeight[o] * v;
+            gsum += vn_octaveWeight[o] * gv;
+        } else if (vn_fractalKind == 1) {
+            sum += vn_octaveWeight[o] * abs(v);
+            gsum += vn_octaveWeight[o] * sign(v) * gv;
+        } else {
+            double gained = prevSignal * vn_ridgeGain;
+            double weight = vn_octaveIndex[o] == 0 ? 1.0lf : clamp(gained, 0.0lf, 1.0lf);
+            dvec4 weightGrad = (vn_octaveIndex[o] != 0 && gained > 0.0lf && gained < 1.0lf)
+                                   ? vn_ridgeGain * prevSignalGrad
+                                   : dvec4(0.0lf);
+            double base = vn_ridgeOffset - abs(v);
+            double signal = base;
+            signal *= signal;
+            dvec4 signalGrad = (-2.0lf * base * sign(v)) * gv;
+            prevSignal = signal;
+            prevSignalGrad = signalGrad;
+            sum += vn_octaveWeight[o] * signal * weight * vn_ridgeNorm;
+            gsum += (vn_octaveWeight[o] * vn_ridgeNorm) * (signalGrad * weight + signal * weightGrad);
+        }
+    }
+    grad = gsum;
+    return sum;
+}
+#endif

@@ -18,6 +18,13 @@ float vn_fadeQuintic(float t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 
 float vn_lerp(float t, float a, float b) { return a + t * (b - a); }
 
+// s'(t) = 30 t^2 (t - 1)^2, the fade's derivative (for the value + gradient twins).
+float vn_fadeQuinticDeriv(float t)
+{
+    float u = t * (t - 1.0);
+    return 30.0 * (u * u);
+}
+
 // Non-negative remainder of the integer-valued double fl modulo m (1 <= m <= 2^53).  Each step
 // fma(-m, q, r) is exact: r, m and q are integers and the true result r - m q is an integer of
 // magnitude below 2^53 whenever |r| < 2^105; q is off by at most one, fixed at the end.

@@ -130,3 +130,98 @@ float vn_modified1(double p) { return vn_modified(dvec4(p, 0.0lf, 0.0lf, 0.0lf),
 float vn_modified2(dvec2 p) { return vn_modified(dvec4(p, 0.0lf, 0.0lf), dvec4(0.0lf), 2); }
 float vn_modified3(dvec3 p) { return vn_modified(dvec4(p, 0.0lf), dvec4(0.0lf), 3); }
 float vn_modified4(dvec4 p) { return vn_modified(p, dvec4(0.0lf), 4); }
+
+// ---- Value and gradient in one call (issue 15, item 3), direct mode only ----
+//
+// The value is computed by exactly the operations of vn_modifiedRawDirect (same dots, same nested
+// lerps, same order), so it has the value-only path's bits; the gradient rides along.  Each corner
+// carries its value dot_c and its gradient, the hash's signs (+1 or -1 per axis: d dot_c / d f_a).
+// A lerp along axis a, L = v0 + s(f_a) (v1 - v0), has the partials
+//     dL/df_b = g0_b + s(f_a) (g1_b - g0_b)   +   [b == a] s'(f_a) (v1 - v0),
+// so the nested lerp of the values and the nested lerp of the gradients run side by side.  Since
+// f_a = p_a - floor(p_a), d/dp_a = d/df_a inside a cell, and the quintic fade (s' = s'' = 0 at the
+// lattice) makes value and gradient continuous across cells.
+//
+// Table mode has no gradient twin: the GL_LINEAR interpolant of the (T, Gz, Gw) texture is
+// bilinear per texel, so its x and y derivatives are piecewise constant with a jump at every texel
+// edge (a staircase with O(1/r) error, first order), and the table stores no dT/dx, dT/dy channels
+// that a smooth derivative could be read from.  GpuNoise::evalPointsGrad refuses table mode.
+#if VN_MODE == 0
+float vn_modifiedRawDirectGrad(VnAxisSplit s[4], int n, out vec4 grad)
+{
+    float f[4];
+    float w[4];
+    float dw[4];
+    float v[16];
+    vec4 g[16];
+    for (int a = 0; a < n; ++a) {
+        f[a] = s[a].f;
+        w[a] = vn_fadeQuintic(f[a]);
+        dw[a] = vn_fadeQuinticDeriv(f[a]);
+    }
+    for (int c = 0; c < (1 << n); ++c) {
+        uint k[4];
+        for (int a = 0; a < n; ++a) k[a] = ((c >> a) & 1) != 0 ? s[a].i1 : s[a].i0;
+        uint h = vn_testHash(vn_chainHash(k, n));
+        float dot = vn_signedTerm(h, 0, f[0] - float((c >> 0) & 1));
+        for (int a = 1; a < n; ++a) dot = dot + vn_signedTerm(h, a, f[a] - float((c >> a) & 1));
+        v[c] = dot;
+        vec4 gc = vec4(0.0);
+        for (int a = 0; a < n; ++a) gc[a] = vn_signedTerm(h, a, 1.0);
+        g[c] = gc;
+    }
+    int count = 1 << n;
+    for (int a = 0; a < n; ++a) {
+        count >>= 1;
+        for (int j = 0; j < count; ++j) {
+            float v0 = v[2 * j], v1 = v[2 * j + 1];
+            vec4 g0 = g[2 * j], g1 = g[2 * j + 1];
+            vec4 gj = g0 + w[a] * (g1 - g0);
+            gj[a] = gj[a] + dw[a] * (v1 - v0);
+            g[j] = gj;
+            v[j] = vn_lerp(w[a], v0, v1);
+        }
+    }
+    grad = g[0];
+    return v[0];
+}
+
+// vn_modified's value and its gradient d/dp_a (a < n; the other components 0).  A non-finite
+// coordinate gives value 0 and gradient 0, as the value path does.
+float vn_modifiedGrad(dvec4 p, dvec4 period, int n, out vec4 grad)
+{
+    grad = vec4(0.0);
+    VnAxisSplit s[4];
+    for (int a = 0; a < n; ++a) {
+        if (isnan(p[a]) || isinf(p[a])) return 0.0;
+        s[a] = vn_splitAxis(p[a], period[a], VN_RING);
+    }
+    vec4 g;
+    float raw = vn_modifiedRawDirectGrad(s, n, g);
+    float k = vn_scale(n);
+    grad = k * g;
+    return k * raw;
+}
+
+// Without periods, under the names of the value twins: value in .x, gradient in .y (1D), .yz (2D),
+// .yzw (3D); 4D returns the value and writes the vec4 gradient to @a grad.
+vec2 vn_modifiedGrad1(double p)
+{
+    vec4 g;
+    float v = vn_modifiedGrad(dvec4(p, 0.0lf, 0.0lf, 0.0lf), dvec4(0.0lf), 1, g);
+    return vec2(v, g.x);
+}
+vec3 vn_modifiedGrad2(dvec2 p)
+{
+    vec4 g;
+    float v = vn_modifiedGrad(dvec4(p, 0.0lf, 0.0lf), dvec4(0.0lf), 2, g);
+    return vec3(v, g.xy);
+}
+vec4 vn_modifiedGrad3(dvec3 p)
+{
+    vec4 g;
+    float v = vn_modifiedGrad(dvec4(p, 0.0lf), dvec4(0.0lf), 3, g);
+    return vec4(v, g.xyz);
+}
+float vn_modifiedGrad4(dvec4 p, out vec4 grad) { return vn_modifiedGrad(p, dvec4(0.0lf), 4, grad); }
+#endif

@@ -74,6 +74,7 @@ GpuNoise::GpuNoise(GlContext& ctx, const noise::NoiseSpec& noise, const noise::F
 
     std::string defines = noiseDefines(noise, dims) + options.extraDefines;
     if (options.testFlipHashBit >= 0) defines += "#define VN_TEST_FLIP_HASH_BIT " + std::to_string(options.testFlipHashBit) + "\n";
+    mDefines = defines;
     std::vector<ShaderSource> pts = noiseLibrary(), disp = noiseLibrary();
     pts.push_back(shaderFile("points.vert"));
     disp.push_back(shaderFile("displace.vert"));
@@ -178,6 +179,72 @@ std::vector<double> GpuNoise::evalPoints(const double* pts, size_t n)
     glDeleteBuffers(1, &vbo);
     glDeleteVertexArrays(1, &vao);
     return out;
+}
+
+namespace {
+
+/// The n points padded to dvec4 attributes, uploaded as attribute 0 of a new VAO.
+struct PointBuffers {
+    GLuint vao = 0, vbo = 0, tfb = 0;
+    PointBuffers(const double* pts, size_t n, int dims, size_t capturedBytes)
+    {
+        std::vector<double> padded(n * 4, 0.0);
+        for (size_t i = 0; i < n; ++i)
+            for (int a = 0; a < dims; ++a) padded[i * 4 + size_t(a)] = pts[i * size_t(dims) + size_t(a)];
+        glGenVertexArrays(1, &vao);
+        glBindVertexArray(vao);
+        glGenBuffers(1, &vbo);
+        glBindBuffer(GL_ARRAY_BUFFER, vbo);
+        glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(padded.size() * sizeof(double)), padded.data(), GL_STATIC_DRAW);
+        glVertexAttribLPointer(0, 4, GL_DOUBLE, 0, nullptr);
+        glEnableVertexAttribArray(0);
+        glGenBuffers(1, &tfb);
+        glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, tfb);
+        glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, GLsizeiptr(capturedBytes), nullptr, GL_STREAM_READ);
+        glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, tfb);
+    }
+    ~PointBuffers()
+    {
+        glDeleteBuffers(1, &tfb);
+        glDeleteBuffers(1, &vbo);
+        glDeleteVertexArrays(1, &vao);
+    }
+    PointBuffers(const PointBuffers&) = delete;
+    PointBuffers& operator=(const PointBuffers&) = delete;
+};
+
+}  // namespace
+
+GradResult GpuNoise::evalPointsGrad(const double* pts, size_t n)
+{
+    if (tabulated())
+        throw std::invalid_argument("the GPU gradient needs mode 'direct': the table's GL_LINEAR interpolant is bilinear "
+                                    "per texel, so its derivative is a staircase (gpu/README.md)");
+    mCtx.makeCurrent();
+    if (!mPointsGrad) {
+        std::vector<ShaderSource> src = noiseLibrary();
+        src.push_back(shaderFile("points_grad.vert"));
+        mPointsGrad = std::make_unique<Program>("points_grad", mDefines, src, std::vector<ShaderSource>{},
+                                                std::vector<std::string>{"vValue", "vGrad"});
+    }
+    // Interleaved capture: double vValue, dvec4 vGrad (stride 40, every double 8-aligned).
+    const size_t stride = 5 * sizeof(double);
+    GradResult r;
+    {
+        PointBuffers buf(pts, n, mDims, n * stride);
+        setUniforms(*mPointsGrad);
+        r.seconds = mLastSeconds = feedbackPass(n);
+        std::vector<double> raw(n * 5);
+        glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(n * stride), raw.data());
+        checkGl("evaluating noise gradients at points (transform feedback)");
+        r.values.resize(n);
+        r.grad.resize(n * size_t(mDims));
+        for (size_t i = 0; i < n; ++i) {
+            r.values[i] = raw[i * 5];
+            for (int a = 0; a < mDims; ++a) r.grad[i * size_t(mDims) + size_t(a)] = raw[i * 5 + 1 + size_t(a)];
+        }
+    }
+    return r;
 }
 
 DisplaceResult GpuNoise::displace(const Mesh& mesh, double scale, double time, float amplitude,

@@ -35,6 +35,13 @@ struct DisplaceResult {
     double seconds = 0;             ///< GPU time of the pass (glFinish to glFinish, without the read-back)
 };
 
+/// Values and gradients at points, read back from transform feedback (GpuNoise::evalPointsGrad).
+struct GradResult {
+    std::vector<double> values;  ///< the fractal at each point: the bits of GpuNoise::evalPoints
+    std::vector<double> grad;    ///< dims() partials per point, d/dp_0 first
+    double seconds = 0;          ///< GPU time of the pass (glFinish to glFinish, without the read-back)
+};
+
 /// One noise + fractal on the GPU.  Throws std::invalid_argument for a spec with no GLSL twin
 /// (only `modified`, modes direct and table, 1D-4D; table 2D-4D with bbs61 or perm289).
 class GpuNoise {
@@ -48,6 +55,12 @@ public:
 
     /// The fractal at @a n points given as n * dims() doubles; returns one value per point.
     std::vector<double> evalPoints(const double* pts, size_t n);
+
+    /// Value and gradient of the fractal at @a n points (n * dims() doubles) in one pass
+    /// (vn_fractalGrad in fractal.glsl, the chain rule through fbm, turbulence and ridged).  Direct
+    /// mode only: throws std::invalid_argument in table mode, whose bilinear texture has no smooth
+    /// derivative (gpu/README.md).  The program is built on the first call.
+    GradResult evalPointsGrad(const double* pts, size_t n);
 
     /// Displace @a mesh along its normals by amplitude * fractal(p * scale + offset [, time + offset_w])
     /// in the vertex shader (dims() must be 3, or 4 with time as w).
@@ -67,7 +80,8 @@ private:
     noise::NoiseSpec mNoise;
     noise::FractalSpec mFractal;
     int mDims;
-    std::unique_ptr<Program> mPoints, mDisplace;
+    std::unique_ptr<Program> mPoints, mDisplace, mPointsGrad;
+    std::string mDefines;  // the preamble, kept for the gradient program built on demand
     unsigned mTexture = 0;
     std::shared_ptr<const noise::ModifiedTable> mTable;
     // The octave table of noise::Fractal, rebuilt here in the same order (gpu_noise.cpp).
