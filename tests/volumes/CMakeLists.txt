@@ -17,3 +17,7 @@ add_subdirectory(grid_io)
 voxnoise_add_test(test_displace_points LABEL volumes
   SOURCES test_displace_points.cpp
   LIBS voxnoise::volumes voxnoise::noise)
+
+# The light bake's cost per active voxel at a voxel size (docs/PERFORMANCE.md); built, never run by ctest.
+add_executable(light_bench light_bench.cpp)
+target_link_libraries(light_bench PRIVATE voxnoise::volumes voxnoise::warnings)
