@@ -3,6 +3,8 @@
 
 #include <voxnoise/noise/batch.h>
 
+#include "fractal_grad.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -140,6 +142,32 @@ double Fractal::eval(const double* p) const
         }
     }
     return sum;
+}
+
+double Fractal::evalGrad(const double* p, double* grad) const
+{
+    const int n = dims();
+    for (int a = 0; a < n; ++a) grad[a] = 0.0;
+    bool finite = true;
+    for (int a = 0; a < n; ++a) finite = finite && std::isfinite(p[a]);
+    // A noise without a gradient throws from its first octave's evalGrad; where no octave runs,
+    // ask here, so that the refusal does not depend on the point.
+    if ((!finite || mOctaves.empty()) && !hasGradient(mNoise.spec(), n)) {
+        const double zero[4] = {0, 0, 0, 0};
+        double none[4];
+        mNoise.evalGrad(zero, none);  // throws with the noise's own reason
+    }
+    if (!finite) return 0.0;
+    double q[4], g[4];
+    detail::FractalGradState st;
+    for (const Octave& o : mOctaves) {
+        for (int a = 0; a < n; ++a)
+            q[a] = octaveCoordinate(p[a], mNoise.spec().period[size_t(a)], o.freq, o.index, a);
+        const double v = mNoise.evalGrad(q, o.period.data(), g);
+        detail::accumulateOctaveGrad(mSpec.kind, mSpec, mRidgeNorm, o.weight, o.freq, o.index == 0, v, g, n, st);
+    }
+    for (int a = 0; a < n; ++a) grad[a] = st.grad[a];
+    return st.sum;
 }
 
 void Fractal::evalPoints(const double* pts, size_t n, double* out) const
