@@ -446,3 +446,54 @@ TEST(GpuNoiseGrad, NonFiniteGivesZeroAndTableIsRefused)
     GpuNoise t(ctx, s, f, 3);
     EXPECT_THROW(t.evalPointsGrad(pts, 3), std::invalid_argument);
 }
+
+// The CPU analytic gradient (noise::Fractal::evalGrad, float precision as the GPU kernel): the
+// same function, computed by other code in float; the two agree within the float part of the
+// tolerance above, and the values are the CPU float values (toleranceAnalytic, measured 0).
+TEST(GpuNoiseGrad, MatchesTheCpuAnalyticGradient)
+{
+    GlContext ctx;
+    struct Case {
+        noise::FractalKind kind;
+        int dims;
+        noise::Hash hash;
+    };
+    std::vector<Case> cases;
+    for (int dims = 1; dims <= 4; ++dims)
+        for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289, noise::Hash::Pcg})
+            cases.push_back({noise::FractalKind::None, dims, h});
+    for (int dims : {3, 4})
+        for (auto kind : {noise::FractalKind::Fbm, noise::FractalKind::Turbulence, noise::FractalKind::Ridged})
+            cases.push_back({kind, dims, noise::Hash::Perm289});
+    for (const Case& c : cases) {
+        noise::NoiseSpec s;
+        s.hash = c.hash;
+        noise::FractalSpec f;
+        f.kind = c.kind;
+        f.octaves = 5.5;
+        f.footprint = 0.05;
+        const auto pts = gradPoints(1000, c.dims, 30.0, 17 + uint64_t(c.dims));
+        GpuNoise g(ctx, s, f, c.dims);
+        const GradResult r = g.evalPointsGrad(pts.data(), 1000);
+        const noise::Fractal cpu(s, f, c.dims);
+        double maxValue = 0, maxGrad = 0;
+        size_t sameBits = 0;
+        for (size_t i = 0; i < 1000; ++i) {
+            double grad[4] = {0, 0, 0, 0};
+            const double v = cpu.evalGrad(&pts[i * size_t(c.dims)], grad);
+            maxValue = std::max(maxValue, std::fabs(v - r.values[i]));
+            for (int a = 0; a < c.dims; ++a) {
+                const double gpu = r.grad[i * size_t(c.dims) + size_t(a)];
+                maxGrad = std::max(maxGrad, std::fabs(gpu - grad[a]));
+                sameBits += gpu == grad[a];
+            }
+        }
+        const GradTolerance tol = gradTolerance(noise::Fractal(doubleOf(s), f, c.dims));
+        EXPECT_LE(maxValue, toleranceAnalytic(c.dims));
+        EXPECT_LE(maxGrad, tol.floatPart) << noise::toString(c.kind) << " " << noise::toString(c.hash) << " " << c.dims << "D";
+        std::printf("[grad vs cpu] %s %s %dD: max |gpu - cpu analytic| = %.3g (float tolerance %.3g), %zu of %zu partials "
+                    "the same bits, max value diff %.3g\n",
+                    noise::toString(c.kind), noise::toString(c.hash), c.dims, maxGrad, tol.floatPart, sameBits,
+                    size_t(1000 * c.dims), maxValue);
+    }
+}
