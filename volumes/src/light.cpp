@@ -9,15 +9,14 @@
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Morphology.h>
-#include <openvdb/tools/RayIntersector.h>
 #include <openvdb/tree/LeafManager.h>
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace voxnoise::volumes {
 
@@ -34,18 +33,24 @@ namespace {
 constexpr double kDeepest = 13.8;  // T = exp(-13.8) = 1e-6: darker changes no pixel
 
 using DensityAccessor = openvdb::FloatGrid::ConstAccessor;
-// The marching mask: HDDA at leaf level (NodeLevel 0: 8^3 voxels per step), not the default
-// top-level internal node (4096^3), so that gaps between the pieces of a cloud are skipped.
-using Intersector = openvdb::tools::VolumeRayIntersector<openvdb::BoolGrid, 0>;
 
 /// Density at the continuous index position (x, y, z), trilinear, 0 at inactive voxels: the
-/// formula and operation order of the former dense bake, so that both give the same bits.
+/// formula and operation order of the former dense bake, so that both give the same bits.  When
+/// the 2x2x2 stencil lies in one leaf (343 of 512 positions) its values are read from that leaf
+/// directly instead of through eight accessor probes (the same values).
 float sampleAt(const DensityAccessor& acc, double x, double y, double z)
 {
     const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
     const int i0 = int(fx), j0 = int(fy), k0 = int(fz);
     const double tx = x - fx, ty = y - fy, tz = z - fz;
+    using Leaf = openvdb::FloatTree::LeafNodeType;
+    const Leaf* leaf = ((i0 & 7) != 7 && (j0 & 7) != 7 && (k0 & 7) != 7) ? acc.probeConstLeaf(openvdb::Coord(i0, j0, k0))
+                                                                           : nullptr;
     auto at = [&](int i, int j, int k) -> double {
+        if (leaf) {
+            const openvdb::Index off = Leaf::coordToOffset(openvdb::Coord(i, j, k));
+            return leaf->isValueOn(off) ? double(leaf->getValue(off)) : 0.0;
+        }
         float v = 0.0f;
         return acc.probeValue(openvdb::Coord(i, j, k), v) ? double(v) : 0.0;
     };
@@ -82,14 +87,17 @@ SparseBake bakeSparse(const openvdb::FloatGrid& density, const double dir[3], do
     mask->tree().voxelizeActiveTiles();
     out.light->tree().topologyUnion(mask->tree());
 
-    const Intersector master(*mask);
-    const openvdb::Vec3d d(dir[0], dir[1], dir[2]);
-    tbb::enumerable_thread_specific<Intersector> inters(master);
+    // The march ends where it leaves the mask's bounding box (one voxel of margin, as the dense
+    // bake's box test): beyond it no stencil holds density.
+    const openvdb::CoordBBox box = mask->evalActiveVoxelBoundingBox();
+    const double lo[3] = {box.min().x() - 1.0, box.min().y() - 1.0, box.min().z() - 1.0};
+    const double hi[3] = {box.max().x() + 1.0, box.max().y() + 1.0, box.max().z() + 1.0};
+    const double d[3] = {dir[0], dir[1], dir[2]};
     std::atomic<uint64_t> lit{0}, shell{0}, steps{0};
     openvdb::tree::LeafManager<openvdb::FloatTree> leaves(out.light->tree());
     tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::FloatTree>::LeafRange& r) {
-        Intersector& inter = inters.local();
         DensityAccessor acc = density.getConstAccessor();
+        auto maskAcc = mask->getConstAccessor();
         uint64_t myLit = 0, myShell = 0, mySteps = 0;
         for (auto leaf = r.begin(); leaf; ++leaf)
             for (auto it = leaf->beginValueOn(); it; ++it) {
@@ -99,27 +107,33 @@ SparseBake bakeSparse(const openvdb::FloatGrid& density, const double dir[3], do
                     ++myLit;
                 else
                     ++myShell;
-                const double i = c.x(), j = c.y(), k = c.z();
+                const double o[3] = {double(c.x()), double(c.y()), double(c.z())};
                 double tau = 0;
-                // Midpoint rule: the density at s = 0.5, 1.5, ... voxels towards the sun.  Samples
-                // outside the DDA's intervals lie in leaves without a mask voxel, whose trilinear
-                // stencils hold no density (they add exactly 0); each interval is widened by one
-                // voxel so that no convention of the node boxes can drop a sample.
-                openvdb::math::Ray<double> ray(openvdb::Vec3d(i, j, k), d);
-                long next = 0;  // the next sample, s = next + 0.5
-                if (inter.setIndexRay(ray)) {
-                    double ta = 0, tb = 0;
-                    while (tau <= kDeepest && inter.march(ta, tb)) {
-                        long m = std::max(next, long(std::ceil(ta - 1.5)));
-                        for (; double(m) + 0.5 <= tb + 1.0; ++m) {
-                            const double s = double(m) + 0.5;
-                            tau += perStep * sampleAt(acc, i + s * d[0], j + s * d[1], k + s * d[2]);
-                            ++mySteps;
-                            if (tau > kDeepest) break;
+                // Midpoint rule: the density at s = 0.5, 1.5, ... voxels towards the sun.  A leaf-level
+                // DDA over the mask: a sample whose voxel has no mask leaf has no density in its
+                // stencil (the mask is the density dilated by one voxel), so it adds exactly 0, and
+                // the march jumps to the last sample at or before the ray's exit from that 8^3
+                // block (those skipped lie at least a voxel inside it); the samples with density
+                // are added in the same order as in the dense march, so tau has its bits.
+                for (long m = 0;; ++m) {
+                    const double s = double(m) + 0.5;
+                    const double x = o[0] + s * d[0], y = o[1] + s * d[1], z = o[2] + s * d[2];
+                    if (x < lo[0] || y < lo[1] || z < lo[2] || x > hi[0] || y > hi[1] || z > hi[2]) break;
+                    const openvdb::Coord v(int(std::floor(x)), int(std::floor(y)), int(std::floor(z)));
+                    if (!maskAcc.probeConstLeaf(v)) {
+                        double exit = std::numeric_limits<double>::infinity();
+                        for (int a = 0; a < 3; ++a) {
+                            if (d[a] == 0) continue;
+                            const double b = double(v[a] & ~7);
+                            exit = std::min(exit, ((d[a] > 0 ? b + 8.0 : b) - o[a]) / d[a]);
                         }
-                        next = m;
-                        if (tau > kDeepest) break;
+                        const double last = std::floor(exit - 0.5);  // sample index at or before the exit
+                        if (last - 1.0 > double(m)) m = long(last) - 1;  // the loop's ++m lands on it
+                        continue;
                     }
+                    tau += perStep * sampleAt(acc, x, y, z);
+                    ++mySteps;
+                    if (tau > kDeepest) break;
                 }
                 it.setValue(float(std::exp(-tau)));
             }

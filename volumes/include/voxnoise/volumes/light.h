@@ -5,8 +5,8 @@
 /// voxels and 0 where the grid has no active voxel.  T is baked on the active voxels and on the
 /// one-voxel shell around them (the neighbours a trilinear lookup of T at the cloud's edge touches;
 /// those in the cloud's shadow get their shadow, not 1).  Each voxel's march is its own, through an
-/// OpenVDB tree: a leaf-level hierarchical DDA (openvdb::tools::VolumeRayIntersector over the active
-/// topology dilated by one voxel) skips the empty space between the pieces of a cloud, so the cost
+/// OpenVDB tree: a leaf-level DDA over the active topology dilated by one voxel
+/// (openvdb::tools::dilateActiveValues) skips the empty space between the pieces of a cloud, so the cost
 /// is proportional to the active voxels times their optical path through the cloud, never to the
 /// bounding box.  The bake is the same for any thread count.  Like Houdini's Cloud Light, the result
 /// is a grid that a shader multiplies the sun's colour by (`voxnoise render --sun`).  No OpenVDB type
