@@ -23,3 +23,7 @@ voxnoise_add_test(test_velocity LABEL volumes
   SOURCES test_velocity.cpp
   LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb)
 target_include_directories(test_velocity PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The light bake's cost per active voxel at a voxel size (docs/PERFORMANCE.md); built, never run by ctest.
+add_executable(light_bench light_bench.cpp)
+target_link_libraries(light_bench PRIVATE voxnoise::volumes voxnoise::warnings)
