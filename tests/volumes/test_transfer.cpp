@@ -83,6 +83,45 @@ TEST(Transfer, NoiseAtMostIsTheThresholdOfTheDensity)
             }
 }
 
+// The fill's per-voxel limit (NoiseLimit, its per-octave early exit) is noiseAtMost, bit for bit,
+// for every parameter set, levels below 0, at 0, between and at or above the scale, and envelopes
+// from 0 to 1 (with the ends and values that put nbMax at 0 and 1).
+TEST(Transfer, NoiseLimitIsNoiseAtMostBitForBit)
+{
+    int finite = 0;
+    for (const TransferParams& c : paramSets())
+        for (double level : {-0.1, 0.0, 1e-4, 0.02, 0.3, c.scale, c.scale * 2})
+            for (int i = 0; i <= 4000; ++i) {
+                const NoiseLimit lim(c, level);
+                const double e = i == 4000 ? 1.0 : i / 4000.0 + (i % 7) * 1e-17;
+                const double want = noiseAtMost(c, e, level), got = lim.at(e);
+                uint64_t a, b;
+                std::memcpy(&a, &want, 8);
+                std::memcpy(&b, &got, 8);
+                ASSERT_EQ(a, b) << "level " << level << " e " << e << ": " << want << " vs " << got;
+                finite += std::isfinite(want) ? 1 : 0;
+            }
+    // The vectorised loop of the fill (noiseLimits) gives at()'s bits, NaN included.
+    for (const TransferParams& c : paramSets())
+        for (double level : {0.0, 0.02, 0.3}) {
+            const NoiseLimit lim(c, level);
+            std::vector<double> e, out(1003);
+            for (int i = 0; i < 1000; ++i) e.push_back(i / 999.0);
+            e.push_back(NAN);
+            e.push_back(-0.5);
+            e.push_back(3.0);
+            noiseLimits(lim, e.data(), e.size(), out.data());
+            for (size_t i = 0; i < e.size(); ++i) {
+                const double want = lim.at(e[i]);
+                uint64_t a, b;
+                std::memcpy(&a, &want, 8);
+                std::memcpy(&b, &out[i], 8);
+                ASSERT_EQ(a, b) << "level " << level << " e " << e[i];
+            }
+        }
+    EXPECT_GT(finite, 10000);  // the finite branch is what the fill's early exit reads
+}
+
 TEST(Transfer, ComposeIsTheTransferBitForBit)
 {
     const Scene s = parseScene(R"({"fractal": {"kind": "fbm"}, "density": {"contrast": 1.3, "erosion": 0.5}})", "t.json");

@@ -174,6 +174,43 @@ TEST(Writer, PassesGiveTheVoxelsOfTheStartingCommit)
     }
 }
 
+// Issue 14, target 4: the base noise is evaluated at little more than the voxels the envelope
+// cannot decide (at most 1.10x of them), and the per-octave early exit stops voxels whose partial
+// sum cannot reach the threshold; the grids stay those of PassesGiveTheVoxelsOfTheStartingCommit
+// (the hashes above) and of the restated formula (test_cloud_cli.cpp).  The counters are exact
+// (the same on any machine and thread count), so they can be asserted.
+TEST(Writer, BaseNoiseFollowsTheUndecidedVoxelsAndStopsEarly)
+{
+    const std::string turbulence = R"({"domain": {"voxelSize": 0.04}, "fractal": {"kind": "turbulence", "octaves": 5}})";
+    for (const char* json : {"{}", turbulence.c_str()}) {
+        SCOPED_TRACE(json);
+        const volumes::Scene s = volumes::parseScene(json, "case.json");
+        const volumes::FrameStats st = volumes::fillFrame(s, 2);
+        ASSERT_GT(st.undecidedVoxels, 0u);
+        EXPECT_GE(st.voxelsEvaluated, st.undecidedVoxels);  // the least: no undecided voxel is left out
+        EXPECT_LE(double(st.voxelsEvaluated), 1.10 * double(st.undecidedVoxels));
+        const uint64_t full = st.undecidedVoxels * uint64_t(st.octaves);
+        EXPECT_GT(st.voxelOctavesSaved, 0u);
+        EXPECT_LE(st.voxelOctavesSaved, full);
+        EXPECT_GT(st.voxelOctaves, 0u);
+        EXPECT_LT(st.voxelOctaves, st.voxelsEvaluated * uint64_t(st.octaves));  // the boxes shrink octave by octave
+        EXPECT_GT(st.activeVoxels, 0u);
+        EXPECT_LE(st.activeVoxels, st.undecidedVoxels);
+        // The same frame on one thread: the same counters (the work does not depend on the threads).
+        const auto one = volumes::limitThreads(1);
+        const volumes::FrameStats st1 = volumes::fillFrame(s, 2);
+        EXPECT_EQ(st1.voxelOctaves, st.voxelOctaves);
+        EXPECT_EQ(st1.voxelOctavesSaved, st.voxelOctavesSaved);
+        EXPECT_EQ(st1.activeVoxels, st.activeVoxels);
+    }
+    // Ridged: the fractal is evaluated whole (no octave-wise bound here); the undecided count stays.
+    const volumes::Scene r = volumes::parseScene(R"({"domain": {"voxelSize": 0.05}, "fractal": {"kind": "ridged"}})", "r.json");
+    const volumes::FrameStats sr = volumes::fillFrame(r, 1);
+    EXPECT_EQ(sr.voxelOctaves, 0u);
+    EXPECT_EQ(sr.voxelOctavesSaved, 0u);
+    EXPECT_GE(sr.voxelsEvaluated, sr.undecidedVoxels);
+}
+
 // Both writers (the fast serialiser where built, openvdb::io::File always) write the same frames:
 // the same voxels, and where the fast writer is built the same bytes but the header's UUID.
 TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)

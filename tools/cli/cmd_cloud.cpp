@@ -39,6 +39,14 @@ std::string mib(uint64_t b)
     return buf;
 }
 
+/// x with two decimals ("1.28").
+std::string fixed(double x)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f", x);
+    return buf;
+}
+
 std::string rate(double perSecond)
 {
     char buf[32];
@@ -336,16 +344,22 @@ int runCloud(const CloudOptions& o)
         ++written;
         activeSum += double(st.activeVoxels);
         const double secs = st.fillSeconds + st.writeSeconds;
-        char buf[640];
+        // The base noise's work against its least (issue 14, target 4: docs/PERFORMANCE.md).
+        std::string work = "; " + std::to_string(st.undecidedVoxels) + " undecided by the envelope (" +
+                           fixed(double(st.voxelsEvaluated) / double(std::max<uint64_t>(1, st.undecidedVoxels))) + "x)";
+        if (st.voxelOctaves > 0)
+            work += ", " + std::to_string(st.voxelOctaves) + " voxel-octaves, " + std::to_string(st.voxelOctavesSaved) +
+                    " saved by the early exit";
+        char buf[1024];
         std::snprintf(buf, sizeof buf,
                       "frame %d (%d/%d, t=%.4g s): %llu active voxels (%.1f%% of the domain), noise at %llu of %llu domain "
-                      "voxels (%.1f%%; %d of %d octaves, %d dropped by the band limit%s), %s, fill %.3f s + write %.3f s, "
+                      "voxels (%.1f%%; %d of %d octaves, %d dropped by the band limit%s%s), %s, fill %.3f s + write %.3f s, "
                       "%sactive voxels/s, value %.3g..%.3g -> %s (%s)",
                       st.frame, st.frame - first + 1, total, st.time, static_cast<unsigned long long>(st.activeVoxels),
                       100.0 * double(st.activeVoxels) / double(std::max<uint64_t>(1, st.domainVoxels)),
                       static_cast<unsigned long long>(st.voxelsEvaluated), static_cast<unsigned long long>(st.domainVoxels),
                       100.0 * double(st.voxelsEvaluated) / double(std::max<uint64_t>(1, st.domainVoxels)), st.octaves,
-                      st.octavesRequested, st.octavesRequested - st.octaves,
+                      st.octavesRequested, st.octavesRequested - st.octaves, work.c_str(),
                       st.erosionOctavesRequested > 0
                           ? ("; erosion at " + std::to_string(st.erosionVoxels) + " voxels, " +
                              std::to_string(st.erosionOctaves) + " of " + std::to_string(st.erosionOctavesRequested) + " octaves")

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace voxnoise::volumes {
 
@@ -224,7 +225,33 @@ void composeKernel(const TransferParams& c, bool erosion, const double* e, const
     else composeLoop<false>(c, e, n, m, count, out);
 }
 
+VOXNOISE_LEAF_CLONES
+void noiseLimitKernel(const NoiseLimit& limit, const double* __restrict e, size_t count, double* __restrict out)
+{
+    // NoiseLimit::at without branches: nbMax >= 1 (or NaN) gives +inf, nbMax < 0 gives -inf, and between,
+    // saturateInverse's t / sqrt(1 - t^2) with t = nbMax (the same operations, so the same bits).
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    const double d1Max = limit.d1Max, coverage = limit.coverage, amplitude = limit.amplitude;
+    const bool signedSum = limit.signedSum;
+    for (size_t i = 0; i < count; ++i) {
+        const double nb = d1Max + (1.0 - coverage * e[i]);
+        const double t = nb < 0.0 ? 0.0 : (nb < 1.0 ? nb : 0.0);  // in [0, 1): a real root
+        const double y = t / std::sqrt(1.0 - t * t);
+        const double n = signedSum ? (2.0 * y - 1.0) / amplitude : y / amplitude;
+        out[i] = !(nb < 1.0) ? kInf : (nb < 0.0 ? -kInf : n);  // NaN: +inf, as at()
+    }
+}
+
 }  // namespace
+
+void noiseLimits(const NoiseLimit& limit, const double* e, size_t count, double* out)
+{
+    if (limit.constant) {
+        std::fill(out, out + count, limit.value);
+        return;
+    }
+    noiseLimitKernel(limit, e, count, out);
+}
 
 void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs, int count, double* e)
 {

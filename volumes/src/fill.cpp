@@ -158,6 +158,124 @@ VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* va
     }
 }
 
+/// The base fractal octave by octave, for the per-octave early exit (issue 14, target 4). Where
+/// the batch kernels evaluate the noise (modified, direct, float: values in [-1, 1], the point
+/// evaluator's as floats), no axis is periodic and the sum is an fbm (or none) or a turbulence,
+/// the fill sums the octaves itself in Fractal::eval's order and arithmetic (sum = 0 + w_0 v_0,
+/// then sum + w_i v_i, |v_i| for turbulence, in double; the float of the sum last), which is the
+/// value evalGrid of the fractal gives, bit for bit (batch.h's contract: each octave's values are
+/// the noise at octaveCoordinate(p), whichever kernel computes them).  After k octaves a voxel
+/// whose partial sum plus rest[k], the bound of the octaves left (sum of their weights), plus a
+/// margin for rounding (the float of the sum: 2^-24 relative; noiseAtMost's 1e-9) is at most its
+/// limit (NoiseLimit: the base noise at or below which its density is at most the threshold)
+/// ends below the threshold whatever the rest gives: it is inactive and stops there.
+struct OctavePlan {
+    struct Octave {
+        int index;
+        double freq, weight;
+    };
+    OctavePlan(const DensityModel& m, double threshold) : limit(m.transferParams(), threshold)
+    {
+        const noise::Fractal& fr = m.base();
+        const noise::FractalSpec& fs = fr.spec();
+        bool periodic = false;
+        for (uint64_t k : fr.noise().spec().period) periodic = periodic || k != 0;
+        double freq = 1;  // as Fractal's constructor forms it: L^i by repeated products
+        for (int i = 0; i < fr.octavesRequested(); ++i) {
+            if (fr.octaveWeight(i) > 0) octaves.push_back({i, freq, fr.octaveWeight(i)});
+            freq *= fs.lacunarity;
+        }
+        rest.assign(octaves.size() + 1, 0.0);
+        for (size_t k = octaves.size(); k-- > 0;) rest[k] = rest[k + 1] + octaves[k].weight;
+        absValue = fs.kind == noise::FractalKind::Turbulence;
+        const bool kind = fs.kind == noise::FractalKind::Fbm || fs.kind == noise::FractalKind::None || absValue;
+        enabled = kind && !periodic && octaves.size() >= 2 && noise::batchVectorised(fr.noise().spec(), fr.dims());
+        margin = 1e-6 * (1.0 + rest[0]) + 1e-9;
+    }
+    bool enabled = false;
+    bool absValue = false;         ///< turbulence: the octaves add w |v|
+    std::vector<Octave> octaves;   ///< those evaluated (weight > 0), in order
+    std::vector<double> rest;      ///< rest[k]: the bound of octaves k.. (rest[K] = 0)
+    double margin = 0;
+    NoiseLimit limit;
+};
+
+/// One window of a grid axis whose coordinates are exactly origin + double(first + i) * step for
+/// i < count (batch.h's GridSpec rule), from index @a begin of the window.
+struct AxisPiece {
+    int begin, count;
+    double origin, step;
+    int64_t first;
+};
+
+/// Whether q[0, n) are origin + double(first + i) * step, for some origin and step near the ones
+/// the spacing suggests (a few ulps of the two step estimates, first 0 or @a firstHint).
+bool exactWindow(const double* q, int n, double stepHint, int64_t firstHint, AxisPiece& out)
+{
+    if (q[0] == 0.0 && std::signbit(q[0])) return false;  // -0 + 0 is +0: no grid gives -0
+    if (n == 1) {
+        out.origin = q[0];
+        out.step = 1.0;
+        out.first = 0;
+        return true;
+    }
+    const double spacing = (q[n - 1] - q[0]) / double(n - 1);
+    for (double base : {stepHint, spacing})
+        for (int k = 0; k <= 6; ++k)
+            for (int sign = -1; sign <= 1; sign += 2) {
+                if (k == 0 && sign == 1) continue;
+                double step = base;
+                for (int t = 0; t < k; ++t) step = std::nextafter(step, sign * HUGE_VAL);
+                for (int64_t first : {int64_t(0), firstHint}) {
+                    const double o0 = q[0] - double(first) * step;
+                    for (int j = -2; j <= 2; ++j) {
+                        double origin = o0;
+                        for (int t = 0; t < (j < 0 ? -j : j); ++t) origin = std::nextafter(origin, j * HUGE_VAL);
+                        bool ok = true;
+                        for (int i = 0; i < n && ok; ++i) ok = origin + double(first + i) * step == q[i];
+                        if (ok) {
+                            out.origin = origin;
+                            out.step = step;
+                            out.first = first;
+                            return true;
+                        }
+                    }
+                }
+            }
+    return false;
+}
+
+/// Cuts q[0, n) into windows that are exact grids (each the longest from its start: a prefix of
+/// an exact window is one); false where a coordinate is none (then nothing is to be trusted).
+bool exactPieces(const double* q, int n, double stepHint, int64_t firstHint, std::vector<AxisPiece>& pieces)
+{
+    pieces.clear();
+    for (int i = 0; i < n;) {
+        AxisPiece best{i, 0, 0, 0, 0}, trial{i, 0, 0, 0, 0};
+        if (exactWindow(q + i, n - i, stepHint, firstHint + i, trial)) {
+            best = trial;
+            best.count = n - i;
+        } else {
+            int lo = 0, hi = n - i;  // lo: longest known exact (0 = none yet), hi: shortest known not
+            while (hi - lo > 1) {
+                const int mid = (lo + hi) / 2;
+                if (exactWindow(q + i, mid, stepHint, firstHint + i, trial)) {
+                    lo = mid;
+                    best = trial;
+                    best.count = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            if (lo == 0) return false;
+        }
+        best.begin = i;
+        pieces.push_back(best);
+        i += best.count;
+    }
+    return true;
+}
+
 /// Bytes appended in chunks that never move (a leaf's serialised bytes stay where they were put).
 class ByteArena {
 public:
@@ -367,6 +485,7 @@ struct FrameFill {
     const std::vector<openvdb::Coord>& candidates;
     FilledLeaves& out;
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
+    std::atomic<uint64_t> undecidedVoxels{0}, voxelOctaves{0}, voxelOctavesSaved{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
     struct Range {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
@@ -374,9 +493,10 @@ struct FrameFill {
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
     LeafArenas* arenas = nullptr;                  ///< where out.valuesDropped
     LookAccumulator look;                          ///< the look figures, leaf by leaf (look_stats.h)
+    const OctavePlan plan;                         ///< the base noise octave by octave, where enabled
 
     FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
-        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain), plan(m, s.threshold)
     {
     }
 };
@@ -387,6 +507,12 @@ struct RunBuffers {
     std::vector<float> n = std::vector<float>(kMax), m = std::vector<float>(kMax);  ///< base / erosion noise
     std::vector<double> e = std::vector<double>(kMax), d = std::vector<double>(kMax), tmp = std::vector<double>(512);
     std::vector<uint8_t> in = std::vector<uint8_t>(kMax);  ///< inside the domain, for border leaves
+    // The octave-wise base noise (OctavePlan), indexed from the stretch's first leaf.
+    std::vector<double> limit = std::vector<double>(kMax), sum = std::vector<double>(kMax);
+    std::vector<uint8_t> alive = std::vector<uint8_t>(kMax);  ///< undecided and not stopped
+    std::vector<float> values = std::vector<float>(kMax);
+    std::vector<double> pts = std::vector<double>(kMax * 4);
+    std::vector<AxisPiece> pieces[3];
 };
 
 int64_t nanosSince(std::chrono::steady_clock::time_point t0)
@@ -484,6 +610,11 @@ private:
         const float threshold = float(mS.threshold);
         float* const n = mB.n.data();
         forEachStretch(mSupport, mRun.leaves, [&](int l, int l1) {
+            if (mF.plan.enabled) {
+                octaveStretch(l, l1);
+                return;
+            }
+            countUndecided(l, l1);
             const noise::GridSpec g = trimmedGrid(l, l1, mSupportSlices, false);
             const auto tn = std::chrono::steady_clock::now();
             noise::evalGrid(mF.model.base(), g, n + size_t(l) * 512 + size_t(mSliceLo[l]) * 64);
@@ -505,6 +636,225 @@ private:
                 mHoldsDensity[k] = mAboveSlices[k] != 0;
             }
         });
+    }
+
+    /// alive[u] for the voxels u of the stretch [l, l1) (from leaf l's first voxel): inside the
+    /// domain, in a slice with support, and not decided by the envelope (its limit below @a bound,
+    /// the noise's largest value plus the margin); returns their count.
+    uint64_t undecided(int l, int l1, double bound, const double* limits, uint8_t* alive) const
+    {
+        uint64_t count = 0;
+        for (int k = l; k < l1; ++k) {
+            const unsigned slices = mSupportSlices[k];
+            const uint8_t* in = mB.in.data() + size_t(k) * 512;
+            const bool whole = mWhole[k];
+            const double* lk = limits + size_t(k - l) * 512;
+            uint8_t* a = alive + size_t(k - l) * 512;
+            for (int v = 0; v < 512; ++v) {
+                const bool ok = ((slices >> (v >> 6)) & 1u) && (whole || in[v]) && !(bound <= lk[v]);
+                a[v] = ok ? 1 : 0;
+                count += ok ? 1 : 0;
+            }
+        }
+        return count;
+    }
+
+    void limitsOf(int l, int l1, double* limits) const
+    {
+        const size_t nv = size_t(l1 - l) * 512;
+        const NoiseLimit& lim = mF.plan.limit;
+        if (lim.constant) std::fill(limits, limits + nv, lim.value);
+        else noiseLimits(lim, mB.e.data() + size_t(l) * 512, nv, limits);
+    }
+
+    /// The undecided voxels' count where the fractal is evaluated whole (no OctavePlan).
+    void countUndecided(int l, int l1)
+    {
+        limitsOf(l, l1, mB.limit.data());
+        const double bound = mF.model.base().amplitudeBound() + mF.plan.margin;
+        mF.undecidedVoxels += undecided(l, l1, bound, mB.limit.data(), mB.alive.data());
+    }
+
+    /// Pass "base noise", octave by octave (OctavePlan) over the stretch [l, l1): per octave, boxes
+    /// around the voxels still alive (runs of x slices holding one, each to its y and z extent),
+    /// evaluated at the octave's coordinates through exact grids (exactPieces; the point path
+    /// where a coordinate is no grid's), summed; then the voxels that cannot reach their limit stop.
+    void octaveStretch(int l, int l1)
+    {
+        const OctavePlan& plan = mF.plan;
+        const size_t nv = size_t(l1 - l) * 512, off0 = size_t(l) * 512;
+        double* const lim = mB.limit.data();
+        double* const sum = mB.sum.data();
+        uint8_t* const alive = mB.alive.data();
+        limitsOf(l, l1, lim);
+        const uint64_t undecidedCount = undecided(l, l1, plan.rest[0] + plan.margin, lim, alive);
+        mF.undecidedVoxels += undecidedCount;
+        float* const n = mB.n.data() + off0;
+        const int K = int(plan.octaves.size());
+        const int nx = (l1 - l) * 8;
+        const int64_t o[3] = {origin(l).x(), origin(l).y(), origin(l).z()};
+        const noise::GridSpec g = mF.model.runGrid(o, l1 - l, false);
+        const noise::Noise& noiseFn = mF.model.base().noise();
+        uint64_t saved = 0, evaluated = 0;
+        const auto tn = std::chrono::steady_clock::now();
+        if (undecidedCount > 0) {
+            mF.baseLeaves += uint64_t(l1 - l);
+            for (int oi = 0; oi < K; ++oi) {
+                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1).
+                uint8_t ym[64], zm[64];
+                for (int lx = 0; lx < nx; ++lx) {
+                    const uint8_t* row = alive + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
+                    uint64_t any = 0;
+                    unsigned ybits = 0;
+                    for (int y = 0; y < 8; ++y) {
+                        uint64_t w;
+                        std::memcpy(&w, row + y * 8, 8);
+                        any |= w;
+                        ybits |= unsigned(w != 0) << y;
+                    }
+                    unsigned zbits = 0;
+                    for (int z = 0; z < 8; ++z) zbits |= unsigned((any >> (8 * z)) & 1u) << z;
+                    ym[lx] = uint8_t(ybits);
+                    zm[lx] = uint8_t(zbits);
+                }
+                // Boxes: runs of x slices holding an alive voxel, each slice to its y and z extent,
+                // consecutive slices in one box while the box has at most kBoxSlack more voxels
+                // than the slices' own extents (the deep inside: one box of whole slices; the rim:
+                // a box per few slices).
+                constexpr double kBoxSlack = 1.04;
+                int bx0 = -1, by0 = 0, by1 = 0, bz0 = 0, bz1 = 0;
+                uint64_t own = 0;
+                auto flush = [&](int bx1) {
+                    if (bx0 < 0) return;
+                    octaveBox(g, noiseFn, plan.octaves[size_t(oi)], plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
+                    evaluated += box;
+                    if (oi == 0) mF.baseVoxels += box;
+                    bx0 = -1;
+                };
+                for (int lx = 0; lx < nx; ++lx) {
+                    if (!ym[lx]) {
+                        flush(lx);
+                        continue;
+                    }
+                    const int y0 = lowestSlice(ym[lx]), y1 = highestSlice(ym[lx]) + 1;
+                    const int z0 = lowestSlice(zm[lx]), z1 = highestSlice(zm[lx]) + 1;
+                    const uint64_t area = uint64_t(y1 - y0) * uint64_t(z1 - z0);
+                    if (bx0 >= 0) {
+                        const int uy0 = std::min(by0, y0), uy1 = std::max(by1, y1), uz0 = std::min(bz0, z0), uz1 = std::max(bz1, z1);
+                        const uint64_t merged = uint64_t(lx + 1 - bx0) * uint64_t(uy1 - uy0) * uint64_t(uz1 - uz0);
+                        if (double(merged) <= kBoxSlack * double(own + area)) {
+                            by0 = uy0, by1 = uy1, bz0 = uz0, bz1 = uz1;
+                            own += area;
+                            continue;
+                        }
+                        flush(lx);
+                    }
+                    bx0 = lx, by0 = y0, by1 = y1, bz0 = z0, bz1 = z1;
+                    own = area;
+                }
+                flush(nx);
+                // The early exit: partial sum + the rest's bound + margin <= limit: below the threshold.
+                const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
+                uint64_t stopped = 0;
+                for (size_t u = 0; u < nv; ++u) {
+                    const bool stop = alive[u] && sum[u] + rest <= lim[u];
+                    stopped += stop ? 1 : 0;
+                    alive[u] = stop ? 0 : alive[u];
+                }
+                saved += stopped * uint64_t(K - 1 - oi);
+            }
+        }
+        mF.noiseNanos += nanosSince(tn);
+        mF.voxelOctaves += evaluated;
+        mF.voxelOctavesSaved += saved;
+        for (size_t u = 0; u < nv; ++u) n[u] = alive[u] ? float(sum[u]) : 0.0f;
+        for (int k = l; k < l1; ++k) {
+            // The density without erosion on the slices with support; 0 (inactive) wherever the
+            // voxel is not alive: outside the domain, decided by the envelope, or stopped early.
+            const size_t off = size_t(k) * 512;
+            const size_t v0k = size_t(lowestSlice(mSupportSlices[k])) * 64, v1k = size_t(highestSlice(mSupportSlices[k]) + 1) * 64;
+            double* d = mB.d.data() + off;
+            std::fill(d, d + v0k, 0.0);
+            std::fill(d + v1k, d + 512, 0.0);
+            mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
+            const uint8_t* a = alive + (off - off0);
+            for (int v = 0; v < 512; ++v) d[v] = a[v] ? d[v] : 0.0;
+            mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
+            mHoldsDensity[k] = mAboveSlices[k] != 0;
+        }
+    }
+
+    /// One octave of the base noise over the box [x0, x1) x [y0, y1) x [z0, z1) of the stretch
+    /// whose run grid is @a g, added to the sums (@a init: the first octave, sum = 0 + w v).
+    void octaveBox(const noise::GridSpec& g, const noise::Noise& noiseFn, const OctavePlan::Octave& o, bool absValue,
+                   bool init, int x0, int x1, int y0, int y1, int z0, int z1)
+    {
+        const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
+        double q[3][64];
+        const int lo[3] = {x0, y0, z0}, cnt[3] = {cx, cy, cz};
+        for (int a = 0; a < 3; ++a)
+            for (int i = 0; i < cnt[a]; ++i) {
+                const double p = g.origin[a] + double(g.first[a] + (lo[a] + i)) * g.step[a];
+                q[a][i] = noise::octaveCoordinate(p, 0, o.freq, o.index, a);
+            }
+        const double qw = g.dims == 4 ? noise::octaveCoordinate(g.origin[3], 0, o.freq, o.index, 3) : 0.0;
+        double* const sum = mB.sum.data();
+        float* const vals = mB.values.data();
+        auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
+            for (int i = 0; i < nbx; ++i) {
+                const int lx = x0 + bx + i;
+                for (int j = 0; j < nby; ++j) {
+                    double* su = sum + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(y0 + by + j) * 8 + size_t(z0 + bz);
+                    const float* vr = v + (size_t(i) * size_t(nby) + size_t(j)) * size_t(nbz);
+                    for (int k = 0; k < nbz; ++k) {
+                        const double x = double(vr[k]);
+                        const double t = o.weight * (absValue ? std::fabs(x) : x);
+                        su[k] = (init ? 0.0 : su[k]) + t;
+                    }
+                }
+            }
+        };
+        std::vector<AxisPiece>* pc = mB.pieces;
+        bool exact = true;
+        for (int a = 0; a < 3 && exact; ++a) exact = exactPieces(q[a], cnt[a], g.step[a] * o.freq, g.first[a] + lo[a], pc[a]);
+        if (!exact) {  // the point path, at the same coordinates
+            const int dims = g.dims;
+            size_t m = 0;
+            for (int i = 0; i < cx; ++i)
+                for (int j = 0; j < cy; ++j)
+                    for (int k = 0; k < cz; ++k, ++m) {
+                        double* p = mB.pts.data() + m * size_t(dims);
+                        p[0] = q[0][i];
+                        p[1] = q[1][j];
+                        p[2] = q[2][k];
+                        if (dims == 4) p[3] = qw;
+                    }
+            noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
+            add(0, cx, 0, cy, 0, cz, vals);
+            return;
+        }
+        for (const AxisPiece& px : pc[0])
+            for (const AxisPiece& py : pc[1])
+                for (const AxisPiece& pz : pc[2]) {
+                    noise::GridSpec gs;
+                    gs.dims = g.dims;
+                    gs.origin[0] = px.origin;
+                    gs.origin[1] = py.origin;
+                    gs.origin[2] = pz.origin;
+                    gs.origin[3] = qw;
+                    gs.step[0] = px.step;
+                    gs.step[1] = py.step;
+                    gs.step[2] = pz.step;
+                    gs.first[0] = px.first;
+                    gs.first[1] = py.first;
+                    gs.first[2] = pz.first;
+                    gs.count[0] = px.count;
+                    gs.count[1] = py.count;
+                    gs.count[2] = pz.count;
+                    noise::evalGrid(noiseFn, gs, vals);
+                    add(px.begin, px.count, py.begin, py.count, pz.begin, pz.count, vals);
+                }
     }
 
     /// Pass "erosion": the erosion noise, one evalGrid per stretch of leaves that still hold
@@ -622,6 +972,9 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
 {
     FrameStats& st = out.stats;
     st.erosionVoxels = f.erosionVoxels.load();
+    st.undecidedVoxels = f.undecidedVoxels.load();
+    st.voxelOctaves = f.voxelOctaves.load();
+    st.voxelOctavesSaved = f.voxelOctavesSaved.load();
     st.leavesEvaluated = f.baseLeaves.load();
     st.voxelsEvaluated = f.baseVoxels.load();
     st.noiseCpuSeconds = double(f.noiseNanos.load()) * 1e-9;

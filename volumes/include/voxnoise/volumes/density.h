@@ -55,6 +55,10 @@ inline double smooth01(double x)
 /// over the leaf per blob).
 void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs, int count, double* e);
 
+/// out[i] = limit.at(e[i]) for i < count, bit for bit (the fill's per-voxel noise limits);
+/// vectorised (no branch per value; density.cpp is built with -fno-math-errno).
+void noiseLimits(const NoiseLimit& limit, const double* e, size_t count, double* out);
+
 /// World-space box outside of which the envelope is 0 (shape bounds, height base), clipped to nothing else.
 void shapeBounds(const Scene& s, double lo[3], double hi[3]);
 

@@ -30,6 +30,13 @@ struct FrameStats {
     uint64_t leavesEvaluated = 0;  ///< leaves where some voxel's envelope lets the noise pass: base noise evaluated
     uint64_t voxelsEvaluated = 0;  ///< base-noise evaluations (the evaluated x slices of those leaves, 64 voxels each)
     uint64_t erosionVoxels = 0;    ///< erosion-noise evaluations
+    /// Base noise, issue 14 target 4: the voxels the envelope cannot decide (inside the domain,
+    /// where the noise at its bound could lift the density above the threshold: the least any fill
+    /// must evaluate), the voxel-octaves evaluated (the boxes the batch kernel ran over, octave by
+    /// octave) and those the per-octave early exit saved (a voxel that stops after k of K octaves
+    /// saves K - k).  Without the octave-wise sum (fill.cpp, OctavePlan) the last two are 0.
+    uint64_t undecidedVoxels = 0;
+    uint64_t voxelOctaves = 0, voxelOctavesSaved = 0;
     uint64_t activeVoxels = 0;
     uint64_t activeLeaves = 0;
     int octaves = 0, octavesRequested = 0;                ///< base fractal, after / before the band limit

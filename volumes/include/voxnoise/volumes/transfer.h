@@ -3,8 +3,8 @@
 /// docs/SCENES.md, "How density is made", steps 2 to 5.  The steps saturate smoothly instead of
 /// clamping at 1: a clamp maps every voxel past it to one value, and the default cumulus had
 /// 39-46% of its active voxels on that plateau (a white slab inside).  No OpenVDB, no state: the
-/// fill's leaf loops inline densityTransfer, the tests restate it, and an early exit of the fill
-/// reads noiseZeroBelow.
+/// fill's leaf loops inline densityTransfer, the tests restate it, and the fill's early exits read
+/// NoiseLimit (noiseAtMost per voxel).
 #pragma once
 
 #include <cmath>
@@ -82,5 +82,41 @@ inline double noiseAtMost(const TransferParams& c, double e, double level)
     const double y = saturateInverse(nbMax);
     return c.signedSum ? (2.0 * y - 1.0) / c.amplitude : y / c.amplitude;
 }
+
+/// noiseAtMost(c, e, level) as a function of @a e alone: the steps that depend on c and level only
+/// (the level's inverse through contrast, remap and saturation) are done once, so that the fill can
+/// take the limit of every voxel (its per-octave early exit).  at(e) == noiseAtMost(c, e, level)
+/// bit for bit (the same operations in the same order; tests/volumes/test_transfer.cpp).
+struct NoiseLimit {
+    NoiseLimit(const TransferParams& c, double level) : signedSum(c.signedSum), amplitude(c.amplitude), coverage(c.coverage)
+    {
+        constexpr double kInf = std::numeric_limits<double>::infinity();
+        if (level < 0) {
+            constant = true;
+            value = -kInf;
+        } else if (c.scale <= level) {
+            constant = true;
+            value = kInf;
+        } else {
+            const double rMax = level <= 0 ? 0.0 : std::pow(level / c.scale, 1.0 / c.contrast);
+            d1Max = c.remap0 + (c.remap1 - c.remap0) * saturateInverse(rMax);
+        }
+    }
+    double at(double e) const
+    {
+        constexpr double kInf = std::numeric_limits<double>::infinity();
+        if (constant) return value;
+        const double nbMax = d1Max + (1.0 - coverage * e);
+        if (nbMax >= 1.0) return kInf;
+        if (nbMax < 0.0) return -kInf;
+        const double y = saturateInverse(nbMax);
+        return signedSum ? (2.0 * y - 1.0) / amplitude : y / amplitude;
+    }
+
+    bool constant = false;  ///< the limit does not depend on e (then it is value)
+    double value = 0;
+    bool signedSum;
+    double amplitude, coverage, d1Max = 0;
+};
 
 }  // namespace voxnoise::volumes
