@@ -144,6 +144,50 @@ VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float th
     for (size_t v = 0; v < count; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
 }
 
+/// The per-octave early exit over one x slice (64 voxels): alive[v] cleared where the partial
+/// sum plus @a rest is at most the limit; returns how many stopped.  No branch per voxel (a dead
+/// voxel's sum is stale, compared but never used), so that it vectorises.
+VOXNOISE_FILL_CLONES unsigned stopBelowLimit(const double* sum, const double* limit, double rest, uint8_t* alive)
+{
+    unsigned stopped = 0;
+    for (int v = 0; v < 64; ++v) {
+        const unsigned stop = unsigned(alive[v]) & unsigned(sum[v] + rest <= limit[v]);  // alive is 0 or 1
+        stopped += stop;
+        alive[v] = uint8_t(unsigned(alive[v]) ^ stop);
+    }
+    return stopped;
+}
+
+/// alive[v] = 1 where voxel v of a leaf is in a slice of @a slices, inside the domain (@a in null:
+/// all are) and undecided (its limit below @a bound), else 0; returns how many are alive.
+VOXNOISE_FILL_CLONES unsigned markUndecided(const double* limit, double bound, const uint8_t* in, unsigned slices, uint8_t* alive)
+{
+    unsigned count = 0;
+    if (in) {
+        for (int v = 0; v < 512; ++v) {
+            const unsigned ok = ((slices >> (v >> 6)) & 1u) & unsigned(in[v] != 0) & unsigned(!(bound <= limit[v]));
+            alive[v] = uint8_t(ok);
+            count += ok;
+        }
+    } else {
+        for (int v = 0; v < 512; ++v) {
+            const unsigned ok = ((slices >> (v >> 6)) & 1u) & unsigned(!(bound <= limit[v]));
+            alive[v] = uint8_t(ok);
+            count += ok;
+        }
+    }
+    return count;
+}
+
+/// n[v] = float(sum[v]) where alive, 0 elsewhere (a stale sum is converted, never kept).
+VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, size_t count, float* n)
+{
+    for (size_t v = 0; v < count; ++v) {
+        const float x = float(sum[v]);
+        n[v] = alive[v] ? x : 0.0f;
+    }
+}
+
 int lowestSlice(unsigned bits) { return __builtin_ctz(bits); }
 int highestSlice(unsigned bits) { return 31 - __builtin_clz(bits); }
 
@@ -208,70 +252,65 @@ struct AxisPiece {
     int64_t first;
 };
 
-/// Whether q[0, n) are origin + double(first + i) * step, for some origin and step near the ones
-/// the spacing suggests (a few ulps of the two step estimates, first 0 or @a firstHint).
-bool exactWindow(const double* q, int n, double stepHint, int64_t firstHint, AxisPiece& out)
+/// @a x moved by @a k units in the last place (away from 0 for k > 0): a candidate only, each
+/// is checked exactly, so no edge (0, infinities) needs care.
+double ulpsAway(double x, int k)
 {
-    if (q[0] == 0.0 && std::signbit(q[0])) return false;  // -0 + 0 is +0: no grid gives -0
-    if (n == 1) {
-        out.origin = q[0];
-        out.step = 1.0;
-        out.first = 0;
-        return true;
-    }
-    const double spacing = (q[n - 1] - q[0]) / double(n - 1);
-    for (double base : {stepHint, spacing})
-        for (int k = 0; k <= 6; ++k)
-            for (int sign = -1; sign <= 1; sign += 2) {
-                if (k == 0 && sign == 1) continue;
-                double step = base;
-                for (int t = 0; t < k; ++t) step = std::nextafter(step, sign * HUGE_VAL);
-                for (int64_t first : {int64_t(0), firstHint}) {
-                    const double o0 = q[0] - double(first) * step;
-                    for (int j = -2; j <= 2; ++j) {
-                        double origin = o0;
-                        for (int t = 0; t < (j < 0 ? -j : j); ++t) origin = std::nextafter(origin, j * HUGE_VAL);
-                        bool ok = true;
-                        for (int i = 0; i < n && ok; ++i) ok = origin + double(first + i) * step == q[i];
-                        if (ok) {
-                            out.origin = origin;
-                            out.step = step;
-                            out.first = first;
-                            return true;
-                        }
-                    }
-                }
-            }
-    return false;
+    uint64_t b;
+    std::memcpy(&b, &x, 8);
+    b += uint64_t(int64_t(k));
+    std::memcpy(&x, &b, 8);
+    return x;
 }
 
-/// Cuts q[0, n) into windows that are exact grids (each the longest from its start: a prefix of
-/// an exact window is one); false where a coordinate is none (then nothing is to be trusted).
+/// The longest exact grid from q[0]: out.count = how many of q[0, n) are origin + double(first +
+/// i) * step, for the best of the candidates near what the spacing suggests (a few ulps of the
+/// two step estimates; first 0 with origin q[0], or @a firstHint with origins around q[0] -
+/// firstHint step); each candidate is checked up to its first mismatch.  0 where q[0] is -0
+/// (-0 + 0 is +0: no grid gives it).
+void longestExact(const double* q, int n, double stepHint, int64_t firstHint, AxisPiece& out)
+{
+    out.count = 0;
+    if (q[0] == 0.0 && std::signbit(q[0])) return;
+    out.origin = q[0];
+    out.step = stepHint;
+    out.first = 0;
+    out.count = 1;
+    if (n == 1) return;
+    auto prefix = [&](double origin, double step, int64_t first) {
+        int i = 0;
+        while (i < n && origin + double(first + i) * step == q[i]) ++i;
+        if (i > out.count) {
+            out.origin = origin;
+            out.step = step;
+            out.first = first;
+            out.count = i;
+        }
+        return i == n;
+    };
+    const double spacing = (q[n - 1] - q[0]) / double(n - 1);
+    for (double base : {stepHint, spacing})
+        for (int k : {0, -1, 1, -2, 2, -3, 3}) {
+            const double step = ulpsAway(base, k);
+            if (prefix(q[0], step, 0)) return;
+            const double o0 = q[0] - double(firstHint) * step;
+            for (int j : {0, -1, 1, -2, 2})
+                if (prefix(ulpsAway(o0, j), step, firstHint)) return;
+        }
+}
+
+/// Cuts q[0, n) into windows that are exact grids (greedily, the longest from each start);
+/// false where a coordinate is in none (then the point path is taken).
 bool exactPieces(const double* q, int n, double stepHint, int64_t firstHint, std::vector<AxisPiece>& pieces)
 {
     pieces.clear();
     for (int i = 0; i < n;) {
-        AxisPiece best{i, 0, 0, 0, 0}, trial{i, 0, 0, 0, 0};
-        if (exactWindow(q + i, n - i, stepHint, firstHint + i, trial)) {
-            best = trial;
-            best.count = n - i;
-        } else {
-            int lo = 0, hi = n - i;  // lo: longest known exact (0 = none yet), hi: shortest known not
-            while (hi - lo > 1) {
-                const int mid = (lo + hi) / 2;
-                if (exactWindow(q + i, mid, stepHint, firstHint + i, trial)) {
-                    lo = mid;
-                    best = trial;
-                    best.count = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            if (lo == 0) return false;
-        }
-        best.begin = i;
-        pieces.push_back(best);
-        i += best.count;
+        AxisPiece p{};
+        longestExact(q + i, n - i, stepHint, firstHint + i, p);
+        if (p.count == 0) return false;
+        p.begin = i;
+        pieces.push_back(p);
+        i += p.count;
     }
     return true;
 }
@@ -512,7 +551,7 @@ struct RunBuffers {
     std::vector<uint8_t> alive = std::vector<uint8_t>(kMax);  ///< undecided and not stopped
     std::vector<float> values = std::vector<float>(kMax);
     std::vector<double> pts = std::vector<double>(kMax * 4);
-    std::vector<AxisPiece> pieces[3];
+    std::vector<AxisPiece> pieces[3], boxPieces[3];  ///< an octave's axes (OctaveAxes), a box's windows of them
 };
 
 int64_t nanosSince(std::chrono::steady_clock::time_point t0)
@@ -644,18 +683,9 @@ private:
     uint64_t undecided(int l, int l1, double bound, const double* limits, uint8_t* alive) const
     {
         uint64_t count = 0;
-        for (int k = l; k < l1; ++k) {
-            const unsigned slices = mSupportSlices[k];
-            const uint8_t* in = mB.in.data() + size_t(k) * 512;
-            const bool whole = mWhole[k];
-            const double* lk = limits + size_t(k - l) * 512;
-            uint8_t* a = alive + size_t(k - l) * 512;
-            for (int v = 0; v < 512; ++v) {
-                const bool ok = ((slices >> (v >> 6)) & 1u) && (whole || in[v]) && !(bound <= lk[v]);
-                a[v] = ok ? 1 : 0;
-                count += ok ? 1 : 0;
-            }
-        }
+        for (int k = l; k < l1; ++k)
+            count += markUndecided(limits + size_t(k - l) * 512, bound, mWhole[k] ? nullptr : mB.in.data() + size_t(k) * 512,
+                                   mSupportSlices[k], alive + size_t(k - l) * 512);
         return count;
     }
 
@@ -700,6 +730,8 @@ private:
         if (undecidedCount > 0) {
             mF.baseLeaves += uint64_t(l1 - l);
             for (int oi = 0; oi < K; ++oi) {
+                const OctavePlan::Octave& octave = plan.octaves[size_t(oi)];
+                octaveAxes(g, octave, nx, mAxes);
                 // The y and z extents of the alive voxels per x slice (bytes are 0 or 1).
                 uint8_t ym[64], zm[64];
                 for (int lx = 0; lx < nx; ++lx) {
@@ -726,7 +758,7 @@ private:
                 uint64_t own = 0;
                 auto flush = [&](int bx1) {
                     if (bx0 < 0) return;
-                    octaveBox(g, noiseFn, plan.octaves[size_t(oi)], plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    octaveBox(mAxes, g.dims, noiseFn, octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
                     const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
                     evaluated += box;
                     if (oi == 0) mF.baseVoxels += box;
@@ -757,10 +789,10 @@ private:
                 // The early exit: partial sum + the rest's bound + margin <= limit: below the threshold.
                 const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
                 uint64_t stopped = 0;
-                for (size_t u = 0; u < nv; ++u) {
-                    const bool stop = alive[u] && sum[u] + rest <= lim[u];
-                    stopped += stop ? 1 : 0;
-                    alive[u] = stop ? 0 : alive[u];
+                for (int lx = 0; lx < nx; ++lx) {
+                    if (!ym[lx]) continue;
+                    const size_t u = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
+                    stopped += stopBelowLimit(sum + u, lim + u, rest, alive + u);
                 }
                 saved += stopped * uint64_t(K - 1 - oi);
             }
@@ -768,7 +800,7 @@ private:
         mF.noiseNanos += nanosSince(tn);
         mF.voxelOctaves += evaluated;
         mF.voxelOctavesSaved += saved;
-        for (size_t u = 0; u < nv; ++u) n[u] = alive[u] ? float(sum[u]) : 0.0f;
+        aliveNoise(sum, alive, nv, n);
         for (int k = l; k < l1; ++k) {
             // The density without erosion on the slices with support; 0 (inactive) wherever the
             // voxel is not alive: outside the domain, decided by the envelope, or stopped early.
@@ -785,64 +817,95 @@ private:
         }
     }
 
-    /// One octave of the base noise over the box [x0, x1) x [y0, y1) x [z0, z1) of the stretch
-    /// whose run grid is @a g, added to the sums (@a init: the first octave, sum = 0 + w v).
-    void octaveBox(const noise::GridSpec& g, const noise::Noise& noiseFn, const OctavePlan::Octave& o, bool absValue,
+    /// One octave's coordinates over the stretch (octaveCoordinate of each axis's grid coordinate,
+    /// as the fractal's evalGrid forms them) and each axis cut into exact grids, once per octave:
+    /// a window of an exact piece is one too (first + its offset), so every box takes its pieces.
+    struct OctaveAxes {
+        double q[3][64];
+        double qw = 0;
+        int count[3];
+        bool exact = true;
+    };
+
+    void octaveAxes(const noise::GridSpec& g, const OctavePlan::Octave& o, int nx, OctaveAxes& ax)
+    {
+        ax.count[0] = nx;
+        ax.count[1] = ax.count[2] = 8;
+        for (int a = 0; a < 3; ++a)
+            for (int i = 0; i < ax.count[a]; ++i) {
+                const double p = g.origin[a] + double(g.first[a] + i) * g.step[a];
+                ax.q[a][i] = noise::octaveCoordinate(p, 0, o.freq, o.index, a);
+            }
+        ax.qw = g.dims == 4 ? noise::octaveCoordinate(g.origin[3], 0, o.freq, o.index, 3) : 0.0;
+        ax.exact = true;
+        for (int a = 0; a < 3 && ax.exact; ++a)
+            ax.exact = exactPieces(ax.q[a], ax.count[a], g.step[a] * o.freq, g.first[a], mB.pieces[a]);
+    }
+
+    /// The exact pieces of axis @a a over the window [lo, hi), with begin relative to lo.
+    void windowPieces(int a, int lo, int hi, std::vector<AxisPiece>& out) const
+    {
+        out.clear();
+        for (const AxisPiece& p : mB.pieces[a]) {
+            const int b = std::max(p.begin, lo), e = std::min(p.begin + p.count, hi);
+            if (b >= e) continue;
+            out.push_back({b - lo, e - b, p.origin, p.step, p.first + (b - p.begin)});
+        }
+    }
+
+    /// One octave of the base noise over the box [x0, x1) x [y0, y1) x [z0, z1) of the stretch,
+    /// added to the sums (@a init: the first octave, sum = 0 + w v).
+    void octaveBox(const OctaveAxes& ax, int dims, const noise::Noise& noiseFn, const OctavePlan::Octave& o, bool absValue,
                    bool init, int x0, int x1, int y0, int y1, int z0, int z1)
     {
         const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
-        double q[3][64];
-        const int lo[3] = {x0, y0, z0}, cnt[3] = {cx, cy, cz};
-        for (int a = 0; a < 3; ++a)
-            for (int i = 0; i < cnt[a]; ++i) {
-                const double p = g.origin[a] + double(g.first[a] + (lo[a] + i)) * g.step[a];
-                q[a][i] = noise::octaveCoordinate(p, 0, o.freq, o.index, a);
-            }
-        const double qw = g.dims == 4 ? noise::octaveCoordinate(g.origin[3], 0, o.freq, o.index, 3) : 0.0;
         double* const sum = mB.sum.data();
         float* const vals = mB.values.data();
+        const double w = o.weight;
         auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
             for (int i = 0; i < nbx; ++i) {
                 const int lx = x0 + bx + i;
                 for (int j = 0; j < nby; ++j) {
                     double* su = sum + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(y0 + by + j) * 8 + size_t(z0 + bz);
                     const float* vr = v + (size_t(i) * size_t(nby) + size_t(j)) * size_t(nbz);
-                    for (int k = 0; k < nbz; ++k) {
-                        const double x = double(vr[k]);
-                        const double t = o.weight * (absValue ? std::fabs(x) : x);
-                        su[k] = (init ? 0.0 : su[k]) + t;
+                    if (absValue) {
+                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * std::fabs(double(vr[k]));
+                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * std::fabs(double(vr[k]));
+                    } else {
+                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * double(vr[k]);
+                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * double(vr[k]);
                     }
                 }
             }
         };
-        std::vector<AxisPiece>* pc = mB.pieces;
-        bool exact = true;
-        for (int a = 0; a < 3 && exact; ++a) exact = exactPieces(q[a], cnt[a], g.step[a] * o.freq, g.first[a] + lo[a], pc[a]);
-        if (!exact) {  // the point path, at the same coordinates
-            const int dims = g.dims;
+        if (!ax.exact) {  // the point path, at the same coordinates
             size_t m = 0;
             for (int i = 0; i < cx; ++i)
                 for (int j = 0; j < cy; ++j)
                     for (int k = 0; k < cz; ++k, ++m) {
                         double* p = mB.pts.data() + m * size_t(dims);
-                        p[0] = q[0][i];
-                        p[1] = q[1][j];
-                        p[2] = q[2][k];
-                        if (dims == 4) p[3] = qw;
+                        p[0] = ax.q[0][x0 + i];
+                        p[1] = ax.q[1][y0 + j];
+                        p[2] = ax.q[2][z0 + k];
+                        if (dims == 4) p[3] = ax.qw;
                     }
             noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
             add(0, cx, 0, cy, 0, cz, vals);
             return;
         }
+        std::vector<AxisPiece>* pc = mB.boxPieces;
+        windowPieces(0, x0, x1, pc[0]);
+        windowPieces(1, y0, y1, pc[1]);
+        windowPieces(2, z0, z1, pc[2]);
         for (const AxisPiece& px : pc[0])
             for (const AxisPiece& py : pc[1])
                 for (const AxisPiece& pz : pc[2]) {
                     noise::GridSpec gs;
-                    gs.dims = g.dims;
+                    gs.dims = dims;
                     gs.origin[0] = px.origin;
                     gs.origin[1] = py.origin;
                     gs.origin[2] = pz.origin;
-                    gs.origin[3] = qw;
+                    gs.origin[3] = ax.qw;
                     gs.step[0] = px.step;
                     gs.step[1] = py.step;
                     gs.step[2] = pz.step;
@@ -965,6 +1028,7 @@ private:
     bool mSupport[kRunLeaves] = {}, mWhole[kRunLeaves] = {}, mHoldsDensity[kRunLeaves] = {};
     unsigned mSupportSlices[kRunLeaves] = {}, mAboveSlices[kRunLeaves] = {};
     int mSliceLo[kRunLeaves] = {}, mSliceHi[kRunLeaves] = {};
+    OctaveAxes mAxes;
 };
 
 /// Pass "statistics": the threads' counters and value ranges into the frame's summary.
