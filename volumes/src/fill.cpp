@@ -22,6 +22,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -202,6 +203,14 @@ VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* va
     }
 }
 
+/// One window of a grid axis whose coordinates are exactly origin + double(first + i) * step for
+/// i < count (batch.h's GridSpec rule), from index @a begin of the window.
+struct AxisPiece {
+    int begin, count;
+    double origin, step;
+    int64_t first;
+};
+
 /// The base fractal octave by octave, for the per-octave early exit (issue 14, target 4). Where
 /// the batch kernels evaluate the noise (modified, direct, float: values in [-1, 1], the point
 /// evaluator's as floats), no axis is periodic and the sum is an fbm (or none) or a turbulence,
@@ -236,21 +245,28 @@ struct OctavePlan {
         enabled = kind && !periodic && octaves.size() >= 2 && noise::batchVectorised(fr.noise().spec(), fr.dims());
         margin = 1e-6 * (1.0 + rest[0]) + 1e-9;
     }
+    /// One axis of one octave over the domain's index range: the octave coordinate of each index
+    /// (octaveCoordinate of the grid coordinate, as the fractal's evalGrid forms it) and the range
+    /// cut into exact grids (a window of a piece is one too: first + its offset), made once a frame.
+    struct AxisTable {
+        int64_t lo = 0;               ///< index of q[0]; pieces' begin counts from it
+        std::vector<double> q;
+        std::vector<AxisPiece> pieces;
+        bool exact = true;            ///< false: some coordinate is no grid's (the point path then)
+    };
+    void buildTables(const DensityModel& m, const IndexBox& domain);
+
     bool enabled = false;
     bool absValue = false;         ///< turbulence: the octaves add w |v|
     std::vector<Octave> octaves;   ///< those evaluated (weight > 0), in order
     std::vector<double> rest;      ///< rest[k]: the bound of octaves k.. (rest[K] = 0)
     double margin = 0;
     NoiseLimit limit;
+    std::vector<std::array<AxisTable, 3>> axes;  ///< per octave
+    std::vector<double> qw;                      ///< per octave: the w coordinate (4D)
+    int dims = 3;
 };
 
-/// One window of a grid axis whose coordinates are exactly origin + double(first + i) * step for
-/// i < count (batch.h's GridSpec rule), from index @a begin of the window.
-struct AxisPiece {
-    int begin, count;
-    double origin, step;
-    int64_t first;
-};
 
 /// @a x moved by @a k units in the last place (away from 0 for k > 0): a candidate only, each
 /// is checked exactly, so no edge (0, infinities) needs care.
@@ -265,8 +281,8 @@ double ulpsAway(double x, int k)
 
 /// The longest exact grid from q[0]: out.count = how many of q[0, n) are origin + double(first +
 /// i) * step, for the best of the candidates near what the spacing suggests (a few ulps of the
-/// two step estimates; first 0 with origin q[0], or @a firstHint with origins around q[0] -
-/// firstHint step); each candidate is checked up to its first mismatch.  0 where q[0] is -0
+/// two step estimates; first 0 with origin q[0], or @a firstHint with origins within 8 ulps of
+/// q[0] - firstHint step); each candidate is checked up to its first mismatch.  0 where q[0] is -0
 /// (-0 + 0 is +0: no grid gives it).
 void longestExact(const double* q, int n, double stepHint, int64_t firstHint, AxisPiece& out)
 {
@@ -294,7 +310,7 @@ void longestExact(const double* q, int n, double stepHint, int64_t firstHint, Ax
             const double step = ulpsAway(base, k);
             if (prefix(q[0], step, 0)) return;
             const double o0 = q[0] - double(firstHint) * step;
-            for (int j : {0, -1, 1, -2, 2})
+            for (int j = -8; j <= 8; ++j)  // +-2 ulps left octave 3 of the default in pieces of 7 (measured)
                 if (prefix(ulpsAway(o0, j), step, firstHint)) return;
         }
 }
@@ -313,6 +329,29 @@ bool exactPieces(const double* q, int n, double stepHint, int64_t firstHint, std
         i += p.count;
     }
     return true;
+}
+
+void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
+{
+    if (!enabled) return;
+    const int64_t o[3] = {domain.lo[0], domain.lo[1], domain.lo[2]};
+    const noise::GridSpec g = m.runGrid(o, 1, false);  // origin and step: the same for every run
+    dims = g.dims;
+    axes.resize(octaves.size());
+    qw.resize(octaves.size());
+    for (size_t k = 0; k < octaves.size(); ++k) {
+        const Octave& oc = octaves[k];
+        qw[k] = dims == 4 ? noise::octaveCoordinate(g.origin[3], 0, oc.freq, oc.index, 3) : 0.0;
+        for (int a = 0; a < 3; ++a) {
+            AxisTable& t = axes[k][size_t(a)];
+            t.lo = domain.lo[size_t(a)];
+            const int64_t n = domain.hi[size_t(a)] - t.lo + 1;
+            t.q.resize(size_t(n));
+            for (int64_t i = 0; i < n; ++i)
+                t.q[size_t(i)] = noise::octaveCoordinate(g.origin[a] + double(t.lo + i) * g.step[a], 0, oc.freq, oc.index, a);
+            t.exact = exactPieces(t.q.data(), int(n), g.step[a] * oc.freq, t.lo, t.pieces);
+        }
+    }
 }
 
 /// Bytes appended in chunks that never move (a leaf's serialised bytes stay where they were put).
@@ -532,11 +571,12 @@ struct FrameFill {
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
     LeafArenas* arenas = nullptr;                  ///< where out.valuesDropped
     LookAccumulator look;                          ///< the look figures, leaf by leaf (look_stats.h)
-    const OctavePlan plan;                         ///< the base noise octave by octave, where enabled
+    OctavePlan plan;                               ///< the base noise octave by octave, where enabled
 
     FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
         : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain), plan(m, s.threshold)
     {
+        plan.buildTables(m, domain);
     }
 };
 
@@ -551,7 +591,7 @@ struct RunBuffers {
     std::vector<uint8_t> alive = std::vector<uint8_t>(kMax);  ///< undecided and not stopped
     std::vector<float> values = std::vector<float>(kMax);
     std::vector<double> pts = std::vector<double>(kMax * 4);
-    std::vector<AxisPiece> pieces[3], boxPieces[3];  ///< an octave's axes (OctaveAxes), a box's windows of them
+    std::vector<AxisPiece> boxPieces[3];  ///< a box's windows of the plan's exact pieces
 };
 
 int64_t nanosSince(std::chrono::steady_clock::time_point t0)
@@ -723,7 +763,6 @@ private:
         const int K = int(plan.octaves.size());
         const int nx = (l1 - l) * 8;
         const int64_t o[3] = {origin(l).x(), origin(l).y(), origin(l).z()};
-        const noise::GridSpec g = mF.model.runGrid(o, l1 - l, false);
         const noise::Noise& noiseFn = mF.model.base().noise();
         uint64_t saved = 0, evaluated = 0;
         const auto tn = std::chrono::steady_clock::now();
@@ -731,7 +770,6 @@ private:
             mF.baseLeaves += uint64_t(l1 - l);
             for (int oi = 0; oi < K; ++oi) {
                 const OctavePlan::Octave& octave = plan.octaves[size_t(oi)];
-                octaveAxes(g, octave, nx, mAxes);
                 // The y and z extents of the alive voxels per x slice (bytes are 0 or 1).
                 uint8_t ym[64], zm[64];
                 for (int lx = 0; lx < nx; ++lx) {
@@ -758,7 +796,7 @@ private:
                 uint64_t own = 0;
                 auto flush = [&](int bx1) {
                     if (bx0 < 0) return;
-                    octaveBox(mAxes, g.dims, noiseFn, octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    octaveBox(size_t(oi), o, noiseFn, octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
                     const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
                     evaluated += box;
                     if (oi == 0) mF.baseVoxels += box;
@@ -817,51 +855,32 @@ private:
         }
     }
 
-    /// One octave's coordinates over the stretch (octaveCoordinate of each axis's grid coordinate,
-    /// as the fractal's evalGrid forms them) and each axis cut into exact grids, once per octave:
-    /// a window of an exact piece is one too (first + its offset), so every box takes its pieces.
-    struct OctaveAxes {
-        double q[3][64];
-        double qw = 0;
-        int count[3];
-        bool exact = true;
-    };
-
-    void octaveAxes(const noise::GridSpec& g, const OctavePlan::Octave& o, int nx, OctaveAxes& ax)
-    {
-        ax.count[0] = nx;
-        ax.count[1] = ax.count[2] = 8;
-        for (int a = 0; a < 3; ++a)
-            for (int i = 0; i < ax.count[a]; ++i) {
-                const double p = g.origin[a] + double(g.first[a] + i) * g.step[a];
-                ax.q[a][i] = noise::octaveCoordinate(p, 0, o.freq, o.index, a);
-            }
-        ax.qw = g.dims == 4 ? noise::octaveCoordinate(g.origin[3], 0, o.freq, o.index, 3) : 0.0;
-        ax.exact = true;
-        for (int a = 0; a < 3 && ax.exact; ++a)
-            ax.exact = exactPieces(ax.q[a], ax.count[a], g.step[a] * o.freq, g.first[a], mB.pieces[a]);
-    }
-
-    /// The exact pieces of axis @a a over the window [lo, hi), with begin relative to lo.
-    void windowPieces(int a, int lo, int hi, std::vector<AxisPiece>& out) const
+    /// The exact pieces of table @a t over the indices [lo, hi), with begin relative to lo.
+    static void windowPieces(const OctavePlan::AxisTable& t, int64_t lo, int64_t hi, std::vector<AxisPiece>& out)
     {
         out.clear();
-        for (const AxisPiece& p : mB.pieces[a]) {
-            const int b = std::max(p.begin, lo), e = std::min(p.begin + p.count, hi);
-            if (b >= e) continue;
-            out.push_back({b - lo, e - b, p.origin, p.step, p.first + (b - p.begin)});
+        const int64_t b0 = lo - t.lo, e0 = hi - t.lo;
+        auto it = std::upper_bound(t.pieces.begin(), t.pieces.end(), b0,
+                                   [](int64_t v, const AxisPiece& p) { return v < int64_t(p.begin) + p.count; });
+        for (; it != t.pieces.end() && it->begin < e0; ++it) {
+            const int64_t b = std::max<int64_t>(it->begin, b0), e = std::min<int64_t>(int64_t(it->begin) + it->count, e0);
+            out.push_back({int(b - b0), int(e - b), it->origin, it->step, it->first + (b - it->begin)});
         }
     }
 
-    /// One octave of the base noise over the box [x0, x1) x [y0, y1) x [z0, z1) of the stretch,
-    /// added to the sums (@a init: the first octave, sum = 0 + w v).
-    void octaveBox(const OctaveAxes& ax, int dims, const noise::Noise& noiseFn, const OctavePlan::Octave& o, bool absValue,
+    /// One octave (index @a ok of the plan) of the base noise over the box [x0, x1) x [y0, y1) x
+    /// [z0, z1) of the stretch whose first voxel is @a o, added to the sums (@a init: the first
+    /// octave, sum = 0 + w v).
+    void octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
                    bool init, int x0, int x1, int y0, int y1, int z0, int z1)
     {
+        const OctavePlan& plan = mF.plan;
+        const std::array<OctavePlan::AxisTable, 3>& ax = plan.axes[ok];
+        const int dims = plan.dims;
         const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
         double* const sum = mB.sum.data();
         float* const vals = mB.values.data();
-        const double w = o.weight;
+        const double w = oc.weight;
         auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
             for (int i = 0; i < nbx; ++i) {
                 const int lx = x0 + bx + i;
@@ -878,25 +897,28 @@ private:
                 }
             }
         };
-        if (!ax.exact) {  // the point path, at the same coordinates
+        if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
+            const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
+            const double* qy = ax[1].q.data() + (o[1] + y0 - ax[1].lo);
+            const double* qz = ax[2].q.data() + (o[2] + z0 - ax[2].lo);
             size_t m = 0;
             for (int i = 0; i < cx; ++i)
                 for (int j = 0; j < cy; ++j)
-                    for (int k = 0; k < cz; ++k, ++m) {
+                    for (int kz = 0; kz < cz; ++kz, ++m) {
                         double* p = mB.pts.data() + m * size_t(dims);
-                        p[0] = ax.q[0][x0 + i];
-                        p[1] = ax.q[1][y0 + j];
-                        p[2] = ax.q[2][z0 + k];
-                        if (dims == 4) p[3] = ax.qw;
+                        p[0] = qx[i];
+                        p[1] = qy[j];
+                        p[2] = qz[kz];
+                        if (dims == 4) p[3] = plan.qw[ok];
                     }
             noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
             add(0, cx, 0, cy, 0, cz, vals);
             return;
         }
         std::vector<AxisPiece>* pc = mB.boxPieces;
-        windowPieces(0, x0, x1, pc[0]);
-        windowPieces(1, y0, y1, pc[1]);
-        windowPieces(2, z0, z1, pc[2]);
+        windowPieces(ax[0], o[0] + x0, o[0] + x1, pc[0]);
+        windowPieces(ax[1], o[1] + y0, o[1] + y1, pc[1]);
+        windowPieces(ax[2], o[2] + z0, o[2] + z1, pc[2]);
         for (const AxisPiece& px : pc[0])
             for (const AxisPiece& py : pc[1])
                 for (const AxisPiece& pz : pc[2]) {
@@ -905,7 +927,7 @@ private:
                     gs.origin[0] = px.origin;
                     gs.origin[1] = py.origin;
                     gs.origin[2] = pz.origin;
-                    gs.origin[3] = ax.qw;
+                    gs.origin[3] = plan.qw[ok];
                     gs.step[0] = px.step;
                     gs.step[1] = py.step;
                     gs.step[2] = pz.step;
@@ -1028,7 +1050,6 @@ private:
     bool mSupport[kRunLeaves] = {}, mWhole[kRunLeaves] = {}, mHoldsDensity[kRunLeaves] = {};
     unsigned mSupportSlices[kRunLeaves] = {}, mAboveSlices[kRunLeaves] = {};
     int mSliceLo[kRunLeaves] = {}, mSliceHi[kRunLeaves] = {};
-    OctaveAxes mAxes;
 };
 
 /// Pass "statistics": the threads' counters and value ranges into the frame's summary.
