@@ -213,7 +213,8 @@ struct AxisPiece {
 
 /// The base fractal octave by octave, for the per-octave early exit (issue 14, target 4). Where
 /// the batch kernels evaluate the noise (modified, direct, float: values in [-1, 1], the point
-/// evaluator's as floats), no axis is periodic and the sum is an fbm (or none) or a turbulence,
+/// evaluator's as floats) and the sum is an fbm (or none) or a turbulence (a periodic axis too:
+/// each octave's noise has the octave's periods, its coordinates the reduction of octaveCoordinate),
 /// the fill sums the octaves itself in Fractal::eval's order and arithmetic (sum = 0 + w_0 v_0,
 /// then sum + w_i v_i, |v_i| for turbulence, in double; the float of the sum last), which is the
 /// value evalGrid of the fractal gives, bit for bit (batch.h's contract: each octave's values are
@@ -231,8 +232,6 @@ struct OctavePlan {
     {
         const noise::Fractal& fr = m.base();
         const noise::FractalSpec& fs = fr.spec();
-        bool periodic = false;
-        for (uint64_t k : fr.noise().spec().period) periodic = periodic || k != 0;
         double freq = 1;  // as Fractal's constructor forms it: L^i by repeated products
         for (int i = 0; i < fr.octavesRequested(); ++i) {
             if (fr.octaveWeight(i) > 0) octaves.push_back({i, freq, fr.octaveWeight(i)});
@@ -242,7 +241,7 @@ struct OctavePlan {
         for (size_t k = octaves.size(); k-- > 0;) rest[k] = rest[k + 1] + octaves[k].weight;
         absValue = fs.kind == noise::FractalKind::Turbulence;
         const bool kind = fs.kind == noise::FractalKind::Fbm || fs.kind == noise::FractalKind::None || absValue;
-        enabled = kind && !periodic && octaves.size() >= 2 && noise::batchVectorised(fr.noise().spec(), fr.dims());
+        enabled = kind && octaves.size() >= 2 && noise::batchVectorised(fr.noise().spec(), fr.dims());
         margin = 1e-6 * (1.0 + rest[0]) + 1e-9;
     }
     /// One axis of one octave over the domain's index range: the octave coordinate of each index
@@ -264,6 +263,9 @@ struct OctavePlan {
     NoiseLimit limit;
     std::vector<std::array<AxisTable, 3>> axes;  ///< per octave
     std::vector<double> qw;                      ///< per octave: the w coordinate (4D)
+    /// Per octave, the noise with the octave's axis periods (K L^i, as Fractal gives them): a
+    /// periodic axis (a loop's w) repeats every K for the whole sum.
+    std::vector<std::unique_ptr<noise::Noise>> noises;
     int dims = 3;
 };
 
@@ -339,16 +341,24 @@ void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
     dims = g.dims;
     axes.resize(octaves.size());
     qw.resize(octaves.size());
+    const noise::NoiseSpec& base = m.base().noise().spec();
     for (size_t k = 0; k < octaves.size(); ++k) {
         const Octave& oc = octaves[k];
-        qw[k] = dims == 4 ? noise::octaveCoordinate(g.origin[3], 0, oc.freq, oc.index, 3) : 0.0;
+        noise::NoiseSpec ns = base;
+        for (int a = 0; a < 4; ++a) {
+            const uint64_t K = base.period[size_t(a)];
+            ns.period[size_t(a)] = K == 0 ? 0 : uint64_t(std::llround(double(K) * oc.freq));
+        }
+        noises.push_back(std::make_unique<noise::Noise>(ns, dims));
+        qw[k] = dims == 4 ? noise::octaveCoordinate(g.origin[3], base.period[3], oc.freq, oc.index, 3) : 0.0;
         for (int a = 0; a < 3; ++a) {
             AxisTable& t = axes[k][size_t(a)];
             t.lo = domain.lo[size_t(a)];
             const int64_t n = domain.hi[size_t(a)] - t.lo + 1;
             t.q.resize(size_t(n));
             for (int64_t i = 0; i < n; ++i)
-                t.q[size_t(i)] = noise::octaveCoordinate(g.origin[a] + double(t.lo + i) * g.step[a], 0, oc.freq, oc.index, a);
+                t.q[size_t(i)] = noise::octaveCoordinate(g.origin[a] + double(t.lo + i) * g.step[a], base.period[size_t(a)],
+                                                         oc.freq, oc.index, a);
             t.exact = exactPieces(t.q.data(), int(n), g.step[a] * oc.freq, t.lo, t.pieces);
         }
     }
@@ -763,7 +773,6 @@ private:
         const int K = int(plan.octaves.size());
         const int nx = (l1 - l) * 8;
         const int64_t o[3] = {origin(l).x(), origin(l).y(), origin(l).z()};
-        const noise::Noise& noiseFn = mF.model.base().noise();
         uint64_t saved = 0, evaluated = 0;
         const auto tn = std::chrono::steady_clock::now();
         if (undecidedCount > 0) {
@@ -796,7 +805,7 @@ private:
                 uint64_t own = 0;
                 auto flush = [&](int bx1) {
                     if (bx0 < 0) return;
-                    octaveBox(size_t(oi), o, noiseFn, octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
                     const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
                     evaluated += box;
                     if (oi == 0) mF.baseVoxels += box;
