@@ -28,7 +28,7 @@ struct FrameStats {
     uint64_t domainVoxels = 0;     ///< voxels whose centres lie in the domain
     uint64_t leavesTested = 0;     ///< leaves inside the shape's bounding box
     uint64_t leavesEvaluated = 0;  ///< leaves where some voxel's envelope lets the noise pass: base noise evaluated
-    uint64_t voxelsEvaluated = 0;  ///< base-noise evaluations (the evaluated x slices of those leaves, 64 voxels each)
+    uint64_t voxelsEvaluated = 0;  ///< base-noise voxels evaluated: the first octave's boxes (the x slices of those leaves where the fractal is evaluated whole)
     uint64_t erosionVoxels = 0;    ///< erosion-noise evaluations
     /// Base noise, issue 14 target 4: the voxels the envelope cannot decide (inside the domain,
     /// where the noise at its bound could lift the density above the threshold: the least any fill
