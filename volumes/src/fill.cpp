@@ -23,6 +23,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -146,6 +147,50 @@ VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float th
     for (size_t v = 0; v < count; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
 }
 
+/// The per-octave early exit over one x slice (64 voxels): alive[v] cleared where the partial
+/// sum plus @a rest is at most the limit; returns how many stopped.  No branch per voxel (a dead
+/// voxel's sum is stale, compared but never used), so that it vectorises.
+VOXNOISE_FILL_CLONES unsigned stopBelowLimit(const double* sum, const double* limit, double rest, uint8_t* alive)
+{
+    unsigned stopped = 0;
+    for (int v = 0; v < 64; ++v) {
+        const unsigned stop = unsigned(alive[v]) & unsigned(sum[v] + rest <= limit[v]);  // alive is 0 or 1
+        stopped += stop;
+        alive[v] = uint8_t(unsigned(alive[v]) ^ stop);
+    }
+    return stopped;
+}
+
+/// alive[v] = 1 where voxel v of a leaf is in a slice of @a slices, inside the domain (@a in null:
+/// all are) and undecided (its limit below @a bound), else 0; returns how many are alive.
+VOXNOISE_FILL_CLONES unsigned markUndecided(const double* limit, double bound, const uint8_t* in, unsigned slices, uint8_t* alive)
+{
+    unsigned count = 0;
+    if (in) {
+        for (int v = 0; v < 512; ++v) {
+            const unsigned ok = ((slices >> (v >> 6)) & 1u) & unsigned(in[v] != 0) & unsigned(!(bound <= limit[v]));
+            alive[v] = uint8_t(ok);
+            count += ok;
+        }
+    } else {
+        for (int v = 0; v < 512; ++v) {
+            const unsigned ok = ((slices >> (v >> 6)) & 1u) & unsigned(!(bound <= limit[v]));
+            alive[v] = uint8_t(ok);
+            count += ok;
+        }
+    }
+    return count;
+}
+
+/// n[v] = float(sum[v]) where alive, 0 elsewhere (a stale sum is converted, never kept).
+VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, size_t count, float* n)
+{
+    for (size_t v = 0; v < count; ++v) {
+        const float x = float(sum[v]);
+        n[v] = alive[v] ? x : 0.0f;
+    }
+}
+
 int lowestSlice(unsigned bits) { return __builtin_ctz(bits); }
 int highestSlice(unsigned bits) { return 31 - __builtin_clz(bits); }
 
@@ -157,6 +202,167 @@ VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* va
         const bool above = x > threshold;
         values[v] = above ? x : 0.0f;
         on[v] = above ? 1 : 0;
+    }
+}
+
+/// One window of a grid axis whose coordinates are exactly origin + double(first + i) * step for
+/// i < count (batch.h's GridSpec rule), from index @a begin of the window.
+struct AxisPiece {
+    int begin, count;
+    double origin, step;
+    int64_t first;
+};
+
+/// The base fractal octave by octave, for the per-octave early exit (issue 14, target 4). Where
+/// the batch kernels evaluate the noise (modified, direct, float: values in [-1, 1], the point
+/// evaluator's as floats) and the sum is an fbm (or none) or a turbulence (a periodic axis too:
+/// each octave's noise has the octave's periods, its coordinates the reduction of octaveCoordinate),
+/// the fill sums the octaves itself in Fractal::eval's order and arithmetic (sum = 0 + w_0 v_0,
+/// then sum + w_i v_i, |v_i| for turbulence, in double; the float of the sum last), which is the
+/// value evalGrid of the fractal gives, bit for bit (batch.h's contract: each octave's values are
+/// the noise at octaveCoordinate(p), whichever kernel computes them).  After k octaves a voxel
+/// whose partial sum plus rest[k], the bound of the octaves left (sum of their weights), plus a
+/// margin for rounding (the float of the sum: 2^-24 relative; noiseAtMost's 1e-9) is at most its
+/// limit (NoiseLimit: the base noise at or below which its density is at most the threshold)
+/// ends below the threshold whatever the rest gives: it is inactive and stops there.
+struct OctavePlan {
+    struct Octave {
+        int index;
+        double freq, weight;
+    };
+    OctavePlan(const DensityModel& m, double threshold) : limit(m.transferParams(), threshold)
+    {
+        const noise::Fractal& fr = m.base();
+        const noise::FractalSpec& fs = fr.spec();
+        double freq = 1;  // as Fractal's constructor forms it: L^i by repeated products
+        for (int i = 0; i < fr.octavesRequested(); ++i) {
+            if (fr.octaveWeight(i) > 0) octaves.push_back({i, freq, fr.octaveWeight(i)});
+            freq *= fs.lacunarity;
+        }
+        rest.assign(octaves.size() + 1, 0.0);
+        for (size_t k = octaves.size(); k-- > 0;) rest[k] = rest[k + 1] + octaves[k].weight;
+        absValue = fs.kind == noise::FractalKind::Turbulence;
+        const bool kind = fs.kind == noise::FractalKind::Fbm || fs.kind == noise::FractalKind::None || absValue;
+        enabled = kind && octaves.size() >= 2 && noise::batchVectorised(fr.noise().spec(), fr.dims());
+        margin = 1e-6 * (1.0 + rest[0]) + 1e-9;
+    }
+    /// One axis of one octave over the domain's index range: the octave coordinate of each index
+    /// (octaveCoordinate of the grid coordinate, as the fractal's evalGrid forms it) and the range
+    /// cut into exact grids (a window of a piece is one too: first + its offset), made once a frame.
+    struct AxisTable {
+        int64_t lo = 0;               ///< index of q[0]; pieces' begin counts from it
+        std::vector<double> q;
+        std::vector<AxisPiece> pieces;
+        bool exact = true;            ///< false: some coordinate is no grid's (the point path then)
+    };
+    void buildTables(const DensityModel& m, const IndexBox& domain);
+
+    bool enabled = false;
+    bool absValue = false;         ///< turbulence: the octaves add w |v|
+    std::vector<Octave> octaves;   ///< those evaluated (weight > 0), in order
+    std::vector<double> rest;      ///< rest[k]: the bound of octaves k.. (rest[K] = 0)
+    double margin = 0;
+    NoiseLimit limit;
+    std::vector<std::array<AxisTable, 3>> axes;  ///< per octave
+    std::vector<double> qw;                      ///< per octave: the w coordinate (4D)
+    /// Per octave, the noise with the octave's axis periods (K L^i, as Fractal gives them): a
+    /// periodic axis (a loop's w) repeats every K for the whole sum.
+    std::vector<std::unique_ptr<noise::Noise>> noises;
+    int dims = 3;
+};
+
+
+/// @a x moved by @a k units in the last place (away from 0 for k > 0): a candidate only, each
+/// is checked exactly, so no edge (0, infinities) needs care.
+double ulpsAway(double x, int k)
+{
+    uint64_t b;
+    std::memcpy(&b, &x, 8);
+    b += uint64_t(int64_t(k));
+    std::memcpy(&x, &b, 8);
+    return x;
+}
+
+/// The longest exact grid from q[0]: out.count = how many of q[0, n) are origin + double(first +
+/// i) * step, for the best of the candidates near what the spacing suggests (a few ulps of the
+/// two step estimates; first 0 with origin q[0], or @a firstHint with origins within 8 ulps of
+/// q[0] - firstHint step); each candidate is checked up to its first mismatch.  0 where q[0] is -0
+/// (-0 + 0 is +0: no grid gives it).
+void longestExact(const double* q, int n, double stepHint, int64_t firstHint, AxisPiece& out)
+{
+    out.count = 0;
+    if (q[0] == 0.0 && std::signbit(q[0])) return;
+    out.origin = q[0];
+    out.step = stepHint;
+    out.first = 0;
+    out.count = 1;
+    if (n == 1) return;
+    auto prefix = [&](double origin, double step, int64_t first) {
+        int i = 0;
+        while (i < n && origin + double(first + i) * step == q[i]) ++i;
+        if (i > out.count) {
+            out.origin = origin;
+            out.step = step;
+            out.first = first;
+            out.count = i;
+        }
+        return i == n;
+    };
+    const double spacing = (q[n - 1] - q[0]) / double(n - 1);
+    for (double base : {stepHint, spacing})
+        for (int k : {0, -1, 1, -2, 2, -3, 3}) {
+            const double step = ulpsAway(base, k);
+            if (prefix(q[0], step, 0)) return;
+            const double o0 = q[0] - double(firstHint) * step;
+            for (int j = -8; j <= 8; ++j)  // +-2 ulps left octave 3 of the default in pieces of 7 (measured)
+                if (prefix(ulpsAway(o0, j), step, firstHint)) return;
+        }
+}
+
+/// Cuts q[0, n) into windows that are exact grids (greedily, the longest from each start);
+/// false where a coordinate is in none (then the point path is taken).
+bool exactPieces(const double* q, int n, double stepHint, int64_t firstHint, std::vector<AxisPiece>& pieces)
+{
+    pieces.clear();
+    for (int i = 0; i < n;) {
+        AxisPiece p{};
+        longestExact(q + i, n - i, stepHint, firstHint + i, p);
+        if (p.count == 0) return false;
+        p.begin = i;
+        pieces.push_back(p);
+        i += p.count;
+    }
+    return true;
+}
+
+void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
+{
+    if (!enabled) return;
+    const int64_t o[3] = {domain.lo[0], domain.lo[1], domain.lo[2]};
+    const noise::GridSpec g = m.runGrid(o, 1, false);  // origin and step: the same for every run
+    dims = g.dims;
+    axes.resize(octaves.size());
+    qw.resize(octaves.size());
+    const noise::NoiseSpec& base = m.base().noise().spec();
+    for (size_t k = 0; k < octaves.size(); ++k) {
+        const Octave& oc = octaves[k];
+        noise::NoiseSpec ns = base;
+        for (int a = 0; a < 4; ++a) {
+            const uint64_t K = base.period[size_t(a)];
+            ns.period[size_t(a)] = K == 0 ? 0 : uint64_t(std::llround(double(K) * oc.freq));
+        }
+        noises.push_back(std::make_unique<noise::Noise>(ns, dims));
+        qw[k] = dims == 4 ? noise::octaveCoordinate(g.origin[3], base.period[3], oc.freq, oc.index, 3) : 0.0;
+        for (int a = 0; a < 3; ++a) {
+            AxisTable& t = axes[k][size_t(a)];
+            t.lo = domain.lo[size_t(a)];
+            const int64_t n = domain.hi[size_t(a)] - t.lo + 1;
+            t.q.resize(size_t(n));
+            for (int64_t i = 0; i < n; ++i)
+                t.q[size_t(i)] = noise::octaveCoordinate(g.origin[a] + double(t.lo + i) * g.step[a], base.period[size_t(a)],
+                                                         oc.freq, oc.index, a);
+            t.exact = exactPieces(t.q.data(), int(n), g.step[a] * oc.freq, t.lo, t.pieces);
+        }
     }
 }
 
@@ -371,6 +577,7 @@ struct FrameFill {
     const std::vector<openvdb::Coord>& candidates;
     FilledLeaves& out;
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
+    std::atomic<uint64_t> undecidedVoxels{0}, voxelOctaves{0}, voxelOctavesSaved{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0}, velocityNanos{0};
     const VelocityModel* velocity = nullptr;       ///< where the scene writes a velocity grid
     struct Range {
@@ -379,10 +586,12 @@ struct FrameFill {
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
     LeafArenas* arenas = nullptr;                  ///< where out.valuesDropped
     LookAccumulator look;                          ///< the look figures, leaf by leaf (look_stats.h)
+    OctavePlan plan;                               ///< the base noise octave by octave, where enabled
 
     FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
-        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain), plan(m, s.threshold)
     {
+        plan.buildTables(m, domain);
     }
 };
 
@@ -392,6 +601,12 @@ struct RunBuffers {
     std::vector<float> n = std::vector<float>(kMax), m = std::vector<float>(kMax);  ///< base / erosion noise
     std::vector<double> e = std::vector<double>(kMax), d = std::vector<double>(kMax), tmp = std::vector<double>(512);
     std::vector<uint8_t> in = std::vector<uint8_t>(kMax);  ///< inside the domain, for border leaves
+    // The octave-wise base noise (OctavePlan), indexed from the stretch's first leaf.
+    std::vector<double> limit = std::vector<double>(kMax), sum = std::vector<double>(kMax);
+    std::vector<uint8_t> alive = std::vector<uint8_t>(kMax);  ///< undecided and not stopped
+    std::vector<float> values = std::vector<float>(kMax);
+    std::vector<double> pts = std::vector<double>(kMax * 4);
+    std::vector<AxisPiece> boxPieces[3];  ///< a box's windows of the plan's exact pieces
 };
 
 int64_t nanosSince(std::chrono::steady_clock::time_point t0)
@@ -489,6 +704,11 @@ private:
         const float threshold = float(mS.threshold);
         float* const n = mB.n.data();
         forEachStretch(mSupport, mRun.leaves, [&](int l, int l1) {
+            if (mF.plan.enabled) {
+                octaveStretch(l, l1);
+                return;
+            }
+            countUndecided(l, l1);
             const noise::GridSpec g = trimmedGrid(l, l1, mSupportSlices, false);
             const auto tn = std::chrono::steady_clock::now();
             noise::evalGrid(mF.model.base(), g, n + size_t(l) * 512 + size_t(mSliceLo[l]) * 64);
@@ -510,6 +730,230 @@ private:
                 mHoldsDensity[k] = mAboveSlices[k] != 0;
             }
         });
+    }
+
+    /// alive[u] for the voxels u of the stretch [l, l1) (from leaf l's first voxel): inside the
+    /// domain, in a slice with support, and not decided by the envelope (its limit below @a bound,
+    /// the noise's largest value plus the margin); returns their count.
+    uint64_t undecided(int l, int l1, double bound, const double* limits, uint8_t* alive) const
+    {
+        uint64_t count = 0;
+        for (int k = l; k < l1; ++k)
+            count += markUndecided(limits + size_t(k - l) * 512, bound, mWhole[k] ? nullptr : mB.in.data() + size_t(k) * 512,
+                                   mSupportSlices[k], alive + size_t(k - l) * 512);
+        return count;
+    }
+
+    void limitsOf(int l, int l1, double* limits) const
+    {
+        const size_t nv = size_t(l1 - l) * 512;
+        const NoiseLimit& lim = mF.plan.limit;
+        if (lim.constant) std::fill(limits, limits + nv, lim.value);
+        else noiseLimits(lim, mB.e.data() + size_t(l) * 512, nv, limits);
+    }
+
+    /// The undecided voxels' count where the fractal is evaluated whole (no OctavePlan).
+    void countUndecided(int l, int l1)
+    {
+        limitsOf(l, l1, mB.limit.data());
+        const double bound = mF.model.base().amplitudeBound() + mF.plan.margin;
+        mF.undecidedVoxels += undecided(l, l1, bound, mB.limit.data(), mB.alive.data());
+    }
+
+    /// Pass "base noise", octave by octave (OctavePlan) over the stretch [l, l1): per octave, boxes
+    /// around the voxels still alive (runs of x slices holding one, each to its y and z extent),
+    /// evaluated at the octave's coordinates through exact grids (exactPieces; the point path
+    /// where a coordinate is no grid's), summed; then the voxels that cannot reach their limit stop.
+    void octaveStretch(int l, int l1)
+    {
+        const OctavePlan& plan = mF.plan;
+        const size_t nv = size_t(l1 - l) * 512, off0 = size_t(l) * 512;
+        double* const lim = mB.limit.data();
+        double* const sum = mB.sum.data();
+        uint8_t* const alive = mB.alive.data();
+        limitsOf(l, l1, lim);
+        const uint64_t undecidedCount = undecided(l, l1, plan.rest[0] + plan.margin, lim, alive);
+        mF.undecidedVoxels += undecidedCount;
+        float* const n = mB.n.data() + off0;
+        const int K = int(plan.octaves.size());
+        const int nx = (l1 - l) * 8;
+        const int64_t o[3] = {origin(l).x(), origin(l).y(), origin(l).z()};
+        uint64_t saved = 0, evaluated = 0;
+        const auto tn = std::chrono::steady_clock::now();
+        if (undecidedCount > 0) {
+            mF.baseLeaves += uint64_t(l1 - l);
+            for (int oi = 0; oi < K; ++oi) {
+                const OctavePlan::Octave& octave = plan.octaves[size_t(oi)];
+                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1).
+                uint8_t ym[64], zm[64];
+                for (int lx = 0; lx < nx; ++lx) {
+                    const uint8_t* row = alive + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
+                    uint64_t any = 0;
+                    unsigned ybits = 0;
+                    for (int y = 0; y < 8; ++y) {
+                        uint64_t w;
+                        std::memcpy(&w, row + y * 8, 8);
+                        any |= w;
+                        ybits |= unsigned(w != 0) << y;
+                    }
+                    unsigned zbits = 0;
+                    for (int z = 0; z < 8; ++z) zbits |= unsigned((any >> (8 * z)) & 1u) << z;
+                    ym[lx] = uint8_t(ybits);
+                    zm[lx] = uint8_t(zbits);
+                }
+                // Boxes: runs of x slices holding an alive voxel, each slice to its y and z extent,
+                // consecutive slices in one box while the box has at most kBoxSlack more voxels
+                // than the slices' own extents (the deep inside: one box of whole slices; the rim:
+                // a box per few slices).
+                constexpr double kBoxSlack = 1.04;
+                int bx0 = -1, by0 = 0, by1 = 0, bz0 = 0, bz1 = 0;
+                uint64_t own = 0;
+                auto flush = [&](int bx1) {
+                    if (bx0 < 0) return;
+                    octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
+                    evaluated += box;
+                    if (oi == 0) mF.baseVoxels += box;
+                    bx0 = -1;
+                };
+                for (int lx = 0; lx < nx; ++lx) {
+                    if (!ym[lx]) {
+                        flush(lx);
+                        continue;
+                    }
+                    const int y0 = lowestSlice(ym[lx]), y1 = highestSlice(ym[lx]) + 1;
+                    const int z0 = lowestSlice(zm[lx]), z1 = highestSlice(zm[lx]) + 1;
+                    const uint64_t area = uint64_t(y1 - y0) * uint64_t(z1 - z0);
+                    if (bx0 >= 0) {
+                        const int uy0 = std::min(by0, y0), uy1 = std::max(by1, y1), uz0 = std::min(bz0, z0), uz1 = std::max(bz1, z1);
+                        const uint64_t merged = uint64_t(lx + 1 - bx0) * uint64_t(uy1 - uy0) * uint64_t(uz1 - uz0);
+                        if (double(merged) <= kBoxSlack * double(own + area)) {
+                            by0 = uy0, by1 = uy1, bz0 = uz0, bz1 = uz1;
+                            own += area;
+                            continue;
+                        }
+                        flush(lx);
+                    }
+                    bx0 = lx, by0 = y0, by1 = y1, bz0 = z0, bz1 = z1;
+                    own = area;
+                }
+                flush(nx);
+                // The early exit: partial sum + the rest's bound + margin <= limit: below the threshold.
+                const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
+                uint64_t stopped = 0;
+                for (int lx = 0; lx < nx; ++lx) {
+                    if (!ym[lx]) continue;
+                    const size_t u = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
+                    stopped += stopBelowLimit(sum + u, lim + u, rest, alive + u);
+                }
+                saved += stopped * uint64_t(K - 1 - oi);
+            }
+        }
+        mF.noiseNanos += nanosSince(tn);
+        mF.voxelOctaves += evaluated;
+        mF.voxelOctavesSaved += saved;
+        aliveNoise(sum, alive, nv, n);
+        for (int k = l; k < l1; ++k) {
+            // The density without erosion on the slices with support; 0 (inactive) wherever the
+            // voxel is not alive: outside the domain, decided by the envelope, or stopped early.
+            const size_t off = size_t(k) * 512;
+            const size_t v0k = size_t(lowestSlice(mSupportSlices[k])) * 64, v1k = size_t(highestSlice(mSupportSlices[k]) + 1) * 64;
+            double* d = mB.d.data() + off;
+            std::fill(d, d + v0k, 0.0);
+            std::fill(d + v1k, d + 512, 0.0);
+            mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
+            const uint8_t* a = alive + (off - off0);
+            for (int v = 0; v < 512; ++v) d[v] = a[v] ? d[v] : 0.0;
+            mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
+            mHoldsDensity[k] = mAboveSlices[k] != 0;
+        }
+    }
+
+    /// The exact pieces of table @a t over the indices [lo, hi), with begin relative to lo.
+    static void windowPieces(const OctavePlan::AxisTable& t, int64_t lo, int64_t hi, std::vector<AxisPiece>& out)
+    {
+        out.clear();
+        const int64_t b0 = lo - t.lo, e0 = hi - t.lo;
+        auto it = std::upper_bound(t.pieces.begin(), t.pieces.end(), b0,
+                                   [](int64_t v, const AxisPiece& p) { return v < int64_t(p.begin) + p.count; });
+        for (; it != t.pieces.end() && it->begin < e0; ++it) {
+            const int64_t b = std::max<int64_t>(it->begin, b0), e = std::min<int64_t>(int64_t(it->begin) + it->count, e0);
+            out.push_back({int(b - b0), int(e - b), it->origin, it->step, it->first + (b - it->begin)});
+        }
+    }
+
+    /// One octave (index @a ok of the plan) of the base noise over the box [x0, x1) x [y0, y1) x
+    /// [z0, z1) of the stretch whose first voxel is @a o, added to the sums (@a init: the first
+    /// octave, sum = 0 + w v).
+    void octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
+                   bool init, int x0, int x1, int y0, int y1, int z0, int z1)
+    {
+        const OctavePlan& plan = mF.plan;
+        const std::array<OctavePlan::AxisTable, 3>& ax = plan.axes[ok];
+        const int dims = plan.dims;
+        const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
+        double* const sum = mB.sum.data();
+        float* const vals = mB.values.data();
+        const double w = oc.weight;
+        auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
+            for (int i = 0; i < nbx; ++i) {
+                const int lx = x0 + bx + i;
+                for (int j = 0; j < nby; ++j) {
+                    double* su = sum + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(y0 + by + j) * 8 + size_t(z0 + bz);
+                    const float* vr = v + (size_t(i) * size_t(nby) + size_t(j)) * size_t(nbz);
+                    if (absValue) {
+                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * std::fabs(double(vr[k]));
+                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * std::fabs(double(vr[k]));
+                    } else {
+                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * double(vr[k]);
+                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * double(vr[k]);
+                    }
+                }
+            }
+        };
+        if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
+            const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
+            const double* qy = ax[1].q.data() + (o[1] + y0 - ax[1].lo);
+            const double* qz = ax[2].q.data() + (o[2] + z0 - ax[2].lo);
+            size_t m = 0;
+            for (int i = 0; i < cx; ++i)
+                for (int j = 0; j < cy; ++j)
+                    for (int kz = 0; kz < cz; ++kz, ++m) {
+                        double* p = mB.pts.data() + m * size_t(dims);
+                        p[0] = qx[i];
+                        p[1] = qy[j];
+                        p[2] = qz[kz];
+                        if (dims == 4) p[3] = plan.qw[ok];
+                    }
+            noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
+            add(0, cx, 0, cy, 0, cz, vals);
+            return;
+        }
+        std::vector<AxisPiece>* pc = mB.boxPieces;
+        windowPieces(ax[0], o[0] + x0, o[0] + x1, pc[0]);
+        windowPieces(ax[1], o[1] + y0, o[1] + y1, pc[1]);
+        windowPieces(ax[2], o[2] + z0, o[2] + z1, pc[2]);
+        for (const AxisPiece& px : pc[0])
+            for (const AxisPiece& py : pc[1])
+                for (const AxisPiece& pz : pc[2]) {
+                    noise::GridSpec gs;
+                    gs.dims = dims;
+                    gs.origin[0] = px.origin;
+                    gs.origin[1] = py.origin;
+                    gs.origin[2] = pz.origin;
+                    gs.origin[3] = plan.qw[ok];
+                    gs.step[0] = px.step;
+                    gs.step[1] = py.step;
+                    gs.step[2] = pz.step;
+                    gs.first[0] = px.first;
+                    gs.first[1] = py.first;
+                    gs.first[2] = pz.first;
+                    gs.count[0] = px.count;
+                    gs.count[1] = py.count;
+                    gs.count[2] = pz.count;
+                    noise::evalGrid(noiseFn, gs, vals);
+                    add(px.begin, px.count, py.begin, py.count, pz.begin, pz.count, vals);
+                }
     }
 
     /// Pass "erosion": the erosion noise, one evalGrid per stretch of leaves that still hold
@@ -645,6 +1089,9 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
 {
     FrameStats& st = out.stats;
     st.erosionVoxels = f.erosionVoxels.load();
+    st.undecidedVoxels = f.undecidedVoxels.load();
+    st.voxelOctaves = f.voxelOctaves.load();
+    st.voxelOctavesSaved = f.voxelOctavesSaved.load();
     st.leavesEvaluated = f.baseLeaves.load();
     st.voxelsEvaluated = f.baseVoxels.load();
     st.noiseCpuSeconds = double(f.noiseNanos.load()) * 1e-9;
