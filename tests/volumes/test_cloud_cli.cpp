@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <csignal>
 #include <thread>
 
@@ -559,6 +560,19 @@ TEST(CloudCli, BothVdbWritersGiveTheSameFilesButTheUuid)
     EXPECT_EQ(r.code, 2);
 }
 
+namespace {
+
+/// True when process @a pid has a handler for @a sig (bit sig - 1 of SigCgt in /proc/PID/status).
+bool catchesSignal(pid_t pid, int sig)
+{
+    std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("SigCgt:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1u;
+    return false;
+}
+
+}  // namespace
+
 TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
 {
     vntest::TempDir dir;
@@ -584,8 +598,14 @@ TEST(CloudCli, InterruptedRunsLeaveNoPartialOrTemporaryFile)
                     static_cast<char*>(nullptr));
             ::_exit(127);
         }
-        std::this_thread::sleep_for(std::chrono::milliseconds(100 + 130 * attempt));
-        ::kill(pid, attempt % 2 ? SIGINT : SIGTERM);
+        // Kill only once the run catches the signal (its handler is installed when its first file
+        // is begun): under load a kill at a fixed delay can land while the program is still being
+        // loaded, and then it dies of the signal with nothing tested.
+        const int sig = attempt % 2 ? SIGINT : SIGTERM;
+        for (int wait = 0; wait < 30000 && !catchesSignal(pid, sig); ++wait)
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        std::this_thread::sleep_for(std::chrono::milliseconds(20 + 130 * attempt));
+        ::kill(pid, sig);
         int status = 0;
         ::waitpid(pid, &status, 0);
         if (WIFEXITED(status) && WEXITSTATUS(status) >= 128) ++interrupted;
