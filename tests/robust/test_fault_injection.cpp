@@ -372,6 +372,16 @@ TEST_P(WriteFault, ExitsOneNamesTheFileAndTheCauseAndLeavesNothing)
     if (fault == Fault::FileSizeLimit) {
         inner += "ulimit -f " + std::to_string(c.limitKiB) + "; trap '' XFSZ; exec " + command;
     } else if (isRoot()) {
+        // User nobody must reach the executables (and voxnoise-render next to voxnoise): a build
+        // under a folder only root may enter (mktemp -d makes 0700 folders, /root is 0700) would
+        // fail every case here for that reason alone.
+        const std::string dir = c.exe.substr(0, c.exe.rfind('/'));
+        ASSERT_EQ(runScript("exec setpriv --reuid=65534 --regid=65534 --clear-groups test -x " + quote(c.exe) + " -a -r " +
+                            quote(dir))
+                      .code,
+                  0)
+            << "user nobody cannot reach " << c.exe
+            << ": a folder above the build is not searchable by others; run the suite from a checkout that others can read";
         inner += "exec setpriv --reuid=65534 --regid=65534 --clear-groups " + command;
     } else {
         fs::permissions(locked, fs::perms(0555));
