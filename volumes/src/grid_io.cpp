@@ -591,8 +591,14 @@ bool writeAll(int fd, const std::string& s)
 unsigned childSeconds(uint64_t fileBytes) { return unsigned(120 + fileBytes / (4u << 20)); }
 
 /// Address space a child may add: a float grid in memory is rarely more than a few times its
-/// compressed file; garbage lengths ask for far more.
-uint64_t childMemory(uint64_t fileBytes) { return (uint64_t(4) << 30) + 64 * fileBytes; }
+/// compressed file; garbage lengths ask for far more.  A small file gets a bound that scales with
+/// it (1 GiB + 1024 x the file: a leaf compresses at most about 100:1), since the child touches
+/// what it is allowed: the fuzzer found a 6.6 KB damaged file that took 11 s to refuse (37 s under
+/// ASan) filling the flat 4 GiB before the limit stopped it.
+uint64_t childMemory(uint64_t fileBytes)
+{
+    return std::min((uint64_t(4) << 30) + 64 * fileBytes, (uint64_t(1) << 30) + 1024 * fileBytes);
+}
 
 uint64_t addressSpaceNow()
 {
