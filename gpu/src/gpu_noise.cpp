@@ -152,35 +152,6 @@ static double feedbackPass(size_t n)
     return now() - t0;
 }
 
-std::vector<double> GpuNoise::evalPoints(const double* pts, size_t n)
-{
-    mCtx.makeCurrent();
-    std::vector<double> padded(n * 4, 0.0);
-    for (size_t i = 0; i < n; ++i)
-        for (int a = 0; a < mDims; ++a) padded[i * 4 + size_t(a)] = pts[i * size_t(mDims) + size_t(a)];
-    GLuint vao = 0, vbo = 0, tfb = 0;
-    glGenVertexArrays(1, &vao);
-    glBindVertexArray(vao);
-    glGenBuffers(1, &vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(padded.size() * sizeof(double)), padded.data(), GL_STATIC_DRAW);
-    glVertexAttribLPointer(0, 4, GL_DOUBLE, 0, nullptr);
-    glEnableVertexAttribArray(0);
-    glGenBuffers(1, &tfb);
-    glBindBuffer(GL_TRANSFORM_FEEDBACK_BUFFER, tfb);
-    glBufferData(GL_TRANSFORM_FEEDBACK_BUFFER, GLsizeiptr(n * sizeof(double)), nullptr, GL_STREAM_READ);
-    glBindBufferBase(GL_TRANSFORM_FEEDBACK_BUFFER, 0, tfb);
-    setUniforms(*mPoints);
-    mLastSeconds = feedbackPass(n);
-    std::vector<double> out(n);
-    glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(n * sizeof(double)), out.data());
-    checkGl("evaluating noise at points (transform feedback)");
-    glDeleteBuffers(1, &tfb);
-    glDeleteBuffers(1, &vbo);
-    glDeleteVertexArrays(1, &vao);
-    return out;
-}
-
 namespace {
 
 /// The n points padded to dvec4 attributes, uploaded as attribute 0 of a new VAO.
@@ -214,6 +185,20 @@ struct PointBuffers {
 };
 
 }  // namespace
+
+std::vector<double> GpuNoise::evalPoints(const double* pts, size_t n)
+{
+    mCtx.makeCurrent();
+    std::vector<double> out(n);
+    {
+        PointBuffers buf(pts, n, mDims, n * sizeof(double));
+        setUniforms(*mPoints);
+        mLastSeconds = feedbackPass(n);
+        glGetBufferSubData(GL_TRANSFORM_FEEDBACK_BUFFER, 0, GLsizeiptr(n * sizeof(double)), out.data());
+        checkGl("evaluating noise at points (transform feedback)");
+    }
+    return out;
+}
 
 GradResult GpuNoise::evalPointsGrad(const double* pts, size_t n)
 {
