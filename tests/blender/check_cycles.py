@@ -15,30 +15,20 @@ import os
 import subprocess
 import sys
 
-import bpy
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import vn_blender as vb  # noqa: E402  (after the path it is found on)
+import bpy  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:]
-voxnoise, work = argv[0], argv[1]
-os.makedirs(work, exist_ok=True)
-failures = []
+voxnoise, work = vb.args(2)
+check = vb.Checks("Cycles render check")
 
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
-
-
-scene_json = os.path.join(work, "scene.json")
-with open(scene_json, "w") as f:
-    f.write("""{
+frames, _ = vb.make_cloud(voxnoise, work, """{
   "domain": {"min": [-1.2, -1.2, -1.2], "max": [1.2, 1.2, 1.2], "voxelSize": 0.06},
   "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 1.0, "height": {"enabled": false}},
   "density": {"coverage": 2.0},
   "animation": {"frames": [1, 1]}
 }""")
-subprocess.run([voxnoise, "cloud", scene_json, "-o", os.path.join(work, "frames"), "--force", "--quiet"], check=True)
-vdb = os.path.join(work, "frames", "cloud_0001.vdb")
+vdb = os.path.join(frames, "cloud_0001.vdb")
 
 
 def render(name, sun):
@@ -69,16 +59,14 @@ check(front > 1.25 * back, "lit from the camera's side brighter than lit from be
 # A cloud with a velocity grid (voxnoise cloud --velocity) is motion-blurred by default, and not
 # with --no-motion-blur: the render says so and the two pictures differ (Cycles' fixed seed makes
 # two renders of one set-up identical, so any difference is the blur).
-with open(scene_json, "w") as f:
-    f.write("""{
+moving_dir, _ = vb.make_cloud(voxnoise, work, """{
   "domain": {"min": [-1.2, -1.2, -1.2], "max": [1.2, 1.2, 1.2], "voxelSize": 0.06},
   "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 1.0, "height": {"enabled": false}},
   "density": {"coverage": 2.0},
   "animation": {"frames": [1, 1], "fps": 24},
   "velocity": {"enabled": true, "scale": 40.0}
-}""")
-subprocess.run([voxnoise, "cloud", scene_json, "-o", os.path.join(work, "moving"), "--force", "--quiet"], check=True)
-moving = os.path.join(work, "moving", "cloud_0001.vdb")
+}""", out_name="moving")
+moving = os.path.join(moving_dir, "cloud_0001.vdb")
 pictures = {}
 for name, extra in (("blurred", []), ("sharp", ["--no-motion-blur"])):
     png = os.path.join(work, name + ".png")
@@ -92,5 +80,4 @@ diff = sum(abs(a - b) for a, b in zip(pictures["blurred"], pictures["sharp"])) /
 print("mean pixel difference, blurred against sharp: %.4f" % diff)
 check(diff > 1e-3, "the velocity grid blurs the picture (mean difference %.4f)" % diff)
 
-if failures:
-    raise SystemExit("Cycles render check: %d failed: %s" % (len(failures), "; ".join(failures)))
+check.finish()

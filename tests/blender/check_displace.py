@@ -19,20 +19,14 @@ import os
 import subprocess
 import sys
 
-import bpy
-from mathutils import kdtree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import vn_blender as vb  # noqa: E402  (after the path it is found on)
+import bpy  # noqa: E402
+from mathutils import kdtree  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:]
-voxnoise, suzanne, work = argv[0], argv[1], argv[2]
-os.makedirs(work, exist_ok=True)
+voxnoise, suzanne, work = vb.args(3)
 info = json.load(open(os.path.join(suzanne, "suzanne.json")))
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
+check = vb.Checks("Blender displace check")
 
 
 class Imported:
@@ -115,6 +109,4 @@ tree = tree_of(surfaces[".ply"])
 apart = max(tree.find(co)[2] for co in surfaces[".obj"])
 check(apart < 1e-4, "the OBJ (Y up) and the PLY (Z up) give one surface in Blender (%.2g apart)" % apart)
 
-if failures:
-    raise SystemExit("Blender displace check: %d failed: %s" % (len(failures), "; ".join(failures)))
-print("Blender displace check: all passed")
+check.finish()

@@ -19,31 +19,19 @@ import re
 import subprocess
 import sys
 
-import bpy
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import vn_blender as vb  # noqa: E402  (after the path it is found on)
+import bpy  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:]
-voxnoise, work = argv[0], argv[1]
-os.makedirs(work, exist_ok=True)
-failures = []
+voxnoise, work = vb.args(2)
+check = vb.Checks("Blender import check")
 
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
-
-
-scene_json = os.path.join(work, "scene.json")
-with open(scene_json, "w") as f:
-    f.write("""{
+out_dir, files = vb.make_cloud(voxnoise, work, """{
   "domain": {"min": [-1.6, -1.2, 0.0], "max": [1.6, 1.2, 2.4], "voxelSize": 0.05},
   "shape": {"type": "ellipsoid", "center": [0.2, 0.0, 1.2], "radii": [1.3, 0.9, 0.8]},
   "animation": {"frames": [1, 3]},
   "outputs": {"temperature": true}
 }""")
-out_dir = os.path.join(work, "frames")
-subprocess.run([voxnoise, "cloud", scene_json, "-o", out_dir, "--force", "--quiet"], check=True)
-files = sorted(f for f in os.listdir(out_dir) if f.endswith(".vdb"))
 check(files == ["cloud_0001.vdb", "cloud_0002.vdb", "cloud_0003.vdb"], "voxnoise wrote cloud_0001..0003.vdb: %s" % files)
 
 info = subprocess.run([voxnoise, "info", os.path.join(out_dir, files[0])], check=True, capture_output=True, text=True).stdout
@@ -51,10 +39,7 @@ m = re.search(r"world bbox:\s*\[([^\]]+)\]\s*\.\.\s*\[([^\]]+)\]", info)
 lo = [float(v) for v in m.group(1).split(",")]
 hi = [float(v) for v in m.group(2).split(",")]
 
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.object.volume_import(filepath=os.path.join(out_dir, files[0]), directory=out_dir,
-                             files=[{"name": f} for f in files])
-objects = [o for o in bpy.context.scene.objects if o.type == "VOLUME"]
+objects = vb.import_sequence(out_dir, files)
 check(len(objects) == 1, "one volume object imported (%d)" % len(objects))
 obj = objects[0]
 vol = obj.data
@@ -92,50 +77,21 @@ check(vol.grids.frame == 2 and vol.grids.frame_filepath.endswith("cloud_0002.vdb
 
 # A Principled Volume at its defaults, a camera looking along +y, a sun, a black world.
 scene = bpy.context.scene
-mat = bpy.data.materials.new("cloud")
-mat.use_nodes = True
-nt = mat.node_tree
-for n in list(nt.nodes):
-    nt.nodes.remove(n)
-out = nt.nodes.new("ShaderNodeOutputMaterial")
-pv = nt.nodes.new("ShaderNodeVolumePrincipled")
-nt.links.new(pv.outputs["Volume"], out.inputs["Volume"])
+pv = vb.principled_volume(vol)
 check(pv.inputs["Density Attribute"].default_value == "density",
       "Principled Volume reads the attribute 'density' by default")
 # Emission (as much as the density) makes the check independent of the lighting.
 pv.inputs["Emission Strength"].default_value = 2.0
 pv.inputs["Emission Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-vol.materials.append(mat)
-cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
-scene.collection.objects.link(cam)
-cam.location = (0.2, -9.0, 1.2)
-cam.rotation_euler = (1.5708, 0.0, 0.0)
-scene.camera = cam
-sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", "SUN"))
-scene.collection.objects.link(sun)
-sun.rotation_euler = (0.6, 0.2, 0.3)
-sun.data.energy = 8.0
-world = bpy.data.worlds.new("black")
-world.use_nodes = True
-world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-scene.world = world
-scene.render.engine = "CYCLES"
-scene.cycles.device = "CPU"
-scene.cycles.samples = 8
-scene.cycles.use_denoising = False  # Debian's Blender has no OpenImageDenoise
-for layer in scene.view_layers:
-    layer.cycles.use_denoising = False
-scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 48, 32, 100
-scene.render.image_settings.file_format = "PNG"
+vb.camera(scene, (0.2, -9.0, 1.2))
+vb.sun(scene, (0.6, 0.2, 0.3), 8.0)
+vb.world(scene)
+vb.cycles(scene, 8, (48, 32))
 
 
 def lit_pixels(attribute):
     pv.inputs["Density Attribute"].default_value = attribute
-    scene.render.filepath = os.path.join(work, "render_%s.png" % attribute)
-    bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(scene.render.filepath)
-    px = list(img.pixels)
-    lum = [px[i] + px[i + 1] + px[i + 2] for i in range(0, len(px), 4)]
+    lum = vb.render_sums(scene, os.path.join(work, "render_%s.png" % attribute))
     print("render with density attribute %r: max %.3f, mean %.4f" % (attribute, max(lum), sum(lum) / len(lum)))
     return sum(1 for v in lum if v > 0.02)
 
@@ -146,6 +102,4 @@ total = scene.render.resolution_x * scene.render.resolution_y
 check(lit > total // 20, "the cloud shows in a Cycles render (%d of %d pixels lit)" % (lit, total))
 check(dark == 0, "with another density attribute nothing shows (%d pixels lit)" % dark)
 
-if failures:
-    raise SystemExit("Blender import check: %d failed: %s" % (len(failures), "; ".join(failures)))
-print("Blender import check: all passed")
+check.finish()

@@ -17,41 +17,25 @@ numbered files with Blender's own operator (File > Import > OpenVDB), and checks
 Any failed check raises, and --python-exit-code makes Blender exit 1.
 """
 import os
-import subprocess
 import sys
 
-import bpy
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import vn_blender as vb  # noqa: E402  (after the path it is found on)
+import bpy  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:]
-voxnoise, work = argv[0], argv[1]
-os.makedirs(work, exist_ok=True)
-failures = []
+voxnoise, work = vb.args(2)
+check = vb.Checks("Blender velocity check")
 
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
-
-
-scene_json = os.path.join(work, "scene.json")
-with open(scene_json, "w") as f:
-    f.write("""{
+out_dir, files = vb.make_cloud(voxnoise, work, """{
   "domain": {"min": [-1.3, -1.3, -1.3], "max": [1.3, 1.3, 1.3], "voxelSize": 0.05},
   "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 1.0, "height": {"enabled": false}},
   "density": {"coverage": 2.0},
   "animation": {"frames": [1, 3]},
   "velocity": {"scale": 4.0, "frequency": 0.8}
-}""")
-out_dir = os.path.join(work, "frames")
-subprocess.run([voxnoise, "cloud", scene_json, "-o", out_dir, "--velocity", "--force", "--quiet"], check=True)
-files = sorted(f for f in os.listdir(out_dir) if f.endswith(".vdb"))
+}""", extra=["--velocity"])
 check(files == ["cloud_0001.vdb", "cloud_0002.vdb", "cloud_0003.vdb"], "voxnoise wrote cloud_0001..0003.vdb: %s" % files)
 
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.object.volume_import(filepath=os.path.join(out_dir, files[0]), directory=out_dir,
-                             files=[{"name": f} for f in files])
-objects = [o for o in bpy.context.scene.objects if o.type == "VOLUME"]
+objects = vb.import_sequence(out_dir, files)
 check(len(objects) == 1, "one volume object imported (%d)" % len(objects))
 obj = objects[0]
 vol = obj.data
@@ -71,35 +55,10 @@ print("velocity_unit after import: %s, velocity_scale %.3g" % (vol.velocity_unit
 vol.velocity_unit = "SECOND"  # voxnoise writes world units per second (docs/SCENES.md, "Velocity")
 
 # An emissive Principled Volume (lighting-independent), a camera along +y, a black world.
-mat = bpy.data.materials.new("cloud")
-mat.use_nodes = True
-nt = mat.node_tree
-for n in list(nt.nodes):
-    nt.nodes.remove(n)
-out = nt.nodes.new("ShaderNodeOutputMaterial")
-pv = nt.nodes.new("ShaderNodeVolumePrincipled")
-nt.links.new(pv.outputs["Volume"], out.inputs["Volume"])
-pv.inputs["Emission Strength"].default_value = 3.0
-pv.inputs["Emission Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-vol.materials.append(mat)
-cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
-scene.collection.objects.link(cam)
-cam.location = (0.0, -5.5, 0.0)
-cam.rotation_euler = (1.5708, 0.0, 0.0)
-scene.camera = cam
-world = bpy.data.worlds.new("black")
-world.use_nodes = True
-world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-scene.world = world
-scene.render.engine = "CYCLES"
-scene.cycles.device = "CPU"
-scene.cycles.samples = 16
-scene.cycles.seed = 1
-scene.cycles.use_denoising = False  # Debian's Blender has no OpenImageDenoise
-for layer in scene.view_layers:
-    layer.cycles.use_denoising = False
-scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 48, 48, 100
-scene.render.image_settings.file_format = "PNG"
+vb.principled_volume(vol, emission=3.0)
+vb.camera(scene, (0.0, -5.5, 0.0))
+vb.world(scene)
+vb.cycles(scene, 16, (48, 48), seed=1)
 
 
 def render(name, blur, velocity):
@@ -107,11 +66,7 @@ def render(name, blur, velocity):
     scene.render.motion_blur_shutter = 1.0
     vol.velocity_scale = 1.0 if velocity else 0.0
     scene.frame_set(2)
-    scene.render.filepath = os.path.join(work, name + ".png")
-    bpy.ops.render.render(write_still=True)
-    img = bpy.data.images.load(scene.render.filepath)
-    px = list(img.pixels)
-    lum = [px[i] + px[i + 1] + px[i + 2] for i in range(0, len(px), 4)]
+    lum = vb.render_sums(scene, os.path.join(work, name + ".png"))
     print("render %s: mean %.4f, max %.3f, %d pixels above 0.05" % (name, sum(lum) / len(lum), max(lum), sum(1 for v in lum if v > 0.05)))
     return lum
 
@@ -134,6 +89,4 @@ print("mean |pixel difference| against the sharp frame: motion blur with velocit
 check(d_velocity > 0.01, "the motion-blurred frame differs from the sharp one (%.4f)" % d_velocity)
 check(d_velocity > 3.0 * d_none, "the velocity grid makes the blur: %.4f against %.4f with velocity_scale 0" % (d_velocity, d_none))
 
-if failures:
-    raise SystemExit("Blender velocity check: %d failed: %s" % (len(failures), "; ".join(failures)))
-print("Blender velocity check: all passed")
+check.finish()

@@ -24,19 +24,14 @@ import shutil
 import subprocess
 import sys
 
-import bpy
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "blender"))
+import vn_blender as vb  # noqa: E402  (tests/blender: what the Blender checks share)
+import bpy  # noqa: E402
 
-argv = sys.argv[sys.argv.index("--") + 1:]
-zip_path, module_dir, voxnoise_exe, work = argv[:4]
+zip_path, module_dir, voxnoise_exe, work = vb.args(4)
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
-failures = []
-
-
-def check(cond, what):
-    print(("ok   " if cond else "FAIL ") + what)
-    if not cond:
-        failures.append(what)
+check = vb.Checks("Blender add-on check")
 
 
 bpy.ops.preferences.addon_install(filepath=zip_path)
@@ -178,23 +173,9 @@ scene.frame_set(1)
 cam = scene.camera
 cam.location = (0.0, -8.5, 1.9)
 cam.rotation_euler = (1.5708, 0.0, 0.0)
-sun = bpy.data.objects.new("sun", bpy.data.lights.new("sun", "SUN"))
-scene.collection.objects.link(sun)
-sun.rotation_euler = (0.7, 0.3, 0.5)
-sun.data.energy = 5.0
-world = bpy.data.worlds.new("sky")
-world.use_nodes = True
-bg = world.node_tree.nodes["Background"]
-bg.inputs["Color"].default_value = (0.25, 0.4, 0.7, 1.0)
-bg.inputs["Strength"].default_value = 0.6
-scene.world = world
-scene.render.engine = "CYCLES"
-scene.cycles.device = "CPU"
-scene.cycles.samples = 8
-scene.cycles.use_denoising = False  # Debian's Blender has no OpenImageDenoise
-for layer in scene.view_layers:
-    layer.cycles.use_denoising = False
-scene.render.image_settings.file_format = "PNG"
+vb.sun(scene, (0.7, 0.3, 0.5), 5.0)
+vb.world(scene, color=(0.25, 0.4, 0.7, 1.0), strength=0.6)
+vb.cycles(scene, 8)
 
 
 def render(path, width, height, samples):
@@ -228,6 +209,4 @@ if save:
     render(os.path.abspath(save), 480, 300, 64)
     print("saved %s" % save)
 
-if failures:
-    raise SystemExit("Blender add-on check: %d failed: %s" % (len(failures), "; ".join(failures)))
-print("Blender add-on check: all passed")
+check.finish()
