@@ -14,6 +14,11 @@
 #include <map>
 #include <mutex>
 #include <stdexcept>
+#include <type_traits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace voxnoise::noise {
 
@@ -254,6 +259,124 @@ double modifiedKernel(const Noise& self, const double* p, const uint64_t* period
     return double(RealT(RealT(2) / RealT(N)) * raw);
 }
 
+#if defined(__SSE2__)
+/// Tables of the bbs61 fast 3D point kernel (modified3Bbs61Sse2), built at compile time from
+/// HashBbs61::perm.  A lattice coordinate there is r = floor(p) mod 61 in [0, 60] and its next one
+/// r + 1 in [1, 61], left unreduced: P(k) depends on k mod 61 only, so P(r + 1 + t) with t < 61
+/// is the hash of the reduced (r + 1) mod 61 plus t, and every chain sum stays below 122.
+struct Bbs61PointTables {
+    /// yz[62 y + z] = P(y + P(z)) for y, z in [0, 61]: the two trailing links of the chain.
+    uint8_t yz[62 * 62];
+    /// xmask[k] = (~P(k) & 7) << 13 for k < 122: the last link, holding the three sign bits
+    /// (set = negate) at bits 13-15 so that a 16-bit lane moved to the top of a 32-bit lane puts
+    /// them at bits 29 (x), 30 (y) and 31 (z).
+    uint16_t xmask[2 * 61];
+    constexpr Bbs61PointTables() : yz(), xmask()
+    {
+        for (uint32_t y = 0; y < 62; ++y)
+            for (uint32_t z = 0; z < 62; ++z) yz[62 * y + z] = static_cast<uint8_t>(HashBbs61::perm(y + HashBbs61::perm(z)));
+        for (uint32_t k = 0; k < 2 * 61; ++k) xmask[k] = static_cast<uint16_t>((~HashBbs61::perm(k) & 7u) << 13);
+    }
+};
+inline constexpr Bbs61PointTables kBbs61PointTables{};
+
+/// modifiedKernel<float, HashBbs61, 3, Direct>'s splitSmall + modifiedRaw3Lanes, on SSE2 lanes
+/// (the x86-64 baseline): false, with nothing written, where that kernel would not take its
+/// fast split (|p_a| >= 2^30, NaN, infinities) or where p - floor(p) rounds to 1 (p = -tiny).
+/// Otherwise the same bits (tests/noise/test_noise.cpp ScalarBbs61FastPathAtItsBounds):
+///  - floor: c = trunc(p) in int32, minus 1 where p < c: floor(p) exactly for |p| < 2^30; f = p -
+///    floor(p) exact as before, and max(f, +0) makes p = -0 give +0 as p - floor(-0) = -0 - -0 does;
+///  - r = floor(p) mod 61 in double: u = fl + 61 2^25 is an integer in (0, 2^32) with u = fl
+///    (mod 61); v = u + 0.5 (exact); trunc(v * double(1/61)) = floor(u / 61) because the product's
+///    error, below 2^32/61 * 2^-52 < 2^-25, is far below the 0.5/61 that separates v/61 from an
+///    integer; then v - 61 q = r + 0.5 exactly, and its trunc is r;
+///  - the hashes as the 14-permutation tree (the tables above), the dot products, sign flips, fade
+///    weights and lerps are modifiedRaw3Lanes' float operations in the same order, per lane.
+inline bool modified3Bbs61Sse2(const double* p, double* out)
+{
+    // Two 8-byte loads, not one 16-byte one: a caller that has just stored the coordinates one by
+    // one (a grid loop) gets them by store forwarding, which a load spanning two stores defeats.
+    // (The empty asm keeps the compiler from merging them into one movupd.)
+    __m128d py = _mm_load_sd(p + 1);
+#if defined(__GNUC__)
+    __asm__("" : "+x"(py));
+#endif
+    const __m128d pyz = _mm_loadh_pd(py, p + 2);  // {y, z}
+    const __m128d px = _mm_load_sd(p);        // {x, 0}
+    const __m128d one = _mm_set1_pd(1.0);
+    const __m128d absMask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+    const __m128d bound = _mm_set1_pd(kSmallBound);
+    // floor(p) for |p| < 2^30 (cvttpd2dq gives INT_MIN beyond, refused below anyway).
+    __m128d flyz = _mm_cvtepi32_pd(_mm_cvttpd_epi32(pyz));
+    __m128d flx = _mm_cvtepi32_pd(_mm_cvttpd_epi32(px));
+    flyz = _mm_sub_pd(flyz, _mm_and_pd(_mm_cmplt_pd(pyz, flyz), one));
+    flx = _mm_sub_pd(flx, _mm_and_pd(_mm_cmplt_pd(px, flx), one));
+    const __m128d fyz = _mm_max_pd(_mm_sub_pd(pyz, flyz), _mm_setzero_pd());
+    const __m128d fx = _mm_max_pd(_mm_sub_pd(px, flx), _mm_setzero_pd());
+    // Lanes fit (|p| < 2^30, not NaN) and f < 1; px's lane 1 is 0, which passes both.
+    const __m128d fits = _mm_and_pd(_mm_and_pd(_mm_cmplt_pd(_mm_and_pd(pyz, absMask), bound), _mm_cmplt_pd(fyz, one)),
+                                    _mm_and_pd(_mm_cmplt_pd(_mm_and_pd(px, absMask), bound), _mm_cmplt_pd(fx, one)));
+    if (_mm_movemask_pd(fits) != 3) return false;
+    // r = floor(p) mod 61 (see above).
+    const __m128d bias = _mm_set1_pd(61.0 * 33554432.0 + 0.5), inv61 = _mm_set1_pd(1.0 / 61.0),
+                  r61 = _mm_set1_pd(61.0);
+    const __m128d vyz = _mm_add_pd(flyz, bias), vx = _mm_add_pd(flx, bias);
+    const __m128d qyz = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_mul_pd(vyz, inv61)));
+    const __m128d qx = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_mul_pd(vx, inv61)));
+    const __m128i ryz = _mm_cvttpd_epi32(_mm_sub_pd(vyz, _mm_mul_pd(qyz, r61)));  // {ry, rz, 0, 0}
+    const __m128i rx = _mm_cvttpd_epi32(_mm_sub_pd(vx, _mm_mul_pd(qx, r61)));     // {rx, 0, 0, 0}
+    // 16-bit words {ry, rz, rx, 0} times {62, 1, 1, 0}, adjacent pairs summed: {62 ry + rz, rx}.
+    const __m128i words = _mm_packs_epi32(_mm_unpacklo_epi64(ryz, rx), _mm_setzero_si128());
+    const uint64_t both = static_cast<uint64_t>(_mm_cvtsi128_si64(_mm_madd_epi16(words, _mm_set_epi16(0, 0, 0, 0, 0, 1, 1, 62))));
+    const uint8_t* yz = kBbs61PointTables.yz + static_cast<uint32_t>(both);
+    const uint16_t* xm = kBbs61PointTables.xmask + static_cast<uint32_t>(both >> 32);
+    // Lanes j = z + 2 y: (y0 z0), (y0 z1), (y1 z0), (y1 z1); words 0-3 corner x0, 4-7 corner x1.
+    const uint32_t t0 = yz[0], t1 = yz[1], t2 = yz[62], t3 = yz[63];
+    __m128i h = _mm_cvtsi32_si128(xm[t0]);
+    h = _mm_insert_epi16(h, xm[t1], 1);
+    h = _mm_insert_epi16(h, xm[t2], 2);
+    h = _mm_insert_epi16(h, xm[t3], 3);
+    h = _mm_insert_epi16(h, xm[t0 + 1], 4);
+    h = _mm_insert_epi16(h, xm[t1 + 1], 5);
+    h = _mm_insert_epi16(h, xm[t2 + 1], 6);
+    h = _mm_insert_epi16(h, xm[t3 + 1], 7);
+    const __m128i sign = _mm_set1_epi32(int32_t(0x80000000u));
+    const __m128i m0 = _mm_unpacklo_epi16(_mm_setzero_si128(), h), m1 = _mm_unpackhi_epi16(_mm_setzero_si128(), h);
+    // f = {fx, 0, fy, fz} in float, g = f - 1, s = fadeQuintic(f) lane by lane.
+    const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(fx), _mm_cvtpd_ps(fyz));
+    const __m128 g = _mm_sub_ps(f, _mm_set1_ps(1.0f));
+    const __m128 s = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(f, f), f),
+                                _mm_add_ps(_mm_mul_ps(f, _mm_sub_ps(_mm_mul_ps(f, _mm_set1_ps(6.0f)), _mm_set1_ps(15.0f))),
+                                           _mm_set1_ps(10.0f)));
+    const __m128 dx0 = _mm_shuffle_ps(f, f, 0), dx1 = _mm_shuffle_ps(g, g, 0);
+    const __m128 dy = _mm_shuffle_ps(f, g, _MM_SHUFFLE(2, 2, 2, 2));        // {fy, fy, gy, gy}
+    const __m128 dzw = _mm_unpackhi_ps(f, g);                               // {fy, gy, fz, gz}
+    const __m128 dz = _mm_movehl_ps(dzw, dzw);                              // {fz, gz, fz, gz}
+    auto flip = [](__m128 d, __m128i m) { return _mm_castsi128_ps(_mm_xor_si128(_mm_castps_si128(d), m)); };
+    // signedTerm per axis, summed x + y, then + z.
+    const __m128 c0 = _mm_add_ps(_mm_add_ps(flip(dx0, _mm_slli_epi32(m0, 2)), flip(dy, _mm_and_si128(_mm_slli_epi32(m0, 1), sign))),
+                                 flip(dz, _mm_and_si128(m0, sign)));
+    const __m128 c1 = _mm_add_ps(_mm_add_ps(flip(dx1, _mm_slli_epi32(m1, 2)), flip(dy, _mm_and_si128(_mm_slli_epi32(m1, 1), sign))),
+                                 flip(dz, _mm_and_si128(m1, sign)));
+    const __m128 v = _mm_add_ps(c0, _mm_mul_ps(_mm_shuffle_ps(s, s, 0), _mm_sub_ps(c1, c0)));  // lerp(s_x, x0, x1)
+    const __m128 vb = _mm_movehl_ps(v, v);
+    const __m128 w = _mm_add_ps(v, _mm_mul_ps(_mm_shuffle_ps(s, s, _MM_SHUFFLE(2, 2, 2, 2)), _mm_sub_ps(vb, v)));  // lerp(s_y, y0, y1)
+    const float w0 = _mm_cvtss_f32(w), w1 = _mm_cvtss_f32(_mm_shuffle_ps(w, w, 1));
+    const float raw = lerp(_mm_cvtss_f32(_mm_shuffle_ps(s, s, 3)), w0, w1);
+    *out = double(float(2.0f / 3.0f) * raw);
+    return true;
+}
+
+/// The default spec's kernel (modified, bbs61, direct, float, 3D): the SSE2 path where it applies,
+/// else modifiedKernel itself.
+double modified3Bbs61Float(const Noise& self, const double* p, const uint64_t* period)
+{
+    double r;
+    if ((period[0] | period[1] | period[2]) == 0 && modified3Bbs61Sse2(p, &r)) return r;
+    return modifiedKernel<float, HashBbs61, 3, Mode::Direct>(self, p, period);
+}
+#endif
+
 /// modifiedKernel() with the gradient: the same split (splitSmall where that kernel takes it)
 /// and the same raw value (derivative.h), scaled by the same float(2 / N), so the value is the
 /// value kernel's bit for bit; d modified / d p = (2 / N) d raw / d f.
@@ -359,6 +482,10 @@ Noise::KernelFn pickHashed(const NoiseSpec& spec)
         case Variant::ValueLinear: return &valueKernel<RealT, HashT, N, false>;
         case Variant::ValueCubic: return &valueKernel<RealT, HashT, N, true>;
         case Variant::Modified:
+#if defined(__SSE2__)
+            if constexpr (N == 3 && std::is_same_v<RealT, float> && std::is_same_v<HashT, HashBbs61>)
+                if (spec.mode == Mode::Direct) return &modified3Bbs61Float;
+#endif
             if (spec.mode == Mode::Direct) return &modifiedKernel<RealT, HashT, N, Mode::Direct>;
             if constexpr (N >= 3)
                 if (spec.mode == Mode::Factored) return &modifiedKernel<RealT, HashT, N, Mode::Factored>;

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -449,4 +450,94 @@ TEST(Modified, SharedChainEqualsDirectBitForBit)
     for (uint32_t k = 0; k < 2 * HashBbs61::kRing; ++k) EXPECT_EQ(detail::permChain<HashBbs61>(k), HashBbs61::perm(k));
     for (uint32_t k = 0; k < 2 * HashPerm289::kRing; ++k)
         EXPECT_EQ(detail::permChain<HashPerm289>(k), HashPerm289::perm(k));
+}
+
+namespace {
+
+/// modified_3 (bbs61, float) from the layers: splitAxis per axis, modifiedRawDirect (chainHash per
+/// corner), float(2/3) times raw; 0 for a non-finite coordinate.
+double referenceBbs61Float3(const double* p, const uint64_t* period)
+{
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(p[a])) return 0.0;
+    AxisSplit s[3];
+    for (int a = 0; a < 3; ++a) s[a] = splitAxis(p[a], period[a], HashBbs61::kRing);
+    return double(float(2.0f / 3.0f) * modifiedRawDirect<float, HashBbs61, 3>(s));
+}
+
+/// Coordinates at the bounds of the default spec's fast scalar 3D path (noise.cpp,
+/// modified3Bbs61Sse2): |p| < 2^30 with floor in int32 and floor(p) mod 61 in double.
+std::vector<double> fastPathEdgeCoordinates()
+{
+    const double b = 1073741824.0;  // 2^30
+    std::vector<double> r = {0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 1e-300, -1e-300, 4.9e-324, -4.9e-324,
+                             -std::ldexp(1.0, -53), -std::ldexp(1.0, -54), -std::ldexp(1.0, -60),
+                             std::nextafter(1.0, 0.0), -std::nextafter(1.0, 0.0), std::nextafter(-1.0, 0.0),
+                             b, -b, std::nextafter(b, 0.0), std::nextafter(-b, 0.0), std::nextafter(b, 1e300),
+                             std::nextafter(-b, -1e300), b - 0.5, -b + 0.5, b + 0.5, -b - 0.5, 2.0 * b, -2.0 * b,
+                             4.0 * b, -4.0 * b, 1e300, -1e300, std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()};
+    // Every residue mod 61 at both ends of the range and around 0, on and off the lattice.
+    for (int k = 0; k < 2 * 61 + 2; ++k)
+        for (double off : {0.0, 0.375, 0.9999999999}) {
+            r.push_back(b - 1.0 - k + off);
+            r.push_back(-b + k + off);
+            r.push_back(double(k - 61) + off);
+        }
+    // The multiples of 61 nearest the bounds (61 * 17602324 = 1073741764 < 2^30 < 61 * 17602325).
+    for (double m : {61.0 * 17602324, -61.0 * 17602324, 61.0 * 17602325, -61.0 * 17602325})
+        for (double d : {-1.0, 0.0, 1.0}) {
+            r.push_back(m + d);
+            r.push_back(m + d + 0.5);
+            r.push_back(std::nextafter(m + d, 0.0));
+        }
+    return r;
+}
+
+}  // namespace
+
+TEST(Modified, ScalarBbs61FastPathAtItsBounds)
+{
+    const Noise noise(NoiseSpec{}, 3);  // modified, bbs61, direct, float: the fast path's spec
+    const std::vector<double> coords = fastPathEdgeCoordinates();
+    std::mt19937_64 rng(61);
+    std::uniform_int_distribution<size_t> pick(0, coords.size() - 1);
+    std::uniform_real_distribution<double> u(-256.0, 256.0);
+    const uint64_t none[3] = {0, 0, 0};
+    const uint64_t periods[3][3] = {{0, 0, 5}, {7, 0, 0}, {0, 122, 0}};
+    int checked = 0;
+    auto expectSame = [&](const double* p) {
+        const double want = referenceBbs61Float3(p, none), got = noise.eval(p);
+        ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0)
+            << "(" << p[0] << ", " << p[1] << ", " << p[2] << "): " << want << " vs " << got;
+        // With axis periods the kernel must leave the fast path: the periodic reference.
+        const uint64_t* per = periods[checked % 3];
+        const double wantP = referenceBbs61Float3(p, per), gotP = noise.eval(p, per);
+        ASSERT_EQ(std::memcmp(&wantP, &gotP, sizeof wantP), 0)
+            << "periodic (" << p[0] << ", " << p[1] << ", " << p[2] << "): " << wantP << " vs " << gotP;
+        ++checked;
+    };
+    // Each edge coordinate on each axis, the others ordinary; then random mixes of edges.
+    for (double c : coords)
+        for (int a = 0; a < 3; ++a) {
+            double p[3] = {u(rng), u(rng), u(rng)};
+            p[a] = c;
+            expectSame(p);
+        }
+    for (int i = 0; i < 20000; ++i) {
+        double p[3];
+        for (double& x : p) x = (i % 4 == 3) ? u(rng) : coords[pick(rng)];
+        expectSame(p);
+    }
+    // -0 on one or more axes at lattice points, where the result is a signed zero: f = p - floor(p)
+    // is +0 for p = -0 as for +0, and so must the result's sign be.
+    for (int mask = 1; mask < 8; ++mask)
+        for (int k = -61; k <= 61; ++k)
+            for (int m = -61; m <= 61; ++m) {
+                const double lat[3] = {double(k), double(m), double(k + m)};
+                double p[3];
+                for (int a = 0; a < 3; ++a) p[a] = ((mask >> a) & 1) ? -0.0 : lat[a];
+                expectSame(p);
+            }
+    EXPECT_GT(checked, 120000);
 }
