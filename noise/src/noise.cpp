@@ -16,8 +16,13 @@
 #include <stdexcept>
 #include <type_traits>
 
-#if defined(__SSE2__)
+// The default spec's scalar kernels on SSE2 lanes: x86-64 only (SSE2 is its baseline; the 64-bit
+// moves and GNU asm are used), with GCC or Clang.
+#if defined(__SSE2__) && defined(__x86_64__) && defined(__GNUC__)
+#define VOXNOISE_SCALAR_SSE2 1
 #include <emmintrin.h>
+#else
+#define VOXNOISE_SCALAR_SSE2 0
 #endif
 
 namespace voxnoise::noise {
@@ -259,79 +264,107 @@ double modifiedKernel(const Noise& self, const double* p, const uint64_t* period
     return double(RealT(RealT(2) / RealT(N)) * raw);
 }
 
-#if defined(__SSE2__)
-/// Tables of the bbs61 fast 3D point kernel (modified3Bbs61Sse2), built at compile time from
-/// HashBbs61::perm.  A lattice coordinate there is r = floor(p) mod 61 in [0, 60] and its next one
-/// r + 1 in [1, 61], left unreduced: P(k) depends on k mod 61 only, so P(r + 1 + t) with t < 61
-/// is the hash of the reduced (r + 1) mod 61 plus t, and every chain sum stays below 122.
+#if VOXNOISE_SCALAR_SSE2
+/// Tables of the bbs61 fast point kernels (modified3Bbs61Sse2, modified4Bbs61Sse2), built at
+/// compile time from HashBbs61::perm.  A lattice coordinate there is r = floor(p) mod 61 in
+/// [0, 60] and its next one r + 1 in [1, 61], left unreduced: P(k) depends on k mod 61 only, so
+/// P(r + 1 + t) with t < 61 is the hash of the reduced (r + 1) mod 61 plus t, and every chain sum
+/// stays below 122.
 struct Bbs61PointTables {
-    /// yz[62 y + z] = P(y + P(z)) for y, z in [0, 61]: the two trailing links of the chain.
-    uint8_t yz[62 * 62];
-    /// xmask[k] = (~P(k) & 7) << 13 for k < 122: the last link, holding the three sign bits
-    /// (set = negate) at bits 13-15 so that a 16-bit lane moved to the top of a 32-bit lane puts
+    /// pair[62 a + b] = P(a + P(b)) for a, b in [0, 61]: the two innermost links of the chain
+    /// (y, z in 3D; z, w in 4D).
+    uint8_t pair[62 * 62];
+    /// perm[k] = P(k) for k < 122: a middle link (y in 4D).
+    uint8_t perm[2 * 61];
+    /// mask3[k] = (~P(k) & 7) << 13 for k < 122: the last link, holding the three sign bits
+    /// (set = negate) at bits 13-15, so that a 16-bit lane moved to the top of a 32-bit lane puts
     /// them at bits 29 (x), 30 (y) and 31 (z).
-    uint16_t xmask[2 * 61];
-    constexpr Bbs61PointTables() : yz(), xmask()
+    uint16_t mask3[2 * 61];
+    /// mask4[k] = (~P(k) & 15) << 12: the four sign bits of 4D, then at bits 28 (x) to 31 (w).
+    uint16_t mask4[2 * 61];
+    constexpr Bbs61PointTables() : pair(), perm(), mask3(), mask4()
     {
-        for (uint32_t y = 0; y < 62; ++y)
-            for (uint32_t z = 0; z < 62; ++z) yz[62 * y + z] = static_cast<uint8_t>(HashBbs61::perm(y + HashBbs61::perm(z)));
-        for (uint32_t k = 0; k < 2 * 61; ++k) xmask[k] = static_cast<uint16_t>((~HashBbs61::perm(k) & 7u) << 13);
+        for (uint32_t a = 0; a < 62; ++a)
+            for (uint32_t b = 0; b < 62; ++b) pair[62 * a + b] = static_cast<uint8_t>(HashBbs61::perm(a + HashBbs61::perm(b)));
+        for (uint32_t k = 0; k < 2 * 61; ++k) {
+            perm[k] = static_cast<uint8_t>(HashBbs61::perm(k));
+            mask3[k] = static_cast<uint16_t>((~HashBbs61::perm(k) & 7u) << 13);
+            mask4[k] = static_cast<uint16_t>((~HashBbs61::perm(k) & 15u) << 12);
+        }
     }
 };
 inline constexpr Bbs61PointTables kBbs61PointTables{};
 
-/// modifiedKernel<float, HashBbs61, 3, Direct>'s splitSmall + modifiedRaw3Lanes, on SSE2 lanes
-/// (the x86-64 baseline): false, with nothing written, where that kernel would not take its
-/// fast split (|p_a| >= 2^30, NaN, infinities) or where p - floor(p) rounds to 1 (p = -tiny).
-/// Otherwise the same bits (tests/noise/test_noise.cpp ScalarBbs61FastPathAtItsBounds):
+/// Two coordinates split on SSE2 lanes as splitSmall does for bbs61 (the fast kernels' split).
+struct Bbs61Pair {
+    __m128d f;     ///< p - floor(p)
+    __m128i r;     ///< floor(p) mod 61 in int32 lanes 0 and 1
+    __m128d fits;  ///< all ones where |p| < 2^30 (not NaN) and f < 1
+};
+
+/// The split of two lanes, exact for |p| < 2^30 (where @a fits is set):
 ///  - floor: c = trunc(p) in int32, minus 1 where p < c: floor(p) exactly for |p| < 2^30; f = p -
 ///    floor(p) exact as before, and max(f, +0) makes p = -0 give +0 as p - floor(-0) = -0 - -0 does;
 ///  - r = floor(p) mod 61 in double: u = fl + 61 2^25 is an integer in (0, 2^32) with u = fl
 ///    (mod 61); v = u + 0.5 (exact); trunc(v * double(1/61)) = floor(u / 61) because the product's
 ///    error, below 2^32/61 * 2^-52 < 2^-25, is far below the 0.5/61 that separates v/61 from an
-///    integer; then v - 61 q = r + 0.5 exactly, and its trunc is r;
-///  - the hashes as the 14-permutation tree (the tables above), the dot products, sign flips, fade
-///    weights and lerps are modifiedRaw3Lanes' float operations in the same order, per lane.
-inline bool modified3Bbs61Sse2(const double* p, double* out)
+///    integer; then v - 61 q = r + 0.5 exactly (integers below 2^53), and its trunc is r.
+/// p - floor(p) rounds to 1 for p = -tiny, where splitSmall moves to the lattice point above;
+/// such lanes do not fit, and the caller takes modifiedKernel's own path.
+inline Bbs61Pair splitBbs61Pair(__m128d p)
 {
-    // Two 8-byte loads, not one 16-byte one: a caller that has just stored the coordinates one by
-    // one (a grid loop) gets them by store forwarding, which a load spanning two stores defeats.
-    // (The empty asm keeps the compiler from merging them into one movupd.)
-    __m128d py = _mm_load_sd(p + 1);
-#if defined(__GNUC__)
-    __asm__("" : "+x"(py));
-#endif
-    const __m128d pyz = _mm_loadh_pd(py, p + 2);  // {y, z}
-    const __m128d px = _mm_load_sd(p);        // {x, 0}
     const __m128d one = _mm_set1_pd(1.0);
     const __m128d absMask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
-    const __m128d bound = _mm_set1_pd(kSmallBound);
-    // floor(p) for |p| < 2^30 (cvttpd2dq gives INT_MIN beyond, refused below anyway).
-    __m128d flyz = _mm_cvtepi32_pd(_mm_cvttpd_epi32(pyz));
-    __m128d flx = _mm_cvtepi32_pd(_mm_cvttpd_epi32(px));
-    flyz = _mm_sub_pd(flyz, _mm_and_pd(_mm_cmplt_pd(pyz, flyz), one));
-    flx = _mm_sub_pd(flx, _mm_and_pd(_mm_cmplt_pd(px, flx), one));
-    const __m128d fyz = _mm_max_pd(_mm_sub_pd(pyz, flyz), _mm_setzero_pd());
-    const __m128d fx = _mm_max_pd(_mm_sub_pd(px, flx), _mm_setzero_pd());
-    // Lanes fit (|p| < 2^30, not NaN) and f < 1; px's lane 1 is 0, which passes both.
-    const __m128d fits = _mm_and_pd(_mm_and_pd(_mm_cmplt_pd(_mm_and_pd(pyz, absMask), bound), _mm_cmplt_pd(fyz, one)),
-                                    _mm_and_pd(_mm_cmplt_pd(_mm_and_pd(px, absMask), bound), _mm_cmplt_pd(fx, one)));
-    if (_mm_movemask_pd(fits) != 3) return false;
-    // r = floor(p) mod 61 (see above).
-    const __m128d bias = _mm_set1_pd(61.0 * 33554432.0 + 0.5), inv61 = _mm_set1_pd(1.0 / 61.0),
-                  r61 = _mm_set1_pd(61.0);
-    const __m128d vyz = _mm_add_pd(flyz, bias), vx = _mm_add_pd(flx, bias);
-    const __m128d qyz = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_mul_pd(vyz, inv61)));
-    const __m128d qx = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_mul_pd(vx, inv61)));
-    const __m128i ryz = _mm_cvttpd_epi32(_mm_sub_pd(vyz, _mm_mul_pd(qyz, r61)));  // {ry, rz, 0, 0}
-    const __m128i rx = _mm_cvttpd_epi32(_mm_sub_pd(vx, _mm_mul_pd(qx, r61)));     // {rx, 0, 0, 0}
+    Bbs61Pair s;
+    __m128d fl = _mm_cvtepi32_pd(_mm_cvttpd_epi32(p));  // INT_MIN beyond int32: such lanes do not fit
+    fl = _mm_sub_pd(fl, _mm_and_pd(_mm_cmplt_pd(p, fl), one));
+    s.f = _mm_max_pd(_mm_sub_pd(p, fl), _mm_setzero_pd());
+    s.fits = _mm_and_pd(_mm_cmplt_pd(_mm_and_pd(p, absMask), _mm_set1_pd(kSmallBound)), _mm_cmplt_pd(s.f, one));
+    const __m128d v = _mm_add_pd(fl, _mm_set1_pd(61.0 * 33554432.0 + 0.5));
+    const __m128d q = _mm_cvtepi32_pd(_mm_cvttpd_epi32(_mm_mul_pd(v, _mm_set1_pd(1.0 / 61.0))));
+    s.r = _mm_cvttpd_epi32(_mm_sub_pd(v, _mm_mul_pd(q, _mm_set1_pd(61.0))));
+    return s;
+}
+
+/// Two coordinates p[0], p[1] as two 8-byte loads, not one 16-byte one: a caller that has just
+/// stored the coordinates one by one (a grid loop) gets them by store forwarding, which a load
+/// spanning two stores defeats.  (The empty asm keeps the compiler from merging them into movupd.)
+inline __m128d loadPair(const double* p)
+{
+    __m128d lo = _mm_load_sd(p);
+    __asm__("" : "+x"(lo));
+    return _mm_loadh_pd(lo, p + 1);
+}
+
+inline __m128 flipSigns(__m128 d, __m128i m) { return _mm_castsi128_ps(_mm_xor_si128(_mm_castps_si128(d), m)); }
+
+/// fadeQuintic lane by lane: the same float operations in the same order.
+inline __m128 fadeQuintic4(__m128 f)
+{
+    return _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(f, f), f),
+                      _mm_add_ps(_mm_mul_ps(f, _mm_sub_ps(_mm_mul_ps(f, _mm_set1_ps(6.0f)), _mm_set1_ps(15.0f))),
+                                 _mm_set1_ps(10.0f)));
+}
+
+/// modifiedKernel<float, HashBbs61, 3, Direct>'s splitSmall + modifiedRaw3Lanes, on SSE2 lanes
+/// (the x86-64 baseline): false, with nothing written, where that kernel would not take its
+/// fast split (|p_a| >= 2^30, NaN, infinities) or where p - floor(p) rounds to 1 (p = -tiny).
+/// Otherwise the same bits (tests/noise/test_modified.cpp ScalarBbs61FastPathAtItsBounds): the
+/// split of splitBbs61Pair, the hashes as the 14-permutation tree (the tables above), and the dot
+/// products, sign flips, fade weights and lerps as modifiedRaw3Lanes' float operations in the
+/// same order, per lane.
+inline bool modified3Bbs61Sse2(const double* p, double* out)
+{
+    const Bbs61Pair x = splitBbs61Pair(_mm_load_sd(p));  // {x, 0}: lane 1 fits
+    const Bbs61Pair yz = splitBbs61Pair(loadPair(p + 1));
+    if (_mm_movemask_pd(_mm_and_pd(x.fits, yz.fits)) != 3) return false;
     // 16-bit words {ry, rz, rx, 0} times {62, 1, 1, 0}, adjacent pairs summed: {62 ry + rz, rx}.
-    const __m128i words = _mm_packs_epi32(_mm_unpacklo_epi64(ryz, rx), _mm_setzero_si128());
+    const __m128i words = _mm_packs_epi32(_mm_unpacklo_epi64(yz.r, x.r), _mm_setzero_si128());
     const uint64_t both = static_cast<uint64_t>(_mm_cvtsi128_si64(_mm_madd_epi16(words, _mm_set_epi16(0, 0, 0, 0, 0, 1, 1, 62))));
-    const uint8_t* yz = kBbs61PointTables.yz + static_cast<uint32_t>(both);
-    const uint16_t* xm = kBbs61PointTables.xmask + static_cast<uint32_t>(both >> 32);
+    const uint8_t* tyz = kBbs61PointTables.pair + static_cast<uint32_t>(both);
+    const uint16_t* xm = kBbs61PointTables.mask3 + static_cast<uint32_t>(both >> 32);
     // Lanes j = z + 2 y: (y0 z0), (y0 z1), (y1 z0), (y1 z1); words 0-3 corner x0, 4-7 corner x1.
-    const uint32_t t0 = yz[0], t1 = yz[1], t2 = yz[62], t3 = yz[63];
+    const uint32_t t0 = tyz[0], t1 = tyz[1], t2 = tyz[62], t3 = tyz[63];
     __m128i h = _mm_cvtsi32_si128(xm[t0]);
     h = _mm_insert_epi16(h, xm[t1], 1);
     h = _mm_insert_epi16(h, xm[t2], 2);
@@ -343,21 +376,18 @@ inline bool modified3Bbs61Sse2(const double* p, double* out)
     const __m128i sign = _mm_set1_epi32(int32_t(0x80000000u));
     const __m128i m0 = _mm_unpacklo_epi16(_mm_setzero_si128(), h), m1 = _mm_unpackhi_epi16(_mm_setzero_si128(), h);
     // f = {fx, 0, fy, fz} in float, g = f - 1, s = fadeQuintic(f) lane by lane.
-    const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(fx), _mm_cvtpd_ps(fyz));
+    const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(x.f), _mm_cvtpd_ps(yz.f));
     const __m128 g = _mm_sub_ps(f, _mm_set1_ps(1.0f));
-    const __m128 s = _mm_mul_ps(_mm_mul_ps(_mm_mul_ps(f, f), f),
-                                _mm_add_ps(_mm_mul_ps(f, _mm_sub_ps(_mm_mul_ps(f, _mm_set1_ps(6.0f)), _mm_set1_ps(15.0f))),
-                                           _mm_set1_ps(10.0f)));
+    const __m128 s = fadeQuintic4(f);
     const __m128 dx0 = _mm_shuffle_ps(f, f, 0), dx1 = _mm_shuffle_ps(g, g, 0);
-    const __m128 dy = _mm_shuffle_ps(f, g, _MM_SHUFFLE(2, 2, 2, 2));        // {fy, fy, gy, gy}
-    const __m128 dzw = _mm_unpackhi_ps(f, g);                               // {fy, gy, fz, gz}
-    const __m128 dz = _mm_movehl_ps(dzw, dzw);                              // {fz, gz, fz, gz}
-    auto flip = [](__m128 d, __m128i m) { return _mm_castsi128_ps(_mm_xor_si128(_mm_castps_si128(d), m)); };
+    const __m128 dy = _mm_shuffle_ps(f, g, _MM_SHUFFLE(2, 2, 2, 2));  // {fy, fy, gy, gy}
+    const __m128 dzw = _mm_unpackhi_ps(f, g);                         // {fy, gy, fz, gz}
+    const __m128 dz = _mm_movehl_ps(dzw, dzw);                        // {fz, gz, fz, gz}
     // signedTerm per axis, summed x + y, then + z.
-    const __m128 c0 = _mm_add_ps(_mm_add_ps(flip(dx0, _mm_slli_epi32(m0, 2)), flip(dy, _mm_and_si128(_mm_slli_epi32(m0, 1), sign))),
-                                 flip(dz, _mm_and_si128(m0, sign)));
-    const __m128 c1 = _mm_add_ps(_mm_add_ps(flip(dx1, _mm_slli_epi32(m1, 2)), flip(dy, _mm_and_si128(_mm_slli_epi32(m1, 1), sign))),
-                                 flip(dz, _mm_and_si128(m1, sign)));
+    const __m128 c0 = _mm_add_ps(_mm_add_ps(flipSigns(dx0, _mm_slli_epi32(m0, 2)), flipSigns(dy, _mm_and_si128(_mm_slli_epi32(m0, 1), sign))),
+                                 flipSigns(dz, _mm_and_si128(m0, sign)));
+    const __m128 c1 = _mm_add_ps(_mm_add_ps(flipSigns(dx1, _mm_slli_epi32(m1, 2)), flipSigns(dy, _mm_and_si128(_mm_slli_epi32(m1, 1), sign))),
+                                 flipSigns(dz, _mm_and_si128(m1, sign)));
     const __m128 v = _mm_add_ps(c0, _mm_mul_ps(_mm_shuffle_ps(s, s, 0), _mm_sub_ps(c1, c0)));  // lerp(s_x, x0, x1)
     const __m128 vb = _mm_movehl_ps(v, v);
     const __m128 w = _mm_add_ps(v, _mm_mul_ps(_mm_shuffle_ps(s, s, _MM_SHUFFLE(2, 2, 2, 2)), _mm_sub_ps(vb, v)));  // lerp(s_y, y0, y1)
@@ -367,13 +397,90 @@ inline bool modified3Bbs61Sse2(const double* p, double* out)
     return true;
 }
 
-/// The default spec's kernel (modified, bbs61, direct, float, 3D): the SSE2 path where it applies,
-/// else modifiedKernel itself.
-double modified3Bbs61Float(const Noise& self, const double* p, const uint64_t* period)
+/// modifiedKernel<float, HashBbs61, 4, Direct>'s splitSmall + modifiedRawDirectShared on SSE2
+/// lanes, as modified3Bbs61Sse2: the chain P(x + P(y + P(z + P(w)))) as 4 pair-table loads (z, w),
+/// 8 perm loads (y) and 16 sign-mask loads (x), 28 instead of 30; the 16 corners on 4 vectors,
+/// dots summed ((x + y) + z) + w and lerped x, y, z, w as modifiedRawDirectShared does per corner.
+inline bool modified4Bbs61Sse2(const double* p, double* out)
+{
+    const Bbs61Pair xy = splitBbs61Pair(loadPair(p));
+    const Bbs61Pair zw = splitBbs61Pair(loadPair(p + 2));
+    if (_mm_movemask_pd(_mm_and_pd(xy.fits, zw.fits)) != 3) return false;
+    // 16-bit words {rz, rw, rx, ry}; times {62, 1, 0, 0} pairwise summed: lane 0 = 62 rz + rw.
+    const __m128i words = _mm_packs_epi32(_mm_unpacklo_epi64(zw.r, xy.r), _mm_setzero_si128());
+    const uint32_t izw = static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_madd_epi16(words, _mm_set_epi16(0, 0, 0, 0, 0, 0, 1, 62))));
+    const uint64_t wxy = static_cast<uint64_t>(_mm_cvtsi128_si64(words));
+    const uint32_t rx = static_cast<uint32_t>(wxy >> 32) & 0xffffu, ry = static_cast<uint32_t>(wxy >> 48);
+    const uint8_t* tzw = kBbs61PointTables.pair + izw;
+    const uint8_t* py = kBbs61PointTables.perm + ry;
+    const uint16_t* xm = kBbs61PointTables.mask4 + rx;
+    // Lanes j = w + 2 z: (z0 w0), (z0 w1), (z1 w0), (z1 w1).
+    const uint32_t t0 = tzw[0], t1 = tzw[1], t2 = tzw[62], t3 = tzw[63];
+    const uint32_t u0[4] = {py[t0], py[t1], py[t2], py[t3]};          // y0
+    const uint32_t u1[4] = {py[t0 + 1], py[t1 + 1], py[t2 + 1], py[t3 + 1]};  // y1
+    // h0: corners y0 (words 0-3 x0, 4-7 x1), h1: corners y1.
+    __m128i h0 = _mm_cvtsi32_si128(xm[u0[0]]);
+    h0 = _mm_insert_epi16(h0, xm[u0[1]], 1);
+    h0 = _mm_insert_epi16(h0, xm[u0[2]], 2);
+    h0 = _mm_insert_epi16(h0, xm[u0[3]], 3);
+    h0 = _mm_insert_epi16(h0, xm[u0[0] + 1], 4);
+    h0 = _mm_insert_epi16(h0, xm[u0[1] + 1], 5);
+    h0 = _mm_insert_epi16(h0, xm[u0[2] + 1], 6);
+    h0 = _mm_insert_epi16(h0, xm[u0[3] + 1], 7);
+    __m128i h1 = _mm_cvtsi32_si128(xm[u1[0]]);
+    h1 = _mm_insert_epi16(h1, xm[u1[1]], 1);
+    h1 = _mm_insert_epi16(h1, xm[u1[2]], 2);
+    h1 = _mm_insert_epi16(h1, xm[u1[3]], 3);
+    h1 = _mm_insert_epi16(h1, xm[u1[0] + 1], 4);
+    h1 = _mm_insert_epi16(h1, xm[u1[1] + 1], 5);
+    h1 = _mm_insert_epi16(h1, xm[u1[2] + 1], 6);
+    h1 = _mm_insert_epi16(h1, xm[u1[3] + 1], 7);
+    const __m128i zero = _mm_setzero_si128();
+    // m[x + 2 y]: sign bits at 28 (x), 29 (y), 30 (z), 31 (w) of each lane.
+    const __m128i m[4] = {_mm_unpacklo_epi16(zero, h0), _mm_unpackhi_epi16(zero, h0), _mm_unpacklo_epi16(zero, h1),
+                          _mm_unpackhi_epi16(zero, h1)};
+    // f = {fx, fy, fz, fw} in float, g = f - 1, s = fadeQuintic(f).
+    const __m128 f = _mm_movelh_ps(_mm_cvtpd_ps(xy.f), _mm_cvtpd_ps(zw.f));
+    const __m128 g = _mm_sub_ps(f, _mm_set1_ps(1.0f));
+    const __m128 s = fadeQuintic4(f);
+    const __m128 d[2][2] = {{_mm_shuffle_ps(f, f, 0), _mm_shuffle_ps(g, g, 0)},    // dx: x0, x1
+                            {_mm_shuffle_ps(f, f, 0x55), _mm_shuffle_ps(g, g, 0x55)}};  // dy: y0, y1
+    const __m128 dz = _mm_shuffle_ps(f, g, _MM_SHUFFLE(2, 2, 2, 2));  // {fz, fz, gz, gz}
+    const __m128 dfw = _mm_unpackhi_ps(f, g);                         // {fz, gz, fw, gw}
+    const __m128 dw = _mm_movehl_ps(dfw, dfw);                        // {fw, gw, fw, gw}
+    const __m128i sign = _mm_set1_epi32(int32_t(0x80000000u));
+    __m128 c[4];
+    for (int k = 0; k < 4; ++k) {
+        const __m128i mk = m[k];
+        const __m128 dxy = _mm_add_ps(flipSigns(d[0][k & 1], _mm_slli_epi32(mk, 3)),
+                                      flipSigns(d[1][k >> 1], _mm_and_si128(_mm_slli_epi32(mk, 2), sign)));
+        c[k] = _mm_add_ps(_mm_add_ps(dxy, flipSigns(dz, _mm_and_si128(_mm_slli_epi32(mk, 1), sign))),
+                          flipSigns(dw, _mm_and_si128(mk, sign)));
+    }
+    const __m128 sx = _mm_shuffle_ps(s, s, 0), sy = _mm_shuffle_ps(s, s, 0x55);
+    const __m128 a0 = _mm_add_ps(c[0], _mm_mul_ps(sx, _mm_sub_ps(c[1], c[0])));  // lerp(s_x), y0
+    const __m128 a1 = _mm_add_ps(c[2], _mm_mul_ps(sx, _mm_sub_ps(c[3], c[2])));  // lerp(s_x), y1
+    const __m128 b = _mm_add_ps(a0, _mm_mul_ps(sy, _mm_sub_ps(a1, a0)));          // lerp(s_y)
+    const __m128 bh = _mm_movehl_ps(b, b);
+    const __m128 e = _mm_add_ps(b, _mm_mul_ps(_mm_shuffle_ps(s, s, 0xaa), _mm_sub_ps(bh, b)));  // lerp(s_z): {w0, w1}
+    const float e0 = _mm_cvtss_f32(e), e1 = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 1));
+    const float raw = lerp(_mm_cvtss_f32(_mm_shuffle_ps(s, s, 0xff)), e0, e1);
+    *out = double(float(2.0f / 4.0f) * raw);
+    return true;
+}
+
+/// The default spec's kernels (modified, bbs61, direct, float, 3D and 4D): the SSE2 path where it
+/// applies, else modifiedKernel itself.
+template <int N>
+double modifiedBbs61Float(const Noise& self, const double* p, const uint64_t* period)
 {
     double r;
-    if ((period[0] | period[1] | period[2]) == 0 && modified3Bbs61Sse2(p, &r)) return r;
-    return modifiedKernel<float, HashBbs61, 3, Mode::Direct>(self, p, period);
+    if constexpr (N == 3) {
+        if ((period[0] | period[1] | period[2]) == 0 && modified3Bbs61Sse2(p, &r)) return r;
+    } else {
+        if ((period[0] | period[1] | period[2] | period[3]) == 0 && modified4Bbs61Sse2(p, &r)) return r;
+    }
+    return modifiedKernel<float, HashBbs61, N, Mode::Direct>(self, p, period);
 }
 #endif
 
@@ -482,9 +589,9 @@ Noise::KernelFn pickHashed(const NoiseSpec& spec)
         case Variant::ValueLinear: return &valueKernel<RealT, HashT, N, false>;
         case Variant::ValueCubic: return &valueKernel<RealT, HashT, N, true>;
         case Variant::Modified:
-#if defined(__SSE2__)
-            if constexpr (N == 3 && std::is_same_v<RealT, float> && std::is_same_v<HashT, HashBbs61>)
-                if (spec.mode == Mode::Direct) return &modified3Bbs61Float;
+#if VOXNOISE_SCALAR_SSE2
+            if constexpr ((N == 3 || N == 4) && std::is_same_v<RealT, float> && std::is_same_v<HashT, HashBbs61>)
+                if (spec.mode == Mode::Direct) return &modifiedBbs61Float<N>;
 #endif
             if (spec.mode == Mode::Direct) return &modifiedKernel<RealT, HashT, N, Mode::Direct>;
             if constexpr (N >= 3)

@@ -454,15 +454,16 @@ TEST(Modified, SharedChainEqualsDirectBitForBit)
 
 namespace {
 
-/// modified_3 (bbs61, float) from the layers: splitAxis per axis, modifiedRawDirect (chainHash per
-/// corner), float(2/3) times raw; 0 for a non-finite coordinate.
-double referenceBbs61Float3(const double* p, const uint64_t* period)
+/// modified_n (bbs61, float) from the layers: splitAxis per axis, modifiedRawDirect (chainHash per
+/// corner), float(2/n) times raw; 0 for a non-finite coordinate.
+template <int N>
+double referenceBbs61Float(const double* p, const uint64_t* period)
 {
-    for (int a = 0; a < 3; ++a)
+    for (int a = 0; a < N; ++a)
         if (!std::isfinite(p[a])) return 0.0;
-    AxisSplit s[3];
-    for (int a = 0; a < 3; ++a) s[a] = splitAxis(p[a], period[a], HashBbs61::kRing);
-    return double(float(2.0f / 3.0f) * modifiedRawDirect<float, HashBbs61, 3>(s));
+    AxisSplit s[N];
+    for (int a = 0; a < N; ++a) s[a] = splitAxis(p[a], period[a], HashBbs61::kRing);
+    return double(float(2.0f / float(N)) * modifiedRawDirect<float, HashBbs61, N>(s));
 }
 
 /// Coordinates at the bounds of the default spec's fast scalar 3D path (noise.cpp,
@@ -496,48 +497,61 @@ std::vector<double> fastPathEdgeCoordinates()
 
 }  // namespace
 
-TEST(Modified, ScalarBbs61FastPathAtItsBounds)
+namespace {
+
+template <int N>
+void expectFastPathEqualsLayers()
 {
-    const Noise noise(NoiseSpec{}, 3);  // modified, bbs61, direct, float: the fast path's spec
+    const Noise noise(NoiseSpec{}, N);  // modified, bbs61, direct, float: the fast paths' spec
     const std::vector<double> coords = fastPathEdgeCoordinates();
-    std::mt19937_64 rng(61);
+    std::mt19937_64 rng(61 + N);
     std::uniform_int_distribution<size_t> pick(0, coords.size() - 1);
     std::uniform_real_distribution<double> u(-256.0, 256.0);
-    const uint64_t none[3] = {0, 0, 0};
-    const uint64_t periods[3][3] = {{0, 0, 5}, {7, 0, 0}, {0, 122, 0}};
+    const uint64_t none[4] = {0, 0, 0, 0};
+    const uint64_t periods[4][4] = {{0, 0, 5, 0}, {7, 0, 0, 0}, {0, 122, 0, 0}, {0, 0, 0, 3}};
     int checked = 0;
     auto expectSame = [&](const double* p) {
-        const double want = referenceBbs61Float3(p, none), got = noise.eval(p);
+        const double want = referenceBbs61Float<N>(p, none), got = noise.eval(p);
         ASSERT_EQ(std::memcmp(&want, &got, sizeof want), 0)
-            << "(" << p[0] << ", " << p[1] << ", " << p[2] << "): " << want << " vs " << got;
+            << N << "D (" << p[0] << ", " << p[1] << ", " << p[2] << ", " << p[N - 1] << "): " << want << " vs " << got;
         // With axis periods the kernel must leave the fast path: the periodic reference.
-        const uint64_t* per = periods[checked % 3];
-        const double wantP = referenceBbs61Float3(p, per), gotP = noise.eval(p, per);
+        const uint64_t* per = periods[checked % N];
+        const double wantP = referenceBbs61Float<N>(p, per), gotP = noise.eval(p, per);
         ASSERT_EQ(std::memcmp(&wantP, &gotP, sizeof wantP), 0)
-            << "periodic (" << p[0] << ", " << p[1] << ", " << p[2] << "): " << wantP << " vs " << gotP;
+            << N << "D periodic (" << p[0] << ", " << p[1] << ", " << p[2] << ", " << p[N - 1] << "): " << wantP
+            << " vs " << gotP;
         ++checked;
     };
     // Each edge coordinate on each axis, the others ordinary; then random mixes of edges.
     for (double c : coords)
-        for (int a = 0; a < 3; ++a) {
-            double p[3] = {u(rng), u(rng), u(rng)};
+        for (int a = 0; a < N; ++a) {
+            double p[N];
+            for (double& x : p) x = u(rng);
             p[a] = c;
             expectSame(p);
         }
     for (int i = 0; i < 20000; ++i) {
-        double p[3];
+        double p[N];
         for (double& x : p) x = (i % 4 == 3) ? u(rng) : coords[pick(rng)];
         expectSame(p);
     }
     // -0 on one or more axes at lattice points, where the result is a signed zero: f = p - floor(p)
     // is +0 for p = -0 as for +0, and so must the result's sign be.
-    for (int mask = 1; mask < 8; ++mask)
-        for (int k = -61; k <= 61; ++k)
-            for (int m = -61; m <= 61; ++m) {
-                const double lat[3] = {double(k), double(m), double(k + m)};
-                double p[3];
-                for (int a = 0; a < 3; ++a) p[a] = ((mask >> a) & 1) ? -0.0 : lat[a];
+    for (int mask = 1; mask < (1 << N); ++mask)
+        for (int k = -61; k <= 61; k += (N == 3 ? 1 : 2))
+            for (int m = -61; m <= 61; m += (N == 3 ? 1 : 2)) {
+                const double lat[4] = {double(k), double(m), double(k + m), double(k - m)};
+                double p[N];
+                for (int a = 0; a < N; ++a) p[a] = ((mask >> a) & 1) ? -0.0 : lat[a];
                 expectSame(p);
             }
-    EXPECT_GT(checked, 120000);
+    EXPECT_GT(checked, 40000);
+}
+
+}  // namespace
+
+TEST(Modified, ScalarBbs61FastPathAtItsBounds)
+{
+    expectFastPathEqualsLayers<3>();
+    expectFastPathEqualsLayers<4>();
 }
