@@ -29,6 +29,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <future>
@@ -40,6 +41,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include <sys/mman.h>
 #include <unistd.h>
 
 namespace voxnoise::volumes {
@@ -367,24 +369,42 @@ void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
 }
 
 /// Bytes appended in chunks that never move (a leaf's serialised bytes stay where they were put).
+/// A leaf is serialised straight into its chunk (room(), then commit()): no copy.  The chunks are
+/// 8 MiB, 2 MiB aligned and madvise(MADV_HUGEPAGE)'d (where the kernel has transparent huge pages
+/// on "madvise"), so that the first touch of the frame's ~file-size of bytes takes one page fault
+/// per 2 MiB, not per 4 KiB (perf at 0.005: the faults of the 4 KiB pages and the copy were ~9% of
+/// the frame's samples).
 class ByteArena {
 public:
-    LeafBytes append(const char* data, size_t n)
+    /// Where the next leaf's bytes go (room for kMaxLeafBytes).
+    char* room()
     {
-        if (mChunks.empty() || mUsed + n > kChunk) {
-            mChunks.emplace_back(new char[kChunk]);
+        if (mChunks.empty() || mUsed + kMaxLeafBytes > kChunk) {
+            void* p = std::aligned_alloc(kAlign, kChunk);
+            if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+            madvise(p, kChunk, MADV_HUGEPAGE);  // advice only: no error matters
+#endif
+            mChunks.emplace_back(static_cast<char*>(p));
             mUsed = 0;
         }
+        return mChunks.back().get() + mUsed;
+    }
+    /// The @a n bytes written at room() kept.
+    LeafBytes commit(size_t n)
+    {
         char* at = mChunks.back().get() + mUsed;
-        std::memcpy(at, data, n);
         mUsed += n;
         return {at, n};
     }
 
 private:
-    static constexpr size_t kChunk = size_t(1) << 20;
+    struct Free {
+        void operator()(char* p) const { std::free(p); }
+    };
+    static constexpr size_t kAlign = size_t(2) << 20, kChunk = size_t(8) << 20;
     static_assert(kChunk >= kMaxLeafBytes);
-    std::vector<std::unique_ptr<char[]>> mChunks;
+    std::vector<std::unique_ptr<char, Free>> mChunks;
     size_t mUsed = 0;
 };
 
@@ -1032,8 +1052,7 @@ private:
                 tile = v[0];
                 return;
             }
-            alignas(64) char buf[kMaxLeafBytes];
-            bytes = arena.append(buf, serializeActiveValues(words, v, mF.out.compression, buf));
+            bytes = arena.commit(serializeActiveValues(words, v, mF.out.compression, arena.room()));
             leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), origin(l), 0.0f, false);
             leaf->setValueMask(mask);
         };

@@ -2,6 +2,7 @@
 #include "look_stats.h"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
 namespace voxnoise::volumes {
@@ -28,17 +29,35 @@ void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values,
     Local& local = mLocal.local();
     local.max = std::max(local.max, leafMax);
     const float near = leafMax - kTopBand;
-    for (int v = 0; v < 512; ++v) {
-        if (!on[v]) continue;
-        const float value = values[v];
-        const int64_t c[3] = {int64_t(origin.x()) + (v >> 6), int64_t(origin.y()) + ((v >> 3) & 7), int64_t(origin.z()) + (v & 7)};
-        bool face = false;
-        for (int a = 0; a < 3; ++a) face = face || c[a] == mDomain.lo[size_t(a)] || c[a] == mDomain.hi[size_t(a)];
-        local.boundary += face && value > kBoundaryDensity ? 1 : 0;
-        if (value >= near) local.nearTop.push_back(value);
-        const int64_t x = c[0] - mDomain.lo[0], y = c[1] - mDomain.lo[1];
-        if (mMapOutline && x >= 0 && x < mNx && y >= 0 && y < mNy)  // the fill keeps to the domain
-            mColumn[size_t(x * mNy + y)].store(1, std::memory_order_relaxed);
+    // The same three sums as voxel by voxel, cheaper: the values near the top by a branch-light
+    // scan; the faces only in a leaf that has a voxel on one; the columns from the leaf's 64
+    // (x, y) rows of 8 flags (a row holds an active voxel iff its 8 bytes are not all 0).
+    for (int v = 0; v < 512; ++v)
+        if (on[v] && values[v] >= near) local.nearTop.push_back(values[v]);
+    const int64_t o[3] = {int64_t(origin.x()), int64_t(origin.y()), int64_t(origin.z())};
+    bool touches = false;
+    for (int a = 0; a < 3; ++a) {
+        const int64_t lo = mDomain.lo[size_t(a)], hi = mDomain.hi[size_t(a)];
+        touches = touches || (lo >= o[a] && lo <= o[a] + 7) || (hi >= o[a] && hi <= o[a] + 7);
+    }
+    if (touches) {
+        for (int v = 0; v < 512; ++v) {
+            if (!on[v]) continue;
+            const int64_t c[3] = {o[0] + (v >> 6), o[1] + ((v >> 3) & 7), o[2] + (v & 7)};
+            bool face = false;
+            for (int a = 0; a < 3; ++a) face = face || c[a] == mDomain.lo[size_t(a)] || c[a] == mDomain.hi[size_t(a)];
+            local.boundary += face && values[v] > kBoundaryDensity ? 1 : 0;
+        }
+    }
+    if (mMapOutline) {
+        for (int r = 0; r < 64; ++r) {  // r = 8 x + y
+            uint64_t row;
+            std::memcpy(&row, on + r * 8, 8);
+            if (!row) continue;
+            const int64_t x = o[0] + (r >> 3) - mDomain.lo[0], y = o[1] + (r & 7) - mDomain.lo[1];
+            if (x >= 0 && x < mNx && y >= 0 && y < mNy)  // the fill keeps to the domain
+                mColumn[size_t(x * mNy + y)].store(1, std::memory_order_relaxed);
+        }
     }
     if (local.nearTop.size() > kPruneAt) {
         const float keep = local.max - kTopBand;  // the frame's top is at least this thread's
