@@ -193,6 +193,22 @@ VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, si
     }
 }
 
+/// Bit x set where x slice x of a leaf's 512 flags (bytes 0 or 1) holds a 1.
+unsigned slicesHolding(const uint8_t* flags)
+{
+    unsigned bits = 0;
+    for (int x = 0; x < 8; ++x) {
+        uint64_t any = 0;
+        for (int w = 0; w < 8; ++w) {
+            uint64_t word;
+            std::memcpy(&word, flags + x * 64 + w * 8, 8);
+            any |= word;
+        }
+        bits |= unsigned(any != 0) << x;
+    }
+    return bits;
+}
+
 int lowestSlice(unsigned bits) { return __builtin_ctz(bits); }
 int highestSlice(unsigned bits) { return 31 - __builtin_clz(bits); }
 
@@ -876,14 +892,23 @@ private:
         for (int k = l; k < l1; ++k) {
             // The density without erosion on the slices with support; 0 (inactive) wherever the
             // voxel is not alive: outside the domain, decided by the envelope, or stopped early.
+            // Composed only from the first x slice holding an alive voxel to the last (a dead
+            // voxel's density is 0 whatever the composition gives).
             const size_t off = size_t(k) * 512;
-            const size_t v0k = size_t(lowestSlice(mSupportSlices[k])) * 64, v1k = size_t(highestSlice(mSupportSlices[k]) + 1) * 64;
+            const uint8_t* a = alive + (off - off0);
             double* d = mB.d.data() + off;
+            const unsigned aliveSlices = slicesHolding(a);
+            if (!aliveSlices) {
+                std::fill(d, d + 512, 0.0);
+                mAboveSlices[k] = 0;
+                mHoldsDensity[k] = false;
+                continue;
+            }
+            const size_t v0k = size_t(lowestSlice(aliveSlices)) * 64, v1k = size_t(highestSlice(aliveSlices) + 1) * 64;
             std::fill(d, d + v0k, 0.0);
             std::fill(d + v1k, d + 512, 0.0);
             mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
-            const uint8_t* a = alive + (off - off0);
-            for (int v = 0; v < 512; ++v) d[v] = a[v] ? d[v] : 0.0;
+            for (size_t v = v0k; v < v1k; ++v) d[v] = a[v] ? d[v] : 0.0;
             mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
             mHoldsDensity[k] = mAboveSlices[k] != 0;
         }
