@@ -149,18 +149,61 @@ VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float th
     for (size_t v = 0; v < count; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
 }
 
-/// The per-octave early exit over one x slice (64 voxels): alive[v] cleared where the partial
-/// sum plus @a rest is at most the limit; returns how many stopped.  No branch per voxel (a dead
-/// voxel's sum is stale, compared but never used), so that it vectorises.
-VOXNOISE_FILL_CLONES unsigned stopBelowLimit(const double* sum, const double* limit, double rest, uint8_t* alive)
+/// One evalGrid result (a box of the stretch, x-major, z fastest) added into the octave sums, and
+/// the per-octave early exit of those voxels at once: what the box's octave add and then
+/// stopBelowLimit over its slices did, in the same operations (a voxel's sum is final for the
+/// octave once its box is added; a voxel outside every box is dead already).
+struct PieceAdd {
+    double* sum;
+    const double* limit;
+    uint8_t* alive;
+    int lx0, y0, z0, nbx, nby, nbz;  ///< the box: first x slice of the stretch, first y, z; extents
+    double weight, rest;             ///< the octave's weight; the bound of the octaves left + margin
+    bool absValue, init;             ///< turbulence (w |v|); the first octave (sum = 0 + w v)
+};
+
+template <bool Abs, bool Init>
+inline __attribute__((always_inline)) unsigned addRow(double* su, const double* lim, uint8_t* al, const float* v, int n, double w,
+                                                      double rest)
 {
     unsigned stopped = 0;
-    for (int v = 0; v < 64; ++v) {
-        const unsigned stop = unsigned(alive[v]) & unsigned(sum[v] + rest <= limit[v]);  // alive is 0 or 1
+    for (int k = 0; k < n; ++k) {
+        const double t = Abs ? std::fabs(double(v[k])) : double(v[k]);
+        const double x = (Init ? 0.0 : su[k]) + w * t;
+        su[k] = x;
+        const unsigned stop = unsigned(al[k]) & unsigned(x + rest <= lim[k]);  // alive is 0 or 1
         stopped += stop;
-        alive[v] = uint8_t(unsigned(alive[v]) ^ stop);
+        al[k] = uint8_t(unsigned(al[k]) ^ stop);
     }
     return stopped;
+}
+
+template <bool Abs, bool Init>
+inline __attribute__((always_inline)) unsigned addPieceT(const PieceAdd& p, const float* v)
+{
+    unsigned stopped = 0;
+    for (int i = 0; i < p.nbx; ++i) {
+        const int lx = p.lx0 + i;
+        const size_t base = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(p.y0) * 8 + size_t(p.z0);
+        const float* vi = v + size_t(i) * size_t(p.nby) * size_t(p.nbz);
+        if (p.nbz == 8) {  // whole z rows: the box's rows are contiguous in the sums too
+            stopped += addRow<Abs, Init>(p.sum + base, p.limit + base, p.alive + base, vi, p.nby * 8, p.weight, p.rest);
+            continue;
+        }
+        for (int j = 0; j < p.nby; ++j) {
+            const size_t u = base + size_t(j) * 8;
+            stopped += addRow<Abs, Init>(p.sum + u, p.limit + u, p.alive + u, vi + size_t(j) * size_t(p.nbz), p.nbz, p.weight, p.rest);
+        }
+    }
+    return stopped;
+}
+
+/// The octave values @a v of the box @a p added to the sums, the early exit applied; returns how
+/// many voxels stopped.
+VOXNOISE_FILL_CLONES unsigned addPiece(const PieceAdd& p, const float* v)
+{
+    if (p.absValue) return p.init ? addPieceT<true, true>(p, v) : addPieceT<true, false>(p, v);
+    return p.init ? addPieceT<false, true>(p, v) : addPieceT<false, false>(p, v);
 }
 
 /// alive[v] = 1 where voxel v of a leaf is in a slice of @a slices, inside the domain (@a in null:
@@ -841,12 +884,17 @@ private:
                 // consecutive slices in one box while the box has at most kBoxSlack more voxels
                 // than the slices' own extents (the deep inside: one box of whole slices; the rim:
                 // a box per few slices).
+                // The early exit (in addPiece, box by box): partial sum + the rest's bound + margin
+                // <= limit: below the threshold.
+                const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
+                uint64_t stopped = 0;
                 constexpr double kBoxSlack = 1.04;
                 int bx0 = -1, by0 = 0, by1 = 0, bz0 = 0, bz1 = 0;
                 uint64_t own = 0;
                 auto flush = [&](int bx1) {
                     if (bx0 < 0) return;
-                    octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    stopped += octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, rest, bx0, bx1, by0, by1,
+                                         bz0, bz1);
                     const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
                     evaluated += box;
                     if (oi == 0) mF.baseVoxels += box;
@@ -874,14 +922,6 @@ private:
                     own = area;
                 }
                 flush(nx);
-                // The early exit: partial sum + the rest's bound + margin <= limit: below the threshold.
-                const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
-                uint64_t stopped = 0;
-                for (int lx = 0; lx < nx; ++lx) {
-                    if (!ym[lx]) continue;
-                    const size_t u = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
-                    stopped += stopBelowLimit(sum + u, lim + u, rest, alive + u);
-                }
                 saved += stopped * uint64_t(K - 1 - oi);
             }
         }
@@ -929,32 +969,20 @@ private:
 
     /// One octave (index @a ok of the plan) of the base noise over the box [x0, x1) x [y0, y1) x
     /// [z0, z1) of the stretch whose first voxel is @a o, added to the sums (@a init: the first
-    /// octave, sum = 0 + w v).
-    void octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
-                   bool init, int x0, int x1, int y0, int y1, int z0, int z1)
+    /// octave, sum = 0 + w v), and the early exit of its voxels (@a rest); returns how many stopped.
+    unsigned octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
+                       bool init, double rest, int x0, int x1, int y0, int y1, int z0, int z1)
     {
         const OctavePlan& plan = mF.plan;
         const std::array<OctavePlan::AxisTable, 3>& ax = plan.axes[ok];
         const int dims = plan.dims;
         const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
-        double* const sum = mB.sum.data();
         float* const vals = mB.values.data();
-        const double w = oc.weight;
+        unsigned stopped = 0;
         auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
-            for (int i = 0; i < nbx; ++i) {
-                const int lx = x0 + bx + i;
-                for (int j = 0; j < nby; ++j) {
-                    double* su = sum + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(y0 + by + j) * 8 + size_t(z0 + bz);
-                    const float* vr = v + (size_t(i) * size_t(nby) + size_t(j)) * size_t(nbz);
-                    if (absValue) {
-                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * std::fabs(double(vr[k]));
-                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * std::fabs(double(vr[k]));
-                    } else {
-                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * double(vr[k]);
-                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * double(vr[k]);
-                    }
-                }
-            }
+            const PieceAdd p{mB.sum.data(), mB.limit.data(), mB.alive.data(), x0 + bx, y0 + by, z0 + bz, nbx, nby, nbz,
+                             oc.weight, rest, absValue, init};
+            stopped += addPiece(p, v);
         };
         if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
             const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
@@ -972,7 +1000,7 @@ private:
                     }
             noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
             add(0, cx, 0, cy, 0, cz, vals);
-            return;
+            return stopped;
         }
         std::vector<AxisPiece>* pc = mB.boxPieces;
         windowPieces(ax[0], o[0] + x0, o[0] + x1, pc[0]);
@@ -999,6 +1027,7 @@ private:
                     noise::evalGrid(noiseFn, gs, vals);
                     add(px.begin, px.count, py.begin, py.count, pz.begin, pz.count, vals);
                 }
+        return stopped;
     }
 
     /// Pass "erosion": the erosion noise, one evalGrid per stretch of leaves that still hold
