@@ -861,11 +861,13 @@ private:
         const auto tn = std::chrono::steady_clock::now();
         if (undecidedCount > 0) {
             mF.baseLeaves += uint64_t(l1 - l);
+            uint8_t ym[64], zm[64];
             for (int oi = 0; oi < K; ++oi) {
                 const OctavePlan::Octave& octave = plan.octaves[size_t(oi)];
-                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1).
-                uint8_t ym[64], zm[64];
+                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1); a slice
+                // with none alive after an octave has none after the next.
                 for (int lx = 0; lx < nx; ++lx) {
+                    if (oi > 0 && !ym[lx]) continue;
                     const uint8_t* row = alive + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
                     uint64_t any = 0;
                     unsigned ybits = 0;
@@ -875,10 +877,10 @@ private:
                         any |= w;
                         ybits |= unsigned(w != 0) << y;
                     }
-                    unsigned zbits = 0;
-                    for (int z = 0; z < 8; ++z) zbits |= unsigned((any >> (8 * z)) & 1u) << z;
+                    // Byte z's bit 0 to bit z: the product's terms x_z 2^(8z + 56 - 7z) land on
+                    // bit 56 + z, the others on distinct bits below 56 (no carry) or above 63.
                     ym[lx] = uint8_t(ybits);
-                    zm[lx] = uint8_t(zbits);
+                    zm[lx] = uint8_t((any * 0x0102040810204080ull) >> 56);
                 }
                 // Boxes: runs of x slices holding an alive voxel, each slice to its y and z extent,
                 // consecutive slices in one box while the box has at most kBoxSlack more voxels
