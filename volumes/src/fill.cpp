@@ -823,12 +823,18 @@ private:
         return count;
     }
 
+    /// The limits of the stretch [l, l1)'s voxels, on each leaf's slices with support (the only
+    /// ones read: markUndecided masks the others, and the boxes hold undecided voxels only).
     void limitsOf(int l, int l1, double* limits) const
     {
-        const size_t nv = size_t(l1 - l) * 512;
         const NoiseLimit& lim = mF.plan.limit;
-        if (lim.constant) std::fill(limits, limits + nv, lim.value);
-        else noiseLimits(lim, mB.e.data() + size_t(l) * 512, nv, limits);
+        for (int k = l; k < l1; ++k) {
+            if (!mSupportSlices[k]) continue;
+            const size_t v0 = size_t(lowestSlice(mSupportSlices[k])) * 64, v1 = size_t(highestSlice(mSupportSlices[k]) + 1) * 64;
+            double* out = limits + size_t(k - l) * 512;
+            if (lim.constant) std::fill(out + v0, out + v1, lim.value);
+            else noiseLimits(lim, mB.e.data() + size_t(k) * 512 + v0, v1 - v0, out + v0);
+        }
     }
 
     /// The undecided voxels' count where the fractal is evaluated whole (no OctavePlan).
@@ -846,7 +852,7 @@ private:
     void octaveStretch(int l, int l1)
     {
         const OctavePlan& plan = mF.plan;
-        const size_t nv = size_t(l1 - l) * 512, off0 = size_t(l) * 512;
+        const size_t off0 = size_t(l) * 512;
         double* const lim = mB.limit.data();
         double* const sum = mB.sum.data();
         uint8_t* const alive = mB.alive.data();
@@ -930,7 +936,6 @@ private:
         mF.noiseNanos += nanosSince(tn);
         mF.voxelOctaves += evaluated;
         mF.voxelOctavesSaved += saved;
-        aliveNoise(sum, alive, nv, n);
         for (int k = l; k < l1; ++k) {
             // The density without erosion on the slices with support; 0 (inactive) wherever the
             // voxel is not alive: outside the domain, decided by the envelope, or stopped early.
@@ -947,6 +952,9 @@ private:
                 continue;
             }
             const size_t v0k = size_t(lowestSlice(aliveSlices)) * 64, v1k = size_t(highestSlice(aliveSlices) + 1) * 64;
+            // The base noise where alive, 0 where dead, on these slices only: the composition here
+            // and the erosion's select (float(d) > threshold: alive) use no other value of n.
+            aliveNoise(sum + (off - off0) + v0k, a + v0k, v1k - v0k, n + (off - off0) + v0k);
             std::fill(d, d + v0k, 0.0);
             std::fill(d + v1k, d + 512, 0.0);
             mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
