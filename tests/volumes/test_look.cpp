@@ -1,5 +1,6 @@
 /// @file test_look.cpp  The look figures of a frame (volumes/src/look_stats.h) for every example and the default: no plateau, no cut by the domain, no slab.
 #include "volumes_test_util.h"
+#include "look_stats.h"
 
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
@@ -10,6 +11,8 @@
 #include <climits>
 #include <cstdint>
 #include <fstream>
+#include <random>
+#include <vector>
 #include <limits>
 #include <set>
 #include <string>
@@ -150,4 +153,56 @@ TEST(Look, TheFillsFiguresAreThoseOfTheFileItWrites)
         EXPECT_EQ(fill.boundaryVoxels, file.boundaryVoxels);
         EXPECT_EQ(fill.outlineCover, file.outlineCover);
     }
+}
+
+TEST(Look, TheLeafFiguresEqualAVoxelByVoxelCount)
+{
+    // LookAccumulator::addLeaf against the figures' definitions counted voxel by voxel, on leaves
+    // that cross every face of a small domain (the fill's fade keeps real frames' faces empty,
+    // so only this exercises the boundary count), with plateaus near the top.
+    IndexBox domain;
+    domain.lo = {-5, 3, 0};
+    domain.hi = {20, 18, 11};
+    std::mt19937 rng(14);
+    std::uniform_int_distribution<int> coord(-12, 24), coin(0, 3);
+    std::uniform_real_distribution<float> value(0.0f, 1.0f);
+    LookAccumulator look(domain);
+    uint64_t boundary = 0;
+    std::vector<float> actives;
+    std::set<std::pair<int64_t, int64_t>> columns;
+    for (int leaf = 0; leaf < 400; ++leaf) {
+        const openvdb::Coord o(coord(rng), coord(rng), coord(rng));
+        float values[512];
+        uint8_t on[512];
+        for (int v = 0; v < 512; ++v) {
+            const int64_t c[3] = {int64_t(o.x()) + (v >> 6), int64_t(o.y()) + ((v >> 3) & 7), int64_t(o.z()) + (v & 7)};
+            bool inside = true;
+            for (int a = 0; a < 3; ++a) inside = inside && c[a] >= domain.lo[size_t(a)] && c[a] <= domain.hi[size_t(a)];
+            on[v] = inside && coin(rng) != 0 ? 1 : 0;
+            const int kind = coin(rng);
+            values[v] = on[v] ? (kind == 0 ? 0.5e-3f : kind == 1 ? 0.9995f : value(rng)) : 0.0f;
+            if (!on[v]) continue;
+            actives.push_back(values[v]);
+            bool face = false;
+            for (int a = 0; a < 3; ++a) face = face || c[a] == domain.lo[size_t(a)] || c[a] == domain.hi[size_t(a)];
+            boundary += face && values[v] > 1e-3f ? 1 : 0;
+            columns.insert({c[0], c[1]});
+        }
+        look.addLeaf(o, values, on);
+    }
+    ASSERT_FALSE(actives.empty());
+    const float top = *std::max_element(actives.begin(), actives.end());
+    uint64_t atTop = 0;
+    for (float x : actives) atTop += x >= top - 1e-3f ? 1 : 0;
+    int64_t x0 = INT64_MAX, x1 = INT64_MIN, y0 = INT64_MAX, y1 = INT64_MIN;
+    for (const auto& [x, y] : columns) {
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+    FrameStats st;
+    look.finish(top, st);
+    EXPECT_GT(boundary, 100u);
+    EXPECT_EQ(st.boundaryVoxels, boundary);
+    EXPECT_GT(atTop, 100u);
+    EXPECT_EQ(st.maxValueVoxels, atTop);
+    EXPECT_DOUBLE_EQ(st.outlineCover, double(columns.size()) / (double(x1 - x0 + 1) * double(y1 - y0 + 1)));
 }
