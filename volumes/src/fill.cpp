@@ -1055,7 +1055,10 @@ private:
             mF.noiseNanos += nanosSince(tn);
             mF.erosionVoxels += uint64_t(g.count[0]) * 64u;
             for (int k = l; k < l1; ++k) {
-                const size_t off = size_t(k) * 512, v0k = size_t(mSliceLo[k]) * 64, v1k = size_t(mSliceHi[k] + 1) * 64;
+                // Composed from the leaf's first slice above the threshold to its last (the grid
+                // spans whole leaves between the stretch's ends): no other voxel takes the erosion.
+                const size_t off = size_t(k) * 512, v0k = size_t(lowestSlice(mAboveSlices[k])) * 64,
+                             v1k = size_t(highestSlice(mAboveSlices[k]) + 1) * 64;
                 mF.model.composeMany(mB.e.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, mB.tmp.data());
                 applyErosion(mB.d.data() + off + v0k, mB.tmp.data(), float(threshold), v1k - v0k);
             }
