@@ -29,6 +29,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <future>
@@ -40,6 +41,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include <sys/mman.h>
 #include <unistd.h>
 
 namespace voxnoise::volumes {
@@ -147,18 +149,61 @@ VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float th
     for (size_t v = 0; v < count; ++v) d[v] = float(d[v]) > threshold ? eroded[v] : d[v];
 }
 
-/// The per-octave early exit over one x slice (64 voxels): alive[v] cleared where the partial
-/// sum plus @a rest is at most the limit; returns how many stopped.  No branch per voxel (a dead
-/// voxel's sum is stale, compared but never used), so that it vectorises.
-VOXNOISE_FILL_CLONES unsigned stopBelowLimit(const double* sum, const double* limit, double rest, uint8_t* alive)
+/// One evalGrid result (a box of the stretch, x-major, z fastest) added into the octave sums, and
+/// the per-octave early exit of those voxels at once: what the box's octave add and then
+/// stopBelowLimit over its slices did, in the same operations (a voxel's sum is final for the
+/// octave once its box is added; a voxel outside every box is dead already).
+struct PieceAdd {
+    double* sum;
+    const double* limit;
+    uint8_t* alive;
+    int lx0, y0, z0, nbx, nby, nbz;  ///< the box: first x slice of the stretch, first y, z; extents
+    double weight, rest;             ///< the octave's weight; the bound of the octaves left + margin
+    bool absValue, init;             ///< turbulence (w |v|); the first octave (sum = 0 + w v)
+};
+
+template <bool Abs, bool Init>
+inline __attribute__((always_inline)) unsigned addRow(double* su, const double* lim, uint8_t* al, const float* v, int n, double w,
+                                                      double rest)
 {
     unsigned stopped = 0;
-    for (int v = 0; v < 64; ++v) {
-        const unsigned stop = unsigned(alive[v]) & unsigned(sum[v] + rest <= limit[v]);  // alive is 0 or 1
+    for (int k = 0; k < n; ++k) {
+        const double t = Abs ? std::fabs(double(v[k])) : double(v[k]);
+        const double x = (Init ? 0.0 : su[k]) + w * t;
+        su[k] = x;
+        const unsigned stop = unsigned(al[k]) & unsigned(x + rest <= lim[k]);  // alive is 0 or 1
         stopped += stop;
-        alive[v] = uint8_t(unsigned(alive[v]) ^ stop);
+        al[k] = uint8_t(unsigned(al[k]) ^ stop);
     }
     return stopped;
+}
+
+template <bool Abs, bool Init>
+inline __attribute__((always_inline)) unsigned addPieceT(const PieceAdd& p, const float* v)
+{
+    unsigned stopped = 0;
+    for (int i = 0; i < p.nbx; ++i) {
+        const int lx = p.lx0 + i;
+        const size_t base = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(p.y0) * 8 + size_t(p.z0);
+        const float* vi = v + size_t(i) * size_t(p.nby) * size_t(p.nbz);
+        if (p.nbz == 8) {  // whole z rows: the box's rows are contiguous in the sums too
+            stopped += addRow<Abs, Init>(p.sum + base, p.limit + base, p.alive + base, vi, p.nby * 8, p.weight, p.rest);
+            continue;
+        }
+        for (int j = 0; j < p.nby; ++j) {
+            const size_t u = base + size_t(j) * 8;
+            stopped += addRow<Abs, Init>(p.sum + u, p.limit + u, p.alive + u, vi + size_t(j) * size_t(p.nbz), p.nbz, p.weight, p.rest);
+        }
+    }
+    return stopped;
+}
+
+/// The octave values @a v of the box @a p added to the sums, the early exit applied; returns how
+/// many voxels stopped.
+VOXNOISE_FILL_CLONES unsigned addPiece(const PieceAdd& p, const float* v)
+{
+    if (p.absValue) return p.init ? addPieceT<true, true>(p, v) : addPieceT<true, false>(p, v);
+    return p.init ? addPieceT<false, true>(p, v) : addPieceT<false, false>(p, v);
 }
 
 /// alive[v] = 1 where voxel v of a leaf is in a slice of @a slices, inside the domain (@a in null:
@@ -189,6 +234,22 @@ VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, si
         const float x = float(sum[v]);
         n[v] = alive[v] ? x : 0.0f;
     }
+}
+
+/// Bit x set where x slice x of a leaf's 512 flags (bytes 0 or 1) holds a 1.
+unsigned slicesHolding(const uint8_t* flags)
+{
+    unsigned bits = 0;
+    for (int x = 0; x < 8; ++x) {
+        uint64_t any = 0;
+        for (int w = 0; w < 8; ++w) {
+            uint64_t word;
+            std::memcpy(&word, flags + x * 64 + w * 8, 8);
+            any |= word;
+        }
+        bits |= unsigned(any != 0) << x;
+    }
+    return bits;
 }
 
 int lowestSlice(unsigned bits) { return __builtin_ctz(bits); }
@@ -367,24 +428,42 @@ void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
 }
 
 /// Bytes appended in chunks that never move (a leaf's serialised bytes stay where they were put).
+/// A leaf is serialised straight into its chunk (room(), then commit()): no copy.  The chunks are
+/// 8 MiB, 2 MiB aligned and madvise(MADV_HUGEPAGE)'d (where the kernel has transparent huge pages
+/// on "madvise"), so that the first touch of the frame's ~file-size of bytes takes one page fault
+/// per 2 MiB, not per 4 KiB (perf at 0.005: the faults of the 4 KiB pages and the copy were ~9% of
+/// the frame's samples).
 class ByteArena {
 public:
-    LeafBytes append(const char* data, size_t n)
+    /// Where the next leaf's bytes go (room for kMaxLeafBytes).
+    char* room()
     {
-        if (mChunks.empty() || mUsed + n > kChunk) {
-            mChunks.emplace_back(new char[kChunk]);
+        if (mChunks.empty() || mUsed + kMaxLeafBytes > kChunk) {
+            void* p = std::aligned_alloc(kAlign, kChunk);
+            if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+            madvise(p, kChunk, MADV_HUGEPAGE);  // advice only: no error matters
+#endif
+            mChunks.emplace_back(static_cast<char*>(p));
             mUsed = 0;
         }
+        return mChunks.back().get() + mUsed;
+    }
+    /// The @a n bytes written at room() kept.
+    LeafBytes commit(size_t n)
+    {
         char* at = mChunks.back().get() + mUsed;
-        std::memcpy(at, data, n);
         mUsed += n;
         return {at, n};
     }
 
 private:
-    static constexpr size_t kChunk = size_t(1) << 20;
+    struct Free {
+        void operator()(char* p) const { std::free(p); }
+    };
+    static constexpr size_t kAlign = size_t(2) << 20, kChunk = size_t(8) << 20;
     static_assert(kChunk >= kMaxLeafBytes);
-    std::vector<std::unique_ptr<char[]>> mChunks;
+    std::vector<std::unique_ptr<char, Free>> mChunks;
     size_t mUsed = 0;
 };
 
@@ -744,12 +823,18 @@ private:
         return count;
     }
 
+    /// The limits of the stretch [l, l1)'s voxels, on each leaf's slices with support (the only
+    /// ones read: markUndecided masks the others, and the boxes hold undecided voxels only).
     void limitsOf(int l, int l1, double* limits) const
     {
-        const size_t nv = size_t(l1 - l) * 512;
         const NoiseLimit& lim = mF.plan.limit;
-        if (lim.constant) std::fill(limits, limits + nv, lim.value);
-        else noiseLimits(lim, mB.e.data() + size_t(l) * 512, nv, limits);
+        for (int k = l; k < l1; ++k) {
+            if (!mSupportSlices[k]) continue;
+            const size_t v0 = size_t(lowestSlice(mSupportSlices[k])) * 64, v1 = size_t(highestSlice(mSupportSlices[k]) + 1) * 64;
+            double* out = limits + size_t(k - l) * 512;
+            if (lim.constant) std::fill(out + v0, out + v1, lim.value);
+            else noiseLimits(lim, mB.e.data() + size_t(k) * 512 + v0, v1 - v0, out + v0);
+        }
     }
 
     /// The undecided voxels' count where the fractal is evaluated whole (no OctavePlan).
@@ -767,7 +852,7 @@ private:
     void octaveStretch(int l, int l1)
     {
         const OctavePlan& plan = mF.plan;
-        const size_t nv = size_t(l1 - l) * 512, off0 = size_t(l) * 512;
+        const size_t off0 = size_t(l) * 512;
         double* const lim = mB.limit.data();
         double* const sum = mB.sum.data();
         uint8_t* const alive = mB.alive.data();
@@ -782,11 +867,13 @@ private:
         const auto tn = std::chrono::steady_clock::now();
         if (undecidedCount > 0) {
             mF.baseLeaves += uint64_t(l1 - l);
+            uint8_t ym[64], zm[64];
             for (int oi = 0; oi < K; ++oi) {
                 const OctavePlan::Octave& octave = plan.octaves[size_t(oi)];
-                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1).
-                uint8_t ym[64], zm[64];
+                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1); a slice
+                // with none alive after an octave has none after the next.
                 for (int lx = 0; lx < nx; ++lx) {
+                    if (oi > 0 && !ym[lx]) continue;
                     const uint8_t* row = alive + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
                     uint64_t any = 0;
                     unsigned ybits = 0;
@@ -796,21 +883,26 @@ private:
                         any |= w;
                         ybits |= unsigned(w != 0) << y;
                     }
-                    unsigned zbits = 0;
-                    for (int z = 0; z < 8; ++z) zbits |= unsigned((any >> (8 * z)) & 1u) << z;
+                    // Byte z's bit 0 to bit z: the product's terms x_z 2^(8z + 56 - 7z) land on
+                    // bit 56 + z, the others on distinct bits below 56 (no carry) or above 63.
                     ym[lx] = uint8_t(ybits);
-                    zm[lx] = uint8_t(zbits);
+                    zm[lx] = uint8_t((any * 0x0102040810204080ull) >> 56);
                 }
                 // Boxes: runs of x slices holding an alive voxel, each slice to its y and z extent,
                 // consecutive slices in one box while the box has at most kBoxSlack more voxels
                 // than the slices' own extents (the deep inside: one box of whole slices; the rim:
                 // a box per few slices).
+                // The early exit (in addPiece, box by box): partial sum + the rest's bound + margin
+                // <= limit: below the threshold.
+                const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
+                uint64_t stopped = 0;
                 constexpr double kBoxSlack = 1.04;
                 int bx0 = -1, by0 = 0, by1 = 0, bz0 = 0, bz1 = 0;
                 uint64_t own = 0;
                 auto flush = [&](int bx1) {
                     if (bx0 < 0) return;
-                    octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, bx0, bx1, by0, by1, bz0, bz1);
+                    stopped += octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, rest, bx0, bx1, by0, by1,
+                                         bz0, bz1);
                     const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
                     evaluated += box;
                     if (oi == 0) mF.baseVoxels += box;
@@ -838,32 +930,35 @@ private:
                     own = area;
                 }
                 flush(nx);
-                // The early exit: partial sum + the rest's bound + margin <= limit: below the threshold.
-                const double rest = plan.rest[size_t(oi) + 1] + plan.margin;
-                uint64_t stopped = 0;
-                for (int lx = 0; lx < nx; ++lx) {
-                    if (!ym[lx]) continue;
-                    const size_t u = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
-                    stopped += stopBelowLimit(sum + u, lim + u, rest, alive + u);
-                }
                 saved += stopped * uint64_t(K - 1 - oi);
             }
         }
         mF.noiseNanos += nanosSince(tn);
         mF.voxelOctaves += evaluated;
         mF.voxelOctavesSaved += saved;
-        aliveNoise(sum, alive, nv, n);
         for (int k = l; k < l1; ++k) {
             // The density without erosion on the slices with support; 0 (inactive) wherever the
             // voxel is not alive: outside the domain, decided by the envelope, or stopped early.
+            // Composed only from the first x slice holding an alive voxel to the last (a dead
+            // voxel's density is 0 whatever the composition gives).
             const size_t off = size_t(k) * 512;
-            const size_t v0k = size_t(lowestSlice(mSupportSlices[k])) * 64, v1k = size_t(highestSlice(mSupportSlices[k]) + 1) * 64;
+            const uint8_t* a = alive + (off - off0);
             double* d = mB.d.data() + off;
+            const unsigned aliveSlices = slicesHolding(a);
+            if (!aliveSlices) {
+                std::fill(d, d + 512, 0.0);
+                mAboveSlices[k] = 0;
+                mHoldsDensity[k] = false;
+                continue;
+            }
+            const size_t v0k = size_t(lowestSlice(aliveSlices)) * 64, v1k = size_t(highestSlice(aliveSlices) + 1) * 64;
+            // The base noise where alive, 0 where dead, on these slices only: the composition here
+            // and the erosion's select (float(d) > threshold: alive) use no other value of n.
+            aliveNoise(sum + (off - off0) + v0k, a + v0k, v1k - v0k, n + (off - off0) + v0k);
             std::fill(d, d + v0k, 0.0);
             std::fill(d + v1k, d + 512, 0.0);
             mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
-            const uint8_t* a = alive + (off - off0);
-            for (int v = 0; v < 512; ++v) d[v] = a[v] ? d[v] : 0.0;
+            for (size_t v = v0k; v < v1k; ++v) d[v] = a[v] ? d[v] : 0.0;
             mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
             mHoldsDensity[k] = mAboveSlices[k] != 0;
         }
@@ -884,32 +979,20 @@ private:
 
     /// One octave (index @a ok of the plan) of the base noise over the box [x0, x1) x [y0, y1) x
     /// [z0, z1) of the stretch whose first voxel is @a o, added to the sums (@a init: the first
-    /// octave, sum = 0 + w v).
-    void octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
-                   bool init, int x0, int x1, int y0, int y1, int z0, int z1)
+    /// octave, sum = 0 + w v), and the early exit of its voxels (@a rest); returns how many stopped.
+    unsigned octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
+                       bool init, double rest, int x0, int x1, int y0, int y1, int z0, int z1)
     {
         const OctavePlan& plan = mF.plan;
         const std::array<OctavePlan::AxisTable, 3>& ax = plan.axes[ok];
         const int dims = plan.dims;
         const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
-        double* const sum = mB.sum.data();
         float* const vals = mB.values.data();
-        const double w = oc.weight;
+        unsigned stopped = 0;
         auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
-            for (int i = 0; i < nbx; ++i) {
-                const int lx = x0 + bx + i;
-                for (int j = 0; j < nby; ++j) {
-                    double* su = sum + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64 + size_t(y0 + by + j) * 8 + size_t(z0 + bz);
-                    const float* vr = v + (size_t(i) * size_t(nby) + size_t(j)) * size_t(nbz);
-                    if (absValue) {
-                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * std::fabs(double(vr[k]));
-                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * std::fabs(double(vr[k]));
-                    } else {
-                        if (init) for (int k = 0; k < nbz; ++k) su[k] = 0.0 + w * double(vr[k]);
-                        else for (int k = 0; k < nbz; ++k) su[k] = su[k] + w * double(vr[k]);
-                    }
-                }
-            }
+            const PieceAdd p{mB.sum.data(), mB.limit.data(), mB.alive.data(), x0 + bx, y0 + by, z0 + bz, nbx, nby, nbz,
+                             oc.weight, rest, absValue, init};
+            stopped += addPiece(p, v);
         };
         if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
             const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
@@ -927,7 +1010,7 @@ private:
                     }
             noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
             add(0, cx, 0, cy, 0, cz, vals);
-            return;
+            return stopped;
         }
         std::vector<AxisPiece>* pc = mB.boxPieces;
         windowPieces(ax[0], o[0] + x0, o[0] + x1, pc[0]);
@@ -954,6 +1037,7 @@ private:
                     noise::evalGrid(noiseFn, gs, vals);
                     add(px.begin, px.count, py.begin, py.count, pz.begin, pz.count, vals);
                 }
+        return stopped;
     }
 
     /// Pass "erosion": the erosion noise, one evalGrid per stretch of leaves that still hold
@@ -971,7 +1055,10 @@ private:
             mF.noiseNanos += nanosSince(tn);
             mF.erosionVoxels += uint64_t(g.count[0]) * 64u;
             for (int k = l; k < l1; ++k) {
-                const size_t off = size_t(k) * 512, v0k = size_t(mSliceLo[k]) * 64, v1k = size_t(mSliceHi[k] + 1) * 64;
+                // Composed from the leaf's first slice above the threshold to its last (the grid
+                // spans whole leaves between the stretch's ends): no other voxel takes the erosion.
+                const size_t off = size_t(k) * 512, v0k = size_t(lowestSlice(mAboveSlices[k])) * 64,
+                             v1k = size_t(highestSlice(mAboveSlices[k]) + 1) * 64;
                 mF.model.composeMany(mB.e.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, mB.tmp.data());
                 applyErosion(mB.d.data() + off + v0k, mB.tmp.data(), float(threshold), v1k - v0k);
             }
@@ -1032,8 +1119,7 @@ private:
                 tile = v[0];
                 return;
             }
-            alignas(64) char buf[kMaxLeafBytes];
-            bytes = arena.append(buf, serializeActiveValues(words, v, mF.out.compression, buf));
+            bytes = arena.commit(serializeActiveValues(words, v, mF.out.compression, arena.room()));
             leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), origin(l), 0.0f, false);
             leaf->setValueMask(mask);
         };
