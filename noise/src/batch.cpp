@@ -376,13 +376,16 @@ constexpr size_t kPointChunk = 256;
 /// value, so that the scan vectorises.
 bool anyNonFinite(const double* x, size_t n)
 {
+    // (b & exponent) + one exponent step carries into bit 63 exactly when the exponent is all
+    // ones: and, add and or only, which GCC vectorises (the former == test it did not: 11% of
+    // the 3D fBm6 point benchmark went to this scan).
     uint64_t bad = 0;
     for (size_t i = 0; i < n; ++i) {
         uint64_t b;
         std::memcpy(&b, x + i, sizeof b);
-        bad |= uint64_t((b & 0x7ff0000000000000ull) == 0x7ff0000000000000ull);
+        bad |= (b & 0x7ff0000000000000ull) + 0x0010000000000000ull;
     }
-    return bad != 0;
+    return (bad >> 63) != 0;
 }
 
 /// The fused point path (the kernels split each coordinate themselves): no axis period, so that
@@ -422,7 +425,9 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
         // Fractal::eval gives 0 for a non-finite point before any octave (ridged would not sum to
         // 0 from zero octaves); an octave coordinate that overflows gives that octave 0, as in
         // the kernel.
-        if (anyNonFinite(p, m * size_t(dims))) {
+        // fbm and turbulence need no scan: there the kernels' 0 for a non-finite lane in every
+        // octave sums to Fractal::eval's +0 (0 + w 0 and 0 + w |0|, w > 0), but ridged does not.
+        if (fractal->spec().kind == FractalKind::Ridged && anyNonFinite(p, m * size_t(dims))) {
             for (size_t i = 0; i < m; ++i) {
                 const double v = fractal->eval(p + i * size_t(dims));
                 if (outD) outD[c0 + i] = v;
@@ -441,7 +446,14 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
         for (size_t oi = 0; oi < octaves.size(); ++oi) {
             const OctaveInfo& o = octaves[oi];
             job.freq = o.freq;
-            for (int a = 0; a < dims; ++a) job.off[a] = double(o.index) * kOctaveOffset[a];
+            bool zeroOff = true;
+            for (int a = 0; a < dims; ++a) {
+                job.off[a] = double(o.index) * kOctaveOffset[a];
+                zeroOff = zeroOff && job.off[a] == 0.0;
+            }
+            // p 1 + 0 is p, except -0 + 0 = +0, which splits as -0 does (cell 0, f = +0): the
+            // first octave (freq 1, offset 0) takes the kernels' plain path.
+            job.transform = !(o.freq == 1.0 && zeroOff);
             kt.pointsFused(job);
             acc.first = o.index == 0;
             acc.init = oi == 0;

@@ -754,3 +754,39 @@ TEST(Batch, PointBlocksOf64WithExactLanesEqualPointEvaluator)
         });
     }
 }
+
+TEST(Batch, PointCellReductionExactBelowBound)
+{
+    // The VBMI kernel's 64-point blocks reduce floor(q) mod 61 in float, exact for |floor(q)| <
+    // 4,683,642; it takes blocks whose cells all lie below 2^22 and sends any other block to the
+    // 16-lane path.  Every cell in [-4,800,000, 4,800,000) (in order, so that blocks lie on both
+    // sides of the bound, and past the first cell the float reduction gets wrong) as a 3D point
+    // coordinate, against the point evaluator; then the same for a 6-octave fBm (cells up to
+    // 2^5 times larger in the last octave) on random points.
+    const Noise noise(NoiseSpec{}, 3);
+    constexpr int64_t kLo = -4800000, kHi = 4800000;
+    std::mt19937_64 rng(20261222);
+    std::uniform_real_distribution<double> frac(0.0, 1.0);
+    std::vector<double> pts;
+    pts.reserve(size_t(kHi - kLo) + 3);
+    for (int64_t c = kLo; c < kHi; ++c) pts.push_back(double(c) + (c % 7 == 0 ? 0.0 : frac(rng)));
+    while (pts.size() % 3) pts.push_back(0.5);
+    const size_t n = pts.size() / 3;
+    std::vector<float> got(n);
+    evalPoints(noise, pts.data(), n, got.data());
+    size_t bad = 0;
+    for (size_t i = 0; i < n; ++i) bad += bits(got[i]) != bits(float(noise.eval(&pts[3 * i])));
+    EXPECT_EQ(bad, 0u) << batchTarget();
+
+    FractalSpec fs;
+    const Fractal fr(NoiseSpec{}, fs, 3);
+    const size_t m = 64 * 300;
+    std::uniform_real_distribution<double> u(-140000.0, 140000.0);  // x 32 in octave 5: below 2^22 and above
+    std::vector<double> rp(m * 3);
+    for (double& x : rp) x = u(rng);
+    std::vector<float> gotF(m);
+    evalPoints(fr, rp.data(), m, gotF.data());
+    bad = 0;
+    for (size_t i = 0; i < m; ++i) bad += bits(gotF[i]) != bits(float(fr.eval(&rp[3 * i])));
+    EXPECT_EQ(bad, 0u) << batchTarget() << " fbm";
+}

@@ -1144,12 +1144,305 @@ inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
     return true;
 }
 
+// ---- The same 64-point blocks in two passes over the coordinates, still interleaved (no
+// de-interleaving of doubles, no fractions kept across the hashing):
+//  1. cells: floor(q) as int32 straight from the double (vcvtpd2dq rounding down: the exact
+//     floor for |q| < 2^31), reduced mod 61 in float on 16 lanes:
+//         quot = floor(RN(x RN_f(1/61) + RN_f(1/61) / 2)),  r = x - 61 quot   (x = float(fl))
+//     x is exact (|fl| < 2^24), the fused multiply-add rounds once, 61 quot and x - 61 quot are
+//     integers below 2^24 (exact), and r = fl mod 61 in [0, 61) for every |fl| < 4,683,642: the
+//     first failure is at |fl| = 4,683,642 (checked exhaustively; test_batch.cpp's
+//     Batch.PointCellReductionExactBelowBound evaluates every cell up to the bound and the first
+//     failing one through evalPoints).  Blocks with |fl| >= kCellBound = 2^22 (and NaN or
+//     infinity, which convert to INT_MIN) go to the 16-lane path (exact to 2^30) and beyond it
+//     to splitAxis().  The cells of all 64 points are then moved from interleaved to per-axis
+//     byte lanes with vpermt2b, and hashed as bbs61Block64() does.
+//  2. per 16 points: f = q - floor(q) (the same double operations as splitAxis()), float(f),
+//     de-interleaved in float (vpermt2ps), fade, corners, lerps; a sub-block with float(f) = 1
+//     somewhere (q = -tiny, where splitAxis() moves to the next cell) is redone by the 16-lane
+//     path.
+// The octave transform q = p freq + off (two roundings, as octaveCoordinate()) is done once in
+// pass 1 and kept for pass 2 in a block buffer.
+constexpr float kCellBound = 4194304.0f;  // 2^22
+
+/// Index vectors of the de-interleaving permutes (see bbs61Block64Two()).
+struct DeinterleaveIdx {
+    alignas(64) uint8_t b3[3][64];     ///< 3D bytes: (3 l + a) mod 128 from the first two vectors,
+    alignas(64) uint8_t b3m[3][64];    ///< then lane l kept (l) or, where 3 l + a >= 128, from the third (64 + 3 l + a - 128)
+    alignas(64) uint8_t b4a[2][64];    ///< 4D bytes, level 1: axes (0, 1) and (2, 3) of 32 points
+    alignas(64) uint8_t b4b[2][64];    ///< 4D bytes, level 2: the first and second half of each
+    alignas(64) int32_t f3[3][16];     ///< 3D floats: (3 i + a) mod 32, then as b3m
+    alignas(64) int32_t f3m[3][16];
+    alignas(64) int32_t f4a[2][16];
+    alignas(64) int32_t f4b[2][16];
+    alignas(64) uint8_t w3[3][64];     ///< 3D bytes of the 16-bit pass (packed order), as b3
+    alignas(64) uint8_t w3m[3][64];
+    /// Byte of coordinate c (< 64) of a group in the 16-bit pass: vpackssdw interleaves its two
+    /// sources per 128-bit lane (four words of each), vpmovwb keeps the word order.
+    static constexpr int packedByte(int c)
+    {
+        const int h = c / 32, r = c % 32;
+        return r < 16 ? 32 * h + 8 * (r / 4) + r % 4 : 32 * h + 8 * ((r - 16) / 4) + 4 + (r - 16) % 4;
+    }
+    constexpr DeinterleaveIdx() : b3(), b3m(), b4a(), b4b(), f3(), f3m(), f4a(), f4b(), w3(), w3m()
+    {
+        for (int a = 0; a < 3; ++a)
+            for (int l = 0; l < 64; ++l) {
+                const int g = 3 * l + a;
+                w3[a][l] = uint8_t(g < 128 ? 64 * (g / 64) + packedByte(g % 64) : packedByte(g % 64));
+                w3m[a][l] = uint8_t(g >= 128 ? 64 + packedByte(g - 128) : l);
+            }
+        for (int a = 0; a < 3; ++a) {
+            for (int l = 0; l < 64; ++l) {
+                b3[a][l] = uint8_t((3 * l + a) & 127);
+                b3m[a][l] = uint8_t(3 * l + a >= 128 ? 64 + 3 * l + a - 128 : l);
+            }
+            for (int i = 0; i < 16; ++i) {
+                f3[a][i] = (3 * i + a) & 31;
+                f3m[a][i] = 3 * i + a >= 32 ? 16 + 3 * i + a - 32 : i;
+            }
+        }
+        for (int h = 0; h < 2; ++h) {
+            for (int l = 0; l < 64; ++l) {
+                b4a[h][l] = uint8_t(l < 32 ? 4 * l + 2 * h : 4 * (l - 32) + 2 * h + 1);
+                b4b[h][l] = uint8_t(l < 32 ? 32 * h + l : 64 + 32 * h + (l - 32));
+            }
+            for (int i = 0; i < 16; ++i) {
+                f4a[h][i] = i < 8 ? 4 * i + 2 * h : 4 * (i - 8) + 2 * h + 1;
+                f4b[h][i] = i < 8 ? 8 * h + i : 16 + 8 * h + (i - 8);
+            }
+        }
+    }
+};
+constexpr DeinterleaveIdx kDeint{};
+
+inline __m512i loadIdx(const void* p) { return _mm512_load_si512(p); }
+/// Two halves into one register (the casts leave the upper half undefined, so no zeroing move).
+inline __m512 join256(__m256 lo, __m256 hi) { return _mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1); }
+inline __m512i join256i(__m256i lo, __m256i hi) { return _mm512_inserti32x8(_mm512_castsi256_si512(lo), hi, 1); }
+
+/// The 16-lane path for one sub-block of 16 points (out of line: rare).
+template <int N, bool TransformT>
+__attribute__((noinline, flatten)) void bbs61Sub16(const PointsFusedJob& job, const double* pb, float* out)
+{
+    VecF v;
+    if (!fusedBlockFast<Bbs61, N, 61, TransformT>(job, pb, v)) v = fusedBlockExact<Bbs61, N, 61>(job, pb);
+    storeF(out, v);
+}
+
+/// One block of 64 points (64 * N doubles at p) in the two passes above; false (nothing
+/// written) = some cell is at or beyond kCellBound, or not finite.  offv: the octave offsets
+/// per lane of a vector of 8 interleaved coordinates (vector u uses offv[u % 3] in 3D, offv[0]
+/// in 4D).
+/// Int16T: pass 1 in 16-bit lanes for blocks with every |floor(q)| < 2^14 (see kCell16Bound),
+/// false where one is not; else in float as described above.
+template <int N, bool TransformT, bool Int16T>
+inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, const double* p, float* out)
+{
+    constexpr int kPairs = 4 * N;  // 16 interleaved coordinates each
+    alignas(64) double qb[TransformT ? 64 * N : 8];
+    const __m512d freq = _mm512_set1_pd(job.freq);
+    __m512i k[N][2];
+    if constexpr (Int16T) {
+        static_assert(N == 3, "the 16-bit pass is laid out for 3D");
+        // Per group of 64 coordinates: floor(q) as int32 (rounding down), packed to int16 with
+        // signed saturation; |fl| < 2^14 <=> bits 15 and 14 of the word agree (NaN and infinity
+        // convert to INT_MIN, saturate to -2^15 and fail too).  u = fl + 61 * 269 lies in
+        // [25, 32793) and fl mod 61 = u mod 61 = u - 61 floor(u / 61), with floor(u / 61) =
+        // (u * 34380) >> 21 (vpmulhuw, then a shift) exact for every u < 2^16 (34380 = ceil(2^21 /
+        // 61); the error u * 28 / (2^21 * 61) < 0.0144 stays below 1/61; test_batch.cpp's
+        // Batch.PointCellReductionExactBelowBound checks every cell).
+        __m512i bad = _mm512_setzero_si512();
+        __m512i Bg[N];
+#pragma GCC unroll 4
+        for (int g = 0; g < N; ++g) {
+            __m512i z[4];
+#pragma GCC unroll 4
+            for (int m = 0; m < 4; ++m) {
+                __m512d x0 = _mm512_loadu_pd(p + 64 * g + 16 * m), x1 = _mm512_loadu_pd(p + 64 * g + 16 * m + 8);
+                if constexpr (TransformT) {
+                    x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(8 * g + 2 * m) % 3]);
+                    x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(8 * g + 2 * m + 1) % 3]);
+                    _mm512_store_pd(qb + 64 * g + 16 * m, x0);
+                    _mm512_store_pd(qb + 64 * g + 16 * m + 8, x1);
+                }
+                z[m] = join256i(_mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
+                                _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+            }
+            const __m512i h[2] = {_mm512_packs_epi32(z[0], z[1]), _mm512_packs_epi32(z[2], z[3])};
+            __m256i r8[2];
+#pragma GCC unroll 2
+            for (int j = 0; j < 2; ++j) {
+                bad = _mm512_ternarylogic_epi32(bad, h[j], _mm512_slli_epi16(h[j], 1), 0xf6);  // bad | (h ^ (h << 1))
+                const __m512i u = _mm512_add_epi16(h[j], _mm512_set1_epi16(61 * 269));
+                const __m512i q = _mm512_srli_epi16(_mm512_mulhi_epu16(u, _mm512_set1_epi16(short(34380))), 5);
+                r8[j] = _mm512_maskz_cvtepi16_epi8(~__mmask32(0), _mm512_sub_epi16(u, _mm512_mullo_epi16(q, _mm512_set1_epi16(61))));
+            }
+            Bg[g] = join256i(r8[0], r8[1]);
+        }
+        if (_mm512_test_epi16_mask(bad, _mm512_set1_epi16(short(0x8000))) != 0) return false;
+#pragma GCC unroll 3
+        for (int a = 0; a < 3; ++a)
+            k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(Bg[0], loadIdx(kDeint.w3[a]), Bg[1]),
+                                               loadIdx(kDeint.w3m[a]), Bg[2]);
+    } else {
+        const __m512 c = _mm512_set1_ps(1.0f / 61.0f), c2 = _mm512_set1_ps(0.5f * (1.0f / 61.0f));
+        const __m512 r61 = _mm512_set1_ps(61.0f);
+        __m512 big = _mm512_setzero_ps();  // max |float(fl)| (vrangeps)
+        VecB16 cb[kPairs];
+#pragma GCC unroll 16
+        for (int j = 0; j < kPairs; ++j) {
+            __m512d x0 = _mm512_loadu_pd(p + 16 * j), x1 = _mm512_loadu_pd(p + 16 * j + 8);
+            if constexpr (TransformT) {
+                x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[N == 3 ? (2 * j) % 3 : 0]);
+                x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[N == 3 ? (2 * j + 1) % 3 : 0]);
+                _mm512_store_pd(qb + 16 * j, x0);
+                _mm512_store_pd(qb + 16 * j + 8, x1);
+            }
+            const __m256i i0 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+            const __m256i i1 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+            const __m512 x = _mm512_maskz_cvtepi32_ps(__mmask16(0xffff), join256i(i0, i1));
+            big = _mm512_range_ps(big, x, 0x0b);  // max |.|
+            const __m512 quot = _mm512_maskz_roundscale_ps(__mmask16(0xffff), _mm512_fmadd_ps(x, c, c2),
+                                                          _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+            const __m512i r = _mm512_maskz_cvttps_epi32(__mmask16(0xffff), _mm512_fnmadd_ps(quot, r61, x));
+            cb[j] = cellBytes(VecI(r));
+        }
+        if (_mm512_cmp_ps_mask(big, _mm512_set1_ps(kCellBound), _CMP_LT_OQ) != 0xffff) return false;
+
+        // Interleaved cell bytes (coordinate 64 m + l in byte l of B[m]) to per-axis lanes k[a][0].
+        __m512i B[N];
+#pragma GCC unroll 4
+        for (int m = 0; m < N; ++m) B[m] = joinBytes(cb[4 * m], cb[4 * m + 1], cb[4 * m + 2], cb[4 * m + 3]);
+        if constexpr (N == 3) {
+#pragma GCC unroll 3
+            for (int a = 0; a < 3; ++a)
+                k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(B[0], loadIdx(kDeint.b3[a]), B[1]),
+                                                   loadIdx(kDeint.b3m[a]), B[2]);
+        } else {
+            const __m512i ia0 = loadIdx(kDeint.b4a[0]), ia1 = loadIdx(kDeint.b4a[1]);
+            const __m512i ib0 = loadIdx(kDeint.b4b[0]), ib1 = loadIdx(kDeint.b4b[1]);
+            const __m512i x01 = _mm512_permutex2var_epi8(B[0], ia0, B[1]), x23 = _mm512_permutex2var_epi8(B[0], ia1, B[1]);
+            const __m512i y01 = _mm512_permutex2var_epi8(B[2], ia0, B[3]), y23 = _mm512_permutex2var_epi8(B[2], ia1, B[3]);
+            k[0][0] = _mm512_permutex2var_epi8(x01, ib0, y01);
+            k[1][0] = _mm512_permutex2var_epi8(x01, ib1, y01);
+            k[2][0] = _mm512_permutex2var_epi8(x23, ib0, y23);
+            k[3][0] = _mm512_permutex2var_epi8(x23, ib1, y23);
+        }
+    }
+
+    const __m512i tLo = _mm512_load_si512(kBbs61Bytes.perm), tHi = _mm512_load_si512(kBbs61Bytes.perm + 64);
+    const __m512i sLo = _mm512_load_si512(kBbs61Bytes.flips), sHi = _mm512_load_si512(kBbs61Bytes.flips + 64);
+    const __m512i one = _mm512_set1_epi8(1), m61 = _mm512_set1_epi8(61);
+#pragma GCC unroll 4
+    for (int a = 0; a < N; ++a) {
+        const __m512i up = _mm512_add_epi8(k[a][0], one);  // i1 = i0 + 1, 61 wraps to 0:
+        k[a][1] = _mm512_min_epu8(up, _mm512_sub_epi8(up, m61));  // min(u, u - 61) unsigned
+    }
+    // The chain as bbs61Block64().
+    __m512i t1[2], t2[4];
+    t1[0] = permBytes(k[N - 1][0], tLo);
+    t1[1] = permBytes(k[N - 1][1], tLo);
+#pragma GCC unroll 4
+    for (int q = 0; q < 4; ++q)
+        t2[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[N - 2][q & 1], t1[q >> 1]), tHi);
+    constexpr int kCorners = 1 << N;
+    __m512i flips[kCorners];
+    if constexpr (N == 3) {
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q)
+            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t2[q >> 1]), sHi);
+    } else {
+        __m512i t3[8];
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q)
+            t3[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[1][q & 1], t2[q >> 1]), tHi);
+#pragma GCC unroll 16
+        for (int q = 0; q < 16; ++q)
+            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t3[q >> 1]), sHi);
+    }
+
+    const __m512i sign = _mm512_set1_epi32(int(0x80000000u));
+    const double* q0 = TransformT ? qb : p;
+    // Hide q0's value: otherwise GCC keeps pass 1's loads of the same addresses for pass 2, and
+    // 24 vectors do not fit the registers (measured: spills to the stack in every block).
+    if constexpr (!TransformT) asm("" : "+r"(q0));
+#pragma GCC unroll 1
+    for (int b = 0; b < 4; ++b) {
+        const double* const pb = q0 + 16 * N * b;
+        __m512 F[N];
+        __mmask16 below1 = 0xffff;  // float(f) < 1 (false where q = -tiny)
+#pragma GCC unroll 4
+        for (int j = 0; j < N; ++j) {
+            const __m512d x0 = _mm512_loadu_pd(pb + 16 * j), x1 = _mm512_loadu_pd(pb + 16 * j + 8);
+            const __m256 f0 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x0, __m512d(floorD(VecD8(x0)))));
+            const __m256 f1 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x1, __m512d(floorD(VecD8(x1)))));
+            F[j] = join256(f0, f1);
+            below1 = _mm512_mask_cmp_ps_mask(below1, F[j], _mm512_set1_ps(1.0f), _CMP_LT_OQ);
+        }
+        if (__builtin_expect(below1 != 0xffff, 0)) {
+            bbs61Sub16<N, TransformT>(job, p + 16 * N * b, out + 16 * b);
+            continue;
+        }
+        VecF fa[N];
+        if constexpr (N == 3) {
+#pragma GCC unroll 3
+            for (int a = 0; a < 3; ++a)
+                fa[a] = VecF(_mm512_permutex2var_ps(_mm512_permutex2var_ps(F[0], loadIdx(kDeint.f3[a]), F[1]),
+                                                    loadIdx(kDeint.f3m[a]), F[2]));
+        } else {
+            const __m512i ia0 = loadIdx(kDeint.f4a[0]), ia1 = loadIdx(kDeint.f4a[1]);
+            const __m512i ib0 = loadIdx(kDeint.f4b[0]), ib1 = loadIdx(kDeint.f4b[1]);
+            const __m512 x01 = _mm512_permutex2var_ps(F[0], ia0, F[1]), x23 = _mm512_permutex2var_ps(F[0], ia1, F[1]);
+            const __m512 y01 = _mm512_permutex2var_ps(F[2], ia0, F[3]), y23 = _mm512_permutex2var_ps(F[2], ia1, F[3]);
+            fa[0] = VecF(_mm512_permutex2var_ps(x01, ib0, y01));
+            fa[1] = VecF(_mm512_permutex2var_ps(x01, ib1, y01));
+            fa[2] = VecF(_mm512_permutex2var_ps(x23, ib0, y23));
+            fa[3] = VecF(_mm512_permutex2var_ps(x23, ib1, y23));
+        }
+        const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
+        VecF d[N][2], s[N];
+#pragma GCC unroll 4
+        for (int a = 0; a < N; ++a) {
+            const VecF ff = fa[a];
+            d[a][0] = ff;
+            d[a][1] = ff - 1.0f;
+            s[a] = ff * ff * ff * (ff * (ff * 6.0f - 15.0f) + 10.0f);  // fadeQuintic
+        }
+        VecF v[kCorners];
+#pragma GCC unroll 16
+        for (int cc = 0; cc < kCorners; ++cc) {
+            const __m512i w = _mm512_maskz_permutexvar_epi8(__mmask64(0x8888888888888888ull), widen, flips[cc]);
+            __m512i t[N];
+#pragma GCC unroll 4
+            for (int a = 1; a < N; ++a)
+                t[a] = _mm512_ternarylogic_epi32(_mm512_slli_epi32(w, unsigned(a)), __m512i(d[a][(cc >> a) & 1]), sign, 0x6c);
+            t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[0][cc & 1]), sign, 0x6c);  // (w & sign) ^ d, w's last use
+            VecF dot = VecF(t[0]) + VecF(t[1]);
+            dot = dot + VecF(t[2]);
+            if constexpr (N == 4) dot = dot + VecF(t[3]);
+            v[cc] = dot;
+        }
+        storeF(out + 16 * b, splatF(2.0f / float(N)) * nestedLerp<N>(v, s));
+    }
+    return true;
+}
+
 template <int N, bool TransformT>
 void bbs61PointsRun(const PointsFusedJob& job)
 {
+    __m512d offv[3] = {};
+    if constexpr (TransformT)
+        for (int m = 0; m < (N == 3 ? 3 : 1); ++m) {
+            alignas(64) double o[8];
+            for (int l = 0; l < 8; ++l) o[l] = job.off[(8 * m + l) % N];
+            offv[m] = _mm512_load_pd(o);
+        }
     size_t i = 0;
     for (; i + 4 * kLanes <= job.n; i += 4 * kLanes) {
         const double* p = job.pts + i * N;
+        if (N == 3 && bbs61Block64Two<N, TransformT, N == 3>(job, offv, p, job.out + i)) continue;
+        if (N == 3 && bbs61Block64Two<N, TransformT, false>(job, offv, p, job.out + i)) continue;
         if (bbs61Block64<N, TransformT>(job, p, job.out + i)) continue;
         for (int b = 0; b < 4; ++b) {  // a block with an exact-path lane: 16 points at a time
             const double* pb = p + 16 * N * b;
