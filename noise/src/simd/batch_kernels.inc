@@ -1367,8 +1367,11 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
     // Hide q0's value: otherwise GCC keeps pass 1's loads of the same addresses for pass 2, and
     // 24 vectors do not fit the registers (measured: spills to the stack in every block).
     if constexpr (!TransformT) asm("" : "+r"(q0));
-#pragma GCC unroll 1
-    for (int b = 0; b < 4; ++b) {
+    // Software-pipelined: stage A (fractions, fades) of sub-block b + 1 is issued before stage B
+    // (corners, lerps) of sub-block b, so that the out-of-order core overlaps their chains.
+    VecF d[2][N][2], s[2][N];
+    bool ok[2];
+    auto stageA = [&](int b, int slot) {
         const double* const pb = q0 + 16 * N * b;
         __m512 F[N];
         __mmask16 below1 = 0xffff;  // float(f) < 1 (false where q = -tiny)
@@ -1380,10 +1383,7 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             F[j] = join256(f0, f1);
             below1 = _mm512_mask_cmp_ps_mask(below1, F[j], _mm512_set1_ps(1.0f), _CMP_LT_OQ);
         }
-        if (__builtin_expect(below1 != 0xffff, 0)) {
-            bbs61Sub16<N, TransformT>(job, p + 16 * N * b, out + 16 * b);
-            continue;
-        }
+        ok[slot] = below1 == 0xffff;
         VecF fa[N];
         if constexpr (N == 3) {
 #pragma GCC unroll 3
@@ -1400,15 +1400,20 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             fa[2] = VecF(_mm512_permutex2var_ps(x23, ib0, y23));
             fa[3] = VecF(_mm512_permutex2var_ps(x23, ib1, y23));
         }
-        const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
-        VecF d[N][2], s[N];
 #pragma GCC unroll 4
         for (int a = 0; a < N; ++a) {
             const VecF ff = fa[a];
-            d[a][0] = ff;
-            d[a][1] = ff - 1.0f;
-            s[a] = ff * ff * ff * (ff * (ff * 6.0f - 15.0f) + 10.0f);  // fadeQuintic
+            d[slot][a][0] = ff;
+            d[slot][a][1] = ff - 1.0f;
+            s[slot][a] = ff * ff * ff * (ff * (ff * 6.0f - 15.0f) + 10.0f);  // fadeQuintic
         }
+    };
+    auto stageB = [&](int b, int slot) {
+        if (__builtin_expect(!ok[slot], 0)) {
+            bbs61Sub16<N, TransformT>(job, p + 16 * N * b, out + 16 * b);
+            return;
+        }
+        const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
         VecF v[kCorners];
 #pragma GCC unroll 16
         for (int cc = 0; cc < kCorners; ++cc) {
@@ -1416,15 +1421,23 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             __m512i t[N];
 #pragma GCC unroll 4
             for (int a = 1; a < N; ++a)
-                t[a] = _mm512_ternarylogic_epi32(_mm512_slli_epi32(w, unsigned(a)), __m512i(d[a][(cc >> a) & 1]), sign, 0x6c);
-            t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[0][cc & 1]), sign, 0x6c);  // (w & sign) ^ d, w's last use
+                t[a] = _mm512_ternarylogic_epi32(_mm512_slli_epi32(w, unsigned(a)), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);
+            t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[slot][0][cc & 1]), sign, 0x6c);  // (w & sign) ^ d, w's last use
             VecF dot = VecF(t[0]) + VecF(t[1]);
             dot = dot + VecF(t[2]);
             if constexpr (N == 4) dot = dot + VecF(t[3]);
             v[cc] = dot;
         }
-        storeF(out + 16 * b, splatF(2.0f / float(N)) * nestedLerp<N>(v, s));
-    }
+        storeF(out + 16 * b, splatF(2.0f / float(N)) * nestedLerp<N>(v, s[slot]));
+    };
+    stageA(0, 0);
+    stageA(1, 1);
+    stageB(0, 0);
+    stageA(2, 0);
+    stageB(1, 1);
+    stageA(3, 1);
+    stageB(2, 0);
+    stageB(3, 1);
     return true;
 }
 
