@@ -411,16 +411,19 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
         return true;
     }
     Scratch& sc = scratch();
-    if (sc.values.size() < kPointChunk) {
-        sc.values.resize(kPointChunk);
-        sc.sum.resize(kPointChunk);
-        sc.prev.resize(kPointChunk);
+    // Longer chunks than the split path's: the per-octave calls cost less per point, and the
+    // values, sums and previous signals (20 bytes a point) still fit L1.
+    constexpr size_t kFusedChunk = 1024;
+    if (sc.values.size() < kFusedChunk) {
+        sc.values.resize(kFusedChunk);
+        sc.sum.resize(kFusedChunk);
+        sc.prev.resize(kFusedChunk);
     }
     const std::vector<OctaveInfo>& octaves = octavesOf(*fractal);
     simd::AccumJob acc = accumJob(fractal->spec(), sc);
     job.transform = true;
-    for (size_t c0 = 0; c0 < n; c0 += kPointChunk) {
-        const size_t m = std::min(kPointChunk, n - c0);
+    for (size_t c0 = 0; c0 < n; c0 += kFusedChunk) {
+        const size_t m = std::min(kFusedChunk, n - c0);
         const double* p = pts + c0 * size_t(dims);
         // Fractal::eval gives 0 for a non-finite point before any octave (ridged would not sum to
         // 0 from zero octaves); an octave coordinate that overflows gives that octave 0, as in

@@ -1254,6 +1254,10 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
         // Batch.PointCellReductionExactBelowBound checks every cell).
         __m512i bad = _mm512_setzero_si512();
         __m512i Bg[N];
+        // 61 hidden from the optimiser: GCC otherwise turns the multiply by 61 into three
+        // shifts and subtractions per vector (measured: 18 more instructions per block).
+        __m512i r61w = _mm512_set1_epi16(61);
+        asm("" : "+v"(r61w));
 #pragma GCC unroll 4
         for (int g = 0; g < N; ++g) {
             __m512i z[4];
@@ -1276,7 +1280,7 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
                 bad = _mm512_ternarylogic_epi32(bad, h[j], _mm512_slli_epi16(h[j], 1), 0xf6);  // bad | (h ^ (h << 1))
                 const __m512i u = _mm512_add_epi16(h[j], _mm512_set1_epi16(61 * 269));
                 const __m512i q = _mm512_srli_epi16(_mm512_mulhi_epu16(u, _mm512_set1_epi16(short(34380))), 5);
-                r8[j] = _mm512_maskz_cvtepi16_epi8(~__mmask32(0), _mm512_sub_epi16(u, _mm512_mullo_epi16(q, _mm512_set1_epi16(61))));
+                r8[j] = _mm512_maskz_cvtepi16_epi8(~__mmask32(0), _mm512_sub_epi16(u, _mm512_mullo_epi16(q, r61w)));
             }
             Bg[g] = join256i(r8[0], r8[1]);
         }
