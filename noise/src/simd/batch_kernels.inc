@@ -1374,11 +1374,10 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
     // Software-pipelined: stage A (fractions, fades) of sub-block b + 1 is issued before stage B
     // (corners, lerps) of sub-block b, so that the out-of-order core overlaps their chains.
     VecF d[2][N][2], s[2][N];
-    bool ok[2];
+    __mmask16 below1 = 0xffff;  // float(f) < 1 in every sub-block so far (false where q = -tiny)
     auto stageA = [&](int b, int slot) {
         const double* const pb = q0 + 16 * N * b;
         __m512 F[N];
-        __mmask16 below1 = 0xffff;  // float(f) < 1 (false where q = -tiny)
 #pragma GCC unroll 4
         for (int j = 0; j < N; ++j) {
             const __m512d x0 = _mm512_loadu_pd(pb + 16 * j), x1 = _mm512_loadu_pd(pb + 16 * j + 8);
@@ -1387,7 +1386,6 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             F[j] = join256(f0, f1);
             below1 = _mm512_mask_cmp_ps_mask(below1, F[j], _mm512_set1_ps(1.0f), _CMP_LT_OQ);
         }
-        ok[slot] = below1 == 0xffff;
         VecF fa[N];
         if constexpr (N == 3) {
 #pragma GCC unroll 3
@@ -1413,10 +1411,6 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
         }
     };
     auto stageB = [&](int b, int slot) {
-        if (__builtin_expect(!ok[slot], 0)) {
-            bbs61Sub16<N, TransformT>(job, p + 16 * N * b, out + 16 * b);
-            return;
-        }
         const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
         VecF v[kCorners];
 #pragma GCC unroll 16
@@ -1442,6 +1436,11 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
     stageA(3, 1);
     stageB(2, 0);
     stageB(3, 1);
+    // A lane with float(f) = 1 somewhere (rare): the whole block again through the 16-lane path,
+    // whose fast and exact splits handle it (one test per block instead of a branch per
+    // sub-block).
+    if (__builtin_expect(below1 != 0xffff, 0))
+        for (int b = 0; b < 4; ++b) bbs61Sub16<N, TransformT>(job, p + 16 * N * b, out + 16 * b);
     return true;
 }
 
