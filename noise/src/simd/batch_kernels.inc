@@ -1419,7 +1419,7 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             __m512i t[N];
 #pragma GCC unroll 4
             for (int a = 1; a < N; ++a)
-                t[a] = _mm512_ternarylogic_epi32(_mm512_slli_epi32(w, unsigned(a)), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);
+                t[a] = _mm512_ternarylogic_epi32(__m512i(VecU(w) << unsigned(a)), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);
             t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[slot][0][cc & 1]), sign, 0x6c);  // (w & sign) ^ d, w's last use
             VecF dot = VecF(t[0]) + VecF(t[1]);
             dot = dot + VecF(t[2]);
