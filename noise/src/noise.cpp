@@ -338,6 +338,20 @@ inline __m128d loadPair(const double* p)
 
 inline __m128 flipSigns(__m128 d, __m128i m) { return _mm_castsi128_ps(_mm_xor_si128(_mm_castps_si128(d), m)); }
 
+/// The sign masks of 8 corners as 16-bit words: words 0-3 xm[a], xm[b], xm[c], xm[d] (the last
+/// link at offset 0), words 4-7 the same at offset 1.
+inline __m128i cornerMasks(const uint16_t* xm, uint32_t a, uint32_t b, uint32_t c, uint32_t d)
+{
+    __m128i h = _mm_cvtsi32_si128(xm[a]);
+    h = _mm_insert_epi16(h, xm[b], 1);
+    h = _mm_insert_epi16(h, xm[c], 2);
+    h = _mm_insert_epi16(h, xm[d], 3);
+    h = _mm_insert_epi16(h, xm[a + 1], 4);
+    h = _mm_insert_epi16(h, xm[b + 1], 5);
+    h = _mm_insert_epi16(h, xm[c + 1], 6);
+    return _mm_insert_epi16(h, xm[d + 1], 7);
+}
+
 /// fadeQuintic lane by lane: the same float operations in the same order.
 inline __m128 fadeQuintic4(__m128 f)
 {
@@ -365,14 +379,7 @@ inline bool modified3Bbs61Sse2(const double* p, double* out)
     const uint16_t* xm = kBbs61PointTables.mask3 + static_cast<uint32_t>(both >> 32);
     // Lanes j = z + 2 y: (y0 z0), (y0 z1), (y1 z0), (y1 z1); words 0-3 corner x0, 4-7 corner x1.
     const uint32_t t0 = tyz[0], t1 = tyz[1], t2 = tyz[62], t3 = tyz[63];
-    __m128i h = _mm_cvtsi32_si128(xm[t0]);
-    h = _mm_insert_epi16(h, xm[t1], 1);
-    h = _mm_insert_epi16(h, xm[t2], 2);
-    h = _mm_insert_epi16(h, xm[t3], 3);
-    h = _mm_insert_epi16(h, xm[t0 + 1], 4);
-    h = _mm_insert_epi16(h, xm[t1 + 1], 5);
-    h = _mm_insert_epi16(h, xm[t2 + 1], 6);
-    h = _mm_insert_epi16(h, xm[t3 + 1], 7);
+    const __m128i h = cornerMasks(xm, t0, t1, t2, t3);
     const __m128i sign = _mm_set1_epi32(int32_t(0x80000000u));
     const __m128i m0 = _mm_unpacklo_epi16(_mm_setzero_si128(), h), m1 = _mm_unpackhi_epi16(_mm_setzero_si128(), h);
     // f = {fx, 0, fy, fz} in float, g = f - 1, s = fadeQuintic(f) lane by lane.
@@ -419,22 +426,8 @@ inline bool modified4Bbs61Sse2(const double* p, double* out)
     const uint32_t u0[4] = {py[t0], py[t1], py[t2], py[t3]};          // y0
     const uint32_t u1[4] = {py[t0 + 1], py[t1 + 1], py[t2 + 1], py[t3 + 1]};  // y1
     // h0: corners y0 (words 0-3 x0, 4-7 x1), h1: corners y1.
-    __m128i h0 = _mm_cvtsi32_si128(xm[u0[0]]);
-    h0 = _mm_insert_epi16(h0, xm[u0[1]], 1);
-    h0 = _mm_insert_epi16(h0, xm[u0[2]], 2);
-    h0 = _mm_insert_epi16(h0, xm[u0[3]], 3);
-    h0 = _mm_insert_epi16(h0, xm[u0[0] + 1], 4);
-    h0 = _mm_insert_epi16(h0, xm[u0[1] + 1], 5);
-    h0 = _mm_insert_epi16(h0, xm[u0[2] + 1], 6);
-    h0 = _mm_insert_epi16(h0, xm[u0[3] + 1], 7);
-    __m128i h1 = _mm_cvtsi32_si128(xm[u1[0]]);
-    h1 = _mm_insert_epi16(h1, xm[u1[1]], 1);
-    h1 = _mm_insert_epi16(h1, xm[u1[2]], 2);
-    h1 = _mm_insert_epi16(h1, xm[u1[3]], 3);
-    h1 = _mm_insert_epi16(h1, xm[u1[0] + 1], 4);
-    h1 = _mm_insert_epi16(h1, xm[u1[1] + 1], 5);
-    h1 = _mm_insert_epi16(h1, xm[u1[2] + 1], 6);
-    h1 = _mm_insert_epi16(h1, xm[u1[3] + 1], 7);
+    const __m128i h0 = cornerMasks(xm, u0[0], u0[1], u0[2], u0[3]);
+    const __m128i h1 = cornerMasks(xm, u1[0], u1[1], u1[2], u1[3]);
     const __m128i zero = _mm_setzero_si128();
     // m[x + 2 y]: sign bits at 28 (x), 29 (y), 30 (z), 31 (w) of each lane.
     const __m128i m[4] = {_mm_unpacklo_epi16(zero, h0), _mm_unpackhi_epi16(zero, h0), _mm_unpacklo_epi16(zero, h1),
