@@ -421,7 +421,6 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
     }
     const std::vector<OctaveInfo>& octaves = octavesOf(*fractal);
     simd::AccumJob acc = accumJob(fractal->spec(), sc);
-    job.transform = true;
     for (size_t c0 = 0; c0 < n; c0 += kFusedChunk) {
         const size_t m = std::min(kFusedChunk, n - c0);
         const double* p = pts + c0 * size_t(dims);

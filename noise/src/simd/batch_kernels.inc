@@ -1044,6 +1044,43 @@ inline void axesOf8(const double* p, __m512d (&q)[N])
     }
 }
 
+/// The corner flips of 64 points from their cells k[a][0] (bytes in [0, 61), axis a): the next
+/// cells k[a][1] and, per corner c (bit a = offset on axis a), the byte whose bits 7 - a are the
+/// sign flips of the corner's terms.  The chain from the last axis down, as pointsFromCells():
+/// t[q], q's bit j = offset on axis N - L + j at level L; cells < 64, so the first step is a
+/// one-register vpermb.
+template <int N>
+inline void bbs61CornerFlips(__m512i (&k)[N][2], __m512i (&flips)[1 << N])
+{
+    const __m512i tLo = _mm512_load_si512(kBbs61Bytes.perm), tHi = _mm512_load_si512(kBbs61Bytes.perm + 64);
+    const __m512i sLo = _mm512_load_si512(kBbs61Bytes.flips), sHi = _mm512_load_si512(kBbs61Bytes.flips + 64);
+    const __m512i one = _mm512_set1_epi8(1), m61 = _mm512_set1_epi8(61);
+#pragma GCC unroll 4
+    for (int a = 0; a < N; ++a) {
+        const __m512i up = _mm512_add_epi8(k[a][0], one);  // i1 = i0 + 1, 61 wraps to 0:
+        k[a][1] = _mm512_min_epu8(up, _mm512_sub_epi8(up, m61));  // min(u, u - 61) unsigned
+    }
+    __m512i t1[2], t2[4];
+    t1[0] = permBytes(k[N - 1][0], tLo);
+    t1[1] = permBytes(k[N - 1][1], tLo);
+#pragma GCC unroll 4
+    for (int q = 0; q < 4; ++q)
+        t2[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[N - 2][q & 1], t1[q >> 1]), tHi);
+    if constexpr (N == 3) {
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q)
+            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t2[q >> 1]), sHi);
+    } else {
+        __m512i t3[8];
+#pragma GCC unroll 8
+        for (int q = 0; q < 8; ++q)
+            t3[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[1][q & 1], t2[q >> 1]), tHi);
+#pragma GCC unroll 16
+        for (int q = 0; q < 16; ++q)
+            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t3[q >> 1]), sHi);
+    }
+}
+
 /// One block of 64 points (64 * N doubles at p); false = some lane needs the exact split (the
 /// caller then redoes the block 16 points at a time through the existing path).
 template <int N, bool TransformT>
@@ -1080,39 +1117,12 @@ inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
     const __mmask8 small = _mm512_cmp_pd_mask(big, _mm512_set1_pd(kFastBound), _CMP_LT_OQ);
     if (below1 != 0xffff || small != 0xff) return false;
 
-    const __m512i tLo = _mm512_load_si512(kBbs61Bytes.perm), tHi = _mm512_load_si512(kBbs61Bytes.perm + 64);
-    const __m512i sLo = _mm512_load_si512(kBbs61Bytes.flips), sHi = _mm512_load_si512(kBbs61Bytes.flips + 64);
     __m512i k[N][2];
-    const __m512i one = _mm512_set1_epi8(1), m61 = _mm512_set1_epi8(61);
 #pragma GCC unroll 4
-    for (int a = 0; a < N; ++a) {
-        k[a][0] = joinBytes(kb[a][0], kb[a][1], kb[a][2], kb[a][3]);
-        const __m512i up = _mm512_add_epi8(k[a][0], one);  // i1 = i0 + 1, 61 wraps to 0:
-        k[a][1] = _mm512_min_epu8(up, _mm512_sub_epi8(up, m61));  // min(u, u - 61) unsigned
-    }
-    // The chain from the last axis down, as pointsFromCells(): t[q], q's bit j = offset on
-    // axis N - L + j at level L; cells < 64, so the first step is a one-register vpermb.
-    __m512i t1[2], t2[4];
-    t1[0] = permBytes(k[N - 1][0], tLo);
-    t1[1] = permBytes(k[N - 1][1], tLo);
-#pragma GCC unroll 4
-    for (int q = 0; q < 4; ++q)
-        t2[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[N - 2][q & 1], t1[q >> 1]), tHi);
+    for (int a = 0; a < N; ++a) k[a][0] = joinBytes(kb[a][0], kb[a][1], kb[a][2], kb[a][3]);
     constexpr int kCorners = 1 << N;
     __m512i flips[kCorners];
-    if constexpr (N == 3) {
-#pragma GCC unroll 8
-        for (int q = 0; q < 8; ++q)
-            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t2[q >> 1]), sHi);
-    } else {
-        __m512i t3[8];
-#pragma GCC unroll 8
-        for (int q = 0; q < 8; ++q)
-            t3[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[1][q & 1], t2[q >> 1]), tHi);
-#pragma GCC unroll 16
-        for (int q = 0; q < 16; ++q)
-            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t3[q >> 1]), sHi);
-    }
+    bbs61CornerFlips<N>(k, flips);
     // Sub-block b: byte 16 b + j of a flips vector goes to the top byte of dword j, where bit
     // 31 - a is the flip of axis a; d ^ ((w << a) & sign) is one vpternlogd after the shift.
     const __m512i sign = _mm512_set1_epi32(int(0x80000000u));
@@ -1169,12 +1179,8 @@ constexpr float kCellBound = 4194304.0f;  // 2^22
 struct DeinterleaveIdx {
     alignas(64) uint8_t b3[3][64];     ///< 3D bytes: (3 l + a) mod 128 from the first two vectors,
     alignas(64) uint8_t b3m[3][64];    ///< then lane l kept (l) or, where 3 l + a >= 128, from the third (64 + 3 l + a - 128)
-    alignas(64) uint8_t b4a[2][64];    ///< 4D bytes, level 1: axes (0, 1) and (2, 3) of 32 points
-    alignas(64) uint8_t b4b[2][64];    ///< 4D bytes, level 2: the first and second half of each
     alignas(64) int32_t f3[3][16];     ///< 3D floats: (3 i + a) mod 32, then as b3m
     alignas(64) int32_t f3m[3][16];
-    alignas(64) int32_t f4a[2][16];
-    alignas(64) int32_t f4b[2][16];
     alignas(64) uint8_t w3[3][64];     ///< 3D bytes of the 16-bit pass (packed order), as b3
     alignas(64) uint8_t w3m[3][64];
     /// Byte of coordinate c (< 64) of a group in the 16-bit pass: vpackssdw interleaves its two
@@ -1184,7 +1190,7 @@ struct DeinterleaveIdx {
         const int h = c / 32, r = c % 32;
         return r < 16 ? 32 * h + 8 * (r / 4) + r % 4 : 32 * h + 8 * ((r - 16) / 4) + 4 + (r - 16) % 4;
     }
-    constexpr DeinterleaveIdx() : b3(), b3m(), b4a(), b4b(), f3(), f3m(), f4a(), f4b(), w3(), w3m()
+    constexpr DeinterleaveIdx() : b3(), b3m(), f3(), f3m(), w3(), w3m()
     {
         for (int a = 0; a < 3; ++a)
             for (int l = 0; l < 64; ++l) {
@@ -1200,16 +1206,6 @@ struct DeinterleaveIdx {
             for (int i = 0; i < 16; ++i) {
                 f3[a][i] = (3 * i + a) & 31;
                 f3m[a][i] = 3 * i + a >= 32 ? 16 + 3 * i + a - 32 : i;
-            }
-        }
-        for (int h = 0; h < 2; ++h) {
-            for (int l = 0; l < 64; ++l) {
-                b4a[h][l] = uint8_t(l < 32 ? 4 * l + 2 * h : 4 * (l - 32) + 2 * h + 1);
-                b4b[h][l] = uint8_t(l < 32 ? 32 * h + l : 64 + 32 * h + (l - 32));
-            }
-            for (int i = 0; i < 16; ++i) {
-                f4a[h][i] = i < 8 ? 4 * i + 2 * h : 4 * (i - 8) + 2 * h + 1;
-                f4b[h][i] = i < 8 ? 8 * h + i : 16 + 8 * h + (i - 8);
             }
         }
     }
@@ -1232,19 +1228,19 @@ __attribute__((noinline, flatten)) void bbs61Sub16(const PointsFusedJob& job, co
 
 /// One block of 64 points (64 * N doubles at p) in the two passes above; false (nothing
 /// written) = some cell is at or beyond kCellBound, or not finite.  offv: the octave offsets
-/// per lane of a vector of 8 interleaved coordinates (vector u uses offv[u % 3] in 3D, offv[0]
-/// in 4D).
+/// per lane of a vector of 8 interleaved coordinates (vector u uses offv[u % 3]; 3D only:
+/// 4D keeps bbs61Block64).
 /// Int16T: pass 1 in 16-bit lanes for blocks with every |floor(q)| < 2^14 (see kCell16Bound),
 /// false where one is not; else in float as described above.
 template <int N, bool TransformT, bool Int16T>
 inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, const double* p, float* out)
 {
+    static_assert(N == 3, "the two-pass block is laid out for 3D (4D keeps bbs61Block64: measured 1.5% faster)");
     constexpr int kPairs = 4 * N;  // 16 interleaved coordinates each
     alignas(64) double qb[TransformT ? 64 * N : 8];
     const __m512d freq = _mm512_set1_pd(job.freq);
     __m512i k[N][2];
     if constexpr (Int16T) {
-        static_assert(N == 3, "the 16-bit pass is laid out for 3D");
         // Per group of 64 coordinates: floor(q) as int32 (rounding down), packed to int16 with
         // signed saturation; |fl| < 2^14 <=> bits 15 and 14 of the word agree (NaN and infinity
         // convert to INT_MIN, saturate to -2^15 and fail too).  u = fl + 61 * 269 lies in
@@ -1298,8 +1294,8 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
         for (int j = 0; j < kPairs; ++j) {
             __m512d x0 = _mm512_loadu_pd(p + 16 * j), x1 = _mm512_loadu_pd(p + 16 * j + 8);
             if constexpr (TransformT) {
-                x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[N == 3 ? (2 * j) % 3 : 0]);
-                x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[N == 3 ? (2 * j + 1) % 3 : 0]);
+                x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(2 * j) % 3]);
+                x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(2 * j + 1) % 3]);
                 _mm512_store_pd(qb + 16 * j, x0);
                 _mm512_store_pd(qb + 16 * j + 8, x1);
             }
@@ -1318,53 +1314,15 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
         __m512i B[N];
 #pragma GCC unroll 4
         for (int m = 0; m < N; ++m) B[m] = joinBytes(cb[4 * m], cb[4 * m + 1], cb[4 * m + 2], cb[4 * m + 3]);
-        if constexpr (N == 3) {
 #pragma GCC unroll 3
-            for (int a = 0; a < 3; ++a)
-                k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(B[0], loadIdx(kDeint.b3[a]), B[1]),
-                                                   loadIdx(kDeint.b3m[a]), B[2]);
-        } else {
-            const __m512i ia0 = loadIdx(kDeint.b4a[0]), ia1 = loadIdx(kDeint.b4a[1]);
-            const __m512i ib0 = loadIdx(kDeint.b4b[0]), ib1 = loadIdx(kDeint.b4b[1]);
-            const __m512i x01 = _mm512_permutex2var_epi8(B[0], ia0, B[1]), x23 = _mm512_permutex2var_epi8(B[0], ia1, B[1]);
-            const __m512i y01 = _mm512_permutex2var_epi8(B[2], ia0, B[3]), y23 = _mm512_permutex2var_epi8(B[2], ia1, B[3]);
-            k[0][0] = _mm512_permutex2var_epi8(x01, ib0, y01);
-            k[1][0] = _mm512_permutex2var_epi8(x01, ib1, y01);
-            k[2][0] = _mm512_permutex2var_epi8(x23, ib0, y23);
-            k[3][0] = _mm512_permutex2var_epi8(x23, ib1, y23);
-        }
+        for (int a = 0; a < 3; ++a)
+            k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(B[0], loadIdx(kDeint.b3[a]), B[1]),
+                                               loadIdx(kDeint.b3m[a]), B[2]);
     }
 
-    const __m512i tLo = _mm512_load_si512(kBbs61Bytes.perm), tHi = _mm512_load_si512(kBbs61Bytes.perm + 64);
-    const __m512i sLo = _mm512_load_si512(kBbs61Bytes.flips), sHi = _mm512_load_si512(kBbs61Bytes.flips + 64);
-    const __m512i one = _mm512_set1_epi8(1), m61 = _mm512_set1_epi8(61);
-#pragma GCC unroll 4
-    for (int a = 0; a < N; ++a) {
-        const __m512i up = _mm512_add_epi8(k[a][0], one);  // i1 = i0 + 1, 61 wraps to 0:
-        k[a][1] = _mm512_min_epu8(up, _mm512_sub_epi8(up, m61));  // min(u, u - 61) unsigned
-    }
-    // The chain as bbs61Block64().
-    __m512i t1[2], t2[4];
-    t1[0] = permBytes(k[N - 1][0], tLo);
-    t1[1] = permBytes(k[N - 1][1], tLo);
-#pragma GCC unroll 4
-    for (int q = 0; q < 4; ++q)
-        t2[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[N - 2][q & 1], t1[q >> 1]), tHi);
     constexpr int kCorners = 1 << N;
     __m512i flips[kCorners];
-    if constexpr (N == 3) {
-#pragma GCC unroll 8
-        for (int q = 0; q < 8; ++q)
-            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t2[q >> 1]), sHi);
-    } else {
-        __m512i t3[8];
-#pragma GCC unroll 8
-        for (int q = 0; q < 8; ++q)
-            t3[q] = _mm512_permutex2var_epi8(tLo, _mm512_add_epi8(k[1][q & 1], t2[q >> 1]), tHi);
-#pragma GCC unroll 16
-        for (int q = 0; q < 16; ++q)
-            flips[q] = _mm512_permutex2var_epi8(sLo, _mm512_add_epi8(k[0][q & 1], t3[q >> 1]), sHi);
-    }
+    bbs61CornerFlips<N>(k, flips);
 
     const __m512i sign = _mm512_set1_epi32(int(0x80000000u));
     const double* q0 = TransformT ? qb : p;
@@ -1387,21 +1345,10 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             below1 = _mm512_mask_cmp_ps_mask(below1, F[j], _mm512_set1_ps(1.0f), _CMP_LT_OQ);
         }
         VecF fa[N];
-        if constexpr (N == 3) {
 #pragma GCC unroll 3
-            for (int a = 0; a < 3; ++a)
-                fa[a] = VecF(_mm512_permutex2var_ps(_mm512_permutex2var_ps(F[0], loadIdx(kDeint.f3[a]), F[1]),
-                                                    loadIdx(kDeint.f3m[a]), F[2]));
-        } else {
-            const __m512i ia0 = loadIdx(kDeint.f4a[0]), ia1 = loadIdx(kDeint.f4a[1]);
-            const __m512i ib0 = loadIdx(kDeint.f4b[0]), ib1 = loadIdx(kDeint.f4b[1]);
-            const __m512 x01 = _mm512_permutex2var_ps(F[0], ia0, F[1]), x23 = _mm512_permutex2var_ps(F[0], ia1, F[1]);
-            const __m512 y01 = _mm512_permutex2var_ps(F[2], ia0, F[3]), y23 = _mm512_permutex2var_ps(F[2], ia1, F[3]);
-            fa[0] = VecF(_mm512_permutex2var_ps(x01, ib0, y01));
-            fa[1] = VecF(_mm512_permutex2var_ps(x01, ib1, y01));
-            fa[2] = VecF(_mm512_permutex2var_ps(x23, ib0, y23));
-            fa[3] = VecF(_mm512_permutex2var_ps(x23, ib1, y23));
-        }
+        for (int a = 0; a < 3; ++a)
+            fa[a] = VecF(_mm512_permutex2var_ps(_mm512_permutex2var_ps(F[0], loadIdx(kDeint.f3[a]), F[1]),
+                                                loadIdx(kDeint.f3m[a]), F[2]));
 #pragma GCC unroll 4
         for (int a = 0; a < N; ++a) {
             const VecF ff = fa[a];
@@ -1447,18 +1394,20 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
 template <int N, bool TransformT>
 void bbs61PointsRun(const PointsFusedJob& job)
 {
-    __m512d offv[3] = {};
-    if constexpr (TransformT)
-        for (int m = 0; m < (N == 3 ? 3 : 1); ++m) {
+    __m512d offv[3] = {};  // bbs61Block64Two()'s octave offsets (3D)
+    if constexpr (TransformT && N == 3)
+        for (int m = 0; m < 3; ++m) {
             alignas(64) double o[8];
-            for (int l = 0; l < 8; ++l) o[l] = job.off[(8 * m + l) % N];
+            for (int l = 0; l < 8; ++l) o[l] = job.off[(8 * m + l) % 3];
             offv[m] = _mm512_load_pd(o);
         }
     size_t i = 0;
     for (; i + 4 * kLanes <= job.n; i += 4 * kLanes) {
         const double* p = job.pts + i * N;
-        if (N == 3 && bbs61Block64Two<N, TransformT, N == 3>(job, offv, p, job.out + i)) continue;
-        if (N == 3 && bbs61Block64Two<N, TransformT, false>(job, offv, p, job.out + i)) continue;
+        if constexpr (N == 3) {
+            if (bbs61Block64Two<N, TransformT, true>(job, offv, p, job.out + i)) continue;
+            if (bbs61Block64Two<N, TransformT, false>(job, offv, p, job.out + i)) continue;
+        }
         if (bbs61Block64<N, TransformT>(job, p, job.out + i)) continue;
         for (int b = 0; b < 4; ++b) {  // a block with an exact-path lane: 16 points at a time
             const double* pb = p + 16 * N * b;
