@@ -2,10 +2,12 @@
 #include <voxnoise/io/atomic_file.h>
 #include <voxnoise/io/error.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -51,6 +53,10 @@ extern "C" void onInterruptSignal(int sig)
         if (gState[i].load() == 2) ::unlink(gPaths[i]);
     ::_exit(128 + sig);
 }
+
+/// Direct writes: whole blocks of kStage bytes at offsets that are multiples of kStage, from a
+/// buffer aligned to kStageAlign (O_DIRECT wants the logical block size, 512 or 4096, for all three).
+constexpr size_t kStage = size_t(4) << 20, kStageAlign = 4096;
 
 std::string folderOf(const std::string& path)
 {
@@ -123,6 +129,9 @@ AtomicFile::~AtomicFile()
 
 void AtomicFile::discard()
 {
+    std::free(mStage);
+    mStage = nullptr;
+    mStaged = 0;
     if (mFd >= 0) ::close(mFd);
     mFd = -1;
     if (!mDone) ::unlink(mTemp.c_str());
@@ -137,26 +146,90 @@ void AtomicFile::fail(const std::string& what, int err)
     throw IoError(fileMessage(mPath, what, err));
 }
 
-void AtomicFile::write(const void* data, size_t n)
+bool AtomicFile::preferDirectWrites()
 {
-    if (mDone) throw IoError(fileMessage(mPath, "write after the file was finished"));
-    const char* p = static_cast<const char*>(data);
+#ifdef O_DIRECT
+    if (mDone || mFd < 0 || mSize > 0 || mStage) return mDirect;
+    const int flags = ::fcntl(mFd, F_GETFL);
+    if (flags < 0 || ::fcntl(mFd, F_SETFL, flags | O_DIRECT) != 0) return false;  // EINVAL: not on this file system
+    mStage = static_cast<char*>(std::aligned_alloc(kStageAlign, kStage));
+    if (!mStage) {
+        ::fcntl(mFd, F_SETFL, flags);
+        return false;
+    }
+    mDirect = true;
+    return true;
+#else
+    return false;
+#endif
+}
+
+/// Back to writes through the page cache (at the tail, or where a direct write is refused).
+void AtomicFile::endDirect()
+{
+#ifdef O_DIRECT
+    const int flags = ::fcntl(mFd, F_GETFL);
+    if (flags >= 0 && (flags & O_DIRECT)) ::fcntl(mFd, F_SETFL, flags & ~O_DIRECT);
+#endif
+    mDirect = false;
+}
+
+void AtomicFile::writeAll(const char* p, size_t n)
+{
     while (n > 0) {
         const ssize_t w = ::write(mFd, p, n > (size_t(1) << 30) ? (size_t(1) << 30) : n);
         if (w < 0) {
             if (errno == EINTR) continue;
+            if (errno == EINVAL && mDirect) {
+                // A direct write the file system refuses (a block size above the staging's
+                // alignment, or an unaligned offset after a short write): the rest buffered.
+                endDirect();
+                continue;
+            }
             fail("cannot write", errno);
         }
         if (w == 0) fail("cannot write", ENOSPC);
         p += w;
         n -= size_t(w);
-        mSize += size_t(w);
+    }
+}
+
+/// The staged bytes to the file.
+void AtomicFile::flushStage()
+{
+    writeAll(mStage, mStaged);
+    mStaged = 0;
+}
+
+void AtomicFile::write(const void* data, size_t n)
+{
+    if (mDone) throw IoError(fileMessage(mPath, "write after the file was finished"));
+    const char* p = static_cast<const char*>(data);
+    if (!mStage) {
+        writeAll(p, n);
+        mSize += n;
+        return;
+    }
+    while (n > 0) {
+        const size_t k = std::min(n, kStage - mStaged);
+        std::memcpy(mStage + mStaged, p, k);
+        mStaged += k;
+        mSize += k;
+        p += k;
+        n -= k;
+        if (mStaged == kStage) flushStage();
     }
 }
 
 void AtomicFile::commit(bool allowEmpty)
 {
     if (mDone) throw IoError(fileMessage(mPath, "commit after the file was finished"));
+    if (mStage) {  // the tail, shorter than a block, through the page cache
+        if (mDirect) endDirect();
+        if (mStaged > 0) flushStage();
+        std::free(mStage);
+        mStage = nullptr;
+    }
     struct stat st;
     if (::fstat(mFd, &st) != 0) fail("cannot check the written file", errno);
     if (st.st_size == 0 && !allowEmpty) fail("nothing was written (an empty file is not kept)", 0);

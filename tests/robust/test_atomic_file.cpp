@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -163,6 +164,85 @@ TEST(AtomicFile, TheFileSizeLimitFailsTheWriteWithEfbigAndLeavesNothing)
         try {
             AtomicFile f(target);
             f.write(std::string(100000, 'x'));
+            f.commit();
+            ::_exit(10);
+        } catch (const IoError& e) {
+            const std::string m = e.what();
+            ::_exit(m.find("big.bin") != std::string::npos && m.find("File too large (the file size limit") != std::string::npos ? 0 : 11);
+        }
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the write did not fail; 11: the message lacks the file or the cause";
+    EXPECT_TRUE(d.names().empty());
+}
+
+/// Bytes that differ at every offset (so a block written twice or out of place shows).
+std::string patterned(size_t n)
+{
+    std::string s(n, '\0');
+    uint32_t x = 12345;
+    for (size_t i = 0; i < n; ++i) {
+        x = x * 1664525u + 1013904223u;
+        s[i] = char(x >> 24);
+    }
+    return s;
+}
+
+TEST(AtomicFile, DirectWritesGiveTheSameFileInPiecesOfAnySize)
+{
+    // Two whole 4 MiB blocks and a tail, in pieces that cross the block edges unaligned; also a
+    // file shorter than one block (all tail) and an empty one.  Where the file system refuses
+    // O_DIRECT, preferDirectWrites is false and the same bytes must come out.
+    Dir d;
+    for (const size_t total : {size_t(2 * (4u << 20) + 123457), size_t(5000), size_t(0)}) {
+        const std::string want = patterned(total);
+        const std::string target = d / ("f" + std::to_string(total));
+        {
+            AtomicFile f(target);
+            const bool direct = f.preferDirectWrites();
+            std::cout << "  " << total << " bytes, direct writes: " << (direct ? "yes" : "no (not on this file system)") << "\n";
+            EXPECT_FALSE(f.preferDirectWrites() != direct);  // a second call changes nothing
+            size_t at = 0, piece = 1;
+            while (at < total) {
+                const size_t k = std::min(piece, total - at);
+                f.write(want.data() + at, k);
+                at += k;
+                piece = piece * 3 + 7;  // 1, 10, 37, ... up to MiBs
+            }
+            EXPECT_EQ(f.size(), total);
+            f.commit(/*allowEmpty=*/true);
+        }
+        EXPECT_EQ(fs::file_size(target), total);
+        EXPECT_TRUE(slurp(target) == want) << total << " bytes: the content differs";
+    }
+    auto names = d.names();
+    EXPECT_EQ(names.size(), 3u);  // no temporary left
+}
+
+TEST(AtomicFile, DirectWritesAfterTheFirstWriteAreRefused)
+{
+    Dir d;
+    AtomicFile f(d / "a.bin");
+    f.write("x");
+    EXPECT_FALSE(f.preferDirectWrites());
+    f.write("y");
+    f.commit();
+    EXPECT_EQ(slurp(d / "a.bin"), "xy");
+}
+
+TEST(AtomicFile, TheFileSizeLimitFailsADirectWriteWithEfbigAndLeavesNothing)
+{
+    Dir d;
+    const std::string target = d / "big.bin";
+    // As above, with direct writes: the limit (64 KiB) falls inside the first 4 MiB block.
+    const int status = inChild([&] {
+        struct rlimit rl = {65536, 65536};
+        ::setrlimit(RLIMIT_FSIZE, &rl);
+        std::signal(SIGXFSZ, SIG_IGN);
+        try {
+            AtomicFile f(target);
+            f.preferDirectWrites();
+            f.write(patterned(9u << 20));
             f.commit();
             ::_exit(10);
         } catch (const IoError& e) {

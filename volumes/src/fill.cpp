@@ -1450,6 +1450,18 @@ FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return f
 
 namespace {
 
+/// Whether a frame's file goes to the disk with O_DIRECT (AtomicFile::preferDirectWrites): yes,
+/// unless VOXNOISE_DIRECT_IO=0.  A frame at voxel 0.005 (290 MiB) writes in about half the time
+/// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Direct writes").
+bool directWrites()
+{
+    static const bool on = [] {
+        const char* v = std::getenv("VOXNOISE_DIRECT_IO");
+        return !(v && std::string(v) == "0");
+    }();
+    return on;
+}
+
 /// Write a filled frame to @a file through its temporary file; @a scratch is the caller's.
 FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
                        VdbScratch& scratch, const PrecomputedLeaves* pre)
@@ -1486,6 +1498,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
         throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
     io::AtomicFile out(file);
+    if (directWrites()) out.preferDirectWrites();
     const ByteSink sink = [&out](const char* data, size_t n) { out.write(data, n); };
     try {
         serializeVdb(scratch, grids, meta, fileCompression(s), sink, pre);

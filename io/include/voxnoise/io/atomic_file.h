@@ -25,6 +25,13 @@ public:
     AtomicFile(const AtomicFile&) = delete;
     AtomicFile& operator=(const AtomicFile&) = delete;
 
+    /// For large files: from here on, whole 4 MiB blocks go to the disk with O_DIRECT (Linux, where
+    /// the file system takes it; the tail at commit() goes through the page cache), staged in an
+    /// aligned buffer, so the bytes are not copied into the page cache first.  Call before the first
+    /// write(); returns false (and nothing changes) where direct I/O is not available.  Same file,
+    /// same errors; measured in docs/PERFORMANCE.md ("Direct writes").
+    bool preferDirectWrites();
+
     /// Appends @a n bytes; throws IoError (and removes the temporary) on a short or failed write.
     void write(const void* data, size_t n);
     void write(const std::string& text) { write(text.data(), text.size()); }
@@ -43,7 +50,13 @@ public:
 
 private:
     void fail(const std::string& what, int err);
+    void writeAll(const char* p, size_t n);
+    void flushStage();
+    void endDirect();
     std::string mPath, mTemp;
+    char* mStage = nullptr;   ///< preferDirectWrites: kStage bytes, aligned
+    size_t mStaged = 0;       ///< bytes in mStage
+    bool mDirect = false;     ///< the descriptor has O_DIRECT
     int mFd = -1;
     int mSlot = -1;  ///< index in the interrupt-cleanup table
     size_t mSize = 0;
