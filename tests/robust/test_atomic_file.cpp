@@ -152,30 +152,6 @@ TEST(AtomicFile, AMissingFolderNamesTheFileAndTheCause)
     EXPECT_THROW(AtomicFile(""), InputError);
 }
 
-TEST(AtomicFile, TheFileSizeLimitFailsTheWriteWithEfbigAndLeavesNothing)
-{
-    Dir d;
-    const std::string target = d / "big.bin";
-    // In a child: RLIMIT_FSIZE 4 KiB, SIGXFSZ ignored, so write(2) fails with EFBIG after a short write.
-    const int status = inChild([&] {
-        struct rlimit rl = {4096, 4096};
-        ::setrlimit(RLIMIT_FSIZE, &rl);
-        std::signal(SIGXFSZ, SIG_IGN);
-        try {
-            AtomicFile f(target);
-            f.write(std::string(100000, 'x'));
-            f.commit();
-            ::_exit(10);
-        } catch (const IoError& e) {
-            const std::string m = e.what();
-            ::_exit(m.find("big.bin") != std::string::npos && m.find("File too large (the file size limit") != std::string::npos ? 0 : 11);
-        }
-    });
-    ASSERT_TRUE(WIFEXITED(status));
-    EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the write did not fail; 11: the message lacks the file or the cause";
-    EXPECT_TRUE(d.names().empty());
-}
-
 /// Bytes that differ at every offset (so a block written twice or out of place shows).
 std::string patterned(size_t n)
 {
@@ -186,6 +162,37 @@ std::string patterned(size_t n)
         s[i] = char(x >> 24);
     }
     return s;
+}
+
+/// In a child: RLIMIT_FSIZE @a limit, SIGXFSZ ignored, so write(2) fails with EFBIG after a short
+/// write; @a bytes written (@a direct: with preferDirectWrites).  The child's exit: 0 when the
+/// error names the file and the cause, 10 when nothing failed, 11 when the message lacks either.
+int writePastTheSizeLimit(const std::string& target, rlim_t limit, const std::string& bytes, bool direct)
+{
+    return inChild([&] {
+        struct rlimit rl = {limit, limit};
+        ::setrlimit(RLIMIT_FSIZE, &rl);
+        std::signal(SIGXFSZ, SIG_IGN);
+        try {
+            AtomicFile f(target);
+            if (direct) f.preferDirectWrites();
+            f.write(bytes);
+            f.commit();
+            ::_exit(10);
+        } catch (const IoError& e) {
+            const std::string m = e.what();
+            ::_exit(m.find("big.bin") != std::string::npos && m.find("File too large (the file size limit") != std::string::npos ? 0 : 11);
+        }
+    });
+}
+
+TEST(AtomicFile, TheFileSizeLimitFailsTheWriteWithEfbigAndLeavesNothing)
+{
+    Dir d;
+    const int status = writePastTheSizeLimit(d / "big.bin", 4096, std::string(100000, 'x'), false);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the write did not fail; 11: the message lacks the file or the cause";
+    EXPECT_TRUE(d.names().empty());
 }
 
 TEST(AtomicFile, DirectWritesGiveTheSameFileInPiecesOfAnySize)
@@ -233,23 +240,8 @@ TEST(AtomicFile, DirectWritesAfterTheFirstWriteAreRefused)
 TEST(AtomicFile, TheFileSizeLimitFailsADirectWriteWithEfbigAndLeavesNothing)
 {
     Dir d;
-    const std::string target = d / "big.bin";
-    // As above, with direct writes: the limit (64 KiB) falls inside the first 4 MiB block.
-    const int status = inChild([&] {
-        struct rlimit rl = {65536, 65536};
-        ::setrlimit(RLIMIT_FSIZE, &rl);
-        std::signal(SIGXFSZ, SIG_IGN);
-        try {
-            AtomicFile f(target);
-            f.preferDirectWrites();
-            f.write(patterned(9u << 20));
-            f.commit();
-            ::_exit(10);
-        } catch (const IoError& e) {
-            const std::string m = e.what();
-            ::_exit(m.find("big.bin") != std::string::npos && m.find("File too large (the file size limit") != std::string::npos ? 0 : 11);
-        }
-    });
+    // With direct writes: the limit (64 KiB) falls inside the first 4 MiB block.
+    const int status = writePastTheSizeLimit(d / "big.bin", 65536, patterned(9u << 20), true);
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the write did not fail; 11: the message lacks the file or the cause";
     EXPECT_TRUE(d.names().empty());
