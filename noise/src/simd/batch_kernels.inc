@@ -1166,13 +1166,14 @@ inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
 //     failing one through evalPoints).  Blocks with |fl| >= kCellBound = 2^22 (and NaN or
 //     infinity, which convert to INT_MIN) go to the 16-lane path (exact to 2^30) and beyond it
 //     to splitAxis().  The cells of all 64 points are then moved from interleaved to per-axis
-//     byte lanes with vpermt2b, and hashed as bbs61Block64() does.
-//  2. per 16 points: f = q - floor(q) (the same double operations as splitAxis()), float(f),
-//     de-interleaved in float (vpermt2ps), fade, corners, lerps; a sub-block with float(f) = 1
-//     somewhere (q = -tiny, where splitAxis() moves to the next cell) is redone by the 16-lane
-//     path.
-// The octave transform q = p freq + off (two roundings, as octaveCoordinate()) is done once in
-// pass 1 and kept for pass 2 in a block buffer.
+//     byte lanes with vpermt2b, and hashed as bbs61Block64() does.  Pass 1 also forms
+//     f = q - floor(q) (the same double operations as splitAxis()) and float(f), kept for pass 2
+//     in a block buffer of floats (fracHalves()).
+//  2. per 16 points: the floats de-interleaved (vpermt2ps), fade, corners, lerps; a block with
+//     float(f) = 1 somewhere (q = -tiny, where splitAxis() moves to the next cell) is redone by
+//     the 16-lane path.
+// The octave transform q = p freq + off (two roundings, as octaveCoordinate()) is done once, in
+// pass 1.
 constexpr float kCellBound = 4194304.0f;  // 2^22
 
 /// Index vectors of the de-interleaving permutes (see bbs61Block64Two()).
@@ -1217,6 +1218,19 @@ inline __m512i loadIdx(const void* p) { return _mm512_load_si512(p); }
 inline __m512 join256(__m256 lo, __m256 hi) { return _mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1); }
 inline __m512i join256i(__m256i lo, __m256i hi) { return _mm512_inserti32x8(_mm512_castsi256_si512(lo), hi, 1); }
 
+/// float(q - floor(q)) of 16 coordinates (two vectors of 8) to fb (64-byte aligned): the double
+/// subtraction and the rounding to float of splitAxis() (lattice.h).  Pass 1 of
+/// bbs61Block64Two() has the coordinates in registers, and pass 2 reads these floats instead of
+/// loading every coordinate again: the caller's points need not be 64-byte aligned (a large
+/// std::vector comes from mmap at 16 mod 64), and then each of pass 2's 48 loads of 64 points
+/// crossed a cache line (measured: 3D points 715-719 -> 812-813 M/s, fbm6 110-111 -> 117-119).
+inline void fracHalves(__m512d x0, __m512d x1, float* fb)
+{
+    const __m256 f0 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x0, __m512d(floorD(VecD8(x0)))));
+    const __m256 f1 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x1, __m512d(floorD(VecD8(x1)))));
+    _mm512_store_ps(fb, join256(f0, f1));
+}
+
 /// The 16-lane path for one sub-block of 16 points (out of line: rare).
 template <int N, bool TransformT>
 __attribute__((noinline, flatten)) void bbs61Sub16(const PointsFusedJob& job, const double* pb, float* out)
@@ -1237,7 +1251,7 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
 {
     static_assert(N == 3, "the two-pass block is laid out for 3D (4D keeps bbs61Block64: measured 1.5% faster)");
     constexpr int kPairs = 4 * N;  // 16 interleaved coordinates each
-    alignas(64) double qb[TransformT ? 64 * N : 8];
+    alignas(64) float fb[64 * N];  // float(f) of every coordinate, interleaved as at p (fracHalves())
     const __m512d freq = _mm512_set1_pd(job.freq);
     __m512i k[N][2];
     if constexpr (Int16T) {
@@ -1263,9 +1277,8 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
                 if constexpr (TransformT) {
                     x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(8 * g + 2 * m) % 3]);
                     x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(8 * g + 2 * m + 1) % 3]);
-                    _mm512_store_pd(qb + 64 * g + 16 * m, x0);
-                    _mm512_store_pd(qb + 64 * g + 16 * m + 8, x1);
                 }
+                fracHalves(x0, x1, fb + 64 * g + 16 * m);
                 z[m] = join256i(_mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
                                 _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
             }
@@ -1296,9 +1309,8 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             if constexpr (TransformT) {
                 x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(2 * j) % 3]);
                 x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(2 * j + 1) % 3]);
-                _mm512_store_pd(qb + 16 * j, x0);
-                _mm512_store_pd(qb + 16 * j + 8, x1);
             }
+            fracHalves(x0, x1, fb + 16 * j);
             const __m256i i0 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
             const __m256i i1 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
             const __m512 x = _mm512_maskz_cvtepi32_ps(__mmask16(0xffff), join256i(i0, i1));
@@ -1325,23 +1337,15 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
     bbs61CornerFlips<N>(k, flips);
 
     const __m512i sign = _mm512_set1_epi32(int(0x80000000u));
-    const double* q0 = TransformT ? qb : p;
-    // Hide q0's value: otherwise GCC keeps pass 1's loads of the same addresses for pass 2, and
-    // 24 vectors do not fit the registers (measured: spills to the stack in every block).
-    if constexpr (!TransformT) asm("" : "+r"(q0));
     // Software-pipelined: stage A (fractions, fades) of sub-block b + 1 is issued before stage B
     // (corners, lerps) of sub-block b, so that the out-of-order core overlaps their chains.
     VecF d[2][N][2], s[2][N];
     __mmask16 below1 = 0xffff;  // float(f) < 1 in every sub-block so far (false where q = -tiny)
     auto stageA = [&](int b, int slot) {
-        const double* const pb = q0 + 16 * N * b;
         __m512 F[N];
 #pragma GCC unroll 4
         for (int j = 0; j < N; ++j) {
-            const __m512d x0 = _mm512_loadu_pd(pb + 16 * j), x1 = _mm512_loadu_pd(pb + 16 * j + 8);
-            const __m256 f0 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x0, __m512d(floorD(VecD8(x0)))));
-            const __m256 f1 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x1, __m512d(floorD(VecD8(x1)))));
-            F[j] = join256(f0, f1);
+            F[j] = _mm512_load_ps(fb + 16 * N * b + 16 * j);
             below1 = _mm512_mask_cmp_ps_mask(below1, F[j], _mm512_set1_ps(1.0f), _CMP_LT_OQ);
         }
         VecF fa[N];
