@@ -1191,18 +1191,22 @@ struct DeinterleaveIdx {
         const int h = c / 32, r = c % 32;
         return r < 16 ? 32 * h + 8 * (r / 4) + r % 4 : 32 * h + 8 * ((r - 16) / 4) + 4 + (r - 16) % 4;
     }
+    /// The point whose cell goes to byte lane l (bbs61Block64Two()): byte b of dword j holds
+    /// point 16 b + j, so that sub-block b's corner flips are byte b of each dword lane.
+    static constexpr int pointOfByte(int l) { return 16 * (l & 3) + (l >> 2); }
     constexpr DeinterleaveIdx() : b3(), b3m(), f3(), f3m(), w3(), w3m()
     {
         for (int a = 0; a < 3; ++a)
             for (int l = 0; l < 64; ++l) {
-                const int g = 3 * l + a;
+                const int g = 3 * pointOfByte(l) + a;
                 w3[a][l] = uint8_t(g < 128 ? 64 * (g / 64) + packedByte(g % 64) : packedByte(g % 64));
                 w3m[a][l] = uint8_t(g >= 128 ? 64 + packedByte(g - 128) : l);
             }
         for (int a = 0; a < 3; ++a) {
             for (int l = 0; l < 64; ++l) {
-                b3[a][l] = uint8_t((3 * l + a) & 127);
-                b3m[a][l] = uint8_t(3 * l + a >= 128 ? 64 + 3 * l + a - 128 : l);
+                const int g = 3 * pointOfByte(l) + a;
+                b3[a][l] = uint8_t(g & 127);
+                b3m[a][l] = uint8_t(g >= 128 ? 64 + g - 128 : l);
             }
             for (int i = 0; i < 16; ++i) {
                 f3[a][i] = (3 * i + a) & 31;
@@ -1362,16 +1366,20 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
         }
     };
     auto stageB = [&](int b, int slot) {
-        const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
         VecF v[kCorners];
 #pragma GCC unroll 16
         for (int cc = 0; cc < kCorners; ++cc) {
-            const __m512i w = _mm512_maskz_permutexvar_epi8(__mmask64(0x8888888888888888ull), widen, flips[cc]);
+            // Sub-block b's flips are byte b of each dword: bit 8 b + 7 - a is the flip of axis
+            // a, rotated to bit 31 (vprold, on the multiply pipes; a vpermb per corner and
+            // sub-block was on the shuffle pipes, this kernel's busiest).
+            const VecU f = VecU(flips[cc]);
             __m512i t[N];
 #pragma GCC unroll 4
-            for (int a = 1; a < N; ++a)
-                t[a] = _mm512_ternarylogic_epi32(__m512i(VecU(w) << unsigned(a)), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);
-            t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[slot][0][cc & 1]), sign, 0x6c);  // (w & sign) ^ d, w's last use
+            for (int a = 0; a < N; ++a) {
+                const unsigned r = unsigned(8 * (3 - b) + a);
+                const VecU w = r == 0 ? f : (f << r) | (f >> (32u - r));
+                t[a] = _mm512_ternarylogic_epi32(__m512i(w), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);  // (w & sign) ^ d
+            }
             VecF dot = VecF(t[0]) + VecF(t[1]);
             dot = dot + VecF(t[2]);
             if constexpr (N == 4) dot = dot + VecF(t[3]);
