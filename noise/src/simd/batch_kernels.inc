@@ -1232,7 +1232,8 @@ inline void fracHalves(__m512d x0, __m512d x1, float* fb)
 {
     const __m256 f0 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x0, __m512d(floorD(VecD8(x0)))));
     const __m256 f1 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x1, __m512d(floorD(VecD8(x1)))));
-    _mm512_store_ps(fb, join256(f0, f1));
+    _mm256_store_ps(fb, f0);  // two stores rather than a vinsertf32x8 (shuffle pipes) and one
+    _mm256_store_ps(fb + 8, f1);
 }
 
 /// The 16-lane path for one sub-block of 16 points (out of line: rare).
