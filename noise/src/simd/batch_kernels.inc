@@ -1218,8 +1218,7 @@ struct DeinterleaveIdx {
 constexpr DeinterleaveIdx kDeint{};
 
 inline __m512i loadIdx(const void* p) { return _mm512_load_si512(p); }
-/// Two halves into one register (the casts leave the upper half undefined, so no zeroing move).
-inline __m512 join256(__m256 lo, __m256 hi) { return _mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1); }
+/// Two halves into one register (the cast leaves the upper half undefined, so no zeroing move).
 inline __m512i join256i(__m256i lo, __m256i hi) { return _mm512_inserti32x8(_mm512_castsi256_si512(lo), hi, 1); }
 
 /// float(q - floor(q)) of 16 coordinates (two vectors of 8) to fb (64-byte aligned): the double
