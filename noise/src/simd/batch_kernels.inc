@@ -1166,13 +1166,14 @@ inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
 //     failing one through evalPoints).  Blocks with |fl| >= kCellBound = 2^22 (and NaN or
 //     infinity, which convert to INT_MIN) go to the 16-lane path (exact to 2^30) and beyond it
 //     to splitAxis().  The cells of all 64 points are then moved from interleaved to per-axis
-//     byte lanes with vpermt2b, and hashed as bbs61Block64() does.
-//  2. per 16 points: f = q - floor(q) (the same double operations as splitAxis()), float(f),
-//     de-interleaved in float (vpermt2ps), fade, corners, lerps; a sub-block with float(f) = 1
-//     somewhere (q = -tiny, where splitAxis() moves to the next cell) is redone by the 16-lane
-//     path.
-// The octave transform q = p freq + off (two roundings, as octaveCoordinate()) is done once in
-// pass 1 and kept for pass 2 in a block buffer.
+//     byte lanes with vpermt2b, and hashed as bbs61Block64() does.  Pass 1 also forms
+//     f = q - floor(q) (the same double operations as splitAxis()) and float(f), kept for pass 2
+//     in a block buffer of floats (fracHalves()).
+//  2. per 16 points: the floats de-interleaved (vpermt2ps), fade, corners, lerps; a block with
+//     float(f) = 1 somewhere (q = -tiny, where splitAxis() moves to the next cell) is redone by
+//     the 16-lane path.
+// The octave transform q = p freq + off (two roundings, as octaveCoordinate()) is done once, in
+// pass 1.
 constexpr float kCellBound = 4194304.0f;  // 2^22
 
 /// Index vectors of the de-interleaving permutes (see bbs61Block64Two()).
@@ -1190,18 +1191,22 @@ struct DeinterleaveIdx {
         const int h = c / 32, r = c % 32;
         return r < 16 ? 32 * h + 8 * (r / 4) + r % 4 : 32 * h + 8 * ((r - 16) / 4) + 4 + (r - 16) % 4;
     }
+    /// The point whose cell goes to byte lane l (bbs61Block64Two()): byte b of dword j holds
+    /// point 16 b + j, so that sub-block b's corner flips are byte b of each dword lane.
+    static constexpr int pointOfByte(int l) { return 16 * (l & 3) + (l >> 2); }
     constexpr DeinterleaveIdx() : b3(), b3m(), f3(), f3m(), w3(), w3m()
     {
         for (int a = 0; a < 3; ++a)
             for (int l = 0; l < 64; ++l) {
-                const int g = 3 * l + a;
+                const int g = 3 * pointOfByte(l) + a;
                 w3[a][l] = uint8_t(g < 128 ? 64 * (g / 64) + packedByte(g % 64) : packedByte(g % 64));
                 w3m[a][l] = uint8_t(g >= 128 ? 64 + packedByte(g - 128) : l);
             }
         for (int a = 0; a < 3; ++a) {
             for (int l = 0; l < 64; ++l) {
-                b3[a][l] = uint8_t((3 * l + a) & 127);
-                b3m[a][l] = uint8_t(3 * l + a >= 128 ? 64 + 3 * l + a - 128 : l);
+                const int g = 3 * pointOfByte(l) + a;
+                b3[a][l] = uint8_t(g & 127);
+                b3m[a][l] = uint8_t(g >= 128 ? 64 + g - 128 : l);
             }
             for (int i = 0; i < 16; ++i) {
                 f3[a][i] = (3 * i + a) & 31;
@@ -1213,9 +1218,22 @@ struct DeinterleaveIdx {
 constexpr DeinterleaveIdx kDeint{};
 
 inline __m512i loadIdx(const void* p) { return _mm512_load_si512(p); }
-/// Two halves into one register (the casts leave the upper half undefined, so no zeroing move).
-inline __m512 join256(__m256 lo, __m256 hi) { return _mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1); }
+/// Two halves into one register (the cast leaves the upper half undefined, so no zeroing move).
 inline __m512i join256i(__m256i lo, __m256i hi) { return _mm512_inserti32x8(_mm512_castsi256_si512(lo), hi, 1); }
+
+/// float(q - floor(q)) of 16 coordinates (two vectors of 8) to fb (64-byte aligned): the double
+/// subtraction and the rounding to float of splitAxis() (lattice.h).  Pass 1 of
+/// bbs61Block64Two() has the coordinates in registers, and pass 2 reads these floats instead of
+/// loading every coordinate again: the caller's points need not be 64-byte aligned (a large
+/// std::vector comes from mmap at 16 mod 64), and then each of pass 2's 48 loads of 64 points
+/// crossed a cache line (measured: 3D points 715-719 -> 812-813 M/s, fbm6 110-111 -> 117-119).
+inline void fracHalves(__m512d x0, __m512d x1, float* fb)
+{
+    const __m256 f0 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x0, __m512d(floorD(VecD8(x0)))));
+    const __m256 f1 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x1, __m512d(floorD(VecD8(x1)))));
+    _mm256_store_ps(fb, f0);  // two stores rather than a vinsertf32x8 (shuffle pipes) and one
+    _mm256_store_ps(fb + 8, f1);
+}
 
 /// The 16-lane path for one sub-block of 16 points (out of line: rare).
 template <int N, bool TransformT>
@@ -1237,7 +1255,7 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
 {
     static_assert(N == 3, "the two-pass block is laid out for 3D (4D keeps bbs61Block64: measured 1.5% faster)");
     constexpr int kPairs = 4 * N;  // 16 interleaved coordinates each
-    alignas(64) double qb[TransformT ? 64 * N : 8];
+    alignas(64) float fb[64 * N];  // float(f) of every coordinate, interleaved as at p (fracHalves())
     const __m512d freq = _mm512_set1_pd(job.freq);
     __m512i k[N][2];
     if constexpr (Int16T) {
@@ -1263,9 +1281,8 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
                 if constexpr (TransformT) {
                     x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(8 * g + 2 * m) % 3]);
                     x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(8 * g + 2 * m + 1) % 3]);
-                    _mm512_store_pd(qb + 64 * g + 16 * m, x0);
-                    _mm512_store_pd(qb + 64 * g + 16 * m + 8, x1);
                 }
+                fracHalves(x0, x1, fb + 64 * g + 16 * m);
                 z[m] = join256i(_mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
                                 _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
             }
@@ -1296,9 +1313,8 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
             if constexpr (TransformT) {
                 x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(2 * j) % 3]);
                 x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(2 * j + 1) % 3]);
-                _mm512_store_pd(qb + 16 * j, x0);
-                _mm512_store_pd(qb + 16 * j + 8, x1);
             }
+            fracHalves(x0, x1, fb + 16 * j);
             const __m256i i0 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
             const __m256i i1 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
             const __m512 x = _mm512_maskz_cvtepi32_ps(__mmask16(0xffff), join256i(i0, i1));
@@ -1325,23 +1341,15 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
     bbs61CornerFlips<N>(k, flips);
 
     const __m512i sign = _mm512_set1_epi32(int(0x80000000u));
-    const double* q0 = TransformT ? qb : p;
-    // Hide q0's value: otherwise GCC keeps pass 1's loads of the same addresses for pass 2, and
-    // 24 vectors do not fit the registers (measured: spills to the stack in every block).
-    if constexpr (!TransformT) asm("" : "+r"(q0));
     // Software-pipelined: stage A (fractions, fades) of sub-block b + 1 is issued before stage B
     // (corners, lerps) of sub-block b, so that the out-of-order core overlaps their chains.
     VecF d[2][N][2], s[2][N];
     __mmask16 below1 = 0xffff;  // float(f) < 1 in every sub-block so far (false where q = -tiny)
     auto stageA = [&](int b, int slot) {
-        const double* const pb = q0 + 16 * N * b;
         __m512 F[N];
 #pragma GCC unroll 4
         for (int j = 0; j < N; ++j) {
-            const __m512d x0 = _mm512_loadu_pd(pb + 16 * j), x1 = _mm512_loadu_pd(pb + 16 * j + 8);
-            const __m256 f0 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x0, __m512d(floorD(VecD8(x0)))));
-            const __m256 f1 = _mm512_maskz_cvtpd_ps(__mmask8(0xff), _mm512_sub_pd(x1, __m512d(floorD(VecD8(x1)))));
-            F[j] = join256(f0, f1);
+            F[j] = _mm512_load_ps(fb + 16 * N * b + 16 * j);
             below1 = _mm512_mask_cmp_ps_mask(below1, F[j], _mm512_set1_ps(1.0f), _CMP_LT_OQ);
         }
         VecF fa[N];
@@ -1358,16 +1366,20 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
         }
     };
     auto stageB = [&](int b, int slot) {
-        const __m512i widen = _mm512_load_si512(kBbs61Bytes.widen[b]);
         VecF v[kCorners];
 #pragma GCC unroll 16
         for (int cc = 0; cc < kCorners; ++cc) {
-            const __m512i w = _mm512_maskz_permutexvar_epi8(__mmask64(0x8888888888888888ull), widen, flips[cc]);
+            // Sub-block b's flips are byte b of each dword: bit 8 b + 7 - a is the flip of axis
+            // a, rotated to bit 31 (vprold, on the multiply pipes; a vpermb per corner and
+            // sub-block was on the shuffle pipes, this kernel's busiest).
+            const VecU f = VecU(flips[cc]);
             __m512i t[N];
 #pragma GCC unroll 4
-            for (int a = 1; a < N; ++a)
-                t[a] = _mm512_ternarylogic_epi32(__m512i(VecU(w) << unsigned(a)), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);
-            t[0] = _mm512_ternarylogic_epi32(w, __m512i(d[slot][0][cc & 1]), sign, 0x6c);  // (w & sign) ^ d, w's last use
+            for (int a = 0; a < N; ++a) {
+                const unsigned r = unsigned(8 * (3 - b) + a);
+                const VecU w = r == 0 ? f : (f << r) | (f >> (32u - r));
+                t[a] = _mm512_ternarylogic_epi32(__m512i(w), __m512i(d[slot][a][(cc >> a) & 1]), sign, 0x6c);  // (w & sign) ^ d
+            }
             VecF dot = VecF(t[0]) + VecF(t[1]);
             dot = dot + VecF(t[2]);
             if constexpr (N == 4) dot = dot + VecF(t[3]);
