@@ -2,6 +2,7 @@
 #include "volumes_test_util.h"
 #include "vdb_serialize.h"  // VOXNOISE_FAST_VDB_WRITER (volumes/src, as for test_serialize.cpp)
 
+#include <voxnoise/noise/batch.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
@@ -209,6 +210,44 @@ TEST(Writer, BaseNoiseFollowsTheUndecidedVoxelsAndStopsEarly)
     EXPECT_EQ(sr.voxelOctaves, 0u);
     EXPECT_EQ(sr.voxelOctavesSaved, 0u);
     EXPECT_GE(sr.voxelsEvaluated, sr.undecidedVoxels);
+}
+
+// The octave adds (fill.cpp): addPiece512 where the CPU and the batch target are AVX-512, the
+// portable addPiece otherwise; both give the sums, the early exit and the next octave's box
+// extents of the other, so every batch target writes the same voxels with the same counters
+// (turbulence: w |v|; fbm: w v; boxes split in z where an octave's axis has exact pieces).
+TEST(Writer, OctaveAddsGiveTheSameFramesOnEveryBatchTarget)
+{
+    const vntest::TempDir dir;
+    const std::string before = noise::batchTarget();
+    const char* scenes[] = {R"({"domain": {"voxelSize": 0.04}})",
+                            R"({"domain": {"voxelSize": 0.045}, "fractal": {"kind": "fbm", "octaves": 4.5}})"};
+    for (const char* json : scenes) {
+        SCOPED_TRACE(json);
+        const volumes::Scene s = volumes::parseScene(json, "case.json");
+        uint64_t hash = 0;
+        volumes::FrameStats first;
+        int targets = 0;
+        for (const std::string& t : noise::batchTargets()) {
+            if (t == "scalar") continue;  // the octave-wise sum needs the vectorised kernels
+            SCOPED_TRACE(t);
+            ASSERT_TRUE(noise::setBatchTarget(t));
+            const volumes::FrameStats st = volumes::writeFrame(s, 2, dir / "f.vdb");
+            const uint64_t h = voxelHash(dir / "f.vdb");
+            if (targets++ == 0) {
+                hash = h;
+                first = st;
+                EXPECT_GT(st.voxelOctavesSaved, 0u);
+                continue;
+            }
+            EXPECT_EQ(h, hash);
+            EXPECT_EQ(st.voxelOctaves, first.voxelOctaves);
+            EXPECT_EQ(st.voxelOctavesSaved, first.voxelOctavesSaved);
+            EXPECT_EQ(st.activeVoxels, first.activeVoxels);
+        }
+        noise::setBatchTarget(before);
+        if (targets < 2) GTEST_SKIP() << "one vectorised batch target on this CPU: nothing to compare";
+    }
 }
 
 // Both writers (the fast serialiser where built, openvdb::io::File always) write the same frames:

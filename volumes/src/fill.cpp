@@ -42,6 +42,9 @@
 #include <vector>
 
 #include <sys/mman.h>
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 #include <unistd.h>
 
 namespace voxnoise::volumes {
@@ -152,11 +155,14 @@ VOXNOISE_FILL_CLONES void applyErosion(double* d, const double* eroded, float th
 /// One evalGrid result (a box of the stretch, x-major, z fastest) added into the octave sums, and
 /// the per-octave early exit of those voxels at once: what the box's octave add and then
 /// stopBelowLimit over its slices did, in the same operations (a voxel's sum is final for the
-/// octave once its box is added; a voxel outside every box is dead already).
+/// octave once its box is added; a voxel outside every box is dead already).  It also ORs, per x
+/// slice lx of the box, the rows (bit y) and columns (bit z) holding a voxel still alive into
+/// ym[lx] and zm[lx]: the next octave's box extents, without a scan of the alive flags.
 struct PieceAdd {
     double* sum;
     const double* limit;
     uint8_t* alive;
+    uint8_t *ym, *zm;                ///< per x slice of the stretch: alive rows, alive columns (ORed)
     int lx0, y0, z0, nbx, nby, nbz;  ///< the box: first x slice of the stretch, first y, z; extents
     double weight, rest;             ///< the octave's weight; the bound of the octaves left + margin
     bool absValue, init;             ///< turbulence (w |v|); the first octave (sum = 0 + w v)
@@ -178,6 +184,30 @@ inline __attribute__((always_inline)) unsigned addRow(double* su, const double* 
     return stopped;
 }
 
+/// Bit z set where byte z of the 8 flags (bytes 0 or 1) at @a row is 1: byte z's bit 0 goes to
+/// bit 56 + z of the product (its terms x_z 2^(8z + 56 - 7z); the others land on distinct bits
+/// below 56, no carry, or above 63).
+inline unsigned rowBits(const uint8_t* row)
+{
+    uint64_t w;
+    std::memcpy(&w, row, 8);
+    return unsigned((w * 0x0102040810204080ull) >> 56);
+}
+
+/// The alive rows and columns of the box's slice @a i after its add, ORed into ym / zm.
+inline void markExtents(const PieceAdd& p, int i, size_t base)
+{
+    const unsigned cols = ((1u << p.nbz) - 1u) << p.z0;  // the piece's columns (another piece of the box may follow)
+    unsigned yb = 0, zb = 0;
+    for (int j = 0; j < p.nby; ++j) {
+        const unsigned r = rowBits(p.alive + base - size_t(p.z0) + size_t(j) * 8) & cols;
+        yb |= unsigned(r != 0) << (p.y0 + j);
+        zb |= r;
+    }
+    p.ym[p.lx0 + i] = uint8_t(p.ym[p.lx0 + i] | yb);
+    p.zm[p.lx0 + i] = uint8_t(p.zm[p.lx0 + i] | zb);
+}
+
 template <bool Abs, bool Init>
 inline __attribute__((always_inline)) unsigned addPieceT(const PieceAdd& p, const float* v)
 {
@@ -188,12 +218,13 @@ inline __attribute__((always_inline)) unsigned addPieceT(const PieceAdd& p, cons
         const float* vi = v + size_t(i) * size_t(p.nby) * size_t(p.nbz);
         if (p.nbz == 8) {  // whole z rows: the box's rows are contiguous in the sums too
             stopped += addRow<Abs, Init>(p.sum + base, p.limit + base, p.alive + base, vi, p.nby * 8, p.weight, p.rest);
-            continue;
+        } else {
+            for (int j = 0; j < p.nby; ++j) {
+                const size_t u = base + size_t(j) * 8;
+                stopped += addRow<Abs, Init>(p.sum + u, p.limit + u, p.alive + u, vi + size_t(j) * size_t(p.nbz), p.nbz, p.weight, p.rest);
+            }
         }
-        for (int j = 0; j < p.nby; ++j) {
-            const size_t u = base + size_t(j) * 8;
-            stopped += addRow<Abs, Init>(p.sum + u, p.limit + u, p.alive + u, vi + size_t(j) * size_t(p.nbz), p.nbz, p.weight, p.rest);
-        }
+        markExtents(p, i, base);
     }
     return stopped;
 }
@@ -204,6 +235,89 @@ VOXNOISE_FILL_CLONES unsigned addPiece(const PieceAdd& p, const float* v)
 {
     if (p.absValue) return p.init ? addPieceT<true, true>(p, v) : addPieceT<true, false>(p, v);
     return p.init ? addPieceT<false, true>(p, v) : addPieceT<false, false>(p, v);
+}
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define VOXNOISE_FILL_AVX512 1
+#define VOXNOISE_AVX512_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq")))
+/// addPiece in AVX-512, a y row (up to 8 voxels, one masked vector) at a time: the same operations
+/// per voxel (float to double, |.|, w t, sum + w t, sum + rest <= limit, ordered: NaN false), so
+/// the same bits; the row's alive flags come out as a mask, which gives the extents directly.
+/// (GCC vectorised the portable loop in 4-lane halves with the byte flags unpacked: perf put it at
+/// 8% of the 0.005 frame's samples.)
+template <bool Abs, bool Init, bool Shift>
+VOXNOISE_AVX512_TARGET inline unsigned addPiece512T(const PieceAdd& p, const float* v)
+{
+    double* const sum = p.sum;
+    const double* const limit = p.limit;
+    uint8_t* const alive = p.alive;
+    const int y0 = p.y0, nby = p.nby, nbz = p.nbz;
+    const __m512d w = _mm512_set1_pd(p.weight), rest = _mm512_set1_pd(p.rest);
+    // A y row is one vector over the row's 8 z places (lanes z0 .. z0 + nbz - 1 in use), so that
+    // every access stays inside its row (a masked store that spans into the next row's bytes
+    // stalls that row's load: no store forwarding); the slice's 64 alive flags are one mask.
+    const __mmask8 m = __mmask8((1u << nbz) - 1u), lanes = __mmask8(unsigned(m) << p.z0);
+    const __m512i shift = _mm512_and_si512(_mm512_sub_epi64(_mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7), _mm512_set1_epi64(p.z0)),
+                                           _mm512_set1_epi64(7));
+    const __m512i one = _mm512_set1_epi8(1);
+    uint64_t box = 0;  // the piece's voxels of a slice, bit 8 y + z
+    for (int j = 0; j < nby; ++j) box |= uint64_t(lanes) << (8 * (y0 + j));
+    unsigned stopped = 0;
+    for (int i = 0; i < p.nbx; ++i) {
+        const int lx = p.lx0 + i;
+        const size_t slice = size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
+        const float* vi = v + size_t(i) * size_t(nby) * size_t(nbz);
+        uint64_t le = 0;  // sum + rest <= limit, bit 8 y + z
+        for (int j = 0; j < nby; ++j) {
+            const size_t row = slice + size_t(y0 + j) * 8;
+            __m512d t = _mm512_maskz_cvtps_pd(m, _mm256_maskz_loadu_ps(m, vi + size_t(j) * size_t(nbz)));
+            if (Shift) t = _mm512_maskz_permutexvar_pd(lanes, shift, t);  // lane z0 + k: value k
+            if (Abs) t = _mm512_abs_pd(t);
+            const __m512d wt = _mm512_mul_pd(w, t);
+            const __m512d x = _mm512_add_pd(Init ? _mm512_setzero_pd() : _mm512_maskz_loadu_pd(lanes, sum + row), wt);
+            _mm512_mask_storeu_pd(sum + row, lanes, x);
+            const __mmask8 below = _mm512_mask_cmp_pd_mask(lanes, _mm512_add_pd(x, rest), _mm512_maskz_loadu_pd(lanes, limit + row), _CMP_LE_OQ);
+            le |= uint64_t(below) << (8 * (y0 + j));
+        }
+        const __m512i flags = _mm512_loadu_si512(alive + slice);
+        const uint64_t a = _mm512_test_epi8_mask(flags, flags);
+        const uint64_t stop = a & le, now = a & ~stop;
+        if (stop) _mm512_storeu_si512(alive + slice, _mm512_maskz_mov_epi8(now, one));
+        stopped += unsigned(__builtin_popcountll(stop));
+        const uint64_t in = now & box;
+        const __m128i bytes = _mm_cvtsi64_si128(int64_t(in));
+        uint64_t cols = in | (in >> 32);
+        cols |= cols >> 16;
+        cols |= cols >> 8;
+        p.ym[lx] = uint8_t(p.ym[lx] | unsigned(_mm_test_epi8_mask(bytes, bytes)));
+        p.zm[lx] = uint8_t(p.zm[lx] | unsigned(cols & 0xff));
+    }
+    return stopped;
+}
+
+VOXNOISE_AVX512_TARGET unsigned addPiece512(const PieceAdd& p, const float* v)
+{
+    const bool shift = p.z0 != 0;
+    if (p.absValue) {
+        if (p.init) return shift ? addPiece512T<true, true, true>(p, v) : addPiece512T<true, true, false>(p, v);
+        return shift ? addPiece512T<true, false, true>(p, v) : addPiece512T<true, false, false>(p, v);
+    }
+    if (p.init) return shift ? addPiece512T<false, true, true>(p, v) : addPiece512T<false, true, false>(p, v);
+    return shift ? addPiece512T<false, false, true>(p, v) : addPiece512T<false, false, false>(p, v);
+}
+#endif
+
+/// Whether the fill adds the octaves with addPiece512: an AVX-512 CPU, and the noise's batch
+/// target an AVX-512 one (so VOXNOISE_SIMD=avx2 or setBatchTarget runs the portable add too).
+bool useAddPiece512()
+{
+#ifdef VOXNOISE_FILL_AVX512
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+           __builtin_cpu_supports("avx512dq") && std::strncmp(noise::batchTarget(), "AVX-512", 7) == 0;
+#else
+    return false;
+#endif
 }
 
 /// alive[v] = 1 where voxel v of a leaf is in a slice of @a slices, inside the domain (@a in null:
@@ -320,6 +434,7 @@ struct OctavePlan {
 
     bool enabled = false;
     bool absValue = false;         ///< turbulence: the octaves add w |v|
+    bool add512 = useAddPiece512();  ///< the octave adds in AVX-512 (the same bits as addPiece)
     std::vector<Octave> octaves;   ///< those evaluated (weight > 0), in order
     std::vector<double> rest;      ///< rest[k]: the bound of octaves k.. (rest[K] = 0)
     double margin = 0;
@@ -870,10 +985,10 @@ private:
             uint8_t ym[64], zm[64];
             for (int oi = 0; oi < K; ++oi) {
                 const OctavePlan::Octave& octave = plan.octaves[size_t(oi)];
-                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1); a slice
-                // with none alive after an octave has none after the next.
-                for (int lx = 0; lx < nx; ++lx) {
-                    if (oi > 0 && !ym[lx]) continue;
+                // The y and z extents of the alive voxels per x slice (bytes are 0 or 1): scanned
+                // for the first octave, then each octave's adds give them for the next (addPiece:
+                // a slice in no box has none alive, and each box zeroes its slices' before it adds).
+                for (int lx = 0; lx < nx && oi == 0; ++lx) {
                     const uint8_t* row = alive + size_t(lx >> 3) * 512 + size_t(lx & 7) * 64;
                     uint64_t any = 0;
                     unsigned ybits = 0;
@@ -901,7 +1016,9 @@ private:
                 uint64_t own = 0;
                 auto flush = [&](int bx1) {
                     if (bx0 < 0) return;
-                    stopped += octaveBox(size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, rest, bx0, bx1, by0, by1,
+                    std::fill(ym + bx0, ym + bx1, uint8_t(0));  // the slices already read: addPiece ORs the next octave's
+                    std::fill(zm + bx0, zm + bx1, uint8_t(0));
+                    stopped += octaveBox(ym, zm, size_t(oi), o, *plan.noises[size_t(oi)], octave, plan.absValue, oi == 0, rest, bx0, bx1, by0, by1,
                                          bz0, bz1);
                     const uint64_t box = uint64_t(bx1 - bx0) * uint64_t(by1 - by0) * uint64_t(bz1 - bz0);
                     evaluated += box;
@@ -980,7 +1097,7 @@ private:
     /// One octave (index @a ok of the plan) of the base noise over the box [x0, x1) x [y0, y1) x
     /// [z0, z1) of the stretch whose first voxel is @a o, added to the sums (@a init: the first
     /// octave, sum = 0 + w v), and the early exit of its voxels (@a rest); returns how many stopped.
-    unsigned octaveBox(size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
+    unsigned octaveBox(uint8_t* ym, uint8_t* zm, size_t ok, const int64_t o[3], const noise::Noise& noiseFn, const OctavePlan::Octave& oc, bool absValue,
                        bool init, double rest, int x0, int x1, int y0, int y1, int z0, int z1)
     {
         const OctavePlan& plan = mF.plan;
@@ -990,8 +1107,14 @@ private:
         float* const vals = mB.values.data();
         unsigned stopped = 0;
         auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
-            const PieceAdd p{mB.sum.data(), mB.limit.data(), mB.alive.data(), x0 + bx, y0 + by, z0 + bz, nbx, nby, nbz,
+            const PieceAdd p{mB.sum.data(), mB.limit.data(), mB.alive.data(), ym, zm, x0 + bx, y0 + by, z0 + bz, nbx, nby, nbz,
                              oc.weight, rest, absValue, init};
+#ifdef VOXNOISE_FILL_AVX512
+            if (plan.add512) {
+                stopped += addPiece512(p, v);
+                return;
+            }
+#endif
             stopped += addPiece(p, v);
         };
         if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
