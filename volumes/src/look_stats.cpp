@@ -10,6 +10,42 @@ namespace voxnoise::volumes {
 namespace {
 constexpr float kBoundaryDensity = 1e-3f, kTopBand = 1e-3f;
 constexpr size_t kPruneAt = size_t(1) << 20;
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define VOXNOISE_LOOK_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define VOXNOISE_LOOK_CLONES
+#endif
+
+/// The largest active value of a leaf (-inf where none is active), in 16 lanes kept apart so that
+/// it vectorises: the active values are densities above the threshold (finite, > 0), whose
+/// largest is the same in any order.
+VOXNOISE_LOOK_CLONES float activeMax(const float* values, const uint8_t* on)
+{
+    constexpr float kNone = -std::numeric_limits<float>::infinity();
+    float m[16];
+    for (float& x : m) x = kNone;
+    for (int v = 0; v < 512; v += 16)
+        for (int k = 0; k < 16; ++k) {
+            const float y = on[v + k] ? values[v + k] : kNone;
+            m[k] = m[k] < y ? y : m[k];
+        }
+    float r = kNone;
+    for (float y : m) r = r < y ? y : r;
+    return r;
+}
+
+/// Bit g set where group g of 16 voxels holds an active value at or above @a near.
+VOXNOISE_LOOK_CLONES uint32_t groupsAtOrAbove(const float* values, const uint8_t* on, float near)
+{
+    uint32_t bits = 0;
+    for (int g = 0; g < 32; ++g) {
+        int n = 0;
+        for (int k = 0; k < 16; ++k) n += on[g * 16 + k] && values[g * 16 + k] >= near ? 1 : 0;
+        bits |= uint32_t(n > 0) << g;
+    }
+    return bits;
+}
 }  // namespace
 
 LookAccumulator::LookAccumulator(const IndexBox& domain) : mDomain(domain)
@@ -23,8 +59,7 @@ LookAccumulator::LookAccumulator(const IndexBox& domain) : mDomain(domain)
 
 void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values, const uint8_t* on)
 {
-    float leafMax = -std::numeric_limits<float>::infinity();
-    for (int v = 0; v < 512; ++v) leafMax = on[v] && leafMax < values[v] ? values[v] : leafMax;
+    const float leafMax = activeMax(values, on);
     if (!(leafMax > -std::numeric_limits<float>::infinity())) return;  // nothing active
     Local& local = mLocal.local();
     local.max = std::max(local.max, leafMax);
@@ -32,8 +67,9 @@ void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values,
     // The same three sums as voxel by voxel, cheaper: the values near the top by a branch-light
     // scan; the faces only in a leaf that has a voxel on one; the columns from the leaf's 64
     // (x, y) rows of 8 flags (a row holds an active voxel iff its 8 bytes are not all 0).
-    for (int v = 0; v < 512; ++v)
-        if (on[v] && values[v] >= near) local.nearTop.push_back(values[v]);
+    for (uint32_t groups = groupsAtOrAbove(values, on, near); groups; groups &= groups - 1)  // in voxel order
+        for (int v = __builtin_ctz(groups) * 16, e = v + 16; v < e; ++v)
+            if (on[v] && values[v] >= near) local.nearTop.push_back(values[v]);
     const int64_t o[3] = {int64_t(origin.x()), int64_t(origin.y()), int64_t(origin.z())};
     bool touches = false;
     for (int a = 0; a < 3; ++a) {
@@ -55,8 +91,10 @@ void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values,
             std::memcpy(&row, on + r * 8, 8);
             if (!row) continue;
             const int64_t x = o[0] + (r >> 3) - mDomain.lo[0], y = o[1] + (r & 7) - mDomain.lo[1];
-            if (x >= 0 && x < mNx && y >= 0 && y < mNy)  // the fill keeps to the domain
-                mColumn[size_t(x * mNy + y)].store(1, std::memory_order_relaxed);
+            if (x < 0 || x >= mNx || y < 0 || y >= mNy) continue;  // the fill keeps to the domain
+            // A column already marked is only read: no store moves its cache line between threads.
+            std::atomic<uint8_t>& col = mColumn[size_t(x * mNy + y)];
+            if (!col.load(std::memory_order_relaxed)) col.store(1, std::memory_order_relaxed);
         }
     }
     if (local.nearTop.size() > kPruneAt) {
