@@ -686,6 +686,55 @@ void evalGrid(const Noise& noise, const GridSpec& grid, float* out)
     if (!simdGrid(noise, nullptr, grid, out)) gridLoop(noise, grid, out);
 }
 
+struct AxisSplits::Impl {
+    AxisBuf buf;
+    size_t n = 0;
+};
+
+AxisSplits::AxisSplits() : mImpl(std::make_unique<Impl>()) {}
+AxisSplits::~AxisSplits() = default;
+AxisSplits::AxisSplits(AxisSplits&&) noexcept = default;
+AxisSplits& AxisSplits::operator=(AxisSplits&&) noexcept = default;
+size_t AxisSplits::size() const { return mImpl ? mImpl->n : 0; }
+
+bool AxisSplits::assign(const Noise& noise, int axis, const double* q, size_t n)
+{
+    if (!mImpl) mImpl = std::make_unique<Impl>();
+    mImpl->n = 0;
+    const KernelTable& kt = table();
+    if (!kt.grid || !batchVectorised(noise.spec(), noise.dims()) || axis < 0 || axis >= noise.dims()) return false;
+    for (size_t i = 0; i < n; ++i)
+        if (!std::isfinite(q[i])) return false;  // simdGrid's gridFinite: such a grid takes the scalar loop
+    // prepGridAxes' split of the same coordinates (q = p for noise alone): the same kernel call
+    // per coordinate, whichever window of them a grid takes.
+    splitInto(kt, mImpl->buf, q, n, noise.spec().period[size_t(axis)], hashId(noise.spec().hash));
+    mImpl->n = n;
+    return true;
+}
+
+bool evalGridSplit(const Noise& noise, const AxisSplits* const* axes, const int* begin, const int* count, float* out)
+{
+    const KernelTable& kt = table();
+    const int dims = noise.dims();
+    if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
+    if (count[0] <= 0 || count[1] <= 0 || count[2] <= 0) return true;
+    simd::GridJob job{};
+    job.dims = dims;
+    job.hash = hashId(noise.spec().hash);
+    job.n[0] = count[0];
+    job.n[1] = count[1];
+    job.n[2] = count[2];
+    for (int a = 0; a < dims; ++a) {
+        const size_t b = size_t(begin[a]), c = a == 3 ? 1 : size_t(count[a]);
+        if (b + c > axes[a]->size()) throw std::out_of_range("evalGridSplit: a window beyond its axis's splits");
+        job.axis[a] = axes[a]->impl()->buf.data(b);
+    }
+    job.scratch = scratch().kernel.data();
+    job.out = out;
+    kt.grid(job);
+    return true;
+}
+
 void evalPoints(const Noise& noise, const double* pts, size_t n, float* out)
 {
     if (simdPoints(noise, nullptr, pts, n, out)) return;

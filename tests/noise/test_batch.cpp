@@ -213,6 +213,57 @@ TEST(Batch, PeriodicNoiseGrid)
         }
 }
 
+// evalGridSplit (batch.h): windows of coordinates split once give the point evaluator's values
+// at those coordinates, bit for bit, on every target (the scalar target has no grid kernel: false,
+// out untouched); the coordinates need not be a grid's (irregular, negative, periodic axes).
+TEST(Batch, GridOfSplitAxesEqualsPointEvaluator)
+{
+    std::mt19937_64 rng(1234);
+    std::uniform_real_distribution<double> u(-40.0, 40.0);
+    for (int dims : {3, 4})
+        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+            for (bool periodic : {false, true}) {
+                NoiseSpec spec;
+                spec.hash = h;
+                if (periodic) spec.period = {5, 7, 3, uint64_t(dims == 4 ? 2 : 0)};
+                const Noise noise(spec, dims);
+                std::vector<double> q[4];
+                for (int a = 0; a < 4; ++a) {
+                    q[a].resize(a == 3 ? 3 : 40);
+                    for (double& x : q[a]) x = u(rng);
+                    q[a][1] = std::nextafter(std::floor(q[a][0]), -1e9);  // a coordinate just below a lattice line
+                }
+                forEachTarget([&](const std::string& t) {
+                    AxisSplits sp[4];
+                    bool ok = true;
+                    for (int a = 0; a < dims; ++a) ok = sp[a].assign(noise, a, q[a].data(), q[a].size()) && ok;
+                    const bool vectorised = t != "scalar";
+                    EXPECT_EQ(ok, vectorised) << t;
+                    if (!ok) return;
+                    const AxisSplits* axes[4] = {&sp[0], &sp[1], &sp[2], &sp[3]};
+                    const int begin[4] = {3, 0, 17, 2};
+                    const int count[3] = {9, 13, 21};
+                    std::vector<float> got(size_t(9 * 13 * 21), -7.0f);
+                    ASSERT_TRUE(evalGridSplit(noise, axes, begin, count, got.data()));
+                    size_t m = 0, bad = 0;
+                    for (int i = 0; i < count[0]; ++i)
+                        for (int j = 0; j < count[1]; ++j)
+                            for (int k = 0; k < count[2]; ++k, ++m) {
+                                const double p[4] = {q[0][size_t(begin[0] + i)], q[1][size_t(begin[1] + j)], q[2][size_t(begin[2] + k)],
+                                                     q[3][size_t(begin[3])]};
+                                bad += bits(got[m]) != bits(float(noise.eval(p))) ? 1 : 0;
+                            }
+                    EXPECT_EQ(bad, 0u) << describe(spec, dims, t) << (periodic ? " periodic" : "");
+                });
+            }
+    // A coordinate that is not finite: no splits (evalGrid takes its scalar loop there).
+    const Noise noise(NoiseSpec{}, 3);
+    const double bad[2] = {0.5, std::numeric_limits<double>::infinity()};
+    AxisSplits sp;
+    EXPECT_FALSE(sp.assign(noise, 0, bad, 2));
+    EXPECT_EQ(sp.size(), 0u);
+}
+
 TEST(Batch, EveryHashInputIsCovered)
 {
     // Steps just over one lattice unit walk every reduced corner coordinate, so every sum the

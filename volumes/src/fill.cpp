@@ -441,6 +441,12 @@ struct OctavePlan {
     NoiseLimit limit;
     std::vector<std::array<AxisTable, 3>> axes;  ///< per octave
     std::vector<double> qw;                      ///< per octave: the w coordinate (4D)
+    /// Per octave, the lattice splits of each axis's coordinates (q, and qw as axis 3), made once
+    /// a frame where every assign succeeds (split[k] true): a box is then one evalGridSplit call
+    /// over a window of them, not an evalGrid per exact piece, each splitting its coordinates
+    /// again (perf, the 0.005 frame: the per-call split and set-up were ~3% of the samples).
+    std::vector<std::array<noise::AxisSplits, 4>> splits;
+    std::vector<bool> split;
     /// Per octave, the noise with the octave's axis periods (K L^i, as Fractal gives them): a
     /// periodic axis (a loop's w) repeats every K for the whole sum.
     std::vector<std::unique_ptr<noise::Noise>> noises;
@@ -519,6 +525,8 @@ void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
     dims = g.dims;
     axes.resize(octaves.size());
     qw.resize(octaves.size());
+    splits.resize(octaves.size());
+    split.assign(octaves.size(), false);
     const noise::NoiseSpec& base = m.base().noise().spec();
     for (size_t k = 0; k < octaves.size(); ++k) {
         const Octave& oc = octaves[k];
@@ -539,6 +547,10 @@ void OctavePlan::buildTables(const DensityModel& m, const IndexBox& domain)
                                                          oc.freq, oc.index, a);
             t.exact = exactPieces(t.q.data(), int(n), g.step[a] * oc.freq, t.lo, t.pieces);
         }
+        bool ok = true;
+        for (int a = 0; a < 3; ++a) ok = splits[k][size_t(a)].assign(*noises[k], a, axes[k][size_t(a)].q.data(), axes[k][size_t(a)].q.size()) && ok;
+        if (dims == 4) ok = splits[k][3].assign(*noises[k], 3, &qw[k], 1) && ok;
+        split[k] = ok;
     }
 }
 
@@ -1117,6 +1129,16 @@ private:
 #endif
             stopped += addPiece(p, v);
         };
+        if (plan.split[ok]) {  // the frame's splits of these coordinates: the box in one call
+            const std::array<noise::AxisSplits, 4>& sp = plan.splits[ok];
+            const noise::AxisSplits* axp[4] = {&sp[0], &sp[1], &sp[2], &sp[3]};
+            const int begin[4] = {int(o[0] + x0 - ax[0].lo), int(o[1] + y0 - ax[1].lo), int(o[2] + z0 - ax[2].lo), 0};
+            const int count[3] = {cx, cy, cz};
+            if (noise::evalGridSplit(noiseFn, axp, begin, count, vals)) {
+                add(0, cx, 0, cy, 0, cz, vals);
+                return stopped;
+            }
+        }
         if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
             const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
             const double* qy = ax[1].q.data() + (o[1] + y0 - ax[1].lo);

@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,35 @@ struct GridSpec {
 void evalGrid(const Fractal& fractal, const GridSpec& grid, float* out);
 /// Fill @a out with one noise (no fractal) on the grid.
 void evalGrid(const Noise& noise, const GridSpec& grid, float* out);
+
+/// The lattice splits of coordinates along one axis of a noise (cell corners' lattice indices and
+/// fractions, as the batch kernels take them), made once and read by many evalGridSplit calls:
+/// a caller that evaluates many windows of the same coordinates (the fill's boxes, octave by
+/// octave) splits each coordinate once, not once per window.
+class AxisSplits {
+public:
+    AxisSplits();
+    ~AxisSplits();
+    AxisSplits(AxisSplits&&) noexcept;
+    AxisSplits& operator=(AxisSplits&&) noexcept;
+    /// Splits q[0, n) for axis @a axis (0 .. dims - 1: its period) of @a noise; false, and empty,
+    /// where the noise is not vectorised (batchVectorised), the batch target has no grid kernel, or
+    /// a coordinate is not finite (evalGrid's scalar cases).
+    bool assign(const Noise& noise, int axis, const double* q, size_t n);
+    size_t size() const;
+    struct Impl;
+    const Impl* impl() const { return mImpl.get(); }  ///< for evalGridSplit
+
+private:
+    std::unique_ptr<Impl> mImpl;
+};
+
+/// One noise on the grid of the coordinates axes[a][begin[a] .. begin[a] + count[a]) (a < 3; with
+/// 4 dims, axes[3][begin[3]] for w), z fastest: out[(i count[1] + j) count[2] + k] is what
+/// evalGrid gives at those coordinates (the same kernels on the same splits), bit for bit.  The
+/// splits must be @a noise's (assign with the same noise, or one of the same spec).  false, out
+/// untouched, where the current batch target has no grid kernel (the caller evaluates otherwise).
+bool evalGridSplit(const Noise& noise, const AxisSplits* const* axes, const int* begin, const int* count, float* out);
 
 /// n points of noise.dims() interleaved coordinates; out[i] = float(noise.eval(point i)).
 void evalPoints(const Noise& noise, const double* pts, size_t n, float* out);
