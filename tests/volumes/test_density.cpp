@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 
 using namespace voxnoise::volumes;
 
@@ -147,6 +148,17 @@ TEST(Density, LeafLoopsGiveTheScalarBits)
             }
             m.composeMany(e, n, nullptr, 512, d);
             m.composeMany(e, n, mm, 512, dm);
+            // The two-stage composition of the fill (the coverage stage kept, then the erosion's
+            // rest): the same bits as composeMany without and with erosion.
+            double dk[512], d1[512], de[512];
+            m.composeManyKeep(e, n, 512, dk, d1);
+            ASSERT_EQ(std::memcmp(dk, d, sizeof d), 0);
+            if (m.erosion()) {
+                m.composeEroded(d1, mm, 512, de);
+                ASSERT_EQ(std::memcmp(de, dm, sizeof dm), 0);
+            } else {
+                EXPECT_THROW(m.composeEroded(d1, mm, 512, de), std::logic_error);
+            }
             for (int v = 0; v < 512; ++v) {
                 const double p[3] = {double(origin[0] + (v >> 6)) * s.voxelSize, double(origin[1] + ((v >> 3) & 7)) * s.voxelSize,
                                      double(origin[2] + (v & 7)) * s.voxelSize};

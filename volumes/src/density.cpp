@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace voxnoise::volumes {
 
@@ -217,6 +218,38 @@ inline void composeLoop(const TransferParams& c, const double* __restrict e, con
     }
 }
 
+/// The contrast and scale step of composeLoop, in place.
+inline void scaleLoop(const TransferParams& p, size_t count, double* __restrict out)
+{
+    if (p.contrast == 1.0) {
+        for (size_t i = 0; i < count; ++i) out[i] = p.scale * out[i];
+    } else {
+        for (size_t i = 0; i < count; ++i) out[i] = p.scale * std::pow(out[i], p.contrast);
+    }
+}
+
+VOXNOISE_LEAF_CLONES
+void composeKeepKernel(const TransferParams& c, const double* __restrict e, const float* __restrict n, size_t count,
+                       double* __restrict out, double* __restrict d1)
+{
+    const TransferParams p = c;
+    for (size_t i = 0; i < count; ++i) {
+        const double d = transferCoverage(p, e[i], double(n[i]));
+        d1[i] = d;
+        out[i] = transferFromCoverage(p, d, 0.0, false);
+    }
+    scaleLoop(p, count, out);
+}
+
+VOXNOISE_LEAF_CLONES
+void composeErodedKernel(const TransferParams& c, const double* __restrict d1, const float* __restrict m, size_t count,
+                         double* __restrict out)
+{
+    const TransferParams p = c;
+    for (size_t i = 0; i < count; ++i) out[i] = transferFromCoverage(p, d1[i], double(m[i]), true);
+    scaleLoop(p, count, out);
+}
+
 VOXNOISE_LEAF_CLONES
 void composeKernel(const TransferParams& c, bool erosion, const double* e, const float* n, const float* m, size_t count,
                    double* out)
@@ -348,6 +381,17 @@ double DensityModel::compose(double e, float n, float m) const
 void DensityModel::composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const
 {
     composeKernel(transferParams(), mErosion != nullptr, e, n, m, count, out);
+}
+
+void DensityModel::composeManyKeep(const double* e, const float* n, size_t count, double* out, double* d1) const
+{
+    composeKeepKernel(transferParams(), e, n, count, out, d1);
+}
+
+void DensityModel::composeEroded(const double* d1, const float* m, size_t count, double* out) const
+{
+    if (!mErosion) throw std::logic_error("composeEroded: the scene has no erosion");
+    composeErodedKernel(transferParams(), d1, m, count, out);
 }
 
 TransferParams DensityModel::transferParams() const

@@ -811,6 +811,7 @@ struct RunBuffers {
     std::vector<double> limit = std::vector<double>(kMax), sum = std::vector<double>(kMax);
     std::vector<uint8_t> alive = std::vector<uint8_t>(kMax);  ///< undecided and not stopped
     std::vector<float> values = std::vector<float>(kMax);
+    std::vector<double> d1 = std::vector<double>(kMax);  ///< the base composition's coverage stage (transfer.h)
     std::vector<double> pts = std::vector<double>(kMax * 4);
     std::vector<AxisPiece> boxPieces[3];  ///< a box's windows of the plan's exact pieces
 };
@@ -1086,7 +1087,13 @@ private:
             aliveNoise(sum + (off - off0) + v0k, a + v0k, v1k - v0k, n + (off - off0) + v0k);
             std::fill(d, d + v0k, 0.0);
             std::fill(d + v1k, d + 512, 0.0);
-            mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
+            if (mF.model.erosion()) {  // the coverage stage kept for the erosion's composition
+                mF.model.composeManyKeep(mB.e.data() + off + v0k, mB.n.data() + off + v0k, v1k - v0k, d + v0k, mB.d1.data() + off + v0k);
+                mKeptLo[k] = int(v0k);
+                mKeptHi[k] = int(v1k);
+            } else {
+                mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
+            }
             for (size_t v = v0k; v < v1k; ++v) d[v] = a[v] ? d[v] : 0.0;
             mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
             mHoldsDensity[k] = mAboveSlices[k] != 0;
@@ -1204,7 +1211,12 @@ private:
                 // spans whole leaves between the stretch's ends): no other voxel takes the erosion.
                 const size_t off = size_t(k) * 512, v0k = size_t(lowestSlice(mAboveSlices[k])) * 64,
                              v1k = size_t(highestSlice(mAboveSlices[k]) + 1) * 64;
-                mF.model.composeMany(mB.e.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, mB.tmp.data());
+                // Where the base composition kept the coverage stage of these voxels (the same e
+                // and n: the base noise pass wrote both), only the erosion's rest is left.
+                if (int(v0k) >= mKeptLo[k] && int(v1k) <= mKeptHi[k])
+                    mF.model.composeEroded(mB.d1.data() + off + v0k, m + off + v0k, v1k - v0k, mB.tmp.data());
+                else
+                    mF.model.composeMany(mB.e.data() + off + v0k, n + off + v0k, m + off + v0k, v1k - v0k, mB.tmp.data());
                 applyErosion(mB.d.data() + off + v0k, mB.tmp.data(), float(threshold), v1k - v0k);
             }
         });
@@ -1313,6 +1325,7 @@ private:
     bool mSupport[kRunLeaves] = {}, mWhole[kRunLeaves] = {}, mHoldsDensity[kRunLeaves] = {};
     unsigned mSupportSlices[kRunLeaves] = {}, mAboveSlices[kRunLeaves] = {};
     int mSliceLo[kRunLeaves] = {}, mSliceHi[kRunLeaves] = {};
+    int mKeptLo[kRunLeaves] = {}, mKeptHi[kRunLeaves] = {};  ///< the voxels [lo, hi) of a leaf whose d1 is kept (none: lo = hi)
 };
 
 /// Pass "statistics": the threads' counters and value ranges into the frame's summary.

@@ -87,6 +87,12 @@ public:
     /// out[i] = compose(e[i], n[i], m ? m[i] : -1) for i < count, bit for bit (m = -1: no erosion
     /// at all, an upper bound); vectorised.
     void composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const;
+    /// composeMany without erosion (m null), also keeping each voxel's coverage stage,
+    /// d1[i] = transferCoverage(transferParams(), e[i], n[i]) (transfer.h).
+    void composeManyKeep(const double* e, const float* n, size_t count, double* out, double* d1) const;
+    /// out[i] = compose(e[i], n[i], m[i]) from d1[i] as composeManyKeep left it for the same e and n,
+    /// bit for bit (the erosion's composition without its first stage again).
+    void composeEroded(const double* d1, const float* m, size_t count, double* out) const;
     /// The scene's density transfer (transfer.h): noiseAtMost(transferParams(), e, 0) is the base
     /// noise value below which the density at envelope e is exactly 0.
     TransferParams transferParams() const;

@@ -42,11 +42,19 @@ struct TransferParams {
 ///   d2 = max(d1 - erosion clamp(0.5 (m + 1)) (1 - min(d1, 1)), 0)
 ///   r  = saturate((d2 - remap0) / (remap1 - remap0))
 /// Every step is non-decreasing in n and e.
-inline double transferUnit(const TransferParams& c, double e, double n, double m, bool erode)
+/// transferUnit's first stage, d1 (of e and n only).
+inline double transferCoverage(const TransferParams& c, double e, double n)
 {
     const double nb = saturate(c.signedSum ? 0.5 + 0.5 * (c.amplitude * n) : c.amplitude * n);
     const double d0 = nb - (1.0 - c.coverage * e);
-    const double d1 = d0 < 0.0 ? 0.0 : d0;
+    return d0 < 0.0 ? 0.0 : d0;
+}
+
+/// transferUnit's rest, from d1 = transferCoverage(c, e, n): transferUnit(c, e, n, m, erode) ==
+/// transferFromCoverage(c, transferCoverage(c, e, n), m, erode) bit for bit (the same operations;
+/// the fill keeps d1 from the composition without erosion for the one with it).
+inline double transferFromCoverage(const TransferParams& c, double d1, double m, bool erode)
+{
     double d2 = d1;
     if (erode) {
         const double mu0 = 0.5 * (m + 1.0), mu1 = mu0 < 0.0 ? 0.0 : mu0, mu = 1.0 < mu1 ? 1.0 : mu1;
@@ -55,6 +63,11 @@ inline double transferUnit(const TransferParams& c, double e, double n, double m
         d2 = x < 0.0 ? 0.0 : x;
     }
     return saturate((d2 - c.remap0) / (c.remap1 - c.remap0));
+}
+
+inline double transferUnit(const TransferParams& c, double e, double n, double m, bool erode)
+{
+    return transferFromCoverage(c, transferCoverage(c, e, n), m, erode);
 }
 
 /// density = scale r^contrast (exactly scale r when contrast is 1).
