@@ -193,7 +193,10 @@ void envelopeKernel(const Scene& s, const double* X, const double* Y, const doub
         const double base = s.heightBase, width = s.heightWidth;
         double h[8];
         for (int a = 0; a < 8; ++a) h[a] = smooth01((Z[a] - base) / width);
-        for (int v = 0; v < kLeafVoxels; ++v) e[v] *= h[v & 7];
+        // By z row (one vector of h): e[v] *= h[v & 7] was left scalar by GCC (perf, the 0.005
+        // frame: 44% of this kernel's samples).
+        for (int r = 0; r < kLeafVoxels / 8; ++r)
+            for (int k = 0; k < 8; ++k) e[r * 8 + k] *= h[k];
     }
     // The domain fade: a factor of exactly 1 (no change) in leaves a whole fade width inside.
     const DomainFade fade(s);

@@ -124,9 +124,15 @@ VOXNOISE_FILL_CLONES void sliceMaxima(const double* e, const uint8_t* in, double
                     const double y = ix[v + k] ? ex[v + k] : 0.0;
                     m[k] = m[k] < y ? y : m[k];
                 }
-        } else {
-            for (int v = 0; v < 64; v += 8)
-                for (int k = 0; k < 8; ++k) m[k] = m[k] < ex[v + k] ? ex[v + k] : m[k];
+        } else {  // the 8 lanes as one vector (GCC left the array form scalar): the same maxima
+            typedef double Lanes __attribute__((vector_size(64)));
+            Lanes acc = {0, 0, 0, 0, 0, 0, 0, 0};
+            for (int v = 0; v < 64; v += 8) {
+                Lanes y;
+                std::memcpy(&y, ex + v, sizeof y);
+                acc = acc < y ? y : acc;
+            }
+            for (int k = 0; k < 8; ++k) m[k] = acc[k];
         }
         double r = 0.0;
         for (double y : m) r = r < y ? y : r;
@@ -344,9 +350,12 @@ VOXNOISE_FILL_CLONES unsigned markUndecided(const double* limit, double bound, c
 /// n[v] = float(sum[v]) where alive, 0 elsewhere (a stale sum is converted, never kept).
 VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, size_t count, float* n)
 {
-    for (size_t v = 0; v < count; ++v) {
+    for (size_t v = 0; v < count; ++v) {  // alive[v] ? x : +0.0f, as a mask of the bits (vectorises)
         const float x = float(sum[v]);
-        n[v] = alive[v] ? x : 0.0f;
+        uint32_t b;
+        std::memcpy(&b, &x, 4);
+        b &= 0u - uint32_t(alive[v] != 0);
+        std::memcpy(n + v, &b, 4);
     }
 }
 
