@@ -378,6 +378,36 @@ unsigned slicesHolding(const uint8_t* flags)
 int lowestSlice(unsigned bits) { return __builtin_ctz(bits); }
 int highestSlice(unsigned bits) { return 31 - __builtin_clz(bits); }
 
+/// The smallest and largest active value of a leaf (+inf, -inf where none), in 16 lanes as vectors
+/// (GCC left the byte-indexed loop scalar: perf, 1.8% of the 0.005 frame's samples): the active
+/// values are above the threshold (no NaN; densities, so no -0), whose extremes are the same in
+/// any order.
+VOXNOISE_FILL_CLONES void activeRange(const float* values, const uint8_t* on, float& lo, float& hi)
+{
+    typedef float Floats16 __attribute__((vector_size(64)));
+    typedef int32_t Ints16 __attribute__((vector_size(64)));
+    typedef uint8_t Bytes16 __attribute__((vector_size(16)));
+    constexpr float kInf = std::numeric_limits<float>::infinity();
+    const Floats16 up = Floats16{} + kInf, down = Floats16{} - kInf;
+    Floats16 l = up, h = down;
+    for (int v = 0; v < 512; v += 16) {
+        Bytes16 b;
+        Floats16 x;
+        std::memcpy(&b, on + v, sizeof b);
+        std::memcpy(&x, values + v, sizeof x);
+        const Ints16 active = __builtin_convertvector(b, Ints16) != 0;
+        const Floats16 xl = active ? x : up, xh = active ? x : down;
+        l = xl < l ? xl : l;
+        h = h < xh ? xh : h;
+    }
+    lo = kInf;
+    hi = -kInf;
+    for (int k = 0; k < 16; ++k) {
+        lo = l[k] < lo ? l[k] : lo;
+        hi = hi < h[k] ? h[k] : hi;
+    }
+}
+
 /// A leaf's float values (0, the background, where not above the threshold) and its active flags.
 VOXNOISE_FILL_CLONES void leafValues(const double* d, float threshold, float* values, uint8_t* on)
 {
@@ -1317,11 +1347,8 @@ private:
 
     void addToRange(const float* values, const uint8_t* on)
     {
-        float vlo = std::numeric_limits<float>::infinity(), vhi = -vlo;
-        for (int v = 0; v < 512; ++v) {
-            vlo = on[v] && values[v] < vlo ? values[v] : vlo;
-            vhi = on[v] && vhi < values[v] ? values[v] : vhi;
-        }
+        float vlo, vhi;
+        activeRange(values, on, vlo, vhi);
         FrameFill::Range& acc = mF.range.local();
         acc.lo = std::min(acc.lo, vlo);
         acc.hi = std::max(acc.hi, vhi);
