@@ -1277,8 +1277,8 @@ private:
             any |= words[w];
         }
         if (!any) return;
-        addToRange(values, on);
-        mF.look.addLeaf(origin(l), values, on);
+        const float leafMax = addToRange(values, on);
+        mF.look.addLeaf(origin(l), values, on, leafMax);  // activeMax(values, on) is activeRange's hi
         if (mF.velocity) keepVelocity(l, li, words);
         if (mF.out.valuesDropped) {
             keepLeafBytes(l, li, words, values);
@@ -1345,13 +1345,15 @@ private:
         mF.velocityNanos += nanosSince(tv);
     }
 
-    void addToRange(const float* values, const uint8_t* on)
+    /// The leaf's value range into the thread's; returns the leaf's largest active value.
+    float addToRange(const float* values, const uint8_t* on)
     {
         float vlo, vhi;
         activeRange(values, on, vlo, vhi);
         FrameFill::Range& acc = mF.range.local();
         acc.lo = std::min(acc.lo, vlo);
         acc.hi = std::max(acc.hi, vhi);
+        return vhi;
     }
 
     FrameFill& mF;

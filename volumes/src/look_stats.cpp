@@ -59,7 +59,11 @@ LookAccumulator::LookAccumulator(const IndexBox& domain) : mDomain(domain)
 
 void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values, const uint8_t* on)
 {
-    const float leafMax = activeMax(values, on);
+    addLeaf(origin, values, on, activeMax(values, on));
+}
+
+void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values, const uint8_t* on, float leafMax)
+{
     if (!(leafMax > -std::numeric_limits<float>::infinity())) return;  // nothing active
     Local& local = mLocal.local();
     local.max = std::max(local.max, leafMax);

@@ -27,6 +27,9 @@ public:
 
     /// One leaf at @a origin: values[v] and on[v] (v = 64 x + 8 y + z), on = active. Thread-safe.
     void addLeaf(const openvdb::Coord& origin, const float* values, const uint8_t* on);
+    /// The same, with the leaf's largest active value (-inf where none is active) known already
+    /// (the fill's value range has it).
+    void addLeaf(const openvdb::Coord& origin, const float* values, const uint8_t* on, float leafMax);
 
     /// Sets st.maxValueVoxels, st.boundaryVoxels and st.outlineCover; @a maxValue the frame's top
     /// active value (-infinity when nothing is active).
