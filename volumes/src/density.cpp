@@ -278,6 +278,22 @@ void noiseLimitKernel(const NoiseLimit& limit, const double* __restrict e, size_
     }
 }
 
+/// The voxel coordinates of a leaf from its 8 per axis (X[v] = c[0][v >> 6], Y[v] = c[1][(v >> 3) & 7],
+/// Z[v] = c[2][v & 7]), copies only; cloned so that the stores are vectors (perf, the 0.005 frame:
+/// leafEnvelope's own loop was 1% of the samples).
+VOXNOISE_LEAF_CLONES
+void leafCoordinates(const double (*c)[8], double* __restrict X, double* __restrict Y, double* __restrict Z)
+{
+    for (int i = 0; i < 8; ++i)
+        for (int j = 0; j < 8; ++j)
+            for (int k = 0; k < 8; ++k) {
+                const int v = (i * 8 + j) * 8 + k;
+                X[v] = c[0][i];
+                Y[v] = c[1][j];
+                Z[v] = c[2][k];
+            }
+}
+
 }  // namespace
 
 void noiseLimits(const NoiseLimit& limit, const double* e, size_t count, double* out)
@@ -296,13 +312,7 @@ void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs
     double c[3][8];
     for (int a = 0; a < 3; ++a)
         for (int i = 0; i < 8; ++i) c[a][i] = double(origin[a] + i) * vs;
-    for (int i = 0, v = 0; i < 8; ++i)
-        for (int j = 0; j < 8; ++j)
-            for (int k = 0; k < 8; ++k, ++v) {
-                X[v] = c[0][i];
-                Y[v] = c[1][j];
-                Z[v] = c[2][k];
-            }
+    leafCoordinates(c, X, Y, Z);
     if (s.shape == ShapeType::Blobs && !blobs) count = int(s.blobs.size());
     distanceKernel(s, X, Y, Z, blobs, count, d);
     envelopeKernel(s, X, Y, Z, d, e);
