@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace voxnoise::volumes {
 
@@ -192,7 +193,10 @@ void envelopeKernel(const Scene& s, const double* X, const double* Y, const doub
         const double base = s.heightBase, width = s.heightWidth;
         double h[8];
         for (int a = 0; a < 8; ++a) h[a] = smooth01((Z[a] - base) / width);
-        for (int v = 0; v < kLeafVoxels; ++v) e[v] *= h[v & 7];
+        // By z row (one vector of h): e[v] *= h[v & 7] was left scalar by GCC (perf, the 0.005
+        // frame: 44% of this kernel's samples).
+        for (int r = 0; r < kLeafVoxels / 8; ++r)
+            for (int k = 0; k < 8; ++k) e[r * 8 + k] *= h[k];
     }
     // The domain fade: a factor of exactly 1 (no change) in leaves a whole fade width inside.
     const DomainFade fade(s);
@@ -215,6 +219,38 @@ inline void composeLoop(const TransferParams& c, const double* __restrict e, con
     } else {
         for (size_t i = 0; i < count; ++i) out[i] = p.scale * std::pow(out[i], p.contrast);
     }
+}
+
+/// The contrast and scale step of composeLoop, in place.
+inline void scaleLoop(const TransferParams& p, size_t count, double* __restrict out)
+{
+    if (p.contrast == 1.0) {
+        for (size_t i = 0; i < count; ++i) out[i] = p.scale * out[i];
+    } else {
+        for (size_t i = 0; i < count; ++i) out[i] = p.scale * std::pow(out[i], p.contrast);
+    }
+}
+
+VOXNOISE_LEAF_CLONES
+void composeKeepKernel(const TransferParams& c, const double* __restrict e, const float* __restrict n, size_t count,
+                       double* __restrict out, double* __restrict d1)
+{
+    const TransferParams p = c;
+    for (size_t i = 0; i < count; ++i) {
+        const double d = transferCoverage(p, e[i], double(n[i]));
+        d1[i] = d;
+        out[i] = transferFromCoverage(p, d, 0.0, false);
+    }
+    scaleLoop(p, count, out);
+}
+
+VOXNOISE_LEAF_CLONES
+void composeErodedKernel(const TransferParams& c, const double* __restrict d1, const float* __restrict m, size_t count,
+                         double* __restrict out)
+{
+    const TransferParams p = c;
+    for (size_t i = 0; i < count; ++i) out[i] = transferFromCoverage(p, d1[i], double(m[i]), true);
+    scaleLoop(p, count, out);
 }
 
 VOXNOISE_LEAF_CLONES
@@ -242,6 +278,22 @@ void noiseLimitKernel(const NoiseLimit& limit, const double* __restrict e, size_
     }
 }
 
+/// The voxel coordinates of a leaf from its 8 per axis (X[v] = c[0][v >> 6], Y[v] = c[1][(v >> 3) & 7],
+/// Z[v] = c[2][v & 7]), copies only; cloned so that the stores are vectors (perf, the 0.005 frame:
+/// leafEnvelope's own loop was 1% of the samples).
+VOXNOISE_LEAF_CLONES
+void leafCoordinates(const double (*c)[8], double* __restrict X, double* __restrict Y, double* __restrict Z)
+{
+    for (int i = 0; i < 8; ++i)
+        for (int j = 0; j < 8; ++j)
+            for (int k = 0; k < 8; ++k) {
+                const int v = (i * 8 + j) * 8 + k;
+                X[v] = c[0][i];
+                Y[v] = c[1][j];
+                Z[v] = c[2][k];
+            }
+}
+
 }  // namespace
 
 void noiseLimits(const NoiseLimit& limit, const double* e, size_t count, double* out)
@@ -260,13 +312,7 @@ void leafEnvelope(const Scene& s, const int64_t origin[3], const uint16_t* blobs
     double c[3][8];
     for (int a = 0; a < 3; ++a)
         for (int i = 0; i < 8; ++i) c[a][i] = double(origin[a] + i) * vs;
-    for (int i = 0, v = 0; i < 8; ++i)
-        for (int j = 0; j < 8; ++j)
-            for (int k = 0; k < 8; ++k, ++v) {
-                X[v] = c[0][i];
-                Y[v] = c[1][j];
-                Z[v] = c[2][k];
-            }
+    leafCoordinates(c, X, Y, Z);
     if (s.shape == ShapeType::Blobs && !blobs) count = int(s.blobs.size());
     distanceKernel(s, X, Y, Z, blobs, count, d);
     envelopeKernel(s, X, Y, Z, d, e);
@@ -348,6 +394,17 @@ double DensityModel::compose(double e, float n, float m) const
 void DensityModel::composeMany(const double* e, const float* n, const float* m, size_t count, double* out) const
 {
     composeKernel(transferParams(), mErosion != nullptr, e, n, m, count, out);
+}
+
+void DensityModel::composeManyKeep(const double* e, const float* n, size_t count, double* out, double* d1) const
+{
+    composeKeepKernel(transferParams(), e, n, count, out, d1);
+}
+
+void DensityModel::composeEroded(const double* d1, const float* m, size_t count, double* out) const
+{
+    if (!mErosion) throw std::logic_error("composeEroded: the scene has no erosion");
+    composeErodedKernel(transferParams(), d1, m, count, out);
 }
 
 TransferParams DensityModel::transferParams() const
