@@ -55,7 +55,9 @@ TEST(Transfer, NonDecreasingInNoiseAndEnvelope)
                         ASSERT_GE(d, 0.0);
                         ASSERT_LT(d, c.scale);
                         ASSERT_GE(densityTransfer(c, std::min(1.0, e + 0.05), n, m, erode), d);
-                        if (erode) ASSERT_LE(d, densityTransfer(c, e, n, m, false));  // erosion only removes
+                        if (erode) {
+                            ASSERT_LE(d, densityTransfer(c, e, n, m, false));  // erosion only removes
+                        }
                         prev = d;
                     }
                     // Where the envelope is 0 there is no density, whatever the noise (nb < 1).
@@ -79,7 +81,9 @@ TEST(Transfer, NoiseAtMostIsTheThresholdOfTheDensity)
                 EXPECT_LE(densityTransfer(c, e, n0 - 1e-9, 0, false), level + 1e-12) << e << " " << level;
                 EXPECT_LE(densityTransfer(c, e, n0 - 1e-9, 0.9, true), level + 1e-12);
                 EXPECT_GT(densityTransfer(c, e, n0 + 1e-6, 0, false), level) << e << " " << level;
-                if (level == 0.0) EXPECT_EQ(densityTransfer(c, e, n0 - 1e-9, 0, false), 0.0);
+                if (level == 0.0) {
+                    EXPECT_EQ(densityTransfer(c, e, n0 - 1e-9, 0, false), 0.0);
+                }
             }
 }
 

@@ -195,15 +195,15 @@ uint64_t mergeTiles(const TileSet& set)
             if (!g) {
                 // The velocity grid (velocity.h): its leaves are never constant, and the untiled
                 // write does not prune it, so its tiles are only joined.
-                auto v = openvdb::gridPtrCast<openvdb::Vec3SGrid>(base);
-                if (!v) continue;
-                auto vit = mergedVec.find(v->getName());
+                auto vel = openvdb::gridPtrCast<openvdb::Vec3SGrid>(base);
+                if (!vel) continue;
+                auto vit = mergedVec.find(vel->getName());
                 if (vit == mergedVec.end()) {
-                    if (i != 0) throw io::InputError("'" + set.files[i] + "' has a grid '" + v->getName() + "' that tile 1 lacks");
-                    mergedVec[v->getName()] = v;
-                    order.push_back(v->getName());
+                    if (i != 0) throw io::InputError("'" + set.files[i] + "' has a grid '" + vel->getName() + "' that tile 1 lacks");
+                    mergedVec[vel->getName()] = vel;
+                    order.push_back(vel->getName());
                 } else {
-                    vit->second->tree().merge(v->tree(), openvdb::MERGE_ACTIVE_STATES);
+                    vit->second->tree().merge(vel->tree(), openvdb::MERGE_ACTIVE_STATES);
                 }
                 continue;
             }
