@@ -148,20 +148,14 @@ void AtomicFile::fail(const std::string& what, int err)
 
 bool AtomicFile::preferDirectWrites()
 {
-#ifdef O_DIRECT
     if (mDone || mFd < 0 || mSize > 0 || mStage) return mDirect;
-    const int flags = ::fcntl(mFd, F_GETFL);
-    if (flags < 0 || ::fcntl(mFd, F_SETFL, flags | O_DIRECT) != 0) return false;  // EINVAL: not on this file system
     mStage = static_cast<char*>(std::aligned_alloc(kStageAlign, kStage));
-    if (!mStage) {
-        ::fcntl(mFd, F_SETFL, flags);
-        return false;
-    }
-    mDirect = true;
-    return true;
-#else
-    return false;
+    if (!mStage) return false;  // unstaged writes, as before
+#ifdef O_DIRECT
+    const int flags = ::fcntl(mFd, F_GETFL);
+    if (flags >= 0 && ::fcntl(mFd, F_SETFL, flags | O_DIRECT) == 0) mDirect = true;  // else EINVAL: not on this file system
 #endif
+    return mDirect;
 }
 
 /// Back to writes through the page cache (at the tail, or where a direct write is refused).

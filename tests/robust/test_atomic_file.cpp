@@ -209,6 +209,7 @@ TEST(AtomicFile, DirectWritesGiveTheSameFileInPiecesOfAnySize)
             const bool direct = f.preferDirectWrites();
             std::cout << "  " << total << " bytes, direct writes: " << (direct ? "yes" : "no (not on this file system)") << "\n";
             EXPECT_FALSE(f.preferDirectWrites() != direct);  // a second call changes nothing
+            EXPECT_TRUE(f.gathers());                          // staged, direct or not
             size_t at = 0, piece = 1;
             while (at < total) {
                 const size_t k = std::min(piece, total - at);
@@ -232,6 +233,7 @@ TEST(AtomicFile, DirectWritesAfterTheFirstWriteAreRefused)
     AtomicFile f(d / "a.bin");
     f.write("x");
     EXPECT_FALSE(f.preferDirectWrites());
+    EXPECT_FALSE(f.gathers());
     f.write("y");
     f.commit();
     EXPECT_EQ(slurp(d / "a.bin"), "xy");

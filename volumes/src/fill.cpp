@@ -1695,6 +1695,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
     io::AtomicFile out(file);
     if (directWrites()) out.preferDirectWrites();
+    if (f.pre) f.pre->sinkGathers = out.gathers();  // the leaves' bytes straight into the file's stage
     const ByteSink sink = [&out](const char* data, size_t n) { out.write(data, n); };
     try {
         serializeVdb(scratch, grids, meta, fileCompression(s), sink, pre);

@@ -312,24 +312,29 @@ private:
             gd.writeStreamPos(os);
             os.seekp(0, std::ios_base::end);
             if (sink) {
-                // Gathered into writes of about 4 MiB (scratch.file is the staging buffer).
+                // Gathered into writes of about 4 MiB: by the sink where it gathers (an AtomicFile
+                // with a stage), else here (scratch.file is the staging buffer).
                 constexpr size_t kStage = size_t(4) << 20;
                 os.flush();
                 if (!os) throw std::runtime_error("serialising the grid's header failed");
                 sb.flushTo(*sink);
-                Bytes& stage = scratch.file;
-                stage.reserve(kStage + kMaxLeafBytes);
-                for (const LeafBytes& b : direct) {
-                    const size_t at = stage.size();
-                    stage.resize(at + b.size);
-                    std::memcpy(stage.data() + at, b.data, b.size);
-                    if (stage.size() >= kStage) {
-                        (*sink)(stage.data(), stage.size());
-                        stage.clear();
+                if (mPre && mPre->sinkGathers) {
+                    for (const LeafBytes& b : direct) (*sink)(b.data, b.size);
+                } else {
+                    Bytes& stage = scratch.file;
+                    stage.reserve(kStage + kMaxLeafBytes);
+                    for (const LeafBytes& b : direct) {
+                        const size_t at = stage.size();
+                        stage.resize(at + b.size);
+                        std::memcpy(stage.data() + at, b.data, b.size);
+                        if (stage.size() >= kStage) {
+                            (*sink)(stage.data(), stage.size());
+                            stage.clear();
+                        }
                     }
+                    if (stage.size() > 0) (*sink)(stage.data(), stage.size());
+                    stage.clear();
                 }
-                if (stage.size() > 0) (*sink)(stage.data(), stage.size());
-                stage.clear();
                 sb.skip(leafBytes);
             } else {
                 for (const LeafBytes& b : direct) os.write(b.data, std::streamsize(b.size));

@@ -84,6 +84,9 @@ struct PrecomputedLeaves {
     /// found in @a leaves (else serializeVdb throws), and the statistics' file_mem_bytes count the
     /// value buffer of each, as Grid::memUsage of the full tree does.
     bool valuesDropped = false;
+    /// The sink gathers small writes itself (io::AtomicFile::gathers): each leaf's bytes go to it
+    /// as they are, not first into the scratch's staging buffer.
+    bool sinkGathers = false;
 };
 
 /// serializeLeaf's largest output for a float leaf: mask, metadata byte, size word, the values

@@ -28,9 +28,13 @@ public:
     /// For large files: from here on, whole 4 MiB blocks go to the disk with O_DIRECT (Linux, where
     /// the file system takes it; the tail at commit() goes through the page cache), staged in an
     /// aligned buffer, so the bytes are not copied into the page cache first.  Call before the first
-    /// write(); returns false (and nothing changes) where direct I/O is not available.  Same file,
-    /// same errors; measured in docs/PERFORMANCE.md ("Direct writes").
+    /// write(); returns false where direct I/O is not available (the writes are then still gathered
+    /// into 4 MiB ones).  Same file, same errors; measured in docs/PERFORMANCE.md ("Integration of
+    /// 2026-12-22, afternoon").
     bool preferDirectWrites();
+    /// True after preferDirectWrites: write() gathers small pieces itself (a caller may pass each
+    /// piece as it comes, without a buffer of its own).
+    bool gathers() const { return mStage != nullptr; }
 
     /// Appends @a n bytes; throws IoError (and removes the temporary) on a short or failed write.
     void write(const void* data, size_t n);
