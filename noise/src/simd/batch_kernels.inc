@@ -262,6 +262,76 @@ inline VecF directFromHashes(const VecU* h, const LaneFrac<N>& fr)
 // once per lattice cell").  The values are the same as recomputing: only integer results and
 // exact sign flips are cached.
 
+#if defined(__AVX512F__)
+/// The rows i .. i + R - 1 of a grid chunk in the cached x cell (gridDirect): per corner c the
+/// cached factor sigma_c = +-1 (cXm), signed y, z (, w) terms; dot = ((sigma dx + t_y) + t_z)
+/// (+ t_w), the x term by FMA (exact product, one rounding: the add's bits), then the nested lerps.
+template <int N, int R>
+inline __attribute__((always_inline)) void cachedRows(const GridJob& job, size_t i, size_t plane, size_t m0, size_t len, size_t padded,
+                                                      float sw, const uint32_t* cXm, const float* cTy, const float* cTz,
+                                                      const float* cTw, const float* sSy, const float* sSz)
+{
+    const AxisData& X = job.axis[0];
+    __m512 dx[R][2], sx[R];
+    float* row[R];
+    for (int r = 0; r < R; ++r) {
+        dx[r][0] = _mm512_set1_ps(X.f[i + size_t(r)]);
+        dx[r][1] = _mm512_set1_ps(X.fm1[i + size_t(r)]);
+        sx[r] = _mm512_set1_ps(X.s[i + size_t(r)]);
+        row[r] = job.out + (i + size_t(r)) * plane + m0;
+    }
+    const __m512 half = _mm512_set1_ps(2.0f / float(N)), swv = _mm512_set1_ps(sw);
+    // a + b as fma(a, 1, b) (exact product: the add's one rounding) moves adds to the FMA ports;
+    // the asm keeps the compiler from folding the 1 back into an add.
+    __m512 one = _mm512_set1_ps(1.0f);
+    __asm__("" : "+v"(one));
+    (void)swv;
+    auto lerp = [](__m512 s, __m512 a, __m512 b) { return _mm512_add_ps(a, _mm512_mul_ps(s, _mm512_sub_ps(b, a))); };
+    for (size_t l = 0; l < padded; l += kLanes) {
+        const __m512 sy = _mm512_loadu_ps(sSy + l), sz = _mm512_loadu_ps(sSz + l);
+        __m512 xl[R][1 << (N - 1)];
+#pragma GCC unroll 8
+        for (int p = 0; p < (1 << (N - 1)); ++p) {
+            const size_t o0 = size_t(2 * p) * kArrayStride + l, o1 = o0 + kArrayStride;
+            const __m512 g0 = _mm512_loadu_ps(reinterpret_cast<const float*>(cXm + o0));
+            const __m512 g1 = _mm512_loadu_ps(reinterpret_cast<const float*>(cXm + o1));
+            const __m512 y0 = _mm512_loadu_ps(cTy + o0), y1 = _mm512_loadu_ps(cTy + o1);
+            const __m512 z0 = _mm512_loadu_ps(cTz + o0), z1 = _mm512_loadu_ps(cTz + o1);
+            __m512 w0 = z0, w1 = z1;
+            if constexpr (N == 4) {
+                w0 = _mm512_loadu_ps(cTw + o0);
+                w1 = _mm512_loadu_ps(cTw + o1);
+            }
+#pragma GCC unroll 2
+            for (int r = 0; r < R; ++r) {
+                __m512 d0 = _mm512_fmadd_ps(_mm512_fmadd_ps(g0, dx[r][0], y0), one, z0);
+                __m512 d1 = _mm512_fmadd_ps(_mm512_fmadd_ps(g1, dx[r][1], y1), one, z1);
+                if constexpr (N == 4) {
+                    d0 = _mm512_add_ps(d0, w0);
+                    d1 = _mm512_add_ps(d1, w1);
+                }
+                xl[r][p] = lerp(sx[r], d0, d1);
+            }
+        }
+#pragma GCC unroll 2
+        for (int r = 0; r < R; ++r) {
+            __m512 yl[1 << (N - 2)];
+#pragma GCC unroll 4
+            for (int q = 0; q < (1 << (N - 2)); ++q) yl[q] = lerp(sy, xl[r][2 * q], xl[r][2 * q + 1]);
+            __m512 val;
+            if constexpr (N == 4) val = lerp(swv, lerp(sz, yl[0], yl[1]), lerp(sz, yl[2], yl[3]));
+            else val = lerp(sz, yl[0], yl[1]);
+            val = _mm512_mul_ps(half, val);
+            if (l + kLanes <= len) {
+                _mm512_storeu_ps(row[r] + l, val);
+            } else {
+                _mm512_mask_storeu_ps(row[r] + l, __mmask16((1u << (len - l)) - 1u), val);
+            }
+        }
+    }
+}
+#endif
+
 template <class HashT, int N>
 void gridDirect(const GridJob& job)
 {
@@ -394,7 +464,11 @@ void gridDirect(const GridJob& job)
                     for (int c = 0; c < kCorners; ++c) {
                         const VecU nh = lastNot<HashT>(loadU(sT + size_t(c >> 1) * kArrayStride + l), x[c & 1]);
                         const size_t o = size_t(c) * kArrayStride + l;
+#if defined(__AVX512F__)
+                        storeU(cXm + o, (nh << 31) ^ 0x3f800000u);  // +-1.0f: the x term's sign as a factor
+#else
                         storeU(cXm + o, nh << 31);
+#endif
                         storeF(cTy + o, signedTerm<1>(nh, dy[(c >> 1) & 1]));
                         storeF(cTz + o, signedTerm<2>(nh, dz[(c >> 2) & 1]));
                         if constexpr (N == 4) storeF(cTw + o, signedTerm<3>(nh, dw[(c >> 3) & 1]));
@@ -404,6 +478,19 @@ void gridDirect(const GridJob& job)
                 cx0 = x[0];
                 cx1 = x[1];
             }
+#if defined(__AVX512F__)
+            // Two rows of the cell at once where the next row shares it: each corner's cached
+            // terms are loaded once for both.  The x term enters by an FMA, sigma dx + t_y with
+            // sigma = +-1: the product is exact, so it is the one rounding of the add (the same
+            // bits), and it runs on the FMA ports, beside the adds.
+            const bool pair = i + 1 < nx && X.i0[i + 1] == x[0] && X.i1[i + 1] == x[1];
+            if (pair) {
+                cachedRows<N, 2>(job, i, plane, m0, len, padded, sw, cXm, cTy, cTz, cTw, sSy, sSz);
+                ++i;
+            } else {
+                cachedRows<N, 1>(job, i, plane, m0, len, padded, sw, cXm, cTy, cTz, cTw, sSy, sSz);
+            }
+#else
             const VecF dx[2] = {splatF(X.f[i]), splatF(X.fm1[i])};
             VecF s[N];
             s[0] = splatF(X.s[i]);
@@ -431,6 +518,7 @@ void gridDirect(const GridJob& job)
                     std::memcpy(row + l, tmp, (len - l) * sizeof(float));
                 }
             }
+#endif
         }
     }
 }
