@@ -251,6 +251,33 @@ void registerAll()
                                          runWholeGrid(st, n, dims);
                                      });
     }
+    // The 0.005 frame's noise boxes (fill.cpp octaveBox): a run of 8 leaves along x over one leaf's
+    // 8 x 8 cross-section (64 x 8 x 8, 4D at one time), at the six octaves' lattice cells of
+    // 200 / 2^k voxels (voxel 0.005, frequency 1, lacunarity 2); each call a new place.
+    for (int k = 0; k < 6; ++k) {
+        benchmark::RegisterBenchmark(("fillbox/modified/4d/octave" + std::to_string(k)).c_str(), [k](benchmark::State& st) {
+            const Noise n(NoiseSpec{}, 4);
+            float* out = outBuffer().data();
+            GridSpec g;
+            g.dims = 4;
+            g.count[0] = 64;
+            g.count[1] = g.count[2] = 8;
+            g.step[0] = g.step[1] = g.step[2] = double(1 << k) / 200.0;
+            g.origin[3] = 0.37;
+            int64_t call = 0;
+            for (auto _ : st) {
+                g.origin[0] = 0.123 + double(call % 97) * 0.77;
+                g.origin[1] = 0.456 + double(call % 7) * 0.3;
+                g.origin[2] = 0.789 + double(call % 5) * 0.21;
+                ++call;
+                evalGrid(n, g, out);
+                benchmark::DoNotOptimize(out);
+                benchmark::ClobberMemory();
+            }
+            st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(g.size()));
+            st.SetLabel(batchLabel(n));
+        });
+    }
     benchmark::RegisterBenchmark("grid64/fbm6/modified/3d/batch", [](benchmark::State& st) {
         FractalSpec fs;
         fs.octaves = 6;

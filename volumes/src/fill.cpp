@@ -21,6 +21,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -783,25 +784,43 @@ std::vector<openvdb::Coord> candidateLeaves(const Scene& s, const DensityModel& 
             v1[a] = std::min(hi[a], l1[a] * kLeafDim + kLeafDim - 1);
         }
     };
+    // The blocks in their order (x, then y, then z), tested in parallel; each block's leaves go
+    // into its own list and the lists are joined in the block order: the candidates of the
+    // serial loop, in its order, for any thread count (0.005: this pass was ~45 ms alone on one
+    // core before the fill's threads start).
+    struct Block {
+        int64_t b0[3], b1[3];
+    };
+    std::vector<Block> blocks;
     for (int64_t bx = llo[0]; bx <= lhi[0]; bx += kBlockLeaves)
         for (int64_t by = llo[1]; by <= lhi[1]; by += kBlockLeaves)
             for (int64_t bz = llo[2]; bz <= lhi[2]; bz += kBlockLeaves) {
-                const int64_t b0[3] = {bx, by, bz};
-                const int64_t b1[3] = {std::min(bx + kBlockLeaves - 1, lhi[0]), std::min(by + kBlockLeaves - 1, lhi[1]),
-                                       std::min(bz + kBlockLeaves - 1, lhi[2])};
-                int64_t v0[3], v1[3];
-                voxelRange(b0, b1, v0, v1);
-                leavesTested += uint64_t((b1[0] - b0[0] + 1) * (b1[1] - b0[1] + 1) * (b1[2] - b0[2] + 1));
-                if (boxBound(model, v0, v1) <= s.threshold) continue;
-                for (int64_t x = b0[0]; x <= b1[0]; ++x)
-                    for (int64_t y = b0[1]; y <= b1[1]; ++y)
-                        for (int64_t z = b0[2]; z <= b1[2]; ++z) {
-                            const int64_t l[3] = {x, y, z};
-                            voxelRange(l, l, v0, v1);
-                            if (boxBound(model, v0, v1) <= s.threshold) continue;
-                            candidates.emplace_back(int(x * kLeafDim), int(y * kLeafDim), int(z * kLeafDim));
-                        }
+                Block b{{bx, by, bz}, {std::min(bx + kBlockLeaves - 1, lhi[0]), std::min(by + kBlockLeaves - 1, lhi[1]), std::min(bz + kBlockLeaves - 1, lhi[2])}};
+                leavesTested += uint64_t((b.b1[0] - b.b0[0] + 1) * (b.b1[1] - b.b0[1] + 1) * (b.b1[2] - b.b0[2] + 1));
+                blocks.push_back(b);
             }
+    std::vector<std::vector<openvdb::Coord>> found(blocks.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t bi = r.begin(); bi != r.end(); ++bi) {
+            const Block& b = blocks[bi];
+            int64_t v0[3], v1[3];
+            voxelRange(b.b0, b.b1, v0, v1);
+            if (boxBound(model, v0, v1) <= s.threshold) continue;
+            std::vector<openvdb::Coord>& out = found[bi];
+            for (int64_t x = b.b0[0]; x <= b.b1[0]; ++x)
+                for (int64_t y = b.b0[1]; y <= b.b1[1]; ++y)
+                    for (int64_t z = b.b0[2]; z <= b.b1[2]; ++z) {
+                        const int64_t l[3] = {x, y, z};
+                        voxelRange(l, l, v0, v1);
+                        if (boxBound(model, v0, v1) <= s.threshold) continue;
+                        out.emplace_back(int(x * kLeafDim), int(y * kLeafDim), int(z * kLeafDim));
+                    }
+        }
+    });
+    size_t total = 0;
+    for (const auto& f : found) total += f.size();
+    candidates.reserve(total);
+    for (const auto& f : found) candidates.insert(candidates.end(), f.begin(), f.end());
     if (tile.tiled()) {
         // Tile I of N: the candidates whose share of the frame's estimated work falls in
         // [(I-1)/N, I/N) (tiles.h, tileRange), the same cut in every tile's run.
@@ -838,7 +857,8 @@ struct Run {
 /// gives the same bits.
 std::vector<Run> leafRuns(std::vector<openvdb::Coord>& candidates)
 {
-    std::sort(candidates.begin(), candidates.end(), [](const openvdb::Coord& a, const openvdb::Coord& b) {
+    // Distinct coordinates under a total order: one sorted sequence whatever the sort (parallel here).
+    tbb::parallel_sort(candidates.begin(), candidates.end(), [](const openvdb::Coord& a, const openvdb::Coord& b) {
         if (a.y() != b.y()) return a.y() < b.y();
         if (a.z() != b.z()) return a.z() < b.z();
         return a.x() < b.x();
