@@ -11,8 +11,12 @@
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <stdexcept>
 
 #include <fcntl.h>
+#ifdef __linux__
+#include <linux/falloc.h>
+#endif
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -156,6 +160,49 @@ bool AtomicFile::preferDirectWrites()
     if (flags >= 0 && ::fcntl(mFd, F_SETFL, flags | O_DIRECT) == 0) mDirect = true;  // else EINVAL: not on this file system
 #endif
     return mDirect;
+}
+
+bool AtomicFile::enablePrepend()
+{
+    if (mDone || mFd < 0 || mSize > 0) return mPrepend;
+#if defined(__linux__) && defined(FALLOC_FL_INSERT_RANGE)
+    // Two blocks written, one inserted before them, then the file emptied again.
+    alignas(64) static const char zeros[2 * kPrependBlock] = {};
+    bool ok = ::pwrite(mFd, zeros, sizeof zeros, 0) == ssize_t(sizeof zeros) &&
+              ::fallocate(mFd, FALLOC_FL_INSERT_RANGE, 0, off_t(kPrependBlock)) == 0;
+    if (::ftruncate(mFd, 0) != 0) fail("cannot empty the file", errno);
+    if (::lseek(mFd, 0, SEEK_SET) != 0) fail("cannot seek in the file", errno);
+    mPrepend = ok;
+#endif
+    return mPrepend;
+}
+
+void AtomicFile::prepend(const void* data, size_t n)
+{
+    if (mDone) throw IoError(fileMessage(mPath, "write after the file was finished"));
+    if (!mPrepend || n % kPrependBlock != 0) throw std::logic_error("AtomicFile::prepend: not enabled, or not whole blocks");
+    if (n == 0) return;
+    if (mStage) {  // everything written so far into the file first (the tail through the page cache)
+        if (mDirect) endDirect();
+        if (mStaged > 0) flushStage();
+    }
+    if (mSize > 0) {
+#if defined(__linux__) && defined(FALLOC_FL_INSERT_RANGE)
+        if (::fallocate(mFd, FALLOC_FL_INSERT_RANGE, 0, off_t(n)) != 0) fail("cannot make room at the start of the file", errno);
+#endif
+    }
+    const char* p = static_cast<const char*>(data);
+    for (size_t done = 0; done < n;) {
+        const ssize_t w = ::pwrite(mFd, p + done, n - done, off_t(done));
+        if (w < 0) {
+            if (errno == EINTR) continue;
+            fail("cannot write", errno);
+        }
+        if (w == 0) fail("cannot write", ENOSPC);
+        done += size_t(w);
+    }
+    mSize += n;
+    if (::lseek(mFd, 0, SEEK_END) < 0) fail("cannot seek in the file", errno);
 }
 
 /// Back to writes through the page cache (at the tail, or where a direct write is refused).

@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
-"""cloud_compare.py A B: the .vdb files under A and B are byte for byte equal but the header's UUID
-(36 bytes at offset 21: magic 8, file version 4, library version 4 + 4, has-offsets 1)."""
+"""cloud_compare.py [--unpad] A B: the .vdb files under A and B are byte for byte equal but the header's UUID
+(36 bytes at offset 21: magic 8, file version 4, library version 4 + 4, has-offsets 1).  --unpad: the
+head padding entry (zz_block_padding, since 2026-12-22) taken out of each file first, so that a set
+from before it compares with one after."""
 import os
+import struct
 import sys
 
 UUID_AT, UUID_BYTES = 21, 36
@@ -11,15 +14,49 @@ def vdbs(root):
     return sorted(os.path.relpath(os.path.join(d, f), root) for d, _, fs in os.walk(root) for f in fs if f.endswith('.vdb'))
 
 
-a, b = sys.argv[1], sys.argv[2]
+args = [v for v in sys.argv[1:] if v != '--unpad']
+a, b = args[0], args[1]
 fa, fb = vdbs(a), vdbs(b)
 if fa != fb:
     print('file lists differ:', sorted(set(fa) ^ set(fb)))
     sys.exit(1)
+PAD = b'zz_block_padding'  # volumes/src/vdb_serialize.h kHeadPaddingName
+
+
+def unpadded(data):
+    """The file without its head padding entry (a one-grid frame since the streamed frames, 2026-12-22):
+    the file metadata's count one less, the entry gone, the grid's three stream offsets moved back."""
+    at = 57  # magic, versions, has-offsets, UUID
+    count = struct.unpack_from('<i', data, at)[0]
+    p = at + 4
+    for i in range(count):
+        start = p
+        n = struct.unpack_from('<i', data, p)[0]; name = data[p + 4:p + 4 + n]; p += 4 + n
+        n = struct.unpack_from('<i', data, p)[0]; p += 4 + n
+        n = struct.unpack_from('<i', data, p)[0]; p += 4 + n
+        if name == PAD:
+            cut = p - start
+            out = bytearray(data[:start] + data[p:])
+            struct.pack_into('<i', out, at, count - 1)
+            q = p - cut + 4  # after the grid count: the descriptor's three strings, then the offsets
+            if struct.unpack_from('<i', out, p - cut)[0] != 1:
+                return bytes(out)
+            for _ in range(3):
+                q += 4 + struct.unpack_from('<i', out, q)[0]
+            for k in range(3):
+                v = struct.unpack_from('<q', out, q + 8 * k)[0]
+                struct.pack_into('<q', out, q + 8 * k, v - cut)
+            return bytes(out)
+    return data
+
+
+unpad = '--unpad' in sys.argv
 bad = 0
 for f in fa:
     x = open(os.path.join(a, f), 'rb').read()
     y = open(os.path.join(b, f), 'rb').read()
+    if unpad:
+        x, y = unpadded(x), unpadded(y)
     if len(x) != len(y) or x[:UUID_AT] != y[:UUID_AT] or x[UUID_AT + UUID_BYTES:] != y[UUID_AT + UUID_BYTES:]:
         bad += 1
         print('differs:', f, len(x), len(y))

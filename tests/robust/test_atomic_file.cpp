@@ -249,6 +249,51 @@ TEST(AtomicFile, TheFileSizeLimitFailsADirectWriteWithEfbigAndLeavesNothing)
     EXPECT_TRUE(d.names().empty());
 }
 
+TEST(AtomicFile, PrependPutsWholeBlocksBeforeTheWrittenBytes)
+{
+    // A streamed .vdb: the body first (direct writes, pieces of any size), the head at the end.
+    // Where the file system inserts blocks (ext4, XFS) the file is head + body; elsewhere
+    // (tmpfs) enablePrepend is false and prepend refuses.
+    Dir d;
+    for (const size_t body : {size_t(2 * (4u << 20) + 777), size_t(3000), size_t(0)}) {
+        const std::string head = patterned(3 * AtomicFile::kPrependBlock), rest = patterned(body + 1).substr(1);
+        const std::string target = d / ("p" + std::to_string(body));
+        {
+            AtomicFile f(target);
+            const bool can = f.enablePrepend();
+            std::cout << "  " << body << " bytes: prepend " << (can ? "yes" : "no (not on this file system)") << "\n";
+            if (!can) {
+                EXPECT_THROW(f.prepend(head.data(), head.size()), std::logic_error);
+                continue;
+            }
+            f.preferDirectWrites();
+            for (size_t at = 0, piece = 5; at < body; piece = piece * 5 + 3) {
+                const size_t k = std::min(piece, body - at);
+                f.write(rest.data() + at, k);
+                at += k;
+            }
+            EXPECT_THROW(f.prepend(head.data(), 100), std::logic_error);  // not whole blocks
+            f.prepend(head.data(), head.size());
+            EXPECT_EQ(f.size(), head.size() + body);
+            f.commit();
+        }
+        EXPECT_TRUE(slurp(target) == head + rest) << body << " bytes: the content differs";
+    }
+    for (const std::string& n : d.names()) EXPECT_EQ(n.find(".tmp-"), std::string::npos) << n;
+    // tmpfs has no FALLOC_FL_INSERT_RANGE: the probe says no and leaves the file empty.
+    if (fs::is_directory("/dev/shm")) {
+        const std::string shm = "/dev/shm/vn_prepend_" + std::to_string(::getpid()) + ".bin";
+        {
+            AtomicFile f(shm);
+            EXPECT_FALSE(f.enablePrepend());
+            f.write("abc");
+            f.commit();
+        }
+        EXPECT_EQ(slurp(shm), "abc");
+        fs::remove(shm);
+    }
+}
+
 TEST(AtomicFile, SigtermDuringAWriteRemovesTheTemporary)
 {
     Dir d;

@@ -295,7 +295,28 @@ TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
                                            *openvdb::gridPtrCast<openvdb::FloatGrid>((*b.grids)[g]), &why))
                 << (*a.grids)[g]->getName() << ": " << why;
         }
-        EXPECT_EQ(vtest::vdbDifference(vtest::slurp(viaOpenVdb), vtest::slurp(viaFast)), "");
+        if (!b.meta->getMetadata<openvdb::StringMetadata>(volumes::kHeadPaddingName)) {
+            EXPECT_EQ(vtest::vdbDifference(vtest::slurp(viaOpenVdb), vtest::slurp(viaFast)), "");
+            continue;
+        }
+        // One grid: the fast writer pads the head to whole blocks (vdb_serialize.h), io::File
+        // writes the padding entry as it is given (empty); given the OpenVDB writer's grids and the
+        // fast file's metadata, io::File writes the fast file's bytes.
+        ASSERT_EQ(a.grids->size(), 1u);
+        for (auto it = a.meta->beginMeta(); it != a.meta->endMeta(); ++it) {
+            const auto m = b.meta->operator[](it->first);
+            ASSERT_TRUE(m) << it->first;
+            if (it->first != volumes::kHeadPaddingName) {
+                EXPECT_EQ(m->str(), it->second->str()) << it->first;
+            }
+        }
+        EXPECT_EQ(a.meta->metaCount(), b.meta->metaCount());
+        const std::string rewritten = dir / "openvdb_padded.vdb";
+        openvdb::io::File out(rewritten);
+        out.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+        out.write(*a.grids, *b.meta);
+        out.close();
+        EXPECT_EQ(vtest::vdbDifference(vtest::slurp(rewritten), vtest::slurp(viaFast)), "");
     }
 }
 

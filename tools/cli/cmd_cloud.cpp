@@ -457,7 +457,8 @@ CommandSetup cloudCommand()
                    "limit drops, are reported with a warning on stderr (also with --quiet).\n"
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
                    "Environment: VOXNOISE_VDB_WRITER=openvdb|fast, as --vdb-writer; VOXNOISE_DIRECT_IO=0: the frames'\n"
-                   "files through the page cache (default: 4 MiB blocks with O_DIRECT where the file system takes it).\n"
+                   "files through the page cache (default: 4 MiB blocks with O_DIRECT where the file system takes it);\n"
+                   "VOXNOISE_STREAM=0: a one-grid frame written after its fill, not streamed while it is filled.\n"
                    "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options, a folder of\n"
                    "another scene's frames, a folder in use by another run).");
         return [o]() -> int { return runCloud(*o); };

@@ -690,6 +690,10 @@ struct Filled {
     /// for the writer, and the arenas that hold them.  Null otherwise.
     std::unique_ptr<PrecomputedLeaves> pre;
     std::unique_ptr<LeafArenas> arenas;
+    /// A streamed frame (fillLeaves with a file): the file, its leaves' bytes written already in
+    /// tree order (their origins in streamedOrder); the writer puts the rest in front of them.
+    std::unique_ptr<io::AtomicFile> stream;
+    std::vector<openvdb::Coord> streamedOrder;
 };
 
 /// The leaves of a frame before they go into a tree (fillLeaves), owned until then: the fill's
@@ -708,6 +712,8 @@ struct FilledLeaves {
     std::vector<float> densityTile, temperatureTile;        ///< by candidate: a tile's value, NaN where none
     std::vector<openvdb::Coord> candidateOrigins;           ///< where valuesDropped (the tiles' places)
     std::unique_ptr<LeafArenas> arenas;
+    std::unique_ptr<io::AtomicFile> stream;                 ///< a streamed frame's file (Filled::stream)
+    std::vector<openvdb::Coord> streamedOrder;
 };
 
 /// LeafNode::isConstant(min, max, state, tolerance 0) for the values of a leaf whose voxels are
@@ -877,6 +883,92 @@ std::vector<Run> leafRuns(std::vector<openvdb::Coord>& candidates)
         runs.push_back(Run{i, 1});
     }
     return runs;
+}
+
+/// A leaf's place in a FloatTree's leaf order (Tree::writeBuffers, LeafManager): the root's table
+/// by the origins of its 4096^3 nodes (std::map of Coord: x, then y, then z), then each internal
+/// node's children by index, x most significant (InternalNode::coordToOffset), for the 128^3 and
+/// the 8^3 levels.  Arithmetic shifts: a negative coordinate's node is the one below it.
+std::array<int32_t, 9> treeKey(const openvdb::Coord& c)
+{
+    return {c.x() >> 12, c.y() >> 12, c.z() >> 12, (c.x() >> 7) & 31, (c.y() >> 7) & 31, (c.z() >> 7) & 31,
+            (c.x() >> 3) & 15, (c.y() >> 3) & 15, (c.z() >> 3) & 15};
+}
+
+/// A streamed frame's candidates in batches of whole 128^3 nodes, in tree order: batch b is
+/// candidates [first, last) (sorted within for runs, y, z then x) with its runs [runFirst, runLast),
+/// and @a treeOrder its candidates' indices in tree order (the order its leaves go to the file).
+struct Batch {
+    size_t first, last, runFirst, runLast;
+    std::vector<uint32_t> treeOrder;
+};
+constexpr size_t kBatchLeaves = 8192;  ///< leaves per batch, at least (the last: what is left)
+
+/// treeKey packed in two integers of the same order: the 4096^3 node (20 bits a coordinate: an
+/// int32 shifted by 12, moved to unsigned), then the 15 + 12 bits of the two node levels.
+std::pair<uint64_t, uint32_t> packedTreeKey(const openvdb::Coord& c)
+{
+    const std::array<int32_t, 9> k = treeKey(c);
+    uint64_t hi = 0;
+    uint32_t lo = 0;
+    for (int a = 0; a < 3; ++a) hi = (hi << 20) | uint32_t(k[size_t(a)] + (1 << 19));
+    for (int a = 3; a < 6; ++a) lo = (lo << 5) | uint32_t(k[size_t(a)]);
+    for (int a = 6; a < 9; ++a) lo = (lo << 4) | uint32_t(k[size_t(a)]);
+    return {hi, lo};
+}
+
+std::vector<Batch> treeBatches(std::vector<openvdb::Coord>& candidates, std::vector<Run>& runs)
+{
+    std::vector<std::pair<std::pair<uint64_t, uint32_t>, openvdb::Coord>> keyed(candidates.size());
+    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) { keyed[i] = {packedTreeKey(candidates[i]), candidates[i]}; });
+    tbb::parallel_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t i = 0; i < keyed.size(); ++i) candidates[i] = keyed[i].second;
+    std::vector<Batch> batches;
+    auto node = [](const openvdb::Coord& c) { return std::array<int32_t, 3>{c.x() >> 7, c.y() >> 7, c.z() >> 7}; };
+    for (size_t i = 0; i < candidates.size();) {
+        size_t j = std::min(candidates.size(), i + kBatchLeaves);
+        while (j < candidates.size() && node(candidates[j]) == node(candidates[j - 1])) ++j;  // whole nodes
+        batches.push_back(Batch{i, j, 0, 0, {}});
+        i = j;
+    }
+    // Per batch, in parallel: its runs (its candidates sorted y, z, x) and its tree order.
+    std::vector<std::vector<Run>> local(batches.size());
+    tbb::parallel_for(size_t(0), batches.size(), [&](size_t bi) {
+        Batch& b = batches[bi];
+        std::vector<std::pair<openvdb::Coord, uint32_t>> part(b.last - b.first);  // coordinate, place in tree order
+        for (size_t k = 0; k < part.size(); ++k) part[k] = {candidates[b.first + k], uint32_t(k)};
+        std::sort(part.begin(), part.end(), [](const auto& a, const auto& c) {
+            if (a.first.y() != c.first.y()) return a.first.y() < c.first.y();
+            if (a.first.z() != c.first.z()) return a.first.z() < c.first.z();
+            return a.first.x() < c.first.x();
+        });
+        b.treeOrder.resize(part.size());
+        std::vector<openvdb::Coord> sorted(part.size());
+        for (size_t k = 0; k < part.size(); ++k) {
+            sorted[k] = part[k].first;
+            b.treeOrder[part[k].second] = uint32_t(b.first + k);
+        }
+        local[bi] = leafRuns(sorted);  // already sorted: the sort inside keeps the order
+        std::copy(sorted.begin(), sorted.end(), candidates.begin() + std::ptrdiff_t(b.first));
+    });
+    runs.clear();
+    for (size_t bi = 0; bi < batches.size(); ++bi) {
+        batches[bi].runFirst = runs.size();
+        for (Run r : local[bi]) runs.push_back(Run{r.first + batches[bi].first, r.leaves});
+        batches[bi].runLast = runs.size();
+    }
+    return batches;
+}
+
+/// Whether the frame's leaves go to the file as they are made (fillLeaves with a file): one
+/// float grid whose leaves the fill serialises (no temperature, no velocity), unless
+/// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
+/// (AtomicFile::enablePrepend).
+bool streamable(const Scene& s, const FilledLeaves& out)
+{
+    const char* v = std::getenv("VOXNOISE_STREAM");
+    if (v && std::string(v) == "0") return false;
+    return out.valuesDropped && !s.temperature && !s.velocity;
 }
 
 /// What every run of a frame shares: inputs, and the outputs the threads add to.
@@ -1487,7 +1579,15 @@ private:
     std::chrono::steady_clock::time_point mStart = std::chrono::steady_clock::now();
 };
 
-FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillProgress* progress = nullptr)
+bool directWrites();
+
+/// @a streamTo: the frame's file, where its leaves may go there as they are made (streamable):
+/// the candidates are then filled in batches in tree order, and each batch's leaf bytes are
+/// written (on a thread of their own) while the next batch is filled; the arenas of a batch go
+/// back to the pool once it is written, so a frame holds a few batches of bytes, not its file
+/// (perf at 0.005: the first touch of the arenas' fresh pages was 14% of the frame's CPU).
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillProgress* progress = nullptr,
+                        const std::string* streamTo = nullptr)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
@@ -1495,12 +1595,27 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     FilledLeaves out;
     out.stats = frameHeader(s, model, frame);
     std::vector<openvdb::Coord> candidates = candidateLeaves(s, model, tile, out.stats.leavesTested);
-    const std::vector<Run> runs = leafRuns(candidates);
+    out.compression = fileCompression(s);
+    out.valuesDropped = !s.half && leafBytesAhead(out.compression);
+    if (streamTo && streamable(s, out)) {
+        std::unique_ptr<io::AtomicFile> file;
+        try {
+            file = std::make_unique<io::AtomicFile>(*streamTo);
+        } catch (const io::IoError&) {
+            // not streamed: the write after the fill meets the same error and reports it, as before
+        }
+        if (file && file->enablePrepend()) {
+            if (directWrites()) file->preferDirectWrites();
+            out.stream = std::move(file);
+        }
+    }
+    std::vector<Run> runs;
+    std::vector<Batch> batches;
+    if (out.stream) batches = treeBatches(candidates, runs);
+    else runs = leafRuns(candidates);
     out.density.resize(candidates.size());
     if (s.temperature) out.temperature.resize(candidates.size());
     if (s.velocity) out.velocity.resize(candidates.size());
-    out.compression = fileCompression(s);
-    out.valuesDropped = !s.half && leafBytesAhead(out.compression);
     if (out.valuesDropped) {
         const float none = std::numeric_limits<float>::quiet_NaN();
         out.densityBytes.resize(candidates.size());
@@ -1521,13 +1636,47 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     }
     f.velocity = velocity.get();
     ProgressTicker ticker(progress, frame, candidates.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, runs.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
-        thread_local RunBuffers buffers;
-        for (size_t ri = r.begin(); ri != r.end(); ++ri) {
-            RunFill(f, runs[ri], buffers).fill();
-            ticker.add(uint64_t(runs[ri].leaves));
+    auto fillRuns = [&](size_t r0, size_t r1) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(r0, r1, 1), [&](const tbb::blocked_range<size_t>& r) {
+            thread_local RunBuffers buffers;
+            for (size_t ri = r.begin(); ri != r.end(); ++ri) {
+                RunFill(f, runs[ri], buffers).fill();
+                ticker.add(uint64_t(runs[ri].leaves));
+            }
+        });
+    };
+    if (!out.stream) {
+        fillRuns(0, runs.size());
+    } else {
+        // Batch b's leaves to the file (tree order) while batch b + 1 is filled; one write in
+        // flight, so a batch's arenas are freed (to the pool) before the next batch but one starts.
+        io::AtomicFile& file = *out.stream;
+        out.streamedOrder.reserve(candidates.size());
+        std::future<void> writing;
+        try {
+            for (Batch& b : batches) {
+                auto arenas = std::make_shared<LeafArenas>();
+                f.arenas = arenas.get();
+                fillRuns(b.runFirst, b.runLast);
+                if (writing.valid()) writing.get();
+                writing = std::async(std::launch::async, [&out, &file, &b, arenas]() mutable {
+                    for (uint32_t i : b.treeOrder) {
+                        if (!out.density[i]) continue;  // empty, or a tile
+                        file.write(out.densityBytes[i].data, out.densityBytes[i].size);
+                        out.streamedOrder.push_back(out.density[i]->origin());
+                        out.densityBytes[i].data = nullptr;  // the arena goes: only the size stays
+                    }
+                    arenas.reset();
+                });
+            }
+            if (writing.valid()) writing.get();
+        } catch (...) {
+            if (writing.valid()) writing.wait();
+            throw;
         }
-    });
+        f.arenas = nullptr;
+        out.arenas.reset();
+    }
     collectStatistics(f, out);
     if (out.valuesDropped) out.candidateOrigins = std::move(candidates);
     out.stats.fillSeconds = seconds(t0);
@@ -1580,6 +1729,8 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         out.pre->valuesDropped = true;
         out.arenas = std::move(in.arenas);
     }
+    out.stream = std::move(in.stream);
+    out.streamedOrder = std::move(in.streamedOrder);
     // The leaves without values (valuesDropped) and the tiles their constant twins became: the
     // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
     auto assemble = [&](openvdb::FloatGrid& grid, std::vector<std::unique_ptr<FloatLeaf>>& leaves,
@@ -1701,6 +1852,8 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     meta.insertMeta("voxnoise_octaves", openvdb::Int32Metadata(f.stats.octaves));
     meta.insertMeta("voxnoise_octaves_requested", openvdb::Int32Metadata(f.stats.octavesRequested));
     meta.insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(f.stats.activeVoxels)));
+    // One grid: its head padded to whole blocks (vdb_serialize.h), streamed or not: the same bytes.
+    if (grids.size() == 1) meta.insertMeta(kHeadPaddingName, openvdb::StringMetadata(""));
     if (tile.tiled()) {  // voxnoise merge checks and then drops these (tiles.cpp)
         meta.insertMeta("voxnoise_tile", openvdb::StringMetadata(std::to_string(tile.index) + "/" + std::to_string(tile.count)));
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
@@ -1713,6 +1866,38 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     // signal (an io::IoError from a write leaves the temporary removed).
     if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
         throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
+    if (f.stream) {
+        // Streamed: the leaves' bytes are in the file; the bytes before them (header, metadata,
+        // topology) go in front (AtomicFile::prepend), in whole blocks (the head padding), made by
+        // serializeVdb with the streamed leaves skipped: the file's bytes are those of a frame not
+        // streamed.
+        io::AtomicFile& out = *f.stream;
+        if (out.path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
+        f.pre->streamed = true;
+        f.pre->streamedOrder = std::move(f.streamedOrder);
+        Bytes head;
+        const ByteSink sink = [&head](const char* data, size_t n) {
+            const size_t at = head.size();
+            head.resize(at + n);
+            std::memcpy(head.data() + at, data, n);
+        };
+        static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
+        try {
+            head.clear();
+            serializeVdb(scratch, grids, meta, fileCompression(s), sink, f.pre.get());
+        } catch (const io::IoError&) {
+            throw;
+        } catch (const std::exception& e) {
+            throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
+        }
+        if (head.size() % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
+        out.prepend(head.data(), head.size());
+        f.stats.fileBytes = uint64_t(out.size());
+        out.commit();
+        f.stream.reset();
+        f.stats.writeSeconds = seconds(t0);
+        return f.stats;
+    }
     io::AtomicFile out(file);
     if (directWrites()) out.preferDirectWrites();
     if (f.pre) f.pre->sinkGathers = out.gathers();  // the leaves' bytes straight into the file's stage
@@ -1743,7 +1928,7 @@ FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, con
 
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
-    FilledLeaves leaves = fillLeaves(s, frame, tile);
+    FilledLeaves leaves = fillLeaves(s, frame, tile, nullptr, &file);
     VdbScratch scratch;
     return buildAndWrite(s, frame, file, tile, leaves, scratch);
 }
@@ -1777,7 +1962,7 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 {
     // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
     // next frame's leaves.
-    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, &mImpl->progress));
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, &mImpl->progress, &file));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;

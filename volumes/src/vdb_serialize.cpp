@@ -74,6 +74,23 @@ public:
     }
     /// Bytes passed to a sink before the buffer's first byte.
     size_t base() const { return mBase; }
+    /// @a n bytes @a fill put in at stream position @a at (nothing passed to a sink yet, and the
+    /// put position at the end): what follows moves up by @a n.
+    void insertAt(size_t at, size_t n, char fill)
+    {
+        if (mBase != 0 || at > mBytes->size() || mPos != mBytes->size()) throw std::logic_error("VectorBuf::insertAt: not the whole buffer");
+        const size_t old = mBytes->size();
+        mBytes->resize(old + n);
+        std::memmove(mBytes->data() + at + n, mBytes->data() + at, old - at);
+        std::memset(mBytes->data() + at, fill, n);
+        mPos = old + n;
+    }
+    /// Overwrite @a n bytes at stream position @a at (nothing passed to a sink yet).
+    void overwrite(size_t at, const void* data, size_t n)
+    {
+        if (mBase != 0 || at + n > mBytes->size()) throw std::logic_error("VectorBuf::overwrite: outside the buffer");
+        std::memcpy(mBytes->data() + at, data, n);
+    }
     /// Count @a n bytes passed to the sink by the caller (the buffer is empty).
     void skip(size_t n) { mBase += n; }
 
@@ -162,6 +179,16 @@ public:
         io::setWriteGridStatsMetadata(os, isGridStatsMetadataEnabled());
         writeHeader(os, /*seekable=*/true);
         meta.writeMeta(os);
+        // The head padding (kHeadPaddingName, vdb_serialize.h): the entry is the map's last, so its
+        // value (empty here) ends where the metadata ends, just after its int32 size.
+        mPadAt = 0;
+        if (grids.size() == 1 && openvdb::GridBase::constGrid<openvdb::FloatGrid>(grids[0]) && meta.metaCount() > 0) {
+            auto last = meta.endMeta();
+            --last;
+            if (last->first == kHeadPaddingName && last->second->typeName() == openvdb::StringMetadata::staticTypeName() &&
+                last->second->size() == 0)
+                mPadAt = size_t(os.tellp());
+        }
         const int32_t count = int32_t(grids.size());
         os.write(reinterpret_cast<const char*>(&count), sizeof count);
         for (const auto& grid : grids) {
@@ -187,7 +214,7 @@ private:
         io::setStreamMetadataPtr(os, gridMeta, /*transfer=*/false);
 
         gd.writeHeader(os);
-        const int64_t offsetPos = int64_t(os.tellp());
+        int64_t offsetPos = int64_t(os.tellp());
         gd.writeStreamPos(os);  // placeholder, rewritten below
         gd.setGridPos(os.tellp());
         setGridCompression(os, grid);
@@ -225,6 +252,12 @@ private:
                 direct[i] = it->second;
                 delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
                 if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(direct[i].size - kMaskBytes - 1));
+            }
+            if (pre->streamed) {  // the bytes in the file must be the tree's leaves in the tree's order
+                if (!sink) throw std::logic_error("streamed leaves need a sink");
+                if (pre->streamedOrder.size() != leafCount) throw std::logic_error("the streamed leaves are not the tree's");
+                for (size_t i = 0; i < leafCount; ++i)
+                    if (leaves.leaf(i).origin() != pre->streamedOrder[i]) throw std::logic_error("the streamed leaves are not in the tree's order");
             }
         }
         if (direct.empty()) tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
@@ -304,6 +337,21 @@ private:
         grid.writeTransform(os);
         grid.writeTopology(os);
         gd.setBlockPos(os.tellp());
+        if (mPadAt > 0) {
+            // The padding value's length so that the leaf data starts on a kHeadBlock boundary: the
+            // bytes after the metadata move up by as much, and the grid's offsets with them.
+            const size_t pad = (kHeadBlock - size_t(gd.getBlockPos()) % kHeadBlock) % kHeadBlock;
+            if (pad > 0) {
+                os.flush();
+                const int32_t size = int32_t(pad);
+                sb.overwrite(mPadAt - sizeof size, &size, sizeof size);
+                sb.insertAt(mPadAt, pad, ' ');
+                gd.setGridPos(gd.getGridPos() + int64_t(pad));
+                gd.setBlockPos(gd.getBlockPos() + int64_t(pad));
+                offsetPos += int64_t(pad);
+            }
+            os.seekp(0, std::ios_base::end);
+        }
         if (!direct.empty()) {
             size_t leafBytes = 0;
             for (const LeafBytes& b : direct) leafBytes += b.size;
@@ -318,7 +366,9 @@ private:
                 os.flush();
                 if (!os) throw std::runtime_error("serialising the grid's header failed");
                 sb.flushTo(*sink);
-                if (mPre && mPre->sinkGathers) {
+                if (mPre && mPre->streamed) {
+                    // in the file already
+                } else if (mPre && mPre->sinkGathers) {
                     for (const LeafBytes& b : direct) (*sink)(b.data, b.size);
                 } else {
                     Bytes& stage = scratch.file;
@@ -365,6 +415,7 @@ private:
     }
 
     const PrecomputedLeaves* mPre;
+    mutable size_t mPadAt = 0;  ///< where the head padding's value goes (0: no padding)
 };
 #endif  // VOXNOISE_FAST_VDB_WRITER
 

@@ -87,7 +87,21 @@ struct PrecomputedLeaves {
     /// The sink gathers small writes itself (io::AtomicFile::gathers): each leaf's bytes go to it
     /// as they are, not first into the scratch's staging buffer.
     bool sinkGathers = false;
+    /// The leaves' bytes are in the file already, in this order of their origins (a streamed
+    /// frame, fill.cpp): the sink gets every byte of the file but theirs, which the caller puts
+    /// after those (io::AtomicFile::prepend); serializeVdb checks that the order is the tree's.
+    bool streamed = false;
+    std::vector<openvdb::Coord> streamedOrder;
 };
+
+/// File metadata that pads the head of a one-float-grid file (everything before its leaf data:
+/// header, metadata, descriptor, grid metadata, transform, topology) to whole kHeadBlock blocks: a
+/// caller that puts the entry in @a meta with an empty string, as the map's last entry, gets it
+/// back in the file as that many spaces (fast writer; io::File writes it as it is).  The cloud
+/// frames have it so that a streamed frame's head can go in front of its leaf data
+/// (io::AtomicFile::prepend), and every frame the same bytes whether streamed or not.
+constexpr const char* kHeadPaddingName = "zz_block_padding";
+constexpr size_t kHeadBlock = 4096;
 
 /// serializeLeaf's largest output for a float leaf: mask, metadata byte, size word, the values
 /// with Blosc's overhead.

@@ -36,6 +36,17 @@ public:
     /// piece as it comes, without a buffer of its own).
     bool gathers() const { return mStage != nullptr; }
 
+    /// For a file whose head is known only at the end (a .vdb's topology before its leaf data):
+    /// true where the file system can insert whole blocks at the front of the file without moving
+    /// its data (Linux fallocate FALLOC_FL_INSERT_RANGE: ext4, XFS; not tmpfs, btrfs, NFS), probed
+    /// on the temporary file.  Call before the first write(); then prepend() may follow the writes.
+    bool enablePrepend();
+    /// After enablePrepend() and the writes, before commit(): @a n bytes (a multiple of
+    /// kPrependBlock) put before everything written, the data not copied.  Throws IoError (and
+    /// removes the temporary) on failure.
+    void prepend(const void* data, size_t n);
+    static constexpr size_t kPrependBlock = 4096;
+
     /// Appends @a n bytes; throws IoError (and removes the temporary) on a short or failed write.
     void write(const void* data, size_t n);
     void write(const std::string& text) { write(text.data(), text.size()); }
@@ -61,6 +72,7 @@ private:
     char* mStage = nullptr;   ///< preferDirectWrites: kStage bytes, aligned
     size_t mStaged = 0;       ///< bytes in mStage
     bool mDirect = false;     ///< the descriptor has O_DIRECT
+    bool mPrepend = false;    ///< enablePrepend() succeeded
     int mFd = -1;
     int mSlot = -1;  ///< index in the interrupt-cleanup table
     size_t mSize = 0;
