@@ -205,6 +205,12 @@ void AtomicFile::prepend(const void* data, size_t n)
     if (::lseek(mFd, 0, SEEK_END) < 0) fail("cannot seek in the file", errno);
 }
 
+void AtomicFile::syncSoFar()
+{
+    if (mDone || mFd < 0) return;
+    if (::fdatasync(mFd) != 0) fail("cannot sync the file to disk", errno);
+}
+
 /// Back to writes through the page cache (at the tail, or where a direct write is refused).
 void AtomicFile::endDirect()
 {

@@ -694,6 +694,7 @@ struct Filled {
     /// tree order (their origins in streamedOrder); the writer puts the rest in front of them.
     std::unique_ptr<io::AtomicFile> stream;
     std::vector<openvdb::Coord> streamedOrder;
+    std::future<void> syncing;  ///< to be waited for before the head goes in front
 };
 
 /// The leaves of a frame before they go into a tree (fillLeaves), owned until then: the fill's
@@ -714,6 +715,7 @@ struct FilledLeaves {
     std::unique_ptr<LeafArenas> arenas;
     std::unique_ptr<io::AtomicFile> stream;                 ///< a streamed frame's file (Filled::stream)
     std::vector<openvdb::Coord> streamedOrder;
+    std::future<void> syncing;                              ///< the streamed leaf data's fdatasync
 };
 
 /// LeafNode::isConstant(min, max, state, tolerance 0) for the values of a leaf whose voxels are
@@ -1674,6 +1676,10 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
             if (writing.valid()) writing.wait();
             throw;
         }
+        // The leaf data to the disk while the trees and the head are made (writeFilled waits for
+        // it before the head goes in front): commit's fsync then has the head and the metadata
+        // left (0.005: the write after the fill 0.40 -> 0.25 s when this sync was part of the fill).
+        out.syncing = std::async(std::launch::async, [&file]() { file.syncSoFar(); });
         f.arenas = nullptr;
         out.arenas.reset();
     }
@@ -1731,6 +1737,7 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
     }
     out.stream = std::move(in.stream);
     out.streamedOrder = std::move(in.streamedOrder);
+    out.syncing = std::move(in.syncing);
     // The leaves without values (valuesDropped) and the tiles their constant twins became: the
     // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
     auto assemble = [&](openvdb::FloatGrid& grid, std::vector<std::unique_ptr<FloatLeaf>>& leaves,
@@ -1875,23 +1882,29 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         if (out.path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
         f.pre->streamed = true;
         f.pre->streamedOrder = std::move(f.streamedOrder);
-        Bytes head;
-        const ByteSink sink = [&head](const char* data, size_t n) {
-            const size_t at = head.size();
-            head.resize(at + n);
-            std::memcpy(head.data() + at, data, n);
+        // The head comes to the sink in one piece (nothing follows a one-grid file's leaf data),
+        // from the serialiser's buffer: it goes in front from there, once the leaf data's sync
+        // (fillLeaves) is done.  The buffer is sized for it at once (fresh pages cost: a doubling
+        // buffer touched twice the head's size).
+        scratch.file.reserve(f.pre->streamedOrder.size() * 72 + (size_t(8) << 20));
+        bool placed = false;
+        const ByteSink sink = [&](const char* data, size_t n) {
+            if (n == 0) return;
+            if (placed) throw std::logic_error("a streamed .vdb's head came in two pieces");
+            placed = true;
+            if (n % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
+            if (f.syncing.valid()) f.syncing.get();  // rethrows its IoError (the temporary is gone then)
+            out.prepend(data, n);
         };
         static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
         try {
-            head.clear();
             serializeVdb(scratch, grids, meta, fileCompression(s), sink, f.pre.get());
         } catch (const io::IoError&) {
             throw;
         } catch (const std::exception& e) {
             throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
         }
-        if (head.size() % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
-        out.prepend(head.data(), head.size());
+        if (!placed) throw std::logic_error("a streamed .vdb without its head");
         f.stats.fileBytes = uint64_t(out.size());
         out.commit();
         f.stream.reset();

@@ -46,6 +46,9 @@ public:
     /// removes the temporary) on failure.
     void prepend(const void* data, size_t n);
     static constexpr size_t kPrependBlock = 4096;
+    /// fdatasync of what has reached the file so far (not the stage's tail): a caller that has
+    /// more to do before commit() starts the disk's part early (commit still syncs the rest).
+    void syncSoFar();
 
     /// Appends @a n bytes; throws IoError (and removes the temporary) on a short or failed write.
     void write(const void* data, size_t n);
