@@ -496,6 +496,8 @@ std::string bytesText(uint64_t b)
 std::string metaText(const openvdb::Metadata& m)
 {
     std::string v = m.str();
+    if (v.find_first_not_of(' ') == std::string::npos && v.size() > 20)  // the head padding (vdb_serialize.h)
+        return std::to_string(v.size()) + " spaces";
     if (v.size() > 200) {
         size_t lines = 1;
         for (char c : v) lines += c == '\n';
