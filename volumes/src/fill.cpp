@@ -39,6 +39,7 @@
 #include <streambuf>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -858,25 +859,23 @@ struct Run {
     int leaves;
 };
 
-/// Pass "runs": sorts @a candidates (y, z, then x) and groups them in runs along x. One evalGrid
-/// call per run amortises the per-call set-up of the noise kernels (lattice splits, the first
-/// row's hashes) over up to 64 x rows. A voxel's noise coordinate depends on its index only
-/// (runGrid), so how the leaves are grouped changes no value: any tile, thread count or grouping
-/// gives the same bits.
-std::vector<Run> leafRuns(std::vector<openvdb::Coord>& candidates)
+/// The runs' order of leaves: y, then z, then x (a run is consecutive leaves along x).
+bool yzxLess(const openvdb::Coord& a, const openvdb::Coord& b)
 {
-    // Distinct coordinates under a total order: one sorted sequence whatever the sort (parallel here).
-    tbb::parallel_sort(candidates.begin(), candidates.end(), [](const openvdb::Coord& a, const openvdb::Coord& b) {
-        if (a.y() != b.y()) return a.y() < b.y();
-        if (a.z() != b.z()) return a.z() < b.z();
-        return a.x() < b.x();
-    });
+    if (a.y() != b.y()) return a.y() < b.y();
+    if (a.z() != b.z()) return a.z() < b.z();
+    return a.x() < b.x();
+}
+
+/// The runs of @a sorted (in yzxLess order): up to kRunLeaves side by side along x each.
+std::vector<Run> groupRuns(const std::vector<openvdb::Coord>& sorted)
+{
     std::vector<Run> runs;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-        const openvdb::Coord& c = candidates[i];
+    for (size_t i = 0; i < sorted.size(); ++i) {
+        const openvdb::Coord& c = sorted[i];
         if (!runs.empty()) {
             Run& r = runs.back();
-            const openvdb::Coord& p = candidates[r.first + size_t(r.leaves) - 1];
+            const openvdb::Coord& p = sorted[r.first + size_t(r.leaves) - 1];
             if (r.leaves < kRunLeaves && p.y() == c.y() && p.z() == c.z() && p.x() + kLeafDim == c.x()) {
                 ++r.leaves;
                 continue;
@@ -887,14 +886,33 @@ std::vector<Run> leafRuns(std::vector<openvdb::Coord>& candidates)
     return runs;
 }
 
-/// A leaf's place in a FloatTree's leaf order (Tree::writeBuffers, LeafManager): the root's table
-/// by the origins of its 4096^3 nodes (std::map of Coord: x, then y, then z), then each internal
-/// node's children by index, x most significant (InternalNode::coordToOffset), for the 128^3 and
-/// the 8^3 levels.  Arithmetic shifts: a negative coordinate's node is the one below it.
-std::array<int32_t, 9> treeKey(const openvdb::Coord& c)
+/// Pass "runs": sorts @a candidates (y, z, then x) and groups them in runs along x. One evalGrid
+/// call per run amortises the per-call set-up of the noise kernels (lattice splits, the first
+/// row's hashes) over up to 64 x rows. A voxel's noise coordinate depends on its index only
+/// (runGrid), so how the leaves are grouped changes no value: any tile, thread count or grouping
+/// gives the same bits.
+std::vector<Run> leafRuns(std::vector<openvdb::Coord>& candidates)
 {
-    return {c.x() >> 12, c.y() >> 12, c.z() >> 12, (c.x() >> 7) & 31, (c.y() >> 7) & 31, (c.z() >> 7) & 31,
-            (c.x() >> 3) & 15, (c.y() >> 3) & 15, (c.z() >> 3) & 15};
+    // Distinct coordinates under a total order: one sorted sequence whatever the sort (parallel here).
+    tbb::parallel_sort(candidates.begin(), candidates.end(), yzxLess);
+    return groupRuns(candidates);
+}
+
+/// A leaf's place in a FloatTree's leaf order (Tree::writeBuffers, LeafManager), as a key pair of
+/// the same order: the root's table by the origins of its 4096^3 nodes (std::map of Coord: x, then
+/// y, then z; 20 bits a coordinate, the int32 shifted by 12 and moved to unsigned), then each
+/// internal node's children by index, x most significant (InternalNode::coordToOffset), for the
+/// 128^3 (5 bits an axis) and the 8^3 (4 bits) levels.  Arithmetic shifts: a negative coordinate's
+/// node is the one below it.
+std::pair<uint64_t, uint32_t> treeKey(const openvdb::Coord& c)
+{
+    const int32_t v[3] = {c.x(), c.y(), c.z()};
+    uint64_t hi = 0;
+    uint32_t lo = 0;
+    for (int32_t x : v) hi = (hi << 20) | uint32_t((x >> 12) + (1 << 19));
+    for (int32_t x : v) lo = (lo << 5) | uint32_t((x >> 7) & 31);
+    for (int32_t x : v) lo = (lo << 4) | uint32_t((x >> 3) & 15);
+    return {hi, lo};
 }
 
 /// A streamed frame's candidates in batches of whole 128^3 nodes, in tree order: batch b is
@@ -906,23 +924,10 @@ struct Batch {
 };
 constexpr size_t kBatchLeaves = 8192;  ///< leaves per batch, at least (the last: what is left)
 
-/// treeKey packed in two integers of the same order: the 4096^3 node (20 bits a coordinate: an
-/// int32 shifted by 12, moved to unsigned), then the 15 + 12 bits of the two node levels.
-std::pair<uint64_t, uint32_t> packedTreeKey(const openvdb::Coord& c)
-{
-    const std::array<int32_t, 9> k = treeKey(c);
-    uint64_t hi = 0;
-    uint32_t lo = 0;
-    for (int a = 0; a < 3; ++a) hi = (hi << 20) | uint32_t(k[size_t(a)] + (1 << 19));
-    for (int a = 3; a < 6; ++a) lo = (lo << 5) | uint32_t(k[size_t(a)]);
-    for (int a = 6; a < 9; ++a) lo = (lo << 4) | uint32_t(k[size_t(a)]);
-    return {hi, lo};
-}
-
 std::vector<Batch> treeBatches(std::vector<openvdb::Coord>& candidates, std::vector<Run>& runs)
 {
     std::vector<std::pair<std::pair<uint64_t, uint32_t>, openvdb::Coord>> keyed(candidates.size());
-    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) { keyed[i] = {packedTreeKey(candidates[i]), candidates[i]}; });
+    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) { keyed[i] = {treeKey(candidates[i]), candidates[i]}; });
     tbb::parallel_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (size_t i = 0; i < keyed.size(); ++i) candidates[i] = keyed[i].second;
     std::vector<Batch> batches;
@@ -939,18 +944,14 @@ std::vector<Batch> treeBatches(std::vector<openvdb::Coord>& candidates, std::vec
         Batch& b = batches[bi];
         std::vector<std::pair<openvdb::Coord, uint32_t>> part(b.last - b.first);  // coordinate, place in tree order
         for (size_t k = 0; k < part.size(); ++k) part[k] = {candidates[b.first + k], uint32_t(k)};
-        std::sort(part.begin(), part.end(), [](const auto& a, const auto& c) {
-            if (a.first.y() != c.first.y()) return a.first.y() < c.first.y();
-            if (a.first.z() != c.first.z()) return a.first.z() < c.first.z();
-            return a.first.x() < c.first.x();
-        });
+        std::sort(part.begin(), part.end(), [](const auto& a, const auto& c) { return yzxLess(a.first, c.first); });
         b.treeOrder.resize(part.size());
         std::vector<openvdb::Coord> sorted(part.size());
         for (size_t k = 0; k < part.size(); ++k) {
             sorted[k] = part[k].first;
             b.treeOrder[part[k].second] = uint32_t(b.first + k);
         }
-        local[bi] = leafRuns(sorted);  // already sorted: the sort inside keeps the order
+        local[bi] = groupRuns(sorted);
         std::copy(sorted.begin(), sorted.end(), candidates.begin() + std::ptrdiff_t(b.first));
     });
     runs.clear();
@@ -1859,8 +1860,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     meta.insertMeta("voxnoise_octaves", openvdb::Int32Metadata(f.stats.octaves));
     meta.insertMeta("voxnoise_octaves_requested", openvdb::Int32Metadata(f.stats.octavesRequested));
     meta.insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(f.stats.activeVoxels)));
-    // One grid: its head padded to whole blocks (vdb_serialize.h), streamed or not: the same bytes.
-    if (grids.size() == 1) meta.insertMeta(kHeadPaddingName, openvdb::StringMetadata(""));
+    requestHeadPadding(meta, grids.size());  // streamed or not: the same bytes
     if (tile.tiled()) {  // voxnoise merge checks and then drops these (tiles.cpp)
         meta.insertMeta("voxnoise_tile", openvdb::StringMetadata(std::to_string(tile.index) + "/" + std::to_string(tile.count)));
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
@@ -1873,48 +1873,38 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     // signal (an io::IoError from a write leaves the temporary removed).
     if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
         throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
-    if (f.stream) {
-        // Streamed: the leaves' bytes are in the file; the bytes before them (header, metadata,
-        // topology) go in front (AtomicFile::prepend), in whole blocks (the head padding), made by
-        // serializeVdb with the streamed leaves skipped: the file's bytes are those of a frame not
-        // streamed.
-        io::AtomicFile& out = *f.stream;
-        if (out.path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
+    // Streamed (f.stream): the leaves' bytes are in the file; the bytes before them (header,
+    // metadata, topology) go in front (AtomicFile::prepend), in whole blocks (the head padding),
+    // made by serializeVdb with the streamed leaves skipped: the file's bytes are those of a frame
+    // not streamed.  The head comes to the sink in one piece (nothing follows a one-grid file's
+    // leaf data), from the serialiser's buffer: it goes in front from there, once the leaf data's
+    // sync (fillLeaves) is done.  That buffer is sized for it at once (fresh pages cost: a
+    // doubling buffer touches twice the head's size).
+    std::optional<io::AtomicFile> own;
+    io::AtomicFile* out = f.stream.get();
+    bool placed = false;
+    ByteSink sink;
+    if (out) {
+        if (out->path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
         f.pre->streamed = true;
         f.pre->streamedOrder = std::move(f.streamedOrder);
-        // The head comes to the sink in one piece (nothing follows a one-grid file's leaf data),
-        // from the serialiser's buffer: it goes in front from there, once the leaf data's sync
-        // (fillLeaves) is done.  The buffer is sized for it at once (fresh pages cost: a doubling
-        // buffer touched twice the head's size).
+        pre = f.pre.get();
         scratch.file.reserve(f.pre->streamedOrder.size() * 72 + (size_t(8) << 20));
-        bool placed = false;
-        const ByteSink sink = [&](const char* data, size_t n) {
+        static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
+        sink = [&](const char* data, size_t n) {
             if (n == 0) return;
             if (placed) throw std::logic_error("a streamed .vdb's head came in two pieces");
             placed = true;
             if (n % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
             if (f.syncing.valid()) f.syncing.get();  // rethrows its IoError (the temporary is gone then)
-            out.prepend(data, n);
+            out->prepend(data, n);
         };
-        static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
-        try {
-            serializeVdb(scratch, grids, meta, fileCompression(s), sink, f.pre.get());
-        } catch (const io::IoError&) {
-            throw;
-        } catch (const std::exception& e) {
-            throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
-        }
-        if (!placed) throw std::logic_error("a streamed .vdb without its head");
-        f.stats.fileBytes = uint64_t(out.size());
-        out.commit();
-        f.stream.reset();
-        f.stats.writeSeconds = seconds(t0);
-        return f.stats;
+    } else {
+        out = &own.emplace(file);
+        if (directWrites()) out->preferDirectWrites();
+        if (f.pre) f.pre->sinkGathers = out->gathers();  // the leaves' bytes straight into the file's stage
+        sink = [out](const char* data, size_t n) { out->write(data, n); };
     }
-    io::AtomicFile out(file);
-    if (directWrites()) out.preferDirectWrites();
-    if (f.pre) f.pre->sinkGathers = out.gathers();  // the leaves' bytes straight into the file's stage
-    const ByteSink sink = [&out](const char* data, size_t n) { out.write(data, n); };
     try {
         serializeVdb(scratch, grids, meta, fileCompression(s), sink, pre);
     } catch (const io::IoError&) {
@@ -1922,8 +1912,9 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     } catch (const std::exception& e) {
         throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
     }
-    f.stats.fileBytes = uint64_t(out.size());
-    out.commit();
+    if (f.stream && !placed) throw std::logic_error("a streamed .vdb without its head");
+    f.stats.fileBytes = uint64_t(out->size());
+    out->commit();
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
 }

@@ -231,9 +231,7 @@ uint64_t mergeTiles(const TileSet& set)
     }
     fileMeta->removeMeta("voxnoise_tile");
     fileMeta->removeMeta("voxnoise_tile_blocks");
-    // The untiled frame's head padding (fill.cpp writeFilled): made again for this file's head.
-    fileMeta->removeMeta(kHeadPaddingName);
-    if (grids.size() == 1) fileMeta->insertMeta(kHeadPaddingName, openvdb::StringMetadata(""));
+    requestHeadPadding(*fileMeta, grids.size());  // the untiled frame's, made again for this file's head
     const uint64_t active = grids.empty() ? 0 : openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0])->activeVoxelCount();
     fileMeta->removeMeta("voxnoise_active_voxels");
     fileMeta->insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(active)));

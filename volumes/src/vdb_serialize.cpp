@@ -348,9 +348,8 @@ private:
                 sb.insertAt(mPadAt, pad, ' ');
                 gd.setGridPos(gd.getGridPos() + int64_t(pad));
                 gd.setBlockPos(gd.getBlockPos() + int64_t(pad));
-                offsetPos += int64_t(pad);
+                offsetPos += int64_t(pad);  // insertAt left the put position at the end
             }
-            os.seekp(0, std::ios_base::end);
         }
         if (!direct.empty()) {
             size_t leafBytes = 0;

@@ -103,6 +103,15 @@ struct PrecomputedLeaves {
 constexpr const char* kHeadPaddingName = "zz_block_padding";
 constexpr size_t kHeadBlock = 4096;
 
+/// The head padding entry (empty: the writer sizes it) in @a meta for a file of @a gridCount
+/// grids: one grid has it, others not (a padding from another file, such as a tile's, is dropped).
+/// The cloud frames and the merge of their tiles ask alike, so that both give the same bytes.
+inline void requestHeadPadding(openvdb::MetaMap& meta, size_t gridCount)
+{
+    meta.removeMeta(kHeadPaddingName);
+    if (gridCount == 1) meta.insertMeta(kHeadPaddingName, openvdb::StringMetadata(""));
+}
+
 /// serializeLeaf's largest output for a float leaf: mask, metadata byte, size word, the values
 /// with Blosc's overhead.
 constexpr size_t kMaxLeafBytes = 64 + 1 + 8 + 512 * sizeof(float) + 16;
