@@ -18,6 +18,7 @@
 #include <linux/falloc.h>
 #endif
 #include <sys/file.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -187,6 +188,10 @@ void AtomicFile::prepend(const void* data, size_t n)
         if (mStaged > 0) flushStage();
     }
     if (mSize > 0) {
+        // The file size limit holds as for a write (EFBIG): fallocate does not check RLIMIT_FSIZE,
+        // and the pwrite below ends inside the grown file.
+        struct rlimit rl;
+        if (::getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY && mSize + n > rl.rlim_cur) fail("cannot write", EFBIG);
 #if defined(__linux__) && defined(FALLOC_FL_INSERT_RANGE)
         if (::fallocate(mFd, FALLOC_FL_INSERT_RANGE, 0, off_t(n)) != 0) fail("cannot make room at the start of the file", errno);
 #endif

@@ -294,6 +294,36 @@ TEST(AtomicFile, PrependPutsWholeBlocksBeforeTheWrittenBytes)
     }
 }
 
+TEST(AtomicFile, TheFileSizeLimitFailsAPrependWithEfbigAndLeavesNothing)
+{
+    // The body fits under the limit, body + head does not: the prepend fails as a write would.
+    Dir d;
+    const std::string body = patterned(50000), head = patterned(4 * AtomicFile::kPrependBlock);
+    const int status = inChild([&] {
+        struct rlimit rl = {65536, 65536};
+        ::setrlimit(RLIMIT_FSIZE, &rl);
+        std::signal(SIGXFSZ, SIG_IGN);
+        try {
+            AtomicFile f(d / "big.bin");
+            if (!f.enablePrepend()) ::_exit(12);
+            f.write(body);
+            f.prepend(head.data(), head.size());
+            f.commit();
+            ::_exit(10);
+        } catch (const IoError& e) {
+            const std::string m = e.what();
+            ::_exit(m.find("big.bin") != std::string::npos && m.find("File too large (the file size limit") != std::string::npos ? 0 : 11);
+        }
+    });
+    ASSERT_TRUE(WIFEXITED(status));
+    if (WEXITSTATUS(status) == 12) {
+        std::cout << "  no prepend on this file system: the limit is a write's, checked elsewhere\n";
+    } else {
+        EXPECT_EQ(WEXITSTATUS(status), 0) << "10: the prepend did not fail; 11: the message lacks the file or the cause";
+    }
+    EXPECT_TRUE(d.names().empty());
+}
+
 TEST(AtomicFile, SigtermDuringAWriteRemovesTheTemporary)
 {
     Dir d;
