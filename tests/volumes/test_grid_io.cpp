@@ -11,8 +11,18 @@
 #include <voxnoise/volumes/grid_io.h>
 #include <voxnoise/volumes/scene.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <dirent.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <csignal>
 #include <random>
+#include <thread>
 #include <vector>
 
 using namespace voxnoise;
@@ -291,6 +301,80 @@ TEST_F(GridIo, TheReaderProcessTurnsCrashesMemoryAndPrintingIntoOneMessage)
     EXPECT_EQ(cut.find('\n'), std::string::npos);
 }
 
+/// Threads of process @a pid now (/proc/PID/task).
+int threadsOf(pid_t pid)
+{
+    DIR* d = ::opendir(("/proc/" + std::to_string(pid) + "/task").c_str());
+    if (!d) return -1;
+    int n = 0;
+    while (const dirent* e = ::readdir(d))
+        if (e->d_name[0] != '.') ++n;
+    ::closedir(d);
+    return n;
+}
+
+/// Some TBB work on 3 threads (workers made even on a 1-core machine), as voxnoise's fill does
+/// before a read.
+void someParallelWork()
+{
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 3);
+    tbb::task_arena arena(3);
+    std::atomic<long> sum{0};
+    arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, 1 << 20, 256), [&](const tbb::blocked_range<int>& r) {
+            long s = 0;
+            for (int i = r.begin(); i < r.end(); ++i) s += i % 7;
+            sum += s;
+        });
+    });
+}
+
+// oneTBB is not fork-safe: a worker holding a scheduler lock at the fork leaves it held in the
+// child, whose parallel calls then hang until the alarm (python.module once read a sound frame as
+// "damaged ... took longer than 120 s").  The reader ends the workers before it forks: the parent
+// has one thread while the child runs, and the child's own TBB work completes.
+TEST_F(GridIo, TheReaderForksWithNoTbbWorkerAlive)
+{
+    // The threads that are not TBB's (OpenVDB's log4cplus keeps a pool of 4): those left once
+    // TBB's workers are ended.
+    {
+        oneapi::tbb::task_scheduler_handle handle{oneapi::tbb::attach{}};
+        ASSERT_TRUE(oneapi::tbb::finalize(handle, std::nothrow));
+    }
+    const int others = threadsOf(::getpid());
+    someParallelWork();
+    ASSERT_GT(threadsOf(::getpid()), others) << "the parallel work made no TBB worker: nothing is tested";
+    const std::string reply = volumes::detail::runIsolated("f.vdb", 100, [] {
+        const pid_t parent = ::getppid();
+        std::atomic<long> sum{0};
+        tbb::parallel_for(tbb::blocked_range<int>(0, 1 << 16), [&](const tbb::blocked_range<int>& r) { sum += long(r.size()); });
+        return std::to_string(::getpid() != parent) + " " + std::to_string(threadsOf(parent)) + " " + std::to_string(sum.load());
+    });
+    EXPECT_EQ(reply, "1 " + std::to_string(others) + " 65536");
+    // TBB works on in the parent afterwards: its workers come back.
+    someParallelWork();
+    EXPECT_GT(threadsOf(::getpid()), others);
+}
+
+// Where another thread is inside TBB when a read starts, the workers cannot be ended: the read
+// runs in this process (after the structural check), not in a child that could hang.
+TEST_F(GridIo, TheReaderReadsInProcessWhileAnotherThreadRunsTbb)
+{
+    std::atomic<bool> stop{false}, running{false};
+    std::thread busy([&] {
+        while (!stop) {
+            someParallelWork();
+            running = true;
+        }
+    });
+    while (!running) std::this_thread::yield();
+    std::string reply;
+    EXPECT_NO_THROW(reply = volumes::detail::runIsolated("f.vdb", 100, [] { return std::to_string(::getpid()); }));
+    stop = true;
+    busy.join();
+    EXPECT_EQ(reply, std::to_string(::getpid()));
+}
+
 TEST_F(GridIo, EveryDamagedFileIsOneInputErrorThroughTheApi)
 {
     const std::string dir = outDir("api");
@@ -386,7 +470,9 @@ TEST_F(GridIo, CloudRedoesADamagedFrameItFindsInPlace)
         ASSERT_EQ(r.code, 0) << r.err;
         EXPECT_LE(r.err.size(), 4096u);
         const bool rewritten = vtest::vdbDifference(vtest::slurp(out + "/cloud_0001.vdb"), good).empty();
-        if (!c.mayBeValid) EXPECT_TRUE(rewritten) << "a " << c.name << " frame was kept";
+        if (!c.mayBeValid) {
+            EXPECT_TRUE(rewritten) << "a " << c.name << " frame was kept";
+        }
         redone += rewritten;
     }
     EXPECT_GE(redone, 19);

@@ -18,6 +18,14 @@
 ///   a crash there is "damaged file", exit 2.  The child sends back what the caller needs (a dense
 ///   array, a slice, the `info` text), so a read costs one fork (about 1 ms) and no second read,
 ///   except for the merge, which needs the grids themselves and reads them again in process.
+/// - oneTBB is not fork-safe.  OpenVDB's counts, bounding boxes and min/max run on TBB in the
+///   child, and a TBB worker of the parent that held one of the scheduler's locks at the fork
+///   leaves it held in the child for good: the child then waits until its alarm, and a sound file
+///   read as "damaged" (seen once in the suite, python.module under ctest -j2: reading a 3-frame
+///   cloud's frame "took longer than 120 s"; a fork after a parallel_for, whose child runs a
+///   parallel_reduce, hung 1 time in 3400 here).  So the parent ends its TBB workers before the fork
+///   (oneapi::tbb::finalize: blocking, they come back at the next parallel call); where it cannot
+///   (another thread is inside TBB), the read is done in process, after the structural check.
 /// - Every message OpenVDB gives is cut to one printable line of at most 240 characters.
 #include <voxnoise/volumes/grid_io.h>
 
@@ -30,6 +38,8 @@
 #include <openvdb/math/Maps.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
+
+#include <tbb/global_control.h>
 
 #include <nlohmann/json.hpp>
 
@@ -602,6 +612,16 @@ uint64_t childMemory(uint64_t fileBytes)
     return std::min((uint64_t(4) << 30) + 64 * fileBytes, (uint64_t(1) << 30) + 1024 * fileBytes);
 }
 
+/// Ends this process's TBB worker threads and waits for them (true), so that no scheduler lock is
+/// held when fork() copies the process; false where another thread is using TBB now (it holds
+/// the scheduler), or holds a task_scheduler_handle.  The workers are made again at the next
+/// parallel call (about 0.1 ms).
+bool quiesceTbb()
+{
+    oneapi::tbb::task_scheduler_handle handle{oneapi::tbb::attach{}};
+    return oneapi::tbb::finalize(handle, std::nothrow);
+}
+
 uint64_t addressSpaceNow()
 {
     std::ifstream statm("/proc/self/statm");
@@ -640,6 +660,8 @@ std::string runIsolated(const std::string& path, uint64_t fileBytes, const std::
         return v && *v && std::string(v) != "0";
     }();
     if (inProcess) return work();
+    // A fork while another thread runs TBB could leave its lock held in the child: read here.
+    if (!quiesceTbb()) return work();
     int fds[2];
     if (::pipe2(fds, O_CLOEXEC) != 0) return work();  // no isolation possible: read here (checked already)
     std::fflush(nullptr);

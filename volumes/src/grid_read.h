@@ -23,7 +23,9 @@ VdbContents readVdbContents(const std::string& path);
 /// Runs @a work in a forked child with its output muted and its memory and time bounded; returns
 /// what @a work returned.  An io::InputError thrown by @a work is rethrown here with its message;
 /// any other exception, a crash, running out of memory or out of time is an io::InputError that
-/// says @a path is damaged.  @a fileBytes sizes the memory and time budget.
+/// says @a path is damaged.  @a fileBytes sizes the memory and time budget.  The process's TBB
+/// workers are ended first (oneTBB is not fork-safe); where another thread is inside TBB then,
+/// @a work runs in this process instead (grid_io.cpp's notes).
 std::string runIsolated(const std::string& path, uint64_t fileBytes, const std::function<std::string()>& work);
 
 /// One printable line of at most @a max characters of @a text (OpenVDB's messages can hold
