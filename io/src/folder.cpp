@@ -28,7 +28,7 @@ MadeFolders::MadeFolders(const std::string& dir)
             const int err = errno;
             // No destructor runs for a constructor that throws: undo what was made here.
             for (auto it = mMade.rbegin(); it != mMade.rend(); ++it) ::rmdir(it->c_str());
-            throw IoError(fileMessage(cur, "cannot create folder", err));
+            throw IoError(fileMessage(cur, "cannot create output folder", err));
         }
         cur += "/";
     }

@@ -10,6 +10,7 @@
 #include "bindings.h"
 
 #include <voxnoise/io/error.h>
+#include <voxnoise/io/folder.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/grid_io.h>
 #include <voxnoise/volumes/scene.h>
@@ -77,17 +78,18 @@ py::list cloud(const volumes::Scene& scene, const std::string& outDir, int first
                                     std::to_string(last));
     if (threads < 0) throw std::invalid_argument("threads: must be 0 (all cores) or more, got " + std::to_string(threads));
     if (budget == 0) budget = halfTheRam();
-    const MemoryEstimate est = estimateMemory(scene);
-    if (est.bytes > budget)
+    io::MadeFolders made(outDir);
+    if (::access(outDir.c_str(), W_OK) != 0) throw io::IoError(io::fileMessage(outDir, "the output folder is not writable", errno));
+    // The bound depends on the folder's file system (framesStream); a refusal leaves no folder it made.
+    const MemoryEstimate est = estimateMemory(scene, framesStream(scene, outDir), threads);
+    if (est.bytes > budget) {
         throw std::invalid_argument("the scene needs up to " + mib(est.bytes) + " per frame (" + std::to_string(est.leaves) +
                                     " leaves of the shape's bounding box in a domain of " +
-                                    std::to_string(domainIndexBox(scene).voxels()) + " voxels), more than the budget of " +
+                                    std::to_string(domainIndexBox(scene).voxels()) + " voxels" +
+                                    (est.streamed ? ", streamed to the file" : "") + "), more than the budget of " +
                                     mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise max_memory");
-    std::error_code ec;
-    std::filesystem::create_directories(outDir, ec);
-    if (!std::filesystem::is_directory(outDir, ec))
-        throw io::IoError(io::fileMessage(outDir, "cannot create output folder", ec ? ec.value() : ENOTDIR));
-    if (::access(outDir.c_str(), W_OK) != 0) throw io::IoError(io::fileMessage(outDir, "the output folder is not writable", errno));
+    }
+    made.keep();
 
     auto outputFile = [&](int frame) { return (std::filesystem::path(outDir) / framePath(scene.path, frame)).string(); };
     if (!force)

@@ -6,6 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <vector>
 
 using namespace voxnoise::volumes;
@@ -152,6 +155,45 @@ TEST(SceneCli, BadScenesAreRejectedBeforeAnyWorkWithPathLineAndWhatIsAllowed)
         EXPECT_EQ(r.out.find("frame"), std::string::npos) << r.out;
         EXPECT_FALSE(std::filesystem::exists(out));
     }
+}
+
+// Issue 14 target 2: the budget follows the streamed bound.  At voxel 0.01 the default cloud
+// needs up to 143 MiB streamed and 589 MiB not (peak RSS 82 and 101 MB): a 300 MiB budget runs
+// a streamed frame and refuses an unstreamed one (VOXNOISE_STREAM=0), leaving no folder.
+TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
+{
+    vntest::TempDir dir;
+    const std::string scene = dir.write("s.json", "{\"domain\": {\"voxelSize\": 0.01}}");
+    const Scene s = parseScene("{\"domain\": {\"voxelSize\": 0.01}}", "s.json");
+    const MemoryEstimate streamed = estimateMemory(s, true, 2), whole = estimateMemory(s, false, 2);
+    EXPECT_TRUE(streamed.streamed);
+    EXPECT_FALSE(whole.streamed);
+    EXPECT_EQ(streamed.leaves, whole.leaves);
+    EXPECT_LT(streamed.bytes, 300u << 20);
+    EXPECT_GT(whole.bytes, 300u << 20);
+    std::filesystem::create_directories(dir / "probe");
+    const bool streams = framesStream(s, dir / "probe");
+    EXPECT_TRUE(std::filesystem::is_empty(dir / "probe")) << "the probe's temporary is left";
+    const std::string out = dir / "out";
+    const auto r = vntest::run("cloud " + scene + " -o " + out + " --frames 1 --threads 2 --max-memory 300M", dir);
+    if (streams) {  // ext4, XFS
+        EXPECT_EQ(r.code, 0) << r.err;
+        EXPECT_NE((r.out + r.err).find("per frame, streamed (budget 300.0 MiB)"), std::string::npos) << r.out << r.err;
+        EXPECT_TRUE(std::filesystem::exists(out + "/cloud_0001.vdb"));
+    } else {  // tmpfs, btrfs: the whole frame is held
+        EXPECT_EQ(r.code, 2) << r.err;
+        EXPECT_NE(r.err.find("needs up to"), std::string::npos) << r.err;
+    }
+    ::setenv("VOXNOISE_STREAM", "0", 1);
+    const std::string out2 = dir / "new/out";
+    const auto refused = vntest::run("cloud " + scene + " -o " + out2 + " --frames 1 --threads 2 --max-memory 300M", dir);
+    ::unsetenv("VOXNOISE_STREAM");
+    EXPECT_EQ(refused.code, 2) << refused.err;
+    char need[64];
+    std::snprintf(need, sizeof need, "needs up to %.1f MiB", double(whole.bytes) / (1024.0 * 1024.0));
+    EXPECT_NE(refused.err.find(need), std::string::npos) << refused.err;
+    EXPECT_EQ(refused.err.find("streamed"), std::string::npos) << refused.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "new")) << "a refused run left the folders it made";
 }
 
 TEST(SceneCli, BadCommandLinesExitNonZeroWithOneLine)

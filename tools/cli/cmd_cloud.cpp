@@ -2,6 +2,7 @@
 #include "command.h"
 
 #include <voxnoise/io/error.h>
+#include <voxnoise/io/folder.h>
 #include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
@@ -16,6 +17,7 @@
 #include <iostream>
 #include <regex>
 #include <sstream>
+#include <optional>
 #include <string>
 
 #include <fcntl.h>
@@ -266,21 +268,26 @@ int runCloud(const CloudOptions& o)
     if (o.threads < 0) throw UsageError("--threads: must be 0 (all cores) or more, got " + std::to_string(o.threads));
     const uint64_t budget = o.maxMemory.empty() ? halfTheRam() : parseBytes(o.maxMemory);
 
-    const MemoryEstimate est = estimateMemory(scene);
-    const uint64_t domainVoxels = domainIndexBox(scene).voxels();
-    if (est.bytes > budget)
-        throw UsageError("the scene needs up to " + mib(est.bytes) + " per frame (" + std::to_string(est.leaves) +
-                         " leaves of the shape's bounding box in a domain of " + std::to_string(domainVoxels) +
-                         " voxels), more than the budget of " + mib(budget) +
-                         "; use a larger /domain/voxelSize, a smaller shape, or raise --max-memory");
-
-    // The output folder: created if needed, and writable, before any work.
-    std::error_code ec;
-    std::filesystem::create_directories(o.output, ec);
-    if (!std::filesystem::is_directory(o.output, ec))
-        throw UsageError(io::fileMessage(o.output, "cannot create output folder", ec ? ec.value() : ENOTDIR), kExitFailure);
+    // The output folder: created if needed, and writable, before any work.  The memory bound
+    // depends on it (framesStream probes its file system); a refused run leaves no folder it made.
+    std::optional<io::MadeFolders> made;
+    try {
+        made.emplace(o.output);
+    } catch (const io::IoError& e) {
+        throw UsageError(e.what(), kExitFailure);
+    }
     if (::access(o.output.c_str(), W_OK) != 0)
         throw UsageError(io::fileMessage(o.output, "the output folder is not writable", errno), kExitFailure);
+
+    const MemoryEstimate est = estimateMemory(scene, framesStream(scene, o.output), o.threads);
+    const uint64_t domainVoxels = domainIndexBox(scene).voxels();
+    if (est.bytes > budget) {
+        throw UsageError("the scene needs up to " + mib(est.bytes) + " per frame (" + std::to_string(est.leaves) +
+                         " leaves of the shape's bounding box in a domain of " + std::to_string(domainVoxels) +
+                         " voxels" + (est.streamed ? ", streamed to the file" : "") + "), more than the budget of " +
+                         mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise --max-memory");
+    }
+    made->keep();  // from here the folder is the run's (its lock file, its frames)
 
     Tile tile;
     if (!o.tile.empty()) {
@@ -314,7 +321,8 @@ int runCloud(const CloudOptions& o)
           << " x " << (box.hi[1] - box.lo[1] + 1) << " x " << (box.hi[2] - box.lo[2] + 1) << " = " << domainVoxels
           << " voxels of " << scene.voxelSize << "; " << scene.noiseDims() << "D " << noise::toString(scene.noise.variant)
           << " noise (" << noise::toString(scene.noise.hash) << "), " << noise::toString(scene.fractal.kind)
-          << "; estimated memory up to " << mib(est.bytes) << " per frame (budget " << mib(budget) << ")";
+          << "; estimated memory up to " << mib(est.bytes) << " per frame" << (est.streamed ? ", streamed" : "")
+          << " (budget " << mib(budget) << ")";
         progress.line(h.str());
         if (scene.loop > 0)
             progress.line("loop: " + std::to_string(scene.loop) + " frames span " + std::to_string(scene.loopPeriod) +

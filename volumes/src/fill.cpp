@@ -41,6 +41,7 @@
 #include <mutex>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include <sys/mman.h>
@@ -967,11 +968,11 @@ std::vector<Batch> treeBatches(std::vector<openvdb::Coord>& candidates, std::vec
 /// float grid whose leaves the fill serialises (no temperature, no velocity), unless
 /// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
 /// (AtomicFile::enablePrepend).
-bool streamable(const Scene& s, const FilledLeaves& out)
+bool streamable(const Scene& s)
 {
     const char* v = std::getenv("VOXNOISE_STREAM");
     if (v && std::string(v) == "0") return false;
-    return out.valuesDropped && !s.temperature && !s.velocity;
+    return !s.half && leafBytesAhead(fileCompression(s)) && !s.temperature && !s.velocity;
 }
 
 /// What every run of a frame shares: inputs, and the outputs the threads add to.
@@ -1600,7 +1601,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     std::vector<openvdb::Coord> candidates = candidateLeaves(s, model, tile, out.stats.leavesTested);
     out.compression = fileCompression(s);
     out.valuesDropped = !s.half && leafBytesAhead(out.compression);
-    if (streamTo && streamable(s, out)) {
+    if (streamTo && streamable(s)) {  // out.valuesDropped then
         std::unique_ptr<io::AtomicFile> file;
         try {
             file = std::make_unique<io::AtomicFile>(*streamTo);
@@ -1797,28 +1798,65 @@ Filled fill(const Scene& s, int frame, const Tile& tile) { return buildGrids(s, 
 
 }  // namespace
 
-MemoryEstimate estimateMemory(const Scene& s)
+MemoryEstimate estimateMemory(const Scene& s, bool streamed, int threads)
 {
     MemoryEstimate est;
     int64_t lo[3], hi[3];
     if (!activeRegion(s, lo, hi)) return est;
-    double leaves = 1;
-    for (int a = 0; a < 3; ++a) leaves *= double(floorDiv(hi[a], kLeafDim) - floorDiv(lo[a], kLeafDim) + 1);
+    double leaves = 1, nodes1 = 1, nodes2 = 1;  // of the bounding box: leaves, 128^3 and 4096^3 nodes
+    for (int a = 0; a < 3; ++a) {
+        leaves *= double(floorDiv(hi[a], kLeafDim) - floorDiv(lo[a], kLeafDim) + 1);
+        nodes1 *= double(floorDiv(hi[a], 128) - floorDiv(lo[a], 128) + 1);
+        nodes2 *= double(floorDiv(hi[a], 4096) - floorDiv(lo[a], 4096) + 1);
+    }
+    est.leaves = uint64_t(leaves);
     // Every leaf of the bounding box counts, so this is an upper bound (the default cloud at voxel
-    // 0.005 estimates 4.5 GiB and peaks at 0.3 GB).  Where the fill serialises the leaves
+    // 0.005 estimates 4.5 GiB unstreamed and peaks at 0.42 GB RSS).  Where the fill serialises the leaves
     // (leafBytesAhead: Blosc or no codec, no half floats, the fast writer) a frame holds per leaf
     // a leaf node without values, its bytes (at most kMaxLeafBytes) and 48 bytes of bookkeeping
     // (candidate origin, pointer, byte span, tile value); the writer streams those bytes to the
     // file.  Otherwise the leaf with its 512 values, 128 bytes for the internal nodes' share and
     // allocator overhead, and the writer's compressed copy (kMaxLeafBytes).  Per frame: a run of
     // frames also holds the previous frame while it is written.
+    if (streamed && streamable(s)) {
+        // A streamed frame (fillLeaves with a file) holds, per leaf: the leaf node without values
+        // and its heap header, the 48 bytes of bookkeeping, its origin in the file's order (12),
+        // the batches' sort entry (32) and tree order (4), and its share of the head (72: origin and
+        // masks); the tree's internal nodes of the box; the bytes of two batches (the one being
+        // filled, the one being written), each at most kBatchLeaves + 4095 leaves (whole 128^3
+        // nodes), in arenas whose chunks are touched a huge page (2 MiB) at a time, one arena per
+        // thread and batch; and the head's 8 MiB spare.  The default cloud (0.02): 77 MiB streamed,
+        // 79 MiB not, 57 MB peak RSS; at 0.01: 143 / 589 MiB, 82 / 101 MB; at 0.005: 646 / 4539 MiB,
+        // 158 / 419 MB (2 threads; docs/PERFORMANCE.md, "Session of 2026-12-24").
+        using Node1 = openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
+        using Node2 = openvdb::FloatTree::RootNodeType::ChildNodeType;
+        const double t = double(threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency()));
+        const double perLeaf = double(sizeof(FloatLeaf) + 16 + 48 + 12 + 32 + 4 + 72);
+        const double batchBytes = std::min(leaves, 2.0 * double(kBatchLeaves + 4095)) * double(kMaxLeafBytes) +
+                                  2 * t * double(ChunkPool::kAlign);
+        est.bytes = uint64_t(std::min(leaves * perLeaf + nodes1 * double(sizeof(Node1)) + nodes2 * double(sizeof(Node2)) +
+                                          batchBytes + double(size_t(8) << 20),
+                                      1.8e19));
+        est.streamed = true;
+        return est;
+    }
     const bool ahead = !s.half && leafBytesAhead(fileCompression(s));
     const double perGrid = ahead ? double(sizeof(FloatLeaf) + kMaxLeafBytes + 48)
                                  : double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128 + kMaxLeafBytes);
     const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0) + (s.velocity ? double(sizeof(Vec3Leaf) + 512 * 12 + 128 + 3 * kMaxLeafBytes) : 0.0);
-    est.leaves = uint64_t(leaves);
     est.bytes = uint64_t(std::min(leaves * perLeaf, 1.8e19));
     return est;
+}
+
+bool framesStream(const Scene& s, const std::string& folder)
+{
+    if (!streamable(s)) return false;
+    try {
+        io::AtomicFile probe((std::filesystem::path(folder) / ".voxnoise_stream_probe").string());
+        return probe.enablePrepend();  // the temporary goes with probe (never committed)
+    } catch (const io::IoError&) {
+        return false;
+    }
 }
 
 FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return fill(scene, frame, tile).stats; }

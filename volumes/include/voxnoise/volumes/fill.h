@@ -57,12 +57,23 @@ struct FrameStats {
 
 /// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches
 /// (where the fill serialises its leaves, each costs its file bytes at most and a leaf node
-/// without values: fill.cpp).
+/// without values; where the frame is streamed to its file, a leaf node without values and its
+/// bookkeeping, and a few batches of bytes: fill.cpp).
 struct MemoryEstimate {
     uint64_t leaves = 0;
     uint64_t bytes = 0;
+    bool streamed = false;  ///< the bound of a frame streamed to its file (framesStream)
 };
-MemoryEstimate estimateMemory(const Scene& scene);
+/// @a streamed: the frames go to their files as they are filled (framesStream); @a threads: the
+/// fill's threads (0: every core), which hold a chunk of bytes each per batch in flight.
+MemoryEstimate estimateMemory(const Scene& scene, bool streamed = false, int threads = 0);
+
+/// Whether the frames of @a scene written into @a folder (which exists) are streamed to their
+/// files as they are filled: a frame of one grid whose leaves the fill serialises (density only,
+/// no half floats, the fast writer; VOXNOISE_STREAM=0 turns it off), on a file system that can
+/// put the file's head in front of its leaves (probed with a temporary file in @a folder, which
+/// is removed).
+bool framesStream(const Scene& scene, const std::string& folder);
 
 /// Fill one frame in memory and drop it (benchmarks, tests of the statistics).
 /// With @a tile, only the leaves of that tile (tiles.h) are filled.
