@@ -254,10 +254,13 @@ TEST(AtomicFile, PrependPutsWholeBlocksBeforeTheWrittenBytes)
     // A streamed .vdb: the body first (direct writes, pieces of any size), the head at the end.
     // Where the file system inserts blocks (ext4, XFS) the file is head + body; elsewhere
     // (tmpfs) enablePrepend is false and prepend refuses.
+    // A head of 3 blocks, and one of over two 4 MiB stages (written direct in stage-sized pieces
+    // where the body was written direct).
     Dir d;
-    for (const size_t body : {size_t(2 * (4u << 20) + 777), size_t(3000), size_t(0)}) {
-        const std::string head = patterned(3 * AtomicFile::kPrependBlock), rest = patterned(body + 1).substr(1);
-        const std::string target = d / ("p" + std::to_string(body));
+    for (const size_t body : {size_t(2 * (4u << 20) + 777), size_t(3000), size_t(0)})
+    for (const size_t blocks : {size_t(3), size_t(2 * 1024 + 3)}) {
+        const std::string head = patterned(blocks * AtomicFile::kPrependBlock + 7).substr(7), rest = patterned(body + 1).substr(1);
+        const std::string target = d / ("p" + std::to_string(body) + "_" + std::to_string(blocks));
         {
             AtomicFile f(target);
             const bool can = f.enablePrepend();
@@ -277,7 +280,7 @@ TEST(AtomicFile, PrependPutsWholeBlocksBeforeTheWrittenBytes)
             EXPECT_EQ(f.size(), head.size() + body);
             f.commit();
         }
-        EXPECT_TRUE(slurp(target) == head + rest) << body << " bytes: the content differs";
+        EXPECT_TRUE(slurp(target) == head + rest) << body << " bytes, head of " << blocks << " blocks: the content differs";
     }
     for (const std::string& n : d.names()) EXPECT_EQ(n.find(".tmp-"), std::string::npos) << n;
     // tmpfs has no FALLOC_FL_INSERT_RANGE: the probe says no and leaves the file empty.
