@@ -87,7 +87,8 @@ py::list cloud(const volumes::Scene& scene, const std::string& outDir, int first
                                     " leaves of the shape's bounding box in a domain of " +
                                     std::to_string(domainIndexBox(scene).voxels()) + " voxels" +
                                     (est.streamed ? ", streamed to the file" : "") + "), more than the budget of " +
-                                    mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise max_memory");
+                                    mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise max_memory" +
+                                    streamingHint(scene, est, budget, outDir, threads));
     }
     made.keep();
 

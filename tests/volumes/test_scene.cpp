@@ -194,6 +194,18 @@ TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
     EXPECT_NE(refused.err.find(need), std::string::npos) << refused.err;
     EXPECT_EQ(refused.err.find("streamed"), std::string::npos) << refused.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "new")) << "a refused run left the folders it made";
+    // On a file system that cannot stream (tmpfs), the refusal says where the frames would fit.
+    const std::string shm = "/dev/shm/vn_budget_" + std::to_string(::getpid());
+    std::filesystem::create_directories(shm);
+    if (!framesStream(s, shm)) {
+        const auto there = vntest::run("cloud " + scene + " -o " + shm + "/out --frames 1 --threads 2 --max-memory 300M", dir);
+        EXPECT_EQ(there.code, 2) << there.err;
+        EXPECT_NE(there.err.find("or write to a folder on ext4 or XFS (there the frames are streamed to their files and need up to"),
+                  std::string::npos)
+            << there.err;
+        EXPECT_FALSE(std::filesystem::exists(shm + "/out"));
+    }
+    std::filesystem::remove_all(shm);
 }
 
 TEST(SceneCli, BadCommandLinesExitNonZeroWithOneLine)

@@ -285,7 +285,8 @@ int runCloud(const CloudOptions& o)
         throw UsageError("the scene needs up to " + mib(est.bytes) + " per frame (" + std::to_string(est.leaves) +
                          " leaves of the shape's bounding box in a domain of " + std::to_string(domainVoxels) +
                          " voxels" + (est.streamed ? ", streamed to the file" : "") + "), more than the budget of " +
-                         mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise --max-memory");
+                         mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise --max-memory" +
+                         streamingHint(scene, est, budget, o.output, o.threads));
     }
     made->keep();  // from here the folder is the run's (its lock file, its frames)
 

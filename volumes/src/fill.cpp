@@ -1848,6 +1848,17 @@ MemoryEstimate estimateMemory(const Scene& s, bool streamed, int threads)
     return est;
 }
 
+std::string streamingHint(const Scene& s, const MemoryEstimate& est, uint64_t budget, const std::string& folder, int threads)
+{
+    if (est.streamed) return "";
+    const MemoryEstimate streamed = estimateMemory(s, true, threads);
+    if (!streamed.streamed || streamed.bytes > budget) return "";
+    char need[48];
+    std::snprintf(need, sizeof need, "%.1f MiB", double(streamed.bytes) / 1048576.0);
+    return ", or write to a folder on ext4 or XFS (there the frames are streamed to their files and need up to " +
+           std::string(need) + "; the file system of " + folder + " cannot put a file's head in front of its leaves)";
+}
+
 bool framesStream(const Scene& s, const std::string& folder)
 {
     if (!streamable(s)) return false;

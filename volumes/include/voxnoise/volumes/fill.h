@@ -75,6 +75,12 @@ MemoryEstimate estimateMemory(const Scene& scene, bool streamed = false, int thr
 /// is removed).
 bool framesStream(const Scene& scene, const std::string& folder);
 
+/// For a refusal of @a est (not streamed) over @a budget: where the frames would stream and fit
+/// (the scene streams but @a folder's file system cannot), the advice to write to ext4 or XFS with
+/// the streamed bound, as ", or write ..."; empty otherwise.
+std::string streamingHint(const Scene& scene, const MemoryEstimate& est, uint64_t budget, const std::string& folder,
+                          int threads);
+
 /// Fill one frame in memory and drop it (benchmarks, tests of the statistics).
 /// With @a tile, only the leaves of that tile (tiles.h) are filled.
 FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile = Tile{});
