@@ -179,26 +179,37 @@ uint64_t readUnsigned(const unsigned char* p, int bytes, bool bigEndian)
 }
 
 /// Walks the PLY body as its header describes it: every element instance must be in the file.
+/// The header is read line by line as PLY defines it, and as Assimp's reader takes it: it ends at
+/// the first line that is `end_header`, and every line before it is one of the header's keywords
+/// (found by tests/fuzz/fuzz_mesh.cpp: a comment holding "end_header" passed a substring search
+/// while Assimp read on past it, into binary bytes, and crashed).
 void checkPly(const std::string& b, const std::string& path)
 {
-    const size_t end = b.find("end_header");
     if (b.compare(0, 3, "ply") != 0) bad(path, "is not a PLY file (it does not start with 'ply')");
-    if (end == std::string::npos) bad(path, "is a PLY file without 'end_header' (truncated or damaged header)");
-    size_t body = b.find('\n', end);
-    if (body == std::string::npos) bad(path, "is a PLY file that ends at its header (no vertices or faces)");
-    ++body;
-    for (size_t i = 0; i < end; ++i) {
-        const auto c = static_cast<unsigned char>(b[i]);
-        if (!(c >= 0x20 && c < 0x7f) && c != '\n' && c != '\r' && c != '\t')
-            bad(path, "PLY header: byte " + std::to_string(i) + " is not text (damaged header)");
-    }
-    std::istringstream header(b.substr(0, end));
-    std::string line, format;
+    std::string format;
     std::vector<PlyElement> elements;
-    while (std::getline(header, line)) {
+    size_t body = std::string::npos;
+    for (size_t pos = 0, lineNo = 1; pos < b.size(); ++lineNo) {
+        const size_t nl = b.find('\n', pos);
+        if (nl == std::string::npos) break;
+        for (size_t i = pos; i < nl; ++i) {
+            const auto c = static_cast<unsigned char>(b[i]);
+            if (!(c >= 0x20 && c < 0x7f) && c != '\r' && c != '\t')
+                bad(path, "PLY header: byte " + std::to_string(i) + " (line " + std::to_string(lineNo) + ") is not text (damaged header)");
+        }
+        const std::string line = b.substr(pos, nl - pos);
+        pos = nl + 1;
         std::istringstream ls(line);
         std::string word;
         ls >> word;
+        if (lineNo == 1) {
+            if (word != "ply") bad(path, "is not a PLY file (its first line is not 'ply')");
+            continue;
+        }
+        if (word == "end_header") {
+            body = pos;
+            break;
+        }
         if (word == "format") {
             ls >> format;
         } else if (word == "element") {
@@ -227,8 +238,13 @@ void checkPly(const std::string& b, const std::string& path)
                 if (!p.itemBytes) bad(path, "PLY header: unknown property type '" + type + "'");
             }
             elements.back().props.push_back(p);
+        } else if (word != "comment" && word != "obj_info" && !word.empty()) {
+            bad(path, "PLY header: line " + std::to_string(lineNo) + " ('" + line.substr(0, 40) +
+                          "') is none of format, element, property, comment, obj_info, end_header (damaged header)");
         }
     }
+    if (body == std::string::npos) bad(path, "is a PLY file without an 'end_header' line (truncated or damaged header)");
+    if (body >= b.size()) bad(path, "is a PLY file that ends at its header (no vertices or faces)");
     const bool ascii = format == "ascii";
     const bool big = format == "binary_big_endian";
     if (!ascii && !big && format != "binary_little_endian") bad(path, "PLY header: unknown format '" + format + "'");
