@@ -202,6 +202,16 @@ void checkPly(const std::string& b, const std::string& path)
         std::istringstream ls(line);
         std::string word;
         ls >> word;
+        size_t words = 0;  // of the line: a declaration has exactly its own (Assimp reads others otherwise)
+        {
+            std::istringstream count(line);
+            for (std::string w; count >> w;) ++words;
+        }
+        auto needWords = [&](size_t n, const char* form) {
+            if (words != n)
+                bad(path, "PLY header: line " + std::to_string(lineNo) + " ('" + line.substr(0, 40) + "') is not '" + form +
+                              "' (damaged header)");
+        };
         if (lineNo == 1) {
             if (word != "ply") bad(path, "is not a PLY file (its first line is not 'ply')");
             continue;
@@ -211,8 +221,12 @@ void checkPly(const std::string& b, const std::string& path)
             break;
         }
         if (word == "format") {
-            ls >> format;
+            needWords(3, "format TYPE 1.0");
+            std::string version;
+            ls >> format >> version;
+            if (version != "1.0") bad(path, "PLY header: format version '" + version.substr(0, 20) + "', not 1.0");
         } else if (word == "element") {
+            needWords(3, "element NAME COUNT");
             PlyElement e;
             std::string count;
             ls >> e.name >> count;
@@ -225,6 +239,7 @@ void checkPly(const std::string& b, const std::string& path)
             std::string type;
             ls >> type;
             PlyProperty p;
+            needWords(type == "list" ? 5 : 3, type == "list" ? "property list COUNTTYPE ITEMTYPE NAME" : "property TYPE NAME");
             if (type == "list") {
                 std::string countType, itemType;
                 ls >> countType >> itemType;
@@ -303,6 +318,13 @@ void checkPly(const std::string& b, const std::string& path)
                     bad(path, "PLY: the file ends inside element '" + e.name + "' " + std::to_string(i) + " of " +
                                   std::to_string(e.count) + " (truncated)");
             }
+    }
+    // ASCII: nothing but white space after the last element (Assimp reads on into what follows and
+    // leaks what it built at the first token that is no number: tests/fuzz/fuzz_mesh.cpp).
+    if (ascii) {
+        while (at < b.size() && std::isspace(data[at])) ++at;
+        if (at < b.size())
+            bad(path, "PLY: bytes after the last element, from byte " + std::to_string(at) + " (damaged, or the header's counts are wrong)");
     }
 }
 

@@ -279,6 +279,9 @@ TEST(MeshIo, DamagedFilesAreInputErrorsNamingTheFile)
         {"garbage.ply", iotest::garbage(1000, 8)},
         {"noheader.ply", "ply\nformat ascii 1.0\nelement vertex 3\n"},
         {"endincomment.ply", "ply\nformat ascii 1.0\ncomment see end_header\nelement vertex 3\n"},
+        {"extrawords.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float property float x\nend_header\n0\n1\n2\n"},
+        {"version.ply", "ply\nformat ascii 2.0\nelement vertex 3\nproperty float x\nend_header\n0\n1\n2\n"},
+        {"trailing.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n0\n1\n2\n3\n"},
         {"unknownline.ply", "ply\nformat ascii 1.0\nelemnt vertex 3\nproperty float x\nend_header\n0\n1\n2\n"},
         {"bigcount.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
                          "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n" +
@@ -305,8 +308,10 @@ TEST(MeshIo, FuzzFindingsAreInputErrors)
     // tests/fuzz/fuzz_mesh.cpp; kept in its seed corpus.
     // crash_ply_end_header_inside_a_comment.ply: "end_header" inside a comment line, then lines no
     // PLY header has and binary bytes; Assimp's reader read past its buffer (SIGSEGV under ASan).
+    // leak_ply_ascii_declaration_with_extra_words.ply: "property float property float x" and bytes
+    // after the last vertex; Assimp leaked.
     for (const char* name : {"crash_ply_faces_without_corners.ply", "leak_ply_ascii_not_a_number.ply", "leak_stl_ascii_bad_keyword.stl",
-                             "crash_ply_end_header_inside_a_comment.ply"}) {
+                             "crash_ply_end_header_inside_a_comment.ply", "leak_ply_ascii_declaration_with_extra_words.ply"}) {
         const std::string p = std::string(VOXNOISE_SOURCE_DIR) + "/tests/fuzz/corpus/mesh/" + name;
         ASSERT_FALSE(iotest::slurp(p).empty()) << p;
         const std::string e = readError(p);
