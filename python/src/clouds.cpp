@@ -120,6 +120,9 @@ py::list cloud(const volumes::Scene& scene, const std::string& outDir, int first
         FrameSequenceWriter writer([&](const FrameStats& st, const std::string& file) { report({st, file, false}); });
         for (int frame = first; frame <= last && !pyError; ++frame) {
             const std::string file = outputFile(frame);
+            // As voxnoise cloud: no forked read of a frame in place while the writer runs TBB.
+            std::error_code ec;
+            if (!force && std::filesystem::exists(file, ec)) writer.finish();
             if (!force && frameComplete(file, scene, frame)) {
                 writer.finish();  // the frame before reports first
                 FrameResult r;

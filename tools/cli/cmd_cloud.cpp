@@ -406,6 +406,11 @@ int runCloud(const CloudOptions& o)
         writer.setProgress([&progress](int frame, uint64_t done, uint64_t all, double secs) { progress.leaves(frame, done, all, secs); });
     for (int frame = first; frame <= last; ++frame) {
         const std::string file = outputFile(frame);
+        // Reading a frame in place forks a reader (grid_io.cpp), which must not happen while the
+        // writer's thread runs TBB (the fork could copy a held scheduler lock, or the read fall
+        // back to this process): where there is a file to read, the write in flight ends first.
+        std::error_code ec;
+        if (!o.force && std::filesystem::exists(file, ec)) writer.finish();
         if (!o.force && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
             writer.finish();  // the frame before reports first
             ++skipped;
