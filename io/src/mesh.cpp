@@ -328,6 +328,103 @@ void checkPly(const std::string& b, const std::string& path)
     }
 }
 
+// ---- OBJ: every index of a face, line or point names a position, texture coordinate or normal
+// ---- the file has.  Assimp's reader throws "OBJ: vertex index out of range" (and its twins for
+// ---- UVs and normals) only once it has built the meshes, and leaks them then (found by
+// ---- tests/fuzz/fuzz_mesh.cpp): such files are refused here first.
+
+/// Parses an OBJ index (a signed decimal, not 0) into @a v; false for anything else.
+bool objIndex(const std::string& t, int64_t& v)
+{
+    size_t i = (!t.empty() && t[0] == '-') ? 1 : 0;
+    if (i >= t.size() || t.size() - i > 12) return false;
+    int64_t x = 0;
+    for (size_t k = i; k < t.size(); ++k) {
+        if (t[k] < '0' || t[k] > '9') return false;
+        x = x * 10 + (t[k] - '0');
+    }
+    v = i ? -x : x;
+    return x != 0;
+}
+
+void checkObj(const std::string& raw, const std::string& path)
+{
+    // Assimp joins a line ending in a backslash with the next.
+    std::string b;
+    b.reserve(raw.size());
+    for (size_t i = 0; i < raw.size(); ++i) {
+        if (raw[i] == '\\' && i + 1 < raw.size() && (raw[i + 1] == '\n' || (raw[i + 1] == '\r' && i + 2 < raw.size() && raw[i + 2] == '\n'))) {
+            b += ' ';
+            i += raw[i + 1] == '\r' ? 2 : 1;
+            continue;
+        }
+        b += raw[i];
+    }
+    // Two passes: positive indices may name what comes later in the file (Assimp checks them at
+    // the end), negative ones count back from where they stand.  Scanned in place, no copies (a
+    // 1M-vertex file has millions of lines).
+    const char* const data = b.data();
+    const size_t n = b.size();
+    auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; };
+    uint64_t total[3] = {0, 0, 0};
+    for (int pass = 0; pass < 2; ++pass) {
+        uint64_t seen[3] = {0, 0, 0};
+        size_t lineNo = 0;
+        for (size_t pos = 0; pos < n;) {
+            size_t end = pos;
+            while (end < n && data[end] != '\n' && data[end] != '#') ++end;
+            size_t next = end;
+            while (next < n && data[next] != '\n') ++next;  // a comment runs to the line's end
+            ++lineNo;
+            size_t at = pos;
+            pos = next + 1;
+            auto token = [&](size_t& from, size_t& to) {
+                while (at < end && blank(data[at])) ++at;
+                from = at;
+                while (at < end && !blank(data[at])) ++at;
+                to = at;
+                return to > from;
+            };
+            size_t w0 = 0, w1 = 0;
+            if (!token(w0, w1)) continue;
+            const std::string word(data + w0, w1 - w0);
+            const int k = word == "v" ? 0 : word == "vt" ? 1 : word == "vn" ? 2 : -1;
+            if (k >= 0) {
+                ++seen[k];
+                continue;
+            }
+            if (pass == 0 || (word != "f" && word != "l" && word != "p")) continue;
+            for (size_t t0 = 0, t1 = 0; token(t0, t1);) {
+                const std::string tok(data + t0, t1 - t0);
+                auto notIndex = [&] {
+                    bad(path, "OBJ line " + std::to_string(lineNo) + ": '" + tok.substr(0, 40) +
+                                  "' is not an index (v, v/vt, v/vt/vn or v//vn)");
+                };
+                int c = 0;
+                for (size_t from = 0; from <= tok.size(); ++c) {
+                    size_t slash = tok.find('/', from);
+                    if (slash == std::string::npos) slash = tok.size();
+                    const std::string part = tok.substr(from, slash - from);
+                    from = slash + 1;
+                    if (c > 2) notIndex();
+                    if (part.empty() && c > 0) continue;  // v//vn, or no vt
+                    int64_t v = 0;
+                    if (!objIndex(part, v)) notIndex();
+                    const uint64_t have = v > 0 ? total[c] : seen[c];
+                    const uint64_t want = uint64_t(v > 0 ? v : -v);
+                    if (want > have) {
+                        static const char* names[3] = {"vertex", "texture coordinate", "normal"};
+                        bad(path, "OBJ line " + std::to_string(lineNo) + ": " + names[c] + " index " + std::to_string(v) + " in '" +
+                                      tok.substr(0, 40) + "', but " + (v > 0 ? "the file has " : "there are only ") +
+                                      std::to_string(have) + (v > 0 ? "" : " before it") + " (damaged file)");
+                    }
+                }
+            }
+        }
+        if (pass == 0) std::copy(seen, seen + 3, total);
+    }
+}
+
 // ---- Assimp reads the checked bytes from memory; anything else a file names (an OBJ's mtllib)
 // ---- is refused, so that a damaged file cannot make it open other files or devices.
 class NoFilesIOSystem : public Assimp::IOSystem {
@@ -563,6 +660,7 @@ Mesh readMesh(const std::string& path)
     const std::string bytes = readFile(path);  // missing, a folder, unreadable: InputError naming it
     if (bytes.empty()) bad(path, "is empty (0 bytes)");
     if (ext == ".stl") checkStl(bytes, path);
+    if (ext == ".obj") checkObj(bytes, path);
     // By content too: Assimp picks its PLY reader by the magic whatever the name.
     if (ext == ".ply" || bytes.compare(0, 4, "ply\n") == 0 || bytes.compare(0, 5, "ply\r\n") == 0) checkPly(bytes, path);
     Assimp::Importer importer;

@@ -271,6 +271,11 @@ TEST(MeshIo, DamagedFilesAreInputErrorsNamingTheFile)
         {"inf.obj", "v 0 0 inf\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
         {"huge.obj", "v 0 0 1e30\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
         {"nofaces.obj", tri},
+        {"indexpast.obj", tri + "f 1 2 4\n"},
+        {"indexzero.obj", tri + "f 0 1 2\n"},
+        {"relativepast.obj", "v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n"},
+        {"uvpast.obj", tri + "vt 0 0\nf 1/1 2/2 3/1\n"},
+        {"notindex.obj", tri + "f 1 2 x\n"},
         {"lines.obj", tri + "l 1 2\n"},
         {"garbage.stl", iotest::garbage(1000, 7)},
         {"short.stl", "abc"},
@@ -309,9 +314,11 @@ TEST(MeshIo, FuzzFindingsAreInputErrors)
     // crash_ply_end_header_inside_a_comment.ply: "end_header" inside a comment line, then lines no
     // PLY header has and binary bytes; Assimp's reader read past its buffer (SIGSEGV under ASan).
     // leak_ply_ascii_declaration_with_extra_words.ply: "property float property float x" and bytes
-    // after the last vertex; Assimp leaked.
+    // after the last vertex; Assimp leaked.  leak_obj_index_out_of_range.obj: faces naming vertices
+    // the file does not have; Assimp threw "OBJ: vertex index out of range" and leaked its meshes.
     for (const char* name : {"crash_ply_faces_without_corners.ply", "leak_ply_ascii_not_a_number.ply", "leak_stl_ascii_bad_keyword.stl",
-                             "crash_ply_end_header_inside_a_comment.ply", "leak_ply_ascii_declaration_with_extra_words.ply"}) {
+                             "crash_ply_end_header_inside_a_comment.ply", "leak_ply_ascii_declaration_with_extra_words.ply",
+                             "leak_obj_index_out_of_range.obj"}) {
         const std::string p = std::string(VOXNOISE_SOURCE_DIR) + "/tests/fuzz/corpus/mesh/" + name;
         ASSERT_FALSE(iotest::slurp(p).empty()) << p;
         const std::string e = readError(p);
