@@ -333,33 +333,21 @@ void checkPly(const std::string& b, const std::string& path)
 // ---- UVs and normals) only once it has built the meshes, and leaks them then (found by
 // ---- tests/fuzz/fuzz_mesh.cpp): such files are refused here first.
 
-/// Parses an OBJ index (a signed decimal, not 0) into @a v; false for anything else.
-bool objIndex(const std::string& t, int64_t& v)
-{
-    size_t i = (!t.empty() && t[0] == '-') ? 1 : 0;
-    if (i >= t.size() || t.size() - i > 12) return false;
-    int64_t x = 0;
-    for (size_t k = i; k < t.size(); ++k) {
-        if (t[k] < '0' || t[k] > '9') return false;
-        x = x * 10 + (t[k] - '0');
-    }
-    v = i ? -x : x;
-    return x != 0;
-}
-
 void checkObj(const std::string& raw, const std::string& path)
 {
-    // Assimp joins a line ending in a backslash with the next.
-    std::string b;
-    b.reserve(raw.size());
-    for (size_t i = 0; i < raw.size(); ++i) {
+    // Assimp joins a line ending in a backslash with the next (copied only where there is one).
+    std::string joined;
+    const bool continued = raw.find("\\\n") != std::string::npos || raw.find("\\\r\n") != std::string::npos;
+    if (continued) joined.reserve(raw.size());
+    for (size_t i = 0; continued && i < raw.size(); ++i) {
         if (raw[i] == '\\' && i + 1 < raw.size() && (raw[i + 1] == '\n' || (raw[i + 1] == '\r' && i + 2 < raw.size() && raw[i + 2] == '\n'))) {
-            b += ' ';
+            joined += ' ';
             i += raw[i + 1] == '\r' ? 2 : 1;
             continue;
         }
-        b += raw[i];
+        joined += raw[i];
     }
+    const std::string& b = continued ? joined : raw;
     // Two passes: positive indices may name what comes later in the file (Assimp checks them at
     // the end), negative ones count back from where they stand.  Scanned in place, no copies (a
     // 1M-vertex file has millions of lines).
@@ -387,36 +375,44 @@ void checkObj(const std::string& raw, const std::string& path)
             };
             size_t w0 = 0, w1 = 0;
             if (!token(w0, w1)) continue;
-            const std::string word(data + w0, w1 - w0);
-            const int k = word == "v" ? 0 : word == "vt" ? 1 : word == "vn" ? 2 : -1;
+            const size_t wl = w1 - w0;
+            const char w = data[w0];
+            const int k = (w == 'v' && wl == 1) ? 0 : (w == 'v' && wl == 2 && data[w0 + 1] == 't') ? 1 : (w == 'v' && wl == 2 && data[w0 + 1] == 'n') ? 2 : -1;
             if (k >= 0) {
                 ++seen[k];
                 continue;
             }
-            if (pass == 0 || (word != "f" && word != "l" && word != "p")) continue;
+            if (pass == 0 || wl != 1 || (w != 'f' && w != 'l' && w != 'p')) continue;
             for (size_t t0 = 0, t1 = 0; token(t0, t1);) {
-                const std::string tok(data + t0, t1 - t0);
+                auto tokText = [&] { return std::string(data + t0, std::min<size_t>(t1 - t0, 40)); };
                 auto notIndex = [&] {
-                    bad(path, "OBJ line " + std::to_string(lineNo) + ": '" + tok.substr(0, 40) +
-                                  "' is not an index (v, v/vt, v/vt/vn or v//vn)");
+                    bad(path, "OBJ line " + std::to_string(lineNo) + ": '" + tokText() + "' is not an index (v, v/vt, v/vt/vn or v//vn)");
                 };
                 int c = 0;
-                for (size_t from = 0; from <= tok.size(); ++c) {
-                    size_t slash = tok.find('/', from);
-                    if (slash == std::string::npos) slash = tok.size();
-                    const std::string part = tok.substr(from, slash - from);
+                for (size_t from = t0; from <= t1; ++c) {
+                    size_t slash = from;
+                    while (slash < t1 && data[slash] != '/') ++slash;
+                    const size_t len = slash - from;
+                    const size_t partAt = from;
                     from = slash + 1;
                     if (c > 2) notIndex();
-                    if (part.empty() && c > 0) continue;  // v//vn, or no vt
-                    int64_t v = 0;
-                    if (!objIndex(part, v)) notIndex();
-                    const uint64_t have = v > 0 ? total[c] : seen[c];
-                    const uint64_t want = uint64_t(v > 0 ? v : -v);
+                    if (len == 0 && c > 0) continue;  // v//vn, or no vt
+                    // A signed decimal, not 0, of at most 12 digits.
+                    const bool neg = len > 0 && data[partAt] == '-';
+                    const size_t digits = len - (neg ? 1 : 0);
+                    if (digits == 0 || digits > 12) notIndex();
+                    uint64_t want = 0;
+                    for (size_t q = partAt + (neg ? 1 : 0); q < partAt + len; ++q) {
+                        if (data[q] < '0' || data[q] > '9') notIndex();
+                        want = want * 10 + uint64_t(data[q] - '0');
+                    }
+                    if (want == 0) notIndex();
+                    const uint64_t have = neg ? seen[c] : total[c];
                     if (want > have) {
                         static const char* names[3] = {"vertex", "texture coordinate", "normal"};
-                        bad(path, "OBJ line " + std::to_string(lineNo) + ": " + names[c] + " index " + std::to_string(v) + " in '" +
-                                      tok.substr(0, 40) + "', but " + (v > 0 ? "the file has " : "there are only ") +
-                                      std::to_string(have) + (v > 0 ? "" : " before it") + " (damaged file)");
+                        bad(path, "OBJ line " + std::to_string(lineNo) + ": " + names[c] + " index " + (neg ? "-" : "") +
+                                      std::to_string(want) + " in '" + tokText() + "', but " + (neg ? "there are only " : "the file has ") +
+                                      std::to_string(have) + (neg ? " before it" : "") + " (damaged file)");
                     }
                 }
             }
