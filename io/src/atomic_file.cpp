@@ -204,24 +204,22 @@ void AtomicFile::prepend(const void* data, size_t n)
     // 20-29 ms through the page cache.  A direct write refused (EINVAL) leaves the rest buffered.
     const int flags = mStage && mWasDirect ? ::fcntl(mFd, F_GETFL) : -1;
     if (flags >= 0 && ::fcntl(mFd, F_SETFL, flags | O_DIRECT) == 0) {
+        int err = 0;
         while (done < n) {
             const size_t k = std::min(n - done, kStage);
             std::memcpy(mStage, p + done, k);
             const ssize_t w = ::pwrite(mFd, mStage, k, off_t(done));
             if (w < 0 && errno == EINTR) continue;
             if (w < 0 && errno == EINVAL) break;
-            if (w < 0) {
-                ::fcntl(mFd, F_SETFL, flags);
-                fail("cannot write", errno);
-            }
-            if (w == 0) {
-                ::fcntl(mFd, F_SETFL, flags);
-                fail("cannot write", ENOSPC);
+            if (w <= 0) {
+                err = w < 0 ? errno : ENOSPC;
+                break;
             }
             done += size_t(w);
             if (size_t(w) != k) break;  // short: the rest buffered (its offset may be unaligned now)
         }
         ::fcntl(mFd, F_SETFL, flags);
+        if (err) fail("cannot write", err);
     }
 #endif
     while (done < n) {

@@ -120,11 +120,12 @@ py::list cloud(const volumes::Scene& scene, const std::string& outDir, int first
         FrameSequenceWriter writer([&](const FrameStats& st, const std::string& file) { report({st, file, false}); });
         for (int frame = first; frame <= last && !pyError; ++frame) {
             const std::string file = outputFile(frame);
-            // As voxnoise cloud: no forked read of a frame in place while the writer runs TBB.
+            // As voxnoise cloud: no forked read of a frame in place while the writer runs TBB (and
+            // the frame before reports before a skipped one).
             std::error_code ec;
-            if (!force && std::filesystem::exists(file, ec)) writer.finish();
-            if (!force && frameComplete(file, scene, frame)) {
-                writer.finish();  // the frame before reports first
+            const bool inPlace = !force && std::filesystem::exists(file, ec);
+            if (inPlace) writer.finish();
+            if (inPlace && frameComplete(file, scene, frame)) {
                 FrameResult r;
                 r.stats.frame = frame;
                 r.file = file;

@@ -408,11 +408,12 @@ int runCloud(const CloudOptions& o)
         const std::string file = outputFile(frame);
         // Reading a frame in place forks a reader (grid_io.cpp), which must not happen while the
         // writer's thread runs TBB (the fork could copy a held scheduler lock, or the read fall
-        // back to this process): where there is a file to read, the write in flight ends first.
+        // back to this process): where there is a file to read, the write in flight ends first
+        // (and so the frame before reports before a skipped one).
         std::error_code ec;
-        if (!o.force && std::filesystem::exists(file, ec)) writer.finish();
-        if (!o.force && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
-            writer.finish();  // the frame before reports first
+        const bool inPlace = !o.force && std::filesystem::exists(file, ec);
+        if (inPlace) writer.finish();
+        if (inPlace && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
             ++skipped;
             progress.line("frame " + std::to_string(frame) + ": " + file + " is complete for this scene, skipped (--force redoes it)");
             continue;

@@ -964,6 +964,10 @@ std::vector<Batch> treeBatches(std::vector<openvdb::Coord>& candidates, std::vec
     return batches;
 }
 
+/// Whether the fill serialises the frame's leaves and drops their values (FilledLeaves::
+/// valuesDropped): full floats, and a writer that takes leaf bytes made ahead.
+bool leavesSerialisedInFill(const Scene& s) { return !s.half && leafBytesAhead(fileCompression(s)); }
+
 /// Whether the frame's leaves go to the file as they are made (fillLeaves with a file): one
 /// float grid whose leaves the fill serialises (no temperature, no velocity), unless
 /// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
@@ -972,7 +976,7 @@ bool streamable(const Scene& s)
 {
     const char* v = std::getenv("VOXNOISE_STREAM");
     if (v && std::string(v) == "0") return false;
-    return !s.half && leafBytesAhead(fileCompression(s)) && !s.temperature && !s.velocity;
+    return leavesSerialisedInFill(s) && !s.temperature && !s.velocity;
 }
 
 /// What every run of a frame shares: inputs, and the outputs the threads add to.
@@ -1600,7 +1604,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     out.stats = frameHeader(s, model, frame);
     std::vector<openvdb::Coord> candidates = candidateLeaves(s, model, tile, out.stats.leavesTested);
     out.compression = fileCompression(s);
-    out.valuesDropped = !s.half && leafBytesAhead(out.compression);
+    out.valuesDropped = leavesSerialisedInFill(s);
     if (streamTo && streamable(s)) {  // out.valuesDropped then
         std::unique_ptr<io::AtomicFile> file;
         try {
@@ -1840,7 +1844,7 @@ MemoryEstimate estimateMemory(const Scene& s, bool streamed, int threads)
         est.streamed = true;
         return est;
     }
-    const bool ahead = !s.half && leafBytesAhead(fileCompression(s));
+    const bool ahead = leavesSerialisedInFill(s);
     const double perGrid = ahead ? double(sizeof(FloatLeaf) + kMaxLeafBytes + 48)
                                  : double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128 + kMaxLeafBytes);
     const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0) + (s.velocity ? double(sizeof(Vec3Leaf) + 512 * 12 + 128 + 3 * kMaxLeafBytes) : 0.0);
