@@ -8,12 +8,25 @@
 #include <voxnoise/io/error.h>
 #include <voxnoise/volumes/grid_io.h>
 
+#include <sanitizer/common_interface_defs.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <sstream>
 #include <string>
 
+#include <pthread.h>
 #include <unistd.h>
+
+namespace {
+// The reader's child (runIsolated) crashing on damaged bytes is the defence working, and it dies
+// by the signal (the child resets the fatal signals' handlers). What ASan finds there (a heap
+// overflow inside OpenVDB: no signal) would still call libFuzzer's death callback, which writes a
+// crash input per such child: 1229 of them in one 30 s run before this. In the child the callback
+// goes; this process keeps it, so a finding here is still an artifact. run_fuzzer.sh fails a run
+// that leaves an artifact.
+[[maybe_unused]] const int kChildQuiet = ::pthread_atfork(nullptr, nullptr, [] { __sanitizer_set_death_callback(nullptr); });
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {

@@ -301,6 +301,40 @@ TEST_F(GridIo, TheReaderProcessTurnsCrashesMemoryAndPrintingIntoOneMessage)
     EXPECT_EQ(cut.find('\n'), std::string::npos);
 }
 
+/// A host's crash handler (Blender's, Python's faulthandler, a fuzzer's) ends the process its own
+/// way; in the reader's child it must not run: the child dies by the signal, which the parent names.
+void hostCrashHandler(int) { _exit(42); }
+
+TEST_F(GridIo, TheReaderProcessDiesByTheSignalWhateverCrashHandlerTheHostInstalled)
+{
+    using volumes::detail::runIsolated;
+    struct sigaction handler{}, oldSegv{}, oldAbrt{}, oldFpe{};
+    handler.sa_handler = hostCrashHandler;
+    sigemptyset(&handler.sa_mask);
+    ASSERT_EQ(::sigaction(SIGSEGV, &handler, &oldSegv), 0);
+    ASSERT_EQ(::sigaction(SIGABRT, &handler, &oldAbrt), 0);
+    ASSERT_EQ(::sigaction(SIGFPE, &handler, &oldFpe), 0);
+    std::vector<std::string> messages;
+    for (int sig : {SIGSEGV, SIGABRT, SIGFPE}) {
+        try {
+            runIsolated("f.vdb", 100, [sig]() -> std::string {
+                std::raise(sig);
+                return "";
+            });
+            messages.push_back("(no error)");
+        } catch (const io::InputError& e) {
+            messages.push_back(e.what());
+        }
+    }
+    ::sigaction(SIGSEGV, &oldSegv, nullptr);
+    ::sigaction(SIGABRT, &oldAbrt, nullptr);
+    ::sigaction(SIGFPE, &oldFpe, nullptr);
+    // The handler's _exit(42) would have left no result: "the reader process ended without a result".
+    EXPECT_NE(messages[0].find("OpenVDB crashed reading it: SIGSEGV"), std::string::npos) << messages[0];
+    EXPECT_NE(messages[1].find("OpenVDB crashed reading it: SIGABRT"), std::string::npos) << messages[1];
+    EXPECT_NE(messages[2].find("OpenVDB crashed reading it: SIGFPE"), std::string::npos) << messages[2];
+}
+
 /// Threads of process @a pid now (/proc/PID/task).
 int threadsOf(pid_t pid)
 {

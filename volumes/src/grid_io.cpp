@@ -681,6 +681,10 @@ std::string runIsolated(const std::string& path, uint64_t fileBytes, const std::
         }
         // The parent's interrupt cleanup removes the parent's temporaries; not the child's job.
         for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGALRM}) std::signal(sig, SIG_DFL);
+        // A crash here is this child's expected end on a damaged file, told to the parent by the
+        // signal: a crash handler of the host (Blender's writes a crash report, Python's
+        // faulthandler a traceback, a fuzzer's a crash input per file) must not take it for its own.
+        for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGTRAP, SIGSYS}) std::signal(sig, SIG_DFL);
         const rlim_t limit = rlim_t(addressSpaceNow() + childMemory(fileBytes));
         const rlimit as{limit, limit};
         ::setrlimit(RLIMIT_AS, &as);
