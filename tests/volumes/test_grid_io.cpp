@@ -272,12 +272,8 @@ TEST_F(GridIo, TheReaderProcessTurnsCrashesMemoryAndPrintingIntoOneMessage)
         }
         return std::string("(no error)");
     };
-#if VOXNOISE_SANITIZED
-    // ASan catches the child's SIGSEGV itself and aborts: the message then names SIGABRT.
-    const char* segv = "'f.vdb': damaged or truncated .vdb file (OpenVDB crashed reading it: SIG";
-#else
+    // The child resets the fatal signals' handlers, ASan's too: it dies by SIGSEGV in both builds.
     const char* segv = "'f.vdb': damaged or truncated .vdb file (OpenVDB crashed reading it: SIGSEGV)";
-#endif
     EXPECT_NE(message([]() -> std::string {
                   std::raise(SIGSEGV);
                   return "";

@@ -693,9 +693,11 @@ struct Filled {
     std::unique_ptr<PrecomputedLeaves> pre;
     std::unique_ptr<LeafArenas> arenas;
     /// A streamed frame (fillLeaves with a file): the file, its leaves' bytes written already in
-    /// tree order (their origins in streamedOrder); the writer puts the rest in front of them.
+    /// tree order (their origins in streamedOrder, their sizes in streamedSizes); the writer puts
+    /// the rest in front of them.
     std::unique_ptr<io::AtomicFile> stream;
     std::vector<openvdb::Coord> streamedOrder;
+    std::vector<size_t> streamedSizes;
     std::future<void> syncing;  ///< to be waited for before the head goes in front
 };
 
@@ -717,6 +719,7 @@ struct FilledLeaves {
     std::unique_ptr<LeafArenas> arenas;
     std::unique_ptr<io::AtomicFile> stream;                 ///< a streamed frame's file (Filled::stream)
     std::vector<openvdb::Coord> streamedOrder;
+    std::vector<size_t> streamedSizes;
     std::future<void> syncing;                              ///< the streamed leaf data's fdatasync
 };
 
@@ -1660,6 +1663,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
         // flight, so a batch's arenas are freed (to the pool) before the next batch but one starts.
         io::AtomicFile& file = *out.stream;
         out.streamedOrder.reserve(candidates.size());
+        out.streamedSizes.reserve(candidates.size());
         std::future<void> writing;
         try {
             for (Batch& b : batches) {
@@ -1672,6 +1676,7 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
                         if (!out.density[i]) continue;  // empty, or a tile
                         file.write(out.densityBytes[i].data, out.densityBytes[i].size);
                         out.streamedOrder.push_back(out.density[i]->origin());
+                        out.streamedSizes.push_back(out.densityBytes[i].size);
                         out.densityBytes[i].data = nullptr;  // the arena goes: only the size stays
                     }
                     arenas.reset();
@@ -1743,6 +1748,7 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
     }
     out.stream = std::move(in.stream);
     out.streamedOrder = std::move(in.streamedOrder);
+    out.streamedSizes = std::move(in.streamedSizes);
     out.syncing = std::move(in.syncing);
     // The leaves without values (valuesDropped) and the tiles their constant twins became: the
     // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
@@ -1755,10 +1761,13 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
             openvdb::tools::prune(tree);
             return;
         }
-        out.pre->leaves.reserve(out.pre->leaves.size() + leaves.size() / 2);
+        // A streamed frame's leaves are in the file; the writer has their sizes in tree order
+        // (streamedSizes), not by leaf: no map of them to build here and to search there.
+        const bool byLeaf = !out.stream;
+        if (byLeaf) out.pre->leaves.reserve(out.pre->leaves.size() + leaves.size() / 2);
         for (size_t i = 0; i < leaves.size(); ++i) {
             if (leaves[i]) {
-                out.pre->leaves.emplace(leaves[i].get(), bytes[i]);
+                if (byLeaf) out.pre->leaves.emplace(leaves[i].get(), bytes[i]);
                 tree.addLeaf(leaves[i].release());
             } else if (!std::isnan(tiles[i])) {
                 tree.addTile(1, in.candidateOrigins[i], tiles[i], true);
@@ -1782,17 +1791,32 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         for (auto& l : in.velocity)
             if (l) out.velocity->tree().addLeaf(l.release());
     }
-    st.activeVoxels = out.density->activeVoxelCount();
+    // The file's statistics of the float grids (evalGridStatistics: the walks side by side), kept
+    // for the writer where it takes leaf bytes made here; the frame's count and memory from them.
+    auto statistics = [&](const openvdb::FloatGrid& g) {
+        PrecomputedLeaves::GridStatistics gs;
+        if (out.pre) {
+            gs = evalGridStatistics(g);
+            out.pre->gridStatistics.push_back(gs);
+        } else {
+            gs.memUsage = g.memUsage();
+            gs.activeVoxels = g.activeVoxelCount();
+        }
+        return gs;
+    };
+    const PrecomputedLeaves::GridStatistics densityStats = statistics(*out.density);
+    const uint64_t temperatureMemory = out.temperature ? uint64_t(statistics(*out.temperature).memUsage) : 0;
+    st.activeVoxels = densityStats.activeVoxels;
     st.activeLeaves = out.density->tree().leafCount();
     if (st.activeVoxels > 0) {
         st.minValue = in.minValue;
         st.maxValue = in.maxValue;
     }
     // Grid::memUsage of the full tree: leaves without values lack SIZE floats each.
-    auto memory = [&](const openvdb::FloatGrid& g) {
-        return uint64_t(g.memUsage()) + (in.valuesDropped ? uint64_t(g.tree().leafCount()) * FloatLeaf::SIZE * sizeof(float) : 0);
+    auto memory = [&](const openvdb::FloatGrid& g, uint64_t memUsage) {
+        return memUsage + (in.valuesDropped ? uint64_t(g.tree().leafCount()) * FloatLeaf::SIZE * sizeof(float) : 0);
     };
-    st.memoryBytes = memory(*out.density) + (out.temperature ? memory(*out.temperature) : 0) +
+    st.memoryBytes = memory(*out.density, densityStats.memUsage) + (out.temperature ? memory(*out.temperature, temperatureMemory) : 0) +
                      (out.velocity ? uint64_t(out.velocity->memUsage()) : 0);
     st.fillSeconds += seconds(t0);
     return out;
@@ -1941,6 +1965,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
         if (out->path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
         f.pre->streamed = true;
         f.pre->streamedOrder = std::move(f.streamedOrder);
+        f.pre->streamedSizes = std::move(f.streamedSizes);
         pre = f.pre.get();
         scratch.file.reserve(f.pre->streamedOrder.size() * 72 + (size_t(8) << 20));
         static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);

@@ -24,6 +24,7 @@
 #include <tbb/blocked_range.h>
 #include <blosc.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <atomic>
@@ -164,6 +165,20 @@ bool shortPathFlags(uint32_t compression)
     return (compression & io::COMPRESS_ACTIVE_MASK) != 0 && (compression & io::COMPRESS_ZIP) == 0;
 }
 
+/// GridBase::addStatsMetadata's entries (OpenVDB 10, Grid.cc: the active voxels' bounding box,
+/// memUsage and activeVoxelCount, removed and inserted in that order) from @a st.
+void insertStatsMetadata(openvdb::GridBase& grid, const PrecomputedLeaves::GridStatistics& st)
+{
+    grid.removeMeta(openvdb::GridBase::META_FILE_BBOX_MIN);
+    grid.removeMeta(openvdb::GridBase::META_FILE_BBOX_MAX);
+    grid.removeMeta(openvdb::GridBase::META_FILE_MEM_BYTES);
+    grid.removeMeta(openvdb::GridBase::META_FILE_VOXEL_COUNT);
+    grid.insertMeta(openvdb::GridBase::META_FILE_BBOX_MIN, openvdb::Vec3IMetadata(st.activeBox.min().asVec3i()));
+    grid.insertMeta(openvdb::GridBase::META_FILE_BBOX_MAX, openvdb::Vec3IMetadata(st.activeBox.max().asVec3i()));
+    grid.insertMeta(openvdb::GridBase::META_FILE_MEM_BYTES, openvdb::Int64Metadata(openvdb::Int64(st.memUsage)));
+    grid.insertMeta(openvdb::GridBase::META_FILE_VOXEL_COUNT, openvdb::Int64Metadata(openvdb::Int64(st.activeVoxels)));
+}
+
 class ParallelArchive : public io::Archive {
 public:
     ParallelArchive(uint32_t compression, const PrecomputedLeaves* pre) : mPre(pre) { setCompression(compression); }
@@ -246,19 +261,27 @@ private:
         std::vector<LeafBytes> direct;
         if (pre && pre->valuesDropped) {
             direct.resize(leafCount);
-            for (size_t i = 0; i < leafCount; ++i) {
-                const auto it = pre->leaves.find(&leaves.leaf(i));
-                if (it == pre->leaves.end()) throw std::logic_error("a leaf without values has no bytes");
-                direct[i] = it->second;
-                delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(direct[i].size - kMaskBytes - 1));
-            }
             if (pre->streamed) {  // the bytes in the file must be the tree's leaves in the tree's order
                 if (!sink) throw std::logic_error("streamed leaves need a sink");
-                if (pre->streamedOrder.size() != leafCount) throw std::logic_error("the streamed leaves are not the tree's");
-                for (size_t i = 0; i < leafCount; ++i)
-                    if (leaves.leaf(i).origin() != pre->streamedOrder[i]) throw std::logic_error("the streamed leaves are not in the tree's order");
+                if (pre->streamedOrder.size() != leafCount || pre->streamedSizes.size() != leafCount)
+                    throw std::logic_error("the streamed leaves are not the tree's");
             }
+            // In parallel (each index its own entries): 10-12 ms of the 0.005 frame's write, serial.
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount, 4096), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t i = r.begin(); i != r.end(); ++i) {
+                    const FloatLeaf& leaf = leaves.leaf(i);
+                    if (pre->streamed) {  // in the file already: only the size is needed
+                        if (leaf.origin() != pre->streamedOrder[i]) throw std::logic_error("the streamed leaves are not in the tree's order");
+                        direct[i] = LeafBytes{nullptr, pre->streamedSizes[i]};
+                    } else {
+                        const auto it = pre->leaves.find(&leaf);
+                        if (it == pre->leaves.end()) throw std::logic_error("a leaf without values has no bytes");
+                        direct[i] = it->second;
+                    }
+                    delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                    if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(direct[i].size - kMaskBytes - 1));
+                }
+            });
         }
         if (direct.empty()) tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
@@ -322,7 +345,11 @@ private:
         const auto copy = openvdb::ConstPtrCast<openvdb::GridBase>(grid.copyGrid());  // shallow
         copy->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, delayed);
         if (io::getWriteGridStatsMetadata(os)) {
-            copy->addStatsMetadata();
+            const PrecomputedLeaves::GridStatistics* known = nullptr;
+            if (mPre)
+                for (const auto& st : mPre->gridStatistics)
+                    if (st.grid == &grid) known = &st;
+            insertStatsMetadata(*copy, known ? *known : evalGridStatistics(grid));
             if (mPre && mPre->valuesDropped && leafCount > 0) {
                 // Grid::memUsage of the tree with its leaves' value buffers, as the file of the
                 // full tree says (LeafBuffer::memUsage adds SIZE values where they are allocated).
@@ -607,6 +634,16 @@ void serializeInto(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const
 }
 
 }  // namespace
+
+PrecomputedLeaves::GridStatistics evalGridStatistics(const openvdb::GridBase& grid)
+{
+    // The bounding box and the memory are serial walks of the tree, the count a parallel one.
+    PrecomputedLeaves::GridStatistics st;
+    st.grid = &grid;
+    tbb::parallel_invoke([&] { st.activeBox = grid.evalActiveVoxelBoundingBox(); }, [&] { st.memUsage = grid.memUsage(); },
+                         [&] { st.activeVoxels = grid.activeVoxelCount(); });
+    return st;
+}
 
 bool fastVdbWriterAvailable() { return kFastWriterVerified; }
 

@@ -90,9 +90,24 @@ struct PrecomputedLeaves {
     /// The leaves' bytes are in the file already, in this order of their origins (a streamed
     /// frame, fill.cpp): the sink gets every byte of the file but theirs, which the caller puts
     /// after those (io::AtomicFile::prepend); serializeVdb checks that the order is the tree's.
+    /// Their sizes are in streamedSizes, in the same order (@a leaves need not hold them).
     bool streamed = false;
     std::vector<openvdb::Coord> streamedOrder;
+    std::vector<size_t> streamedSizes;
+    /// GridBase::addStatsMetadata's values of grids that the caller has evaluated already (the
+    /// cloud fill's buildGrids, side by side), their trees unchanged since: the writer takes them
+    /// instead of walking each tree three times more (15 ms of the 0.005 frame's write).
+    struct GridStatistics {
+        const void* grid = nullptr;  ///< the openvdb::GridBase they are of
+        openvdb::CoordBBox activeBox;
+        openvdb::Index64 memUsage = 0, activeVoxels = 0;
+    };
+    std::vector<GridStatistics> gridStatistics;
 };
+
+/// @a grid's statistics as GridBase::addStatsMetadata evaluates them (OpenVDB 10, Grid.cc), the
+/// bounding box, the memory and the count side by side.
+PrecomputedLeaves::GridStatistics evalGridStatistics(const openvdb::GridBase& grid);
 
 /// File metadata that pads the head of a one-float-grid file (everything before its leaf data:
 /// header, metadata, descriptor, grid metadata, transform, topology) to whole kHeadBlock blocks: a
