@@ -2,7 +2,7 @@
 ///
 /// cloud() runs the frame loop of `voxnoise cloud` (tools/cli/cmd_cloud.cpp) on the same library
 /// calls: loadSceneFile / parseScene, estimateMemory against the budget, the other-scene check,
-/// removeStaleTemporaries, frameComplete for the rerun skip and FrameSequenceWriter, which writes
+/// removeStaleTemporaries, FrameSequenceWriter (its alreadyComplete for the rerun skip), which writes
 /// each frame through io::AtomicFile.  So its files hold the command line's voxels (the bytes too,
 /// but the header's random UUID).  It does not install the command line's signal handlers (they
 /// would exit the interpreter, or Blender): Ctrl-C raises KeyboardInterrupt once the frame in
@@ -120,12 +120,7 @@ py::list cloud(const volumes::Scene& scene, const std::string& outDir, int first
         FrameSequenceWriter writer([&](const FrameStats& st, const std::string& file) { report({st, file, false}); });
         for (int frame = first; frame <= last && !pyError; ++frame) {
             const std::string file = outputFile(frame);
-            // As voxnoise cloud: no forked read of a frame in place while the writer runs TBB (and
-            // the frame before reports before a skipped one).
-            std::error_code ec;
-            const bool inPlace = !force && std::filesystem::exists(file, ec);
-            if (inPlace) writer.finish();
-            if (inPlace && frameComplete(file, scene, frame)) {
+            if (!force && writer.alreadyComplete(scene, frame, file)) {
                 FrameResult r;
                 r.stats.frame = frame;
                 r.file = file;

@@ -406,14 +406,7 @@ int runCloud(const CloudOptions& o)
         writer.setProgress([&progress](int frame, uint64_t done, uint64_t all, double secs) { progress.leaves(frame, done, all, secs); });
     for (int frame = first; frame <= last; ++frame) {
         const std::string file = outputFile(frame);
-        // Reading a frame in place forks a reader (grid_io.cpp), which must not happen while the
-        // writer's thread runs TBB (the fork could copy a held scheduler lock, or the read fall
-        // back to this process): where there is a file to read, the write in flight ends first
-        // (and so the frame before reports before a skipped one).
-        std::error_code ec;
-        const bool inPlace = !o.force && std::filesystem::exists(file, ec);
-        if (inPlace) writer.finish();
-        if (inPlace && (tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame))) {
+        if (!o.force && writer.alreadyComplete(scene, frame, file, tile)) {
             ++skipped;
             progress.line("frame " + std::to_string(frame) + ": " + file + " is complete for this scene, skipped (--force redoes it)");
             continue;

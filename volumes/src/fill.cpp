@@ -1,6 +1,7 @@
 /// @file fill.cpp  The sparse fill (TBB over 8^3 leaves, batch noise per leaf) and the atomic .vdb writer.
 #include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/tiles.h>
 #include <voxnoise/volumes/velocity.h>
 
 #include <voxnoise/io/atomic_file.h>
@@ -2057,6 +2058,14 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 }
 
 void FrameSequenceWriter::finish() { mImpl->collect(); }
+
+bool FrameSequenceWriter::alreadyComplete(const Scene& scene, int frame, const std::string& file, const Tile& tile)
+{
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return false;
+    finish();
+    return tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame);
+}
 
 void FrameSequenceWriter::setProgress(Progress progress, double after)
 {

@@ -128,6 +128,12 @@ public:
     void setProgress(Progress progress, double after = 1.0);
     /// Wait for the write in flight, if any (its done() runs here); submit may follow.
     void finish();
+    /// Whether @a file holds @a frame of @a scene (@a tile's part where tiled) complete already,
+    /// as a rerun skips it (frameComplete, tileComplete).  Where there is a file to read, the
+    /// write in flight ends first: the read forks (grid_io.cpp), which must not happen while this
+    /// writer's thread runs TBB (the fork could copy a held scheduler lock, or the read fall back
+    /// to this process); and so the frame before reports before a skipped one.
+    bool alreadyComplete(const Scene& scene, int frame, const std::string& file, const Tile& tile = Tile{});
 
 private:
     struct Impl;
