@@ -29,9 +29,9 @@ void checkSpec(const noise::NoiseSpec& s, int dims)
     if (s.variant != noise::Variant::Modified)
         throw std::invalid_argument(std::string("the GPU has GLSL twins of 'modified' noise only, not '") +
                                     noise::toString(s.variant) + "'");
-    if (s.mode == noise::Mode::Factored)
+    if (s.mode == noise::Mode::Factored || s.mode == noise::Mode::Rows)
         throw std::invalid_argument("the GPU evaluates modified noise 'direct' (in the shader) or 'table' (from the "
-                                    "texture); 'factored' has no GLSL twin");
+                                    "texture); '" + std::string(noise::toString(s.mode)) + "' has no GLSL twin");
 }
 
 }  // namespace

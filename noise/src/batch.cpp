@@ -315,7 +315,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
 {
     const KernelTable& kt = table();
     const int dims = noise.dims();
-    if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
+    if (!kt.grid || !gridVectorised(noise.spec(), dims)) return false;
     if (g.count[0] <= 0 || g.count[1] <= 0 || g.count[2] <= 0) return true;
     const NoiseSpec& ns = noise.spec();
     Scratch& sc = scratch();
@@ -325,6 +325,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
     simd::GridJob job{};
     job.dims = dims;
     job.hash = hashId(ns.hash);
+    job.rows = ns.mode == Mode::Rows;
     job.n[1] = g.count[1];
     job.n[2] = g.count[2];
     job.scratch = sc.kernel.data();
@@ -676,6 +677,12 @@ bool batchVectorised(const NoiseSpec& spec, int dims)
            (dims == 3 || dims == 4);
 }
 
+bool gridVectorised(const NoiseSpec& spec, int dims)
+{
+    return batchVectorised(spec, dims) || (spec.variant == Variant::Modified && spec.mode == Mode::Rows &&
+                                           spec.precision == Precision::Float && (dims == 3 || dims == 4));
+}
+
 void evalGrid(const Fractal& fractal, const GridSpec& grid, float* out)
 {
     if (!simdGrid(fractal.noise(), &fractal, grid, out)) gridLoop(fractal, grid, out);
@@ -702,7 +709,7 @@ bool AxisSplits::assign(const Noise& noise, int axis, const double* q, size_t n)
     if (!mImpl) mImpl = std::make_unique<Impl>();
     mImpl->n = 0;
     const KernelTable& kt = table();
-    if (!kt.grid || !batchVectorised(noise.spec(), noise.dims()) || axis < 0 || axis >= noise.dims()) return false;
+    if (!kt.grid || !gridVectorised(noise.spec(), noise.dims()) || axis < 0 || axis >= noise.dims()) return false;
     for (size_t i = 0; i < n; ++i)
         if (!std::isfinite(q[i])) return false;  // simdGrid's gridFinite: such a grid takes the scalar loop
     // prepGridAxes' split of the same coordinates (q = p for noise alone): the same kernel call
@@ -716,11 +723,12 @@ bool evalGridSplit(const Noise& noise, const AxisSplits* const* axes, const int*
 {
     const KernelTable& kt = table();
     const int dims = noise.dims();
-    if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
+    if (!kt.grid || !gridVectorised(noise.spec(), dims)) return false;
     if (count[0] <= 0 || count[1] <= 0 || count[2] <= 0) return true;
     simd::GridJob job{};
     job.dims = dims;
     job.hash = hashId(noise.spec().hash);
+    job.rows = noise.spec().mode == Mode::Rows;
     job.n[0] = count[0];
     job.n[1] = count[1];
     job.n[2] = count[2];

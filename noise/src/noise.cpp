@@ -62,6 +62,7 @@ const char* toString(Mode m)
         case Mode::Direct: return "direct";
         case Mode::Factored: return "factored";
         case Mode::Table: return "table";
+        case Mode::Rows: return "rows";
     }
     return "?";
 }
@@ -81,7 +82,7 @@ std::optional<Hash> parseHash(const std::string& s)
 }
 std::optional<Mode> parseMode(const std::string& s)
 {
-    for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table})
+    for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table, Mode::Rows})
         if (s == toString(m)) return m;
     return std::nullopt;
 }
@@ -98,7 +99,7 @@ std::string variantNames()
     return r;
 }
 std::string hashNames() { return "bbs61, perm289, pcg"; }
-std::string modeNames() { return "direct, factored, table"; }
+std::string modeNames() { return "direct, factored, table, rows"; }
 
 uint64_t hashPeriod(Hash h)
 {
@@ -110,7 +111,7 @@ uint64_t hashPeriod(Hash h)
     return 0;
 }
 
-int modeMinDims(Mode m) { return m == Mode::Direct ? 1 : (m == Mode::Factored ? 3 : 2); }
+int modeMinDims(Mode m) { return m == Mode::Direct ? 1 : (m == Mode::Factored ? 3 : 2); }  // table, rows: 2
 
 void validate(const NoiseSpec& spec, int dims)
 {
@@ -257,6 +258,8 @@ double modifiedKernel(const Noise& self, const double* p, const uint64_t* period
         raw = modifiedRawDirectShared<RealT, HashT, N>(s);
     } else if constexpr (M == Mode::Factored) {
         raw = modifiedRawFactored<RealT, HashT, N>(s);
+    } else if constexpr (M == Mode::Rows) {
+        raw = modifiedRawRows<RealT, HashT, N>(s);
     } else {
         raw = modifiedRawTable<RealT, HashT, N>(*self.table(), s);
     }
@@ -589,6 +592,8 @@ Noise::KernelFn pickHashed(const NoiseSpec& spec)
             if (spec.mode == Mode::Direct) return &modifiedKernel<RealT, HashT, N, Mode::Direct>;
             if constexpr (N >= 3)
                 if (spec.mode == Mode::Factored) return &modifiedKernel<RealT, HashT, N, Mode::Factored>;
+            if constexpr (N >= 2)
+                if (spec.mode == Mode::Rows) return &modifiedKernel<RealT, HashT, N, Mode::Rows>;
             if constexpr (N >= 2 && HashT::kRing < 65536)
                 if (spec.mode == Mode::Table) return &modifiedKernel<RealT, HashT, N, Mode::Table>;
             break;
@@ -667,6 +672,10 @@ bool hasGradient(const NoiseSpec& spec, int dims)
 double Noise::evalGrad(const double* p, const uint64_t* period, double* grad) const
 {
     if (!mGradFn) {
+        if (mSpec.variant == Variant::Modified && mSpec.mode == Mode::Rows)
+            throw std::invalid_argument(
+                "mode 'rows' has no analytic gradient yet; use --mode direct (the same noise, other last bits) "
+                "where a gradient is needed");
         if (mSpec.variant == Variant::Modified && mSpec.mode == Mode::Table)
             throw std::invalid_argument(
                 "mode 'table' has no analytic gradient (its bilinear texels have a slope that jumps at every "

@@ -254,9 +254,14 @@ void registerAll()
     // The 0.005 frame's noise boxes (fill.cpp octaveBox): a run of 8 leaves along x over one leaf's
     // 8 x 8 cross-section (64 x 8 x 8, 4D at one time), at the six octaves' lattice cells of
     // 200 / 2^k voxels (voxel 0.005, frequency 1, lacunarity 2); each call a new place.
+    // Mode rows (the same boxes, modifiedRawRows' order) as fillbox/modified/4d/rows/octaveK.
+    for (Mode mode : {Mode::Direct, Mode::Rows})
     for (int k = 0; k < 6; ++k) {
-        benchmark::RegisterBenchmark(("fillbox/modified/4d/octave" + std::to_string(k)).c_str(), [k](benchmark::State& st) {
-            const Noise n(NoiseSpec{}, 4);
+        const std::string name = std::string("fillbox/modified/4d/") + (mode == Mode::Rows ? "rows/" : "") + "octave" + std::to_string(k);
+        benchmark::RegisterBenchmark(name.c_str(), [k, mode](benchmark::State& st) {
+            NoiseSpec ns;
+            ns.mode = mode;
+            const Noise n(ns, 4);
             float* out = outBuffer().data();
             GridSpec g;
             g.dims = 4;
@@ -275,7 +280,7 @@ void registerAll()
                 benchmark::ClobberMemory();
             }
             st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(g.size()));
-            st.SetLabel(batchLabel(n));
+            st.SetLabel(gridVectorised(n.spec(), 4) ? batchTarget() : "scalar loop");
         });
     }
     benchmark::RegisterBenchmark("grid64/fbm6/modified/3d/batch", [](benchmark::State& st) {

@@ -111,7 +111,7 @@ std::vector<NoiseSpec> allSpecs(int dims)
 {
     std::vector<NoiseSpec> r;
     for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
-        for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table})
+        for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table, Mode::Rows})
             for (Precision p : {Precision::Float, Precision::Double}) {
                 NoiseSpec s;
                 s.hash = h;
@@ -175,6 +175,14 @@ TEST(Batch, TargetIsReported)
     NoiseSpec d;
     d.precision = Precision::Double;
     EXPECT_FALSE(batchVectorised(d, 3));
+    EXPECT_FALSE(gridVectorised(d, 3));
+    NoiseSpec rows;
+    rows.mode = Mode::Rows;
+    EXPECT_FALSE(batchVectorised(rows, 3));  // its points take the scalar loop
+    EXPECT_TRUE(gridVectorised(rows, 3));
+    EXPECT_TRUE(gridVectorised(rows, 4));
+    rows.precision = Precision::Double;
+    EXPECT_FALSE(gridVectorised(rows, 4));
 }
 
 TEST(Batch, NoiseGridEqualsPointEvaluator)
@@ -196,9 +204,11 @@ TEST(Batch, NoiseGridEqualsPointEvaluator)
 TEST(Batch, PeriodicNoiseGrid)
 {
     for (int dims : {3, 4})
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg}) {
+        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+            for (Mode mode : {Mode::Direct, Mode::Rows}) {
             NoiseSpec spec;
             spec.hash = h;
+            spec.mode = mode;
             spec.period = {5, 7, 3, 2};
             if (dims == 3) spec.period[3] = 0;
             const Noise noise(spec, dims);
@@ -222,9 +232,11 @@ TEST(Batch, GridOfSplitAxesEqualsPointEvaluator)
     std::uniform_real_distribution<double> u(-40.0, 40.0);
     for (int dims : {3, 4})
         for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
-            for (bool periodic : {false, true}) {
+            for (bool periodic : {false, true})
+                for (Mode mode : {Mode::Direct, Mode::Rows}) {
                 NoiseSpec spec;
                 spec.hash = h;
+                spec.mode = mode;
                 if (periodic) spec.period = {5, 7, 3, uint64_t(dims == 4 ? 2 : 0)};
                 const Noise noise(spec, dims);
                 std::vector<double> q[4];
@@ -299,9 +311,11 @@ TEST(Batch, FractalGridEqualsPointEvaluator)
     };
     for (int dims : {3, 4})
         for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
-            for (const Case& c : cases) {
+            for (const Case& c : cases)
+                for (Mode mode : {Mode::Direct, Mode::Rows}) {
                 NoiseSpec ns;
                 ns.hash = h;
+                ns.mode = mode;
                 if (c.periodic) ns.period = {4, 6, 3, dims == 4 ? 5u : 0u};
                 FractalSpec fs;
                 fs.kind = c.kind;

@@ -45,6 +45,7 @@ std::vector<Mode> modesFor(Hash h, int n)
     std::vector<Mode> m = {Mode::Direct};
     if (n >= 3) m.push_back(Mode::Factored);
     if (n >= 2 && h != Hash::Pcg) m.push_back(Mode::Table);
+    if (n >= 2) m.push_back(Mode::Rows);
     return m;
 }
 
@@ -74,6 +75,10 @@ TEST(Modified, SpecSpotValuesFloatAndFactored)
             if (n >= 3) {
                 EXPECT_NEAR(evalAt(r.h, Mode::Factored, Precision::Double, prefix(kSpotPoint, n)), r.v[n - 1], 1e-12);
                 EXPECT_NEAR(evalAt(r.h, Mode::Factored, Precision::Float, prefix(kSpotPoint, n)), r.v[n - 1], 2e-6);
+            }
+            if (n >= 2) {
+                EXPECT_NEAR(evalAt(r.h, Mode::Rows, Precision::Double, prefix(kSpotPoint, n)), r.v[n - 1], 1e-12);
+                EXPECT_NEAR(evalAt(r.h, Mode::Rows, Precision::Float, prefix(kSpotPoint, n)), r.v[n - 1], 2e-6);
             }
         }
 }
@@ -127,6 +132,39 @@ TEST(Modified, FactoredEqualsDirect)
             }
 }
 
+// Mode rows is the direct function summed in another order (modified.h, modifiedRawRows): the
+// spec's factored tolerances against direct, and other last bits (a reordering that changed
+// nothing would be a sign that the rows path is not taken).  In float it also stays in [-1, 1]
+// (the cloud fill's per-octave early exit bounds each octave by its weight).
+TEST(Modified, RowsEqualsDirect)
+{
+    std::mt19937_64 rng(8);
+    std::uniform_real_distribution<double> u(-1e4, 1e4);
+    for (Hash h : kAllHashes)
+        for (int n = 2; n <= 4; ++n)
+            for (Precision prec : kBothPrecisions) {
+                const Noise direct = makeNoise(Variant::Modified, n, h, prec, Mode::Direct);
+                const Noise rows = makeNoise(Variant::Modified, n, h, prec, Mode::Rows);
+                const double tol = prec == Precision::Double ? 1e-12 : 2e-6;
+                double worst = 0, lo = 0, hi = 0;
+                int differ = 0;
+                for (int i = 0; i < 100000; ++i) {
+                    const double p[4] = {u(rng), u(rng), u(rng), u(rng)};
+                    const double a = direct.eval(p), b = rows.eval(p);
+                    worst = std::max(worst, std::fabs(a - b));
+                    differ += a != b ? 1 : 0;
+                    lo = std::min(lo, b);
+                    hi = std::max(hi, b);
+                }
+                EXPECT_LE(worst, tol) << label(h, n, Mode::Rows, prec);
+                EXPECT_GT(differ, 0) << label(h, n, Mode::Rows, prec);
+                EXPECT_GE(lo, -1.0) << label(h, n, Mode::Rows, prec);
+                EXPECT_LE(hi, 1.0) << label(h, n, Mode::Rows, prec);
+                RecordProperty("rows_vs_direct_" + label(h, n, Mode::Rows, prec),
+                               std::to_string(worst) + ", " + std::to_string(differ) + " of 100000 differ");
+            }
+}
+
 // Range: the spec's bound |raw_n| <= n/2.  1e6 random samples per hash and dimension, double path;
 // the extremes are printed and recorded as test properties.
 TEST(Modified, RangeWithinMinusOneOne)
@@ -174,9 +212,9 @@ TEST(Modified, ZeroAtLatticePoints)
     std::uniform_int_distribution<int64_t> u(-1000000, 1000000);
     for (Hash h : kAllHashes)
         for (int n = 1; n <= 4; ++n)
-            for (Mode m : {Mode::Direct, Mode::Factored})
+            for (Mode m : {Mode::Direct, Mode::Factored, Mode::Rows})
                 for (Precision prec : kBothPrecisions) {
-                    if (m == Mode::Factored && n < 3) continue;
+                    if (m != Mode::Direct && n < modeMinDims(m)) continue;
                     const Noise noise = makeNoise(Variant::Modified, n, h, prec, m);
                     for (int i = 0; i < 2000; ++i) {
                         double p[4];

@@ -337,6 +337,48 @@ TEST(CloudCli, ThreadCountDoesNotChangeAnyVoxel)
     }
 }
 
+// Mode rows (docs/NOISE-SPEC.md, "Evaluation by x rows"): the fill's grid kernel, octave adds and
+// early exit give the restated formula through the point evaluator in that mode, bit for bit, for
+// any thread count; against mode direct the same cloud with other last bits.
+TEST(CloudCli, ModeRowsGivesItsFormulaForAnyThreadCountAndOtherLastBitsThanDirect)
+{
+    vntest::TempDir dir;
+    const std::string rows = R"({"domain": {"voxelSize": 0.05}, "noise": {"mode": "rows"}, "animation": {"frames": [7, 7]},
+        "outputs": {"temperature": true}})";
+    const std::string direct = R"({"domain": {"voxelSize": 0.05}, "animation": {"frames": [7, 7]}, "outputs": {"temperature": true}})";
+    const volumes::Scene s = volumes::parseScene(rows, "rows.json");
+    ASSERT_EQ(s.noise.mode, noise::Mode::Rows);
+    const std::string rowsPath = dir.write("rows.json", rows);
+    for (const char* threads : {"1", "2"}) {
+        const auto r = vntest::run("cloud " + rowsPath + " -o " + (dir / (std::string("r") + threads)) + " --threads " + threads, dir);
+        ASSERT_EQ(r.code, 0) << r.err;
+    }
+    ASSERT_EQ(vntest::run("cloud " + dir.write("direct.json", direct) + " -o " + (dir / "d"), dir).code, 0);
+    const auto a = vntest::readVdb(dir / "r1/cloud_0007.vdb");
+    const auto b = vntest::readVdb(dir / "r2/cloud_0007.vdb");
+    const auto d = vntest::readVdb(dir / "d/cloud_0007.vdb");
+    EXPECT_EQ(a.meta->metaValue<std::string>("voxnoise_mode"), "rows");
+    std::string why;
+    EXPECT_TRUE(vntest::sameVoxels(*a.density, *b.density, &why)) << why;
+    checkAgainstReference(s, 7, *a.density, gridOf(a, "temperature").get());
+    EXPECT_FALSE(vntest::sameVoxels(*a.density, *d.density));
+    double worst = 0;
+    uint64_t differ = 0, both = 0;
+    auto acc = d.density->getConstAccessor();
+    for (auto v = a.density->cbeginValueOn(); v; ++v) {
+        float w = 0;
+        if (!acc.probeValue(v.getCoord(), w)) continue;
+        ++both;
+        differ += w != *v ? 1 : 0;
+        worst = std::max(worst, std::fabs(double(w) - double(*v)));
+    }
+    EXPECT_GT(both, 1000u);
+    EXPECT_GT(differ, 0u);
+    EXPECT_LT(worst, 1e-4) << differ << " of " << both << " voxels differ";
+    RecordProperty("rows_vs_direct_density", std::to_string(worst) + " max, " + std::to_string(differ) + " of " +
+                                                 std::to_string(both) + " voxels differ");
+}
+
 TEST(CloudCli, RerunSkipsCompleteFramesAndForceRedoesThem)
 {
     vntest::TempDir dir;

@@ -73,7 +73,7 @@ const std::vector<Field>& fields()
 
         {"noise/variant", Type::Enum, "modified", 0, 0, false, false, variantList(), "noise function; an animated scene needs one with 4D, a loop one with axis periods (modified, value-*)"},
         {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
-        {"noise/mode", Type::Enum, "direct", 0, 0, false, false, {"direct", "factored", "table"}, "evaluation of modified noise: direct, factored (2D lookups), table (GPU-style texture)"},
+        {"noise/mode", Type::Enum, "direct", 0, 0, false, false, {"direct", "factored", "table", "rows"}, "evaluation of modified noise: direct, factored (2D lookups), table (GPU-style texture), rows (x rows of a lattice cell factored: the fastest grids, other last bits than direct)"},
         {"noise/tableRes", Type::Integer, 16, 1, 256, false, false, {}, "texels per lattice unit of mode table"},
         {"noise/precision", Type::Enum, "float", 0, 0, false, false, {"float", "double"}, "arithmetic of the noise kernels"},
         {"noise/seed", Type::Integer, 0, 0, 4294967295.0, false, false, {}, "moves the noise: adds 61 * frac(seed * alpha_a) to axis a (alpha: the R4 sequence)"},
@@ -480,6 +480,9 @@ Scene build(const Context& cx, const json& j)
         if (s.noise.mode == noise::Mode::Table && s.noise.variant == noise::Variant::Modified)
             cx.fail("/noise/mode", "\"table\" has no analytic gradient (its bilinear texels have no continuous slope), which "
                                    "/velocity/enabled needs; use direct or factored, or turn the velocity off");
+        if (s.noise.mode == noise::Mode::Rows && s.noise.variant == noise::Variant::Modified)
+            cx.fail("/noise/mode", "\"rows\" has no analytic gradient yet, which /velocity/enabled needs; use direct (the "
+                                   "same noise, other last bits) or factored, or turn the velocity off");
         cx.fail("/noise/variant", std::string("\"") + noise::toString(s.noise.variant) +
                                       "\" has no analytic gradient, which /velocity/enabled needs (the curl of the potential); "
                                       "use modified (direct or factored) or improved, or turn the velocity off");

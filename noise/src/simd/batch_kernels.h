@@ -27,11 +27,12 @@ struct AxisData {
     const float* s;
 };
 
-/// One octave of modified noise (float, direct) on a regular grid, z fastest:
+/// One octave of modified noise (float, direct or by rows) on a regular grid, z fastest:
 /// out[(i * n[1] + j) * n[2] + k] = (2/N) raw_N at corners/fractions (x[i], y[j], z[k], w[0]).
 struct GridJob {
     int dims;           ///< 3 or 4
     int hash;           ///< HashId
+    bool rows;          ///< mode `rows` (modifiedRawRows' order), else direct
     int n[3];
     AxisData axis[4];   ///< axis[3] has one entry (the time slice) when dims == 4
     float* out;

@@ -332,89 +332,146 @@ inline __attribute__((always_inline)) void cachedRows(const GridJob& job, size_t
 }
 #endif
 
+/// The scratch arrays of a grid chunk (gridDirect, gridRows), kArrayStride words apart.
+struct GridScratch {
+    float *sFy, *sFy1, *sSy, *sFz, *sFz1, *sSz;
+    uint32_t *sY0, *sY1, *sZ0, *sZ1;
+    uint32_t* sT;   ///< kTerms arrays of the partial chain hash, term index = (c >> 1)
+    uint32_t* cXm;  ///< gridDirect: per corner the sign of the x term; gridRows: G_0, R_0, G_1, R_1
+    float *cTy, *cTz, *cTw;
+    explicit GridScratch(uint32_t* scratch, int corners)
+    {
+        sFy = reinterpret_cast<float*>(scratch);
+        sFy1 = sFy + kArrayStride;
+        sSy = sFy1 + kArrayStride;
+        sFz = sSy + kArrayStride;
+        sFz1 = sFz + kArrayStride;
+        sSz = sFz1 + kArrayStride;
+        sY0 = scratch + 6 * kArrayStride;
+        sY1 = sY0 + kArrayStride;
+        sZ0 = sY1 + kArrayStride;
+        sZ1 = sZ0 + kArrayStride;
+        sT = sZ1 + kArrayStride;
+        cXm = sT + 8 * kArrayStride;
+        cTy = reinterpret_cast<float*>(cXm + size_t(corners) * kArrayStride);  // signed y term
+        cTz = cTy + size_t(corners) * kArrayStride;                              // signed z term
+        cTw = cTz + size_t(corners) * kArrayStride;                              // signed w term (4D)
+    }
+};
+
+/// The time slice of a 4D grid: P of its two lattice rows, f, f - 1 and the fade.
+struct GridTime {
+    uint32_t pw[2] = {0, 0};
+    float fw[2] = {0, 0};
+    float sw = 0;
+};
+
+template <class HashT, int N>
+inline GridTime gridTime(const GridJob& job)
+{
+    GridTime t;
+    if constexpr (N == 4) {
+        t.pw[0] = HashT::perm(job.axis[3].i0[0]);
+        t.pw[1] = HashT::perm(job.axis[3].i1[0]);
+        t.fw[0] = job.axis[3].f[0];
+        t.fw[1] = job.axis[3].fm1[0];
+        t.sw = job.axis[3].s[0];
+    }
+    return t;
+}
+
+/// Lanes m0 .. m0 + len of the yz plane into the scratch (padded to whole vectors with valid
+/// lattice data, never stored), and per lane and yz(w) corner the partial chain P(y + P(z (+ P(w)))).
+template <class HashT, int N>
+inline void gridPlane(const GridJob& job, const GridScratch& g, const GridTime& tm, size_t m0, size_t len, size_t padded)
+{
+    constexpr int kTerms = 1 << (N - 1);
+    const AxisData& Y = job.axis[1];
+    const AxisData& Z = job.axis[2];
+    const size_t nz = size_t(job.n[2]);
+    // Lane l is plane index m0 + l = j nz + k: copy the z data in runs, the y data per run.
+    size_t l = 0, j = m0 / nz, k = m0 % nz;
+    while (l < len) {
+        const size_t run = (nz - k < len - l) ? nz - k : len - l;
+        const float fy = Y.f[j], fy1 = Y.fm1[j], sy = Y.s[j];
+        const uint32_t y0 = Y.i0[j], y1 = Y.i1[j];
+        for (size_t r = 0; r < run; ++r) {  // short runs: plain loops, not library calls
+            g.sFz[l + r] = Z.f[k + r];
+            g.sFz1[l + r] = Z.fm1[k + r];
+            g.sSz[l + r] = Z.s[k + r];
+            g.sZ0[l + r] = Z.i0[k + r];
+            g.sZ1[l + r] = Z.i1[k + r];
+            g.sFy[l + r] = fy;
+            g.sFy1[l + r] = fy1;
+            g.sSy[l + r] = sy;
+            g.sY0[l + r] = y0;
+            g.sY1[l + r] = y1;
+        }
+        l += run;
+        k = 0;
+        ++j;
+    }
+    for (; l < padded; ++l) {
+        g.sFy[l] = g.sFy1[l] = g.sSy[l] = g.sFz[l] = g.sFz1[l] = g.sSz[l] = 0.0f;
+        g.sY0[l] = g.sY1[l] = g.sZ0[l] = g.sZ1[l] = 0;
+    }
+    for (size_t v = 0; v < padded; v += kLanes) {
+        const VecU y[2] = {loadU(g.sY0 + v), loadU(g.sY1 + v)};
+        const VecU z[2] = {loadU(g.sZ0 + v), loadU(g.sZ1 + v)};
+        if constexpr (N == 3) {
+            const VecU pz[2] = {HashT::perm(z[0]), HashT::perm(z[1])};
+            for (int t = 0; t < kTerms; ++t)  // t bit 0: y offset, bit 1: z offset
+                storeU(g.sT + size_t(t) * kArrayStride + v, HashT::perm(y[t & 1] + pz[t >> 1]));
+        } else {
+            VecU pzw[4];
+            for (int q = 0; q < 4; ++q) pzw[q] = HashT::perm(z[q & 1] + tm.pw[q >> 1]);
+            for (int t = 0; t < kTerms; ++t)  // t bits: y, z, w offsets
+                storeU(g.sT + size_t(t) * kArrayStride + v, HashT::perm(y[t & 1] + pzw[t >> 1]));
+        }
+    }
+}
+
+/// One x row of a chunk's values into the grid's output, the last vector cut to len lanes.
+inline void storeRowVec(float* row, size_t l, size_t len, VecF val)
+{
+    if (l + kLanes <= len) {
+        storeF(row + l, val);
+    } else {
+        float tmp[kLanes];
+        storeF(tmp, val);
+        std::memcpy(row + l, tmp, (len - l) * sizeof(float));
+    }
+}
+
 template <class HashT, int N>
 void gridDirect(const GridJob& job)
 {
     constexpr int kCorners = 1 << N;
-    constexpr int kTerms = 1 << (N - 1);  // corners of the yz(w) sub-cell
     const AxisData& X = job.axis[0];
-    const AxisData& Y = job.axis[1];
-    const AxisData& Z = job.axis[2];
     const size_t nx = size_t(job.n[0]), ny = size_t(job.n[1]), nz = size_t(job.n[2]);
     const size_t plane = ny * nz;
-    float* const sFy = reinterpret_cast<float*>(job.scratch);
-    float* const sFy1 = sFy + kArrayStride;
-    float* const sSy = sFy1 + kArrayStride;
-    float* const sFz = sSy + kArrayStride;
-    float* const sFz1 = sFz + kArrayStride;
-    float* const sSz = sFz1 + kArrayStride;
-    uint32_t* const sY0 = job.scratch + 6 * kArrayStride;
-    uint32_t* const sY1 = sY0 + kArrayStride;
-    uint32_t* const sZ0 = sY1 + kArrayStride;
-    uint32_t* const sZ1 = sZ0 + kArrayStride;
-    uint32_t* const sT = sZ1 + kArrayStride;           // kTerms arrays, term index = (c >> 1)
-    uint32_t* const cXm = sT + 8 * kArrayStride;       // per corner: sign mask of the x term
-    float* const cTy = reinterpret_cast<float*>(cXm + kCorners * kArrayStride);  // signed y term
-    float* const cTz = cTy + kCorners * kArrayStride;  // signed z term
-    float* const cTw = cTz + kCorners * kArrayStride;  // signed w term (4D)
-
-    uint32_t pw[2] = {0, 0};
-    float fw[2] = {0, 0}, sw = 0;
-    if constexpr (N == 4) {
-        pw[0] = HashT::perm(job.axis[3].i0[0]);
-        pw[1] = HashT::perm(job.axis[3].i1[0]);
-        fw[0] = job.axis[3].f[0];
-        fw[1] = job.axis[3].fm1[0];
-        sw = job.axis[3].s[0];
-    }
+    const GridScratch gs(job.scratch, kCorners);
+    float* const sFy = gs.sFy;
+    float* const sFy1 = gs.sFy1;
+    float* const sSy = gs.sSy;
+    float* const sFz = gs.sFz;
+    float* const sFz1 = gs.sFz1;
+    float* const sSz = gs.sSz;
+    uint32_t* const sT = gs.sT;
+    uint32_t* const cXm = gs.cXm;
+    float* const cTy = gs.cTy;
+    float* const cTz = gs.cTz;
+    float* const cTw = gs.cTw;
+    const GridTime tm = gridTime<HashT, N>(job);
+    const float* const fw = tm.fw;
+    const float sw = tm.sw;
 
     // 4D caches 64 arrays per lane: half the chunk keeps them in a 48 KiB L1.
     constexpr size_t kChunk = N == 4 ? kChunkLanes / 2 : kChunkLanes;
     for (size_t m0 = 0; m0 < plane; m0 += kChunk) {
         const size_t len = (plane - m0 < kChunk) ? plane - m0 : kChunk;
         const size_t padded = (len + kLanes - 1) / kLanes * kLanes;
-        // Lane l is plane index m0 + l = j nz + k: copy the z data in runs, the y data per run.
-        {
-            size_t l = 0, j = m0 / nz, k = m0 % nz;
-            while (l < len) {
-                const size_t run = (nz - k < len - l) ? nz - k : len - l;
-                const float fy = Y.f[j], fy1 = Y.fm1[j], sy = Y.s[j];
-                const uint32_t y0 = Y.i0[j], y1 = Y.i1[j];
-                for (size_t r = 0; r < run; ++r) {  // short runs: plain loops, not library calls
-                    sFz[l + r] = Z.f[k + r];
-                    sFz1[l + r] = Z.fm1[k + r];
-                    sSz[l + r] = Z.s[k + r];
-                    sZ0[l + r] = Z.i0[k + r];
-                    sZ1[l + r] = Z.i1[k + r];
-                    sFy[l + r] = fy;
-                    sFy1[l + r] = fy1;
-                    sSy[l + r] = sy;
-                    sY0[l + r] = y0;
-                    sY1[l + r] = y1;
-                }
-                l += run;
-                k = 0;
-                ++j;
-            }
-            for (; l < padded; ++l) {  // padding lanes: any valid lattice data, never stored
-                sFy[l] = sFy1[l] = sSy[l] = sFz[l] = sFz1[l] = sSz[l] = 0.0f;
-                sY0[l] = sY1[l] = sZ0[l] = sZ1[l] = 0;
-            }
-        }
-        for (size_t l = 0; l < padded; l += kLanes) {
-            const VecU y[2] = {loadU(sY0 + l), loadU(sY1 + l)};
-            const VecU z[2] = {loadU(sZ0 + l), loadU(sZ1 + l)};
-            if constexpr (N == 3) {
-                const VecU pz[2] = {HashT::perm(z[0]), HashT::perm(z[1])};
-                for (int t = 0; t < kTerms; ++t)  // t bit 0: y offset, bit 1: z offset
-                    storeU(sT + size_t(t) * kArrayStride + l, HashT::perm(y[t & 1] + pz[t >> 1]));
-            } else {
-                VecU pzw[4];
-                for (int q = 0; q < 4; ++q) pzw[q] = HashT::perm(z[q & 1] + pw[q >> 1]);
-                for (int t = 0; t < kTerms; ++t)  // t bits: y, z, w offsets
-                    storeU(sT + size_t(t) * kArrayStride + l, HashT::perm(y[t & 1] + pzw[t >> 1]));
-            }
-        }
+        gridPlane<HashT, N>(job, gs, tm, m0, len, padded);
         bool cached = false;
         uint32_t cx0 = 0, cx1 = 0;
         for (size_t i = 0; i < nx; ++i) {
@@ -444,13 +501,7 @@ void gridDirect(const GridJob& job)
                         v[c] = dot;
                     }
                     const VecF val = splatF(2.0f / float(N)) * nestedLerp<N>(v, s);
-                    if (l + kLanes <= len) {
-                        storeF(row + l, val);
-                    } else {
-                        float tmp[kLanes];
-                        storeF(tmp, val);
-                        std::memcpy(row + l, tmp, (len - l) * sizeof(float));
-                    }
+                    storeRowVec(row, l, len, val);
                 }
                 continue;
             }
@@ -510,15 +561,78 @@ void gridDirect(const GridJob& job)
                     v[c] = dot;
                 }
                 const VecF val = splatF(2.0f / float(N)) * nestedLerp<N>(v, s);
-                if (l + kLanes <= len) {
-                    storeF(row + l, val);
-                } else {
-                    float tmp[kLanes];
-                    storeF(tmp, val);
-                    std::memcpy(row + l, tmp, (len - l) * sizeof(float));
-                }
+                storeRowVec(row, l, len, val);
             }
 #endif
+        }
+    }
+}
+
+/// Mode `rows` on a grid (modified.h's modifiedRawRows, operation for operation): per x lattice
+/// cell and lane the face values G_0, R_0, G_1, R_1 (the corner hashes' last permutation, the
+/// signed y, z (, w) terms summed and blended by nested lerps over y, z (, w)); then each x row
+/// of the cell is lerp(s_x, f_x G_0 + R_0, (f_x - 1) G_1 + R_1) times 2/N: five products and adds
+/// per voxel instead of the direct order's 16 dots and 15 lerps.
+template <class HashT, int N>
+void gridRows(const GridJob& job)
+{
+    constexpr int kTerms = 1 << (N - 1);
+    const AxisData& X = job.axis[0];
+    const size_t nx = size_t(job.n[0]), ny = size_t(job.n[1]), nz = size_t(job.n[2]);
+    const size_t plane = ny * nz;
+    const GridScratch gs(job.scratch, 1 << N);
+    const GridTime tm = gridTime<HashT, N>(job);
+    float* const cG0 = reinterpret_cast<float*>(gs.cXm);
+    float* const cR0 = cG0 + kArrayStride;
+    float* const cG1 = cR0 + kArrayStride;
+    float* const cR1 = cG1 + kArrayStride;
+    const VecF one = splatF(1.0f), half = splatF(2.0f / float(N));
+    for (size_t m0 = 0; m0 < plane; m0 += kChunkLanes) {
+        const size_t len = (plane - m0 < kChunkLanes) ? plane - m0 : kChunkLanes;
+        const size_t padded = (len + kLanes - 1) / kLanes * kLanes;
+        gridPlane<HashT, N>(job, gs, tm, m0, len, padded);
+        bool cached = false;
+        uint32_t cx0 = 0, cx1 = 0;
+        for (size_t i = 0; i < nx; ++i) {
+            const uint32_t x[2] = {X.i0[i], X.i1[i]};
+            if (!cached || x[0] != cx0 || x[1] != cx1) {
+                const VecF dw[2] = {splatF(tm.fw[0]), splatF(tm.fw[1])};
+                for (size_t l = 0; l < padded; l += kLanes) {
+                    const VecF dy[2] = {loadF(gs.sFy + l), loadF(gs.sFy1 + l)};
+                    const VecF dz[2] = {loadF(gs.sFz + l), loadF(gs.sFz1 + l)};
+                    VecF s[3] = {loadF(gs.sSy + l), loadF(gs.sSz + l), splatF(tm.sw)};
+                    VecF face[2][2];
+#pragma GCC unroll 2
+                    for (int o = 0; o < 2; ++o) {
+                        VecF gx[kTerms], r[kTerms];
+#pragma GCC unroll 8
+                        for (int t = 0; t < kTerms; ++t) {  // corner c = o + 2 t
+                            const VecU nh = lastNot<HashT>(loadU(gs.sT + size_t(t) * kArrayStride + l), x[o]);
+                            gx[t] = signedTerm<0>(nh, one);
+                            VecF d = signedTerm<1>(nh, dy[t & 1]);
+                            d = d + signedTerm<2>(nh, dz[(t >> 1) & 1]);
+                            if constexpr (N == 4) d = d + signedTerm<3>(nh, dw[(t >> 2) & 1]);
+                            r[t] = d;
+                        }
+                        face[o][0] = nestedLerp<N - 1>(gx, s);
+                        face[o][1] = nestedLerp<N - 1>(r, s);
+                    }
+                    storeF(cG0 + l, face[0][0]);
+                    storeF(cR0 + l, face[0][1]);
+                    storeF(cG1 + l, face[1][0]);
+                    storeF(cR1 + l, face[1][1]);
+                }
+                cached = true;
+                cx0 = x[0];
+                cx1 = x[1];
+            }
+            const VecF fx = splatF(X.f[i]), fx1 = splatF(X.fm1[i]), sx = splatF(X.s[i]);
+            float* const row = job.out + i * plane + m0;
+            for (size_t l = 0; l < padded; l += kLanes) {
+                const VecF a0 = fx * loadF(cG0 + l) + loadF(cR0 + l);
+                const VecF a1 = fx1 * loadF(cG1 + l) + loadF(cR1 + l);
+                storeRowVec(row, l, len, half * lerpV(sx, a0, a1));
+            }
         }
     }
 }
@@ -721,7 +835,11 @@ void byHashDims(const JobT& job)
 
 template <class HashT, int N>
 struct GridK {
-    static void run(const GridJob& j) { gridDirect<HashT, N>(j); }
+    static void run(const GridJob& j)
+    {
+        if (j.rows) gridRows<HashT, N>(j);
+        else gridDirect<HashT, N>(j);
+    }
 };
 template <class HashT, int N>
 struct PointsK {

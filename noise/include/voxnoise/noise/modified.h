@@ -1,4 +1,4 @@
-/// @file modified.h  Olano's modified noise (Graphics Hardware 2005): direct, factored and tabulated kernels.
+/// @file modified.h  Olano's modified noise (Graphics Hardware 2005): direct, by rows, factored and tabulated kernels.
 ///
 /// Kernels take the per-axis lattice split (lattice.h) and return raw_n (before the 2/n scale).
 /// Canonical evaluation order (the batch path reproduces it bit for bit):
@@ -133,6 +133,52 @@ inline RealT modifiedRawDirectShared(const AxisSplit* split)
         for (int j = 0; j < width; ++j) v[j] = lerp(s[a], v[2 * j], v[2 * j + 1]);
     }
     return v[0];
+}
+
+/// raw_n evaluated by x rows (mode `rows`, n = 2..4): the same function as modifiedRawDirect(),
+/// summed in another order, so its last bits differ (within 2e-6 in float, 1e-12 in double,
+/// test_modified.cpp).  Along x every factor of the spec's sum but f_x is fixed, so
+///     raw_n = lerp(s_x, f_x G_0 + R_0, (f_x - 1) G_1 + R_1)
+/// where, on the x face o of the cell (corners with offset o on x), G_o is the nested lerp
+/// (axis 1 innermost, as modifiedRawDirect() blends) of the x gradient signs g_x = +-1 and R_o the
+/// nested lerp of the corners' other terms ((t_y + t_z) + t_w), t_a = g_a (f_a - o_a).  It is
+/// Olano's factorisation (the spec's "Factored evaluation", a lerp of T + f Gz) turned to the x
+/// axis: a grid then computes G_0, R_0, G_1, R_1 once per lattice cell and x row of lanes, and each
+/// voxel costs two products, two adds and a lerp (batch_kernels.inc, gridRows).
+/// Order, operation for operation: f_a = RealT(split.f), s_a = fadeQuintic(f_a), f_a - 1; per
+/// face the 2^(n-1) corners c = o + 2 t (t's bit a - 1 = offset on axis a); G_o, R_o by nested
+/// lerps over axes 1..n-1; a_0 = f_0 G_0 + R_0 and a_1 = (f_0 - 1) G_1 + R_1 (product, then add:
+/// no fused multiply-add); raw = lerp(s_0, a_0, a_1).
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawRows(const AxisSplit* split)
+{
+    static_assert(N >= 2 && N <= 4, "evaluation by rows is defined for 2D to 4D");
+    constexpr int kFace = 1 << (N - 1);
+    RealT f[N], g[N], s[N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = static_cast<RealT>(split[a].f);
+        g[a] = f[a] - RealT(1);
+        s[a] = fadeQuintic(f[a]);
+    }
+    RealT face[2][2];  // [o][0] = G_o, [o][1] = R_o
+    for (int o = 0; o < 2; ++o) {
+        RealT gx[kFace], r[kFace];
+        for (int t = 0; t < kFace; ++t) {
+            const int c = o | (t << 1);
+            uint32_t k[N];
+            for (int a = 0; a < N; ++a) k[a] = ((c >> a) & 1) ? split[a].i1 : split[a].i0;
+            const uint32_t h = chainHash<HashT, N>(k);
+            gx[t] = detail::gradBit<RealT>(h, 0);
+            RealT d = detail::signedTerm(h, 1, ((c >> 1) & 1) ? g[1] : f[1]);
+            for (int a = 2; a < N; ++a) d = d + detail::signedTerm(h, a, ((c >> a) & 1) ? g[a] : f[a]);
+            r[t] = d;
+        }
+        face[o][0] = detail::nestedLerp<RealT, N - 1>(gx, s + 1);
+        face[o][1] = detail::nestedLerp<RealT, N - 1>(r, s + 1);
+    }
+    const RealT a0 = f[0] * face[0][0] + face[0][1];
+    const RealT a1 = g[0] * face[1][0] + face[1][1];
+    return lerp(s[0], a0, a1);
 }
 
 /// The three 2D functions of the factorisation on one lattice cell with explicit corner rows:

@@ -16,14 +16,14 @@ namespace voxnoise::noise {
 
 enum class Variant { ValueLinear, ValueCubic, Perlin1985, Improved, Modified };
 enum class Hash { Bbs61, Perm289, Pcg };
-enum class Mode { Direct, Factored, Table };
+enum class Mode { Direct, Factored, Table, Rows };
 enum class Precision { Float, Double };
 
 /// What one noise is: variant, hash, evaluation mode and precision, and integer axis periods.
 struct NoiseSpec {
     Variant variant = Variant::Modified;
     Hash hash = Hash::Bbs61;          ///< used by `modified` and `value-*`
-    Mode mode = Mode::Direct;         ///< `factored` and `table` exist for `modified` only
+    Mode mode = Mode::Direct;         ///< `factored`, `table` and `rows` exist for `modified` only
     int tableRes = 16;                ///< r, texels per lattice unit, for Mode::Table
     Precision precision = Precision::Float;
     std::array<uint64_t, 4> period{}; ///< K per axis in lattice units; 0 = not periodic
