@@ -97,13 +97,17 @@ TEST(Modified, DirectEqualsTheSpecFormula)
                 for (int a = 0; a < n; ++a) per[size_t(a)] = period[size_t(a)];
                 const Noise d = makeNoise(Variant::Modified, n, h, Precision::Double, Mode::Direct, per);
                 const Noise f = makeNoise(Variant::Modified, n, h, Precision::Float, Mode::Direct, per);
-                double worstD = 0, worstF = 0;
+                // Mode rows (2D-4D), the same function in another order: as close to the formula.
+                const Noise r = makeNoise(Variant::Modified, n, h, Precision::Float, n >= 2 ? Mode::Rows : Mode::Direct, per);
+                double worstD = 0, worstF = 0, worstR = 0;
                 for (int i = 0; i < 4000; ++i) {
                     const double p[4] = {u(rng), u(rng), u(rng), u(rng)};
                     const double ref = specModified(h, p, n, per);
                     worstD = std::max(worstD, std::fabs(d.eval(p) - ref));
                     worstF = std::max(worstF, std::fabs(f.eval(p) - ref));
+                    worstR = std::max(worstR, std::fabs(r.eval(p) - ref));
                 }
+                EXPECT_LE(worstR, 5e-6) << toString(h) << " " << n << "D rows period " << period[0];
                 EXPECT_LE(worstD, 1e-12) << toString(h) << " " << n << "D period " << period[0];
                 // Float against the exact formula (not float against float as in the spec's 2e-6):
                 // f itself is rounded to float (3e-8 for f < 1) and |slope| <= 9.5, plus a dozen float
@@ -160,8 +164,9 @@ TEST(Modified, RowsEqualsDirect)
                 EXPECT_GT(differ, 0) << label(h, n, Mode::Rows, prec);
                 EXPECT_GE(lo, -1.0) << label(h, n, Mode::Rows, prec);
                 EXPECT_LE(hi, 1.0) << label(h, n, Mode::Rows, prec);
-                RecordProperty("rows_vs_direct_" + label(h, n, Mode::Rows, prec),
-                               std::to_string(worst) + ", " + std::to_string(differ) + " of 100000 differ");
+                char buf[100];
+                std::snprintf(buf, sizeof buf, "max %.3e, %d of 100000 differ, range %.9f %.9f", worst, differ, lo, hi);
+                RecordProperty("rows_vs_direct_" + label(h, n, Mode::Rows, prec), buf);
             }
 }
 

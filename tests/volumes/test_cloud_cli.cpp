@@ -375,8 +375,10 @@ TEST(CloudCli, ModeRowsGivesItsFormulaForAnyThreadCountAndOtherLastBitsThanDirec
     EXPECT_GT(both, 1000u);
     EXPECT_GT(differ, 0u);
     EXPECT_LT(worst, 1e-4) << differ << " of " << both << " voxels differ";
-    RecordProperty("rows_vs_direct_density", std::to_string(worst) + " max, " + std::to_string(differ) + " of " +
-                                                 std::to_string(both) + " voxels differ");
+    char buf[120];
+    std::snprintf(buf, sizeof buf, "max %.3e, %llu of %llu voxels differ", worst, (unsigned long long)differ,
+                  (unsigned long long)both);
+    RecordProperty("rows_vs_direct_density", buf);
 }
 
 TEST(CloudCli, RerunSkipsCompleteFramesAndForceRedoesThem)

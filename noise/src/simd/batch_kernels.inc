@@ -391,6 +391,25 @@ inline void gridPlane(const GridJob& job, const GridScratch& g, const GridTime& 
     const size_t nz = size_t(job.n[2]);
     // Lane l is plane index m0 + l = j nz + k: copy the z data in runs, the y data per run.
     size_t l = 0, j = m0 / nz, k = m0 % nz;
+    if (nz == 8 && k == 0) {
+        // A leaf's z rows (the fill's boxes): whole runs of 8, copied as 8-lane vectors.
+        for (; l + 8 <= len; l += 8, ++j) {
+            std::memcpy(g.sFz + l, Z.f, 8 * sizeof(float));
+            std::memcpy(g.sFz1 + l, Z.fm1, 8 * sizeof(float));
+            std::memcpy(g.sSz + l, Z.s, 8 * sizeof(float));
+            std::memcpy(g.sZ0 + l, Z.i0, 8 * sizeof(uint32_t));
+            std::memcpy(g.sZ1 + l, Z.i1, 8 * sizeof(uint32_t));
+            const float fy = Y.f[j], fy1 = Y.fm1[j], sy = Y.s[j];
+            const uint32_t y0 = Y.i0[j], y1 = Y.i1[j];
+            for (size_t r = 0; r < 8; ++r) {
+                g.sFy[l + r] = fy;
+                g.sFy1[l + r] = fy1;
+                g.sSy[l + r] = sy;
+                g.sY0[l + r] = y0;
+                g.sY1[l + r] = y1;
+            }
+        }
+    }
     while (l < len) {
         const size_t run = (nz - k < len - l) ? nz - k : len - l;
         const float fy = Y.f[j], fy1 = Y.fm1[j], sy = Y.s[j];
