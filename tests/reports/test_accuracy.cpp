@@ -33,8 +33,8 @@ TEST(Accuracy, ReferenceIsExactAndEveryPathIsMeasured)
     ASSERT_TRUE(m.count("double direct"));
     EXPECT_TRUE(m.at("double direct").reference);
     EXPECT_EQ(m.at("double direct").maxAbs, 0.0);
-    for (const char* p : {"float direct", "float batch", "factored float", "factored double", "table r=2", "table r=32",
-                          "band limit on", "half storage"}) {
+    for (const char* p : {"float direct", "float batch", "factored float", "factored double", "rows float batch", "rows double",
+                          "table r=2", "table r=32", "band limit on", "half storage"}) {
         ASSERT_TRUE(m.count(p)) << p;
         EXPECT_GT(m.at(p).nsPerPoint, 0.0) << p;
         EXPECT_GE(m.at(p).maxAbs, m.at(p).rms) << p;
@@ -53,6 +53,9 @@ TEST(Accuracy, ErrorsOrderAsTheArithmeticSays)
     // Factored double agrees with direct to 1e-12 (spec); float to 2e-6 per octave sum.
     EXPECT_LT(m.at("factored double").maxAbs, 1e-12);
     EXPECT_LT(m.at("float direct").maxAbs, 1e-5);
+    // Rows is the direct sum in another order: double as exact, float as accurate as float direct.
+    EXPECT_LT(m.at("rows double").maxAbs, 1e-12);
+    EXPECT_LT(m.at("rows float batch").maxAbs, 2.0 * m.at("float direct").maxAbs + 1e-7);
     // The table converges like r^-2: r = 32 is far better than r = 2.
     EXPECT_LT(m.at("table r=32").maxAbs * 20, m.at("table r=2").maxAbs);
     // Half storage rounds to 11 significant bits: worse than float, better than 1e-2.

@@ -113,7 +113,7 @@ TEST(SampleCli, EqualsTheLibraryBitForBitInPercent17g)
     int runs = 0;
     for (const VariantInfo& info : variantRegistry())
         for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
-            for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table})
+            for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table, Mode::Rows})
                 for (Precision prec : {Precision::Float, Precision::Double})
                     for (int n = info.minDims; n <= info.maxDims; ++n) {
                         if (!info.usesHash && h != Hash::Bbs61) continue;

@@ -11,7 +11,7 @@ void addNoiseOptions(CLI::App& sub, NoiseOptions& o, bool requireNoise)
     auto* n = sub.add_option("--noise", o.noise, "Variant: " + noise::variantNames());
     if (requireNoise) n->required();
     sub.add_option("--hash", o.hash, "Hash of modified and value noise: " + noise::hashNames())->capture_default_str();
-    sub.add_option("--mode", o.mode, "Evaluation of modified noise: direct (1D-4D), factored (3D, 4D), table (2D-4D)")
+    sub.add_option("--mode", o.mode, "Evaluation of modified noise: direct (1D-4D), factored (3D, 4D), table (2D-4D), rows (2D-4D; the direct function by x rows of a cell, other last bits)")
         ->capture_default_str();
     sub.add_option("--table-res", o.tableRes, "Texels per lattice unit of the table mode (1-256)")->capture_default_str();
     sub.add_option("--precision", o.precision, "float or double")->capture_default_str();

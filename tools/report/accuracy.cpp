@@ -212,6 +212,18 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
         addRow(std::string("factored ") + noise::toString(p),
                "3D from two, 4D from four 2D evaluations per octave, scalar point evaluator", f.octavesEvaluated(), v, t);
     }
+    // By x rows (mode rows, docs/NOISE-SPEC.md): the grid kernel in float, the point evaluator in double.
+    if (dims >= 2) {
+        const Fractal f(withMode(Mode::Rows, Precision::Float), fs, dims);
+        const double t = batchPath(f);
+        const bool simd = noise::gridVectorised(f.noise().spec(), dims);
+        addRow("rows float batch", std::string("mode rows (the direct sum by x rows of a cell: other last bits), noise::evalGrid, ") +
+                                       (simd ? noise::batchTarget() : "scalar loop (not vectorised)"),
+               f.octavesEvaluated(), v, t);
+        const Fractal fd(withMode(Mode::Rows, Precision::Double), fs, dims);
+        const double td = scalarPath(fd, v);
+        addRow("rows double", "mode rows in double, scalar point evaluator", fd.octavesEvaluated(), v, td);
+    }
     // Tables.
     const bool tableHash = base.hash != noise::Hash::Pcg && dims >= 2 && base.period[0] == 0 && base.period[1] == 0;
     if (tableHash) {
