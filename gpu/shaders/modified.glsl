@@ -1,4 +1,4 @@
-/// @file modified.glsl  GLSL twin of noise/include/voxnoise/noise/modified.h: Olano's modified noise, direct and tabulated.
+/// @file modified.glsl  GLSL twin of noise/include/voxnoise/noise/modified.h: Olano's modified noise, direct, by rows and tabulated.
 //
 // Same canonical evaluation order as the C++ (modified.h, top comment): fractions f_a, fades s_a;
 // per corner the hash, then dot = sum over a = 0..n-1 in order; corners blended by nested lerps,
@@ -7,6 +7,7 @@
 // VN_MODE 0: computed in the shader (vn_modifiedRawDirect).
 // VN_MODE 1: tabulated (vn_modifiedRawTable): the spec's 2D (T, Gz, Gw) table as an RGBA32F
 //            texture with GL_REPEAT and GL_LINEAR; 3D from two lookups, 4D from four.
+// VN_MODE 2: by x rows (vn_modifiedRawRows, modifiedRawRows): the direct sum in another order.
 
 // Test hook only (tests/gpu): a "wrong hash bit", flipping bit VN_TEST_FLIP_HASH_BIT of every
 // corner hash before its gradient signs are read, which the cross-check must catch.
@@ -48,6 +49,52 @@ float vn_modifiedRawDirect(VnAxisSplit s[4], int n)
     }
     return v[0];
 }
+
+#if VN_MODE == 2
+// raw_n by x rows (modifiedRawRows), n = 2..4: on each x face o the nested lerps (y innermost) of
+// the x gradient signs (G_o) and of the corners' other terms (R_o), then
+// lerp(s_x, f_x G_0 + R_0, (f_x - 1) G_1 + R_1), products and adds rounded apart.
+float vn_modifiedRawRows(VnAxisSplit s[4], int n)
+{
+    float f[4];
+    float g[4];
+    float w[4];
+    for (int a = 0; a < n; ++a) {
+        f[a] = s[a].f;
+        g[a] = f[a] - 1.0;
+        w[a] = vn_fadeQuintic(f[a]);
+    }
+    float face[4];  // G_0, R_0, G_1, R_1
+    int terms = 1 << (n - 1);
+    for (int o = 0; o < 2; ++o) {
+        float gx[8];
+        float r[8];
+        for (int t = 0; t < terms; ++t) {
+            int c = o | (t << 1);
+            uint k[4];
+            for (int a = 0; a < n; ++a) k[a] = ((c >> a) & 1) != 0 ? s[a].i1 : s[a].i0;
+            uint h = vn_testHash(vn_chainHash(k, n));
+            gx[t] = (h & 1u) != 0u ? 1.0 : -1.0;
+            float d = vn_signedTerm(h, 1, ((c >> 1) & 1) != 0 ? g[1] : f[1]);
+            for (int a = 2; a < n; ++a) d = d + vn_signedTerm(h, a, ((c >> a) & 1) != 0 ? g[a] : f[a]);
+            r[t] = d;
+        }
+        int count = terms;
+        for (int a = 1; a < n; ++a) {
+            count >>= 1;
+            for (int j = 0; j < count; ++j) {
+                gx[j] = vn_lerp(w[a], gx[2 * j], gx[2 * j + 1]);
+                r[j] = vn_lerp(w[a], r[2 * j], r[2 * j + 1]);
+            }
+        }
+        face[2 * o] = gx[0];
+        face[2 * o + 1] = r[0];
+    }
+    float a0 = f[0] * face[0] + face[1];
+    float a1 = g[0] * face[2] + face[3];
+    return vn_lerp(w[0], a0, a1);
+}
+#endif
 
 #if VN_MODE == 1
 // The table: W x W texels, W = R r, texel (i, j) = (T, Gz, Gw) at ((i + 0.5) / r, (j + 0.5) / r)
@@ -119,6 +166,8 @@ float vn_modified(dvec4 p, dvec4 period, int n)
     }
 #if VN_MODE == 1
     float raw = vn_modifiedRawTable(s, n);
+#elif VN_MODE == 2
+    float raw = vn_modifiedRawRows(s, n);
 #else
     float raw = vn_modifiedRawDirect(s, n);
 #endif

@@ -29,9 +29,9 @@ void checkSpec(const noise::NoiseSpec& s, int dims)
     if (s.variant != noise::Variant::Modified)
         throw std::invalid_argument(std::string("the GPU has GLSL twins of 'modified' noise only, not '") +
                                     noise::toString(s.variant) + "'");
-    if (s.mode == noise::Mode::Factored || s.mode == noise::Mode::Rows)
-        throw std::invalid_argument("the GPU evaluates modified noise 'direct' (in the shader) or 'table' (from the "
-                                    "texture); '" + std::string(noise::toString(s.mode)) + "' has no GLSL twin");
+    if (s.mode == noise::Mode::Factored)
+        throw std::invalid_argument("the GPU evaluates modified noise 'direct' or 'rows' (in the shader) or 'table' (from "
+                                    "the texture); 'factored' has no GLSL twin");
 }
 
 }  // namespace
@@ -40,7 +40,7 @@ std::string noiseDefines(const noise::NoiseSpec& noise, int dims)
 {
     const int hash = noise.hash == noise::Hash::Bbs61 ? 0 : noise.hash == noise::Hash::Perm289 ? 1 : 2;
     return "#define VN_HASH " + std::to_string(hash) + "\n#define VN_MODE " +
-           std::to_string(noise.mode == noise::Mode::Table ? 1 : 0) + "\n#define VN_DIMS " + std::to_string(dims) + "\n";
+           std::to_string(noise.mode == noise::Mode::Table ? 1 : noise.mode == noise::Mode::Rows ? 2 : 0) + "\n#define VN_DIMS " + std::to_string(dims) + "\n";
 }
 
 GpuNoise::GpuNoise(GlContext& ctx, const noise::NoiseSpec& noise, const noise::FractalSpec& fractal, int dims,
@@ -205,6 +205,9 @@ GradResult GpuNoise::evalPointsGrad(const double* pts, size_t n)
     if (tabulated())
         throw std::invalid_argument("the GPU gradient needs mode 'direct': the table's GL_LINEAR interpolant is bilinear "
                                     "per texel, so its derivative is a staircase (gpu/README.md)");
+    if (mNoise.mode != noise::Mode::Direct)
+        throw std::invalid_argument(std::string("the GPU gradient needs mode 'direct'; '") + noise::toString(mNoise.mode) +
+                                    "' has no analytic gradient yet");
     mCtx.makeCurrent();
     if (!mPointsGrad) {
         std::vector<ShaderSource> src = noiseLibrary();

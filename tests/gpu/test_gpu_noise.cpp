@@ -63,6 +63,42 @@ TEST(GpuNoise, AnalyticMatchesCpuFloatEveryHashAndDimension)
         }
 }
 
+// Mode rows' twin (vn_modifiedRawRows) does modifiedRawRows' operations in its order: the CPU rows
+// bits on llvmpipe, and other values than the direct twin (the mode reaches the shader).
+TEST(GpuNoise, RowsMatchesCpuFloatEveryHashAndDimension)
+{
+    GlContext ctx;
+    noise::FractalSpec none;
+    none.kind = noise::FractalKind::None;
+    for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289, noise::Hash::Pcg})
+        for (int dims = 2; dims <= 4; ++dims) {
+            noise::NoiseSpec s;
+            s.hash = h;
+            s.mode = noise::Mode::Rows;
+            const auto pts = randomPoints(4000, dims, 50.0, 21 + uint64_t(dims));
+            GpuNoise g(ctx, s, none, dims);
+            const auto gv = g.evalPoints(pts.data(), pts.size() / size_t(dims));
+            const auto want = cpu(s, none, dims, pts);
+            EXPECT_LE(maxDiff(gv, want), toleranceAnalytic(dims)) << noise::toString(h) << " " << dims << "D";
+            size_t same = 0;
+            for (size_t i = 0; i < gv.size(); ++i) same += gv[i] == want[i] ? 1 : 0;
+            RecordProperty(std::string("rows_gpu_equal_") + noise::toString(h) + "_" + std::to_string(dims) + "d",
+                           std::to_string(same) + " of " + std::to_string(gv.size()));
+            noise::NoiseSpec d = s;
+            d.mode = noise::Mode::Direct;
+            GpuNoise gd(ctx, d, none, dims);
+            const auto dv = gd.evalPoints(pts.data(), pts.size() / size_t(dims));
+            size_t differ = 0;
+            for (size_t i = 0; i < gv.size(); ++i) differ += gv[i] != dv[i] ? 1 : 0;
+            EXPECT_GT(differ, 0u) << noise::toString(h) << " " << dims << "D";
+        }
+    noise::NoiseSpec s;
+    s.mode = noise::Mode::Rows;
+    GpuNoise g(ctx, s, none, 3);
+    const double p[3] = {0.3, 1.7, -2.2};
+    EXPECT_THROW(g.evalPointsGrad(p, 1), std::invalid_argument);
+}
+
 TEST(GpuNoise, SpecSpotValues)
 {
     // docs/NOISE-SPEC.md, "Golden values of modified_n in double precision", at float accuracy.
