@@ -503,6 +503,7 @@ double modifiedGradKernel(const Noise&, const double* p, const uint64_t* period,
     RealT g[N];
     RealT raw;
     if constexpr (M == Mode::Direct) raw = modifiedRawDirectGrad<RealT, HashT, N>(s, g);
+    else if constexpr (M == Mode::Rows) raw = modifiedRawRowsGrad<RealT, HashT, N>(s, g);
     else raw = modifiedRawFactoredGrad<RealT, HashT, N>(s, g);
     const RealT scale = RealT(RealT(2) / RealT(N));
     for (int a = 0; a < N; ++a) grad[a] = double(scale * g[a]);
@@ -530,6 +531,8 @@ Noise::GradFn pickGradHashed(const NoiseSpec& spec)
     if (spec.mode == Mode::Direct) return &modifiedGradKernel<RealT, HashT, N, Mode::Direct>;
     if constexpr (N >= 3)
         if (spec.mode == Mode::Factored) return &modifiedGradKernel<RealT, HashT, N, Mode::Factored>;
+    if constexpr (N >= 2)
+        if (spec.mode == Mode::Rows) return &modifiedGradKernel<RealT, HashT, N, Mode::Rows>;
     return nullptr;
 }
 
@@ -666,22 +669,19 @@ bool hasGradient(const NoiseSpec& spec, int dims)
         return false;
     }
     if (spec.variant == Variant::Improved) return true;
-    return spec.variant == Variant::Modified && (spec.mode == Mode::Direct || spec.mode == Mode::Factored);
+    return spec.variant == Variant::Modified &&
+           (spec.mode == Mode::Direct || spec.mode == Mode::Factored || spec.mode == Mode::Rows);
 }
 
 double Noise::evalGrad(const double* p, const uint64_t* period, double* grad) const
 {
     if (!mGradFn) {
-        if (mSpec.variant == Variant::Modified && mSpec.mode == Mode::Rows)
-            throw std::invalid_argument(
-                "mode 'rows' has no analytic gradient yet; use --mode direct (the same noise, other last bits) "
-                "where a gradient is needed");
         if (mSpec.variant == Variant::Modified && mSpec.mode == Mode::Table)
             throw std::invalid_argument(
                 "mode 'table' has no analytic gradient (its bilinear texels have a slope that jumps at every "
                 "texel edge); use --mode factored, the same noise without the table, or --mode direct");
         throw std::invalid_argument(std::string("noise '") + toString(mSpec.variant) +
-                                    "' has no analytic gradient; use 'modified' (modes direct, factored) or "
+                                    "' has no analytic gradient; use 'modified' (modes direct, factored, rows) or "
                                     "'improved'");
     }
     return mGradFn(*this, p, period, grad);

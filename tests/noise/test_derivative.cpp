@@ -30,15 +30,15 @@ std::string label(const NoiseSpec& s, int dims)
     return o.str();
 }
 
-/// Every spec with a gradient, in @a precision: modified direct 1D-4D and factored 3D-4D on
+/// Every spec with a gradient, in @a precision: modified direct 1D-4D, factored 3D-4D and rows 2D-4D on
 /// every hash (also with axis periods), improved 1D-4D.
 std::vector<Case> gradientCases(Precision precision)
 {
     std::vector<Case> r;
     for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
         for (int dims = 1; dims <= 4; ++dims)
-            for (Mode m : {Mode::Direct, Mode::Factored}) {
-                if (m == Mode::Factored && dims < 3) continue;
+            for (Mode m : {Mode::Direct, Mode::Factored, Mode::Rows}) {
+                if (m != Mode::Direct && dims < modeMinDims(m)) continue;
                 NoiseSpec s;
                 s.variant = Variant::Modified;
                 s.hash = h;
@@ -146,6 +146,8 @@ TEST(Derivative, HasGradientNamesTheSupportedSpecs)
         EXPECT_EQ(hasGradient(s, dims), dims >= 3) << dims;
         s.mode = Mode::Table;
         EXPECT_FALSE(hasGradient(s, dims)) << dims;
+        s.mode = Mode::Rows;
+        EXPECT_EQ(hasGradient(s, dims), dims >= 2) << dims;
         s.mode = Mode::Direct;
         s.variant = Variant::Improved;
         EXPECT_TRUE(hasGradient(s, dims)) << dims;
@@ -308,6 +310,31 @@ TEST(Derivative, FactoredGradientEqualsDirect)
                 for (int a = 0; a < dims; ++a) ASSERT_NEAR(gd[a], gf[a], 1e-12) << toString(h) << " " << dims << "D";
             }
         }
+}
+
+// Rows is the direct form summed in another order: the same gradient up to rounding.
+TEST(Derivative, RowsGradientEqualsDirect)
+{
+    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (int dims = 2; dims <= 4; ++dims)
+            for (Precision prec : {Precision::Double, Precision::Float}) {
+                NoiseSpec s;
+                s.hash = h;
+                s.precision = prec;
+                const Noise direct(s, dims);
+                s.mode = Mode::Rows;
+                const Noise rows(s, dims);
+                const std::vector<double> pts = testPoints(dims, 300, 0, 52);
+                const double tol = prec == Precision::Double ? 1e-12 : 2e-5;
+                for (size_t i = 0; i < pts.size() / size_t(dims); ++i) {
+                    double gd[4], gr[4];
+                    direct.evalGrad(&pts[i * size_t(dims)], gd);
+                    const double v = rows.evalGrad(&pts[i * size_t(dims)], gr);
+                    ASSERT_EQ(v, rows.eval(&pts[i * size_t(dims)]));  // the value is eval's, bit for bit
+                    for (int a = 0; a < dims; ++a)
+                        ASSERT_NEAR(gd[a], gr[a], tol) << toString(h) << " " << dims << "D " << toString(prec);
+                }
+            }
 }
 
 // ---- Fractals.

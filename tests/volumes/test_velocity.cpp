@@ -118,6 +118,7 @@ TEST(VelocityScene, GradientNoisesAccepted)
 {
     EXPECT_NO_THROW(parseScene(R"({"noise": {"mode": "table"}})", "ok.json"));
     EXPECT_NO_THROW(parseScene(R"({"velocity": {"enabled": true}, "noise": {"mode": "factored"}})", "ok.json"));
+    EXPECT_NO_THROW(parseScene(R"({"velocity": {"enabled": true}, "noise": {"mode": "rows"}})", "ok.json"));
     EXPECT_NO_THROW(parseScene(R"({"velocity": {"enabled": true}, "noise": {"variant": "improved"}})", "ok.json"));
 }
 

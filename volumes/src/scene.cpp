@@ -479,13 +479,10 @@ Scene build(const Context& cx, const json& j)
     if (s.velocity && !noise::hasGradient(s.noise, s.noiseDims())) {
         if (s.noise.mode == noise::Mode::Table && s.noise.variant == noise::Variant::Modified)
             cx.fail("/noise/mode", "\"table\" has no analytic gradient (its bilinear texels have no continuous slope), which "
-                                   "/velocity/enabled needs; use direct or factored, or turn the velocity off");
-        if (s.noise.mode == noise::Mode::Rows && s.noise.variant == noise::Variant::Modified)
-            cx.fail("/noise/mode", "\"rows\" has no analytic gradient yet, which /velocity/enabled needs; use direct (the "
-                                   "same noise, other last bits) or factored, or turn the velocity off");
+                                   "/velocity/enabled needs; use direct, factored or rows, or turn the velocity off");
         cx.fail("/noise/variant", std::string("\"") + noise::toString(s.noise.variant) +
                                       "\" has no analytic gradient, which /velocity/enabled needs (the curl of the potential); "
-                                      "use modified (direct or factored) or improved, or turn the velocity off");
+                                      "use modified (direct, factored or rows) or improved, or turn the velocity off");
     }
     s.json = j.dump(2);
     return s;

@@ -1,4 +1,4 @@
-/// @file derivative.h  Value and analytic gradient in one pass: modified noise (direct, factored) by forward-mode blends.
+/// @file derivative.h  Value and analytic gradient in one pass: modified noise (direct, factored, rows) by forward-mode blends.
 ///
 /// Each kernel here returns raw_n exactly as its value-only twin in modified.h computes it (the
 /// same float operations on the same operands, in the same order; the build forbids FMA
@@ -172,6 +172,25 @@ inline RealT modifiedRawFactoredGrad(const AxisSplit* split, RealT* grad)
                                         s[3], &HashT::perm);
         }
     }
+    for (int a = 0; a < N; ++a) grad[a] = r.d[a];
+    return r.v;
+}
+
+/// raw_n by x rows (n = 2..4) and its gradient: modifiedRawRows() run on forward-mode numbers, so
+/// the value is that function's bit for bit.
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawRowsGrad(const AxisSplit* split, RealT* grad)
+{
+    static_assert(N >= 2 && N <= 4, "evaluation by rows is defined for 2D to 4D");
+    using F = detail::FwdReal<RealT, N>;
+    F f[N], g[N], s[N];
+    for (int a = 0; a < N; ++a) {
+        const RealT fa = static_cast<RealT>(split[a].f);
+        f[a] = F::seed(fa, a, RealT(1));
+        g[a] = f[a] - F(RealT(1));
+        s[a] = F::seed(fadeQuintic(fa), a, fadeQuinticDeriv(fa));
+    }
+    const F r = detail::modifiedRawRowsCore<F, HashT, N>(split, f, g, s);
     for (int a = 0; a < N; ++a) grad[a] = r.d[a];
     return r.v;
 }

@@ -149,17 +149,14 @@ inline RealT modifiedRawDirectShared(const AxisSplit* split)
 /// face the 2^(n-1) corners c = o + 2 t (t's bit a - 1 = offset on axis a); G_o, R_o by nested
 /// lerps over axes 1..n-1; a_0 = f_0 G_0 + R_0 and a_1 = (f_0 - 1) G_1 + R_1 (product, then add:
 /// no fused multiply-add); raw = lerp(s_0, a_0, a_1).
+namespace detail {
+
+/// modifiedRawRows() on given fractions f, f - 1 (g) and fades s, so that derivative.h can run it
+/// on forward-mode numbers (modifiedRawRowsGrad): the same operations on the values.
 template <class RealT, class HashT, int N>
-inline RealT modifiedRawRows(const AxisSplit* split)
+inline RealT modifiedRawRowsCore(const AxisSplit* split, const RealT* f, const RealT* g, const RealT* s)
 {
-    static_assert(N >= 2 && N <= 4, "evaluation by rows is defined for 2D to 4D");
     constexpr int kFace = 1 << (N - 1);
-    RealT f[N], g[N], s[N];
-    for (int a = 0; a < N; ++a) {
-        f[a] = static_cast<RealT>(split[a].f);
-        g[a] = f[a] - RealT(1);
-        s[a] = fadeQuintic(f[a]);
-    }
     RealT face[2][2];  // [o][0] = G_o, [o][1] = R_o
     for (int o = 0; o < 2; ++o) {
         RealT gx[kFace], r[kFace];
@@ -168,17 +165,32 @@ inline RealT modifiedRawRows(const AxisSplit* split)
             uint32_t k[N];
             for (int a = 0; a < N; ++a) k[a] = ((c >> a) & 1) ? split[a].i1 : split[a].i0;
             const uint32_t h = chainHash<HashT, N>(k);
-            gx[t] = detail::gradBit<RealT>(h, 0);
-            RealT d = detail::signedTerm(h, 1, ((c >> 1) & 1) ? g[1] : f[1]);
-            for (int a = 2; a < N; ++a) d = d + detail::signedTerm(h, a, ((c >> a) & 1) ? g[a] : f[a]);
+            gx[t] = gradBit<RealT>(h, 0);
+            RealT d = signedTerm(h, 1, ((c >> 1) & 1) ? g[1] : f[1]);
+            for (int a = 2; a < N; ++a) d = d + signedTerm(h, a, ((c >> a) & 1) ? g[a] : f[a]);
             r[t] = d;
         }
-        face[o][0] = detail::nestedLerp<RealT, N - 1>(gx, s + 1);
-        face[o][1] = detail::nestedLerp<RealT, N - 1>(r, s + 1);
+        face[o][0] = nestedLerp<RealT, N - 1>(gx, s + 1);
+        face[o][1] = nestedLerp<RealT, N - 1>(r, s + 1);
     }
     const RealT a0 = f[0] * face[0][0] + face[0][1];
     const RealT a1 = g[0] * face[1][0] + face[1][1];
     return lerp(s[0], a0, a1);
+}
+
+}  // namespace detail
+
+template <class RealT, class HashT, int N>
+inline RealT modifiedRawRows(const AxisSplit* split)
+{
+    static_assert(N >= 2 && N <= 4, "evaluation by rows is defined for 2D to 4D");
+    RealT f[N], g[N], s[N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = static_cast<RealT>(split[a].f);
+        g[a] = f[a] - RealT(1);
+        s[a] = fadeQuintic(f[a]);
+    }
+    return detail::modifiedRawRowsCore<RealT, HashT, N>(split, f, g, s);
 }
 
 /// The three 2D functions of the factorisation on one lattice cell with explicit corner rows:

@@ -64,8 +64,8 @@ int modeMinDims(Mode m);
 /// @a dims dimensions (unknown combination, mode or hash the variant lacks, table res < 1, ...).
 void validate(const NoiseSpec& spec, int dims);
 
-/// Whether Noise::evalGrad runs for this spec: `modified` in modes direct (1D-4D) and factored
-/// (3D, 4D), and `improved` (1D-4D), both precisions.  Mode `table` has none: its bilinear texels
+/// Whether Noise::evalGrad runs for this spec: `modified` in modes direct (1D-4D), factored
+/// (3D, 4D) and rows (2D-4D), and `improved` (1D-4D), both precisions.  Mode `table` has none: its bilinear texels
 /// give a gradient that jumps at every texel edge, not the noise's; the factored mode is the same
 /// function without the table's quantisation.  value-* and perlin1985 have none yet.
 bool hasGradient(const NoiseSpec& spec, int dims);
