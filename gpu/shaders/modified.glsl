@@ -24,15 +24,23 @@ uint vn_testHash(uint h)
 float vn_signedTerm(uint h, int bit, float d) { return ((h >> uint(bit)) & 1u) != 0u ? d : -d; }
 
 // raw_n from the 2^n corner gradients (modifiedRawDirect), n = 1..4.
+// The fractions f_a, f_a - 1 and fades of the n axes, as the C++ kernels form them.
+void vn_fractions(VnAxisSplit s[4], int n, out float f[4], out float g[4], out float w[4])
+{
+    for (int a = 0; a < 4; ++a) {
+        f[a] = a < n ? s[a].f : 0.0;
+        g[a] = f[a] - 1.0;
+        w[a] = vn_fadeQuintic(f[a]);
+    }
+}
+
 float vn_modifiedRawDirect(VnAxisSplit s[4], int n)
 {
     float f[4];
+    float g[4];
     float w[4];
     float v[16];
-    for (int a = 0; a < n; ++a) {
-        f[a] = s[a].f;
-        w[a] = vn_fadeQuintic(f[a]);
-    }
+    vn_fractions(s, n, f, g, w);
     for (int c = 0; c < (1 << n); ++c) {
         uint k[4];
         for (int a = 0; a < n; ++a) k[a] = ((c >> a) & 1) != 0 ? s[a].i1 : s[a].i0;
@@ -59,11 +67,7 @@ float vn_modifiedRawRows(VnAxisSplit s[4], int n)
     float f[4];
     float g[4];
     float w[4];
-    for (int a = 0; a < n; ++a) {
-        f[a] = s[a].f;
-        g[a] = f[a] - 1.0;
-        w[a] = vn_fadeQuintic(f[a]);
-    }
+    vn_fractions(s, n, f, g, w);
     float face[4];  // G_0, R_0, G_1, R_1
     int terms = 1 << (n - 1);
     for (int o = 0; o < 2; ++o) {

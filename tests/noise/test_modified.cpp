@@ -116,23 +116,43 @@ TEST(Modified, DirectEqualsTheSpecFormula)
             }
 }
 
+namespace {
+
+/// Mode @a m against mode direct at 1e5 random points: the largest difference, how many values
+/// differ, and @a m's range.
+struct Agreement {
+    double worst = 0, lo = 0, hi = 0;
+    int differ = 0;
+};
+
+Agreement againstDirect(Mode m, Hash h, int n, Precision prec, uint64_t seed)
+{
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1e4, 1e4);
+    const Noise direct = makeNoise(Variant::Modified, n, h, prec, Mode::Direct);
+    const Noise other = makeNoise(Variant::Modified, n, h, prec, m);
+    Agreement r;
+    for (int i = 0; i < 100000; ++i) {
+        const double p[4] = {u(rng), u(rng), u(rng), u(rng)};
+        const double a = direct.eval(p), b = other.eval(p);
+        r.worst = std::max(r.worst, std::fabs(a - b));
+        r.differ += a != b ? 1 : 0;
+        r.lo = std::min(r.lo, b);
+        r.hi = std::max(r.hi, b);
+    }
+    return r;
+}
+
+}  // namespace
+
 TEST(Modified, FactoredEqualsDirect)
 {
-    std::mt19937_64 rng(7);
-    std::uniform_real_distribution<double> u(-1e4, 1e4);
     for (Hash h : kAllHashes)
         for (int n = 3; n <= 4; ++n)
             for (Precision prec : kBothPrecisions) {
-                const Noise direct = makeNoise(Variant::Modified, n, h, prec, Mode::Direct);
-                const Noise factored = makeNoise(Variant::Modified, n, h, prec, Mode::Factored);
-                const double tol = prec == Precision::Double ? 1e-12 : 2e-6;
-                double worst = 0;
-                for (int i = 0; i < 100000; ++i) {
-                    const double p[4] = {u(rng), u(rng), u(rng), u(rng)};
-                    worst = std::max(worst, std::fabs(direct.eval(p) - factored.eval(p)));
-                }
-                EXPECT_LE(worst, tol) << label(h, n, Mode::Factored, prec);
-                RecordProperty("factored_vs_direct_" + label(h, n, Mode::Factored, prec), std::to_string(worst));
+                const Agreement a = againstDirect(Mode::Factored, h, n, prec, 7);
+                EXPECT_LE(a.worst, prec == Precision::Double ? 1e-12 : 2e-6) << label(h, n, Mode::Factored, prec);
+                RecordProperty("factored_vs_direct_" + label(h, n, Mode::Factored, prec), std::to_string(a.worst));
             }
 }
 
@@ -142,31 +162,18 @@ TEST(Modified, FactoredEqualsDirect)
 // (the cloud fill's per-octave early exit bounds each octave by its weight).
 TEST(Modified, RowsEqualsDirect)
 {
-    std::mt19937_64 rng(8);
-    std::uniform_real_distribution<double> u(-1e4, 1e4);
     for (Hash h : kAllHashes)
         for (int n = 2; n <= 4; ++n)
             for (Precision prec : kBothPrecisions) {
-                const Noise direct = makeNoise(Variant::Modified, n, h, prec, Mode::Direct);
-                const Noise rows = makeNoise(Variant::Modified, n, h, prec, Mode::Rows);
-                const double tol = prec == Precision::Double ? 1e-12 : 2e-6;
-                double worst = 0, lo = 0, hi = 0;
-                int differ = 0;
-                for (int i = 0; i < 100000; ++i) {
-                    const double p[4] = {u(rng), u(rng), u(rng), u(rng)};
-                    const double a = direct.eval(p), b = rows.eval(p);
-                    worst = std::max(worst, std::fabs(a - b));
-                    differ += a != b ? 1 : 0;
-                    lo = std::min(lo, b);
-                    hi = std::max(hi, b);
-                }
-                EXPECT_LE(worst, tol) << label(h, n, Mode::Rows, prec);
-                EXPECT_GT(differ, 0) << label(h, n, Mode::Rows, prec);
-                EXPECT_GE(lo, -1.0) << label(h, n, Mode::Rows, prec);
-                EXPECT_LE(hi, 1.0) << label(h, n, Mode::Rows, prec);
+                const Agreement a = againstDirect(Mode::Rows, h, n, prec, 8);
+                const std::string what = label(h, n, Mode::Rows, prec);
+                EXPECT_LE(a.worst, prec == Precision::Double ? 1e-12 : 2e-6) << what;
+                EXPECT_GT(a.differ, 0) << what;
+                EXPECT_GE(a.lo, -1.0) << what;
+                EXPECT_LE(a.hi, 1.0) << what;
                 char buf[100];
-                std::snprintf(buf, sizeof buf, "max %.3e, %d of 100000 differ, range %.9f %.9f", worst, differ, lo, hi);
-                RecordProperty("rows_vs_direct_" + label(h, n, Mode::Rows, prec), buf);
+                std::snprintf(buf, sizeof buf, "max %.3e, %d of 100000 differ, range %.9f %.9f", a.worst, a.differ, a.lo, a.hi);
+                RecordProperty("rows_vs_direct_" + what, buf);
             }
 }
 
