@@ -553,7 +553,7 @@ void requireGradient(const Noise& noise)
 
 /// The gradient path for noise alone (fractal null) or a fractal: values and gradients per point
 /// as Noise::evalGrad / Fractal::evalGrad give them, in ValueT / GradT.  SIMD where
-/// batchVectorised() and the kernels have a gradient entry; the octaves are summed in double per
+/// gridVectorised() (direct, or rows on the split path) and the kernels have a gradient entry; the octaves are summed in double per
 /// point with the accumulation Fractal::evalGrad uses (fractal_grad.h), so the same bits.
 template <class ValueT, class GradT>
 void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, ValueT* value, GradT* grad)
@@ -570,7 +570,8 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
             for (size_t a = 0; a < nd; ++a) grad[i * nd + a] = GradT(g[a]);
         }
     };
-    if (!kt.pointsGrad || !batchVectorised(noise.spec(), dims)) {
+    // Mode rows takes the split path's kernel (its rows core); direct takes either.
+    if (!kt.pointsGrad || !gridVectorised(noise.spec(), dims)) {
         scalar(0, n);
         return;
     }
@@ -587,6 +588,7 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
     simd::PointGradJob job{};
     job.dims = dims;
     job.hash = hashId(ns.hash);
+    job.rows = ns.mode == Mode::Rows;
     for (int a = 0; a < dims; ++a) {
         job.axis[a] = sc.axis[a].data();
         job.grad[a] = grads.data() + size_t(a) * kPointChunk;
@@ -596,7 +598,7 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
     for (int a = 0; a < dims; ++a) periodic = periodic || ns.period[size_t(a)] != 0;
     // Without a period the kernel splits the coordinates itself (octaveCoordinate() is then
     // p L^i + o_i, formed in the kernel the same way): the same cells and fractions.
-    const bool fused = kt.pointsGradFused && !periodic;
+    const bool fused = kt.pointsGradFused && !periodic && !job.rows;
     simd::PointsGradFusedJob fjob{};
     fjob.dims = dims;
     fjob.hash = job.hash;

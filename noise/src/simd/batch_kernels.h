@@ -69,6 +69,7 @@ struct PointsFusedJob {
 struct PointGradJob {
     int dims;
     int hash;
+    bool rows;  ///< mode rows (modifiedRawRowsGrad's operations), else direct
     size_t n;
     AxisData axis[4];
     float* value;

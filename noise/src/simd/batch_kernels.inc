@@ -785,8 +785,128 @@ inline void pointsGradCore(const VecU (&k)[N][2], const VecF (&d)[N][2], const V
     for (int a = 0; a < N; ++a) grad[a] = scale * v[0].d[a];
 }
 
-/// Value and gradient of the 16 points at index p0 of the axis arrays.
+/// derivative.h's detail::FwdReal on lanes: every operation's value is the plain one and the
+/// derivatives follow its sum and product rules in its order, zeros and their signs included, so
+/// that modifiedRawRowsGrad()'s operations give its bits (pointsGradRowsCore).
+template <int N>
+struct FwdV {
+    VecF v;
+    VecF d[N];
+};
+
+template <int N>
+inline FwdV<N> fwdConst(VecF c)
+{
+    FwdV<N> r;
+    r.v = c;
+    for (int k = 0; k < N; ++k) r.d[k] = splatF(0.0f);
+    return r;
+}
+
+template <int N>
+inline FwdV<N> fwdAdd(const FwdV<N>& a, const FwdV<N>& b)
+{
+    FwdV<N> r;
+    r.v = a.v + b.v;
+    for (int k = 0; k < N; ++k) r.d[k] = a.d[k] + b.d[k];
+    return r;
+}
+
+template <int N>
+inline FwdV<N> fwdSub(const FwdV<N>& a, const FwdV<N>& b)
+{
+    FwdV<N> r;
+    r.v = a.v - b.v;
+    for (int k = 0; k < N; ++k) r.d[k] = a.d[k] - b.d[k];
+    return r;
+}
+
+template <int N>
+inline FwdV<N> fwdMul(const FwdV<N>& a, const FwdV<N>& b)
+{
+    FwdV<N> r;
+    r.v = a.v * b.v;
+    for (int k = 0; k < N; ++k) r.d[k] = a.d[k] * b.v + a.v * b.d[k];
+    return r;
+}
+
+/// signedTerm on a forward number: where the bit is clear, value and derivatives flip sign.
+template <int N>
+inline FwdV<N> fwdFlip(const FwdV<N>& a, VecU signMask)
+{
+    FwdV<N> r;
+    r.v = VecF(VecU(a.v) ^ signMask);
+    for (int k = 0; k < N; ++k) r.d[k] = VecF(VecU(a.d[k]) ^ signMask);
+    return r;
+}
+
+/// lerp(t, a, b) = a + t (b - a) on forward numbers (lattice.h's lerp, run on FwdReal).
+template <int N>
+inline FwdV<N> fwdLerp(const FwdV<N>& t, const FwdV<N>& a, const FwdV<N>& b)
+{
+    return fwdAdd<N>(a, fwdMul<N>(t, fwdSub<N>(b, a)));
+}
+
+/// Mode rows' value and gradient from the lanes' cells and fractions: modifiedRawRowsGrad()
+/// (derivative.h, detail::modifiedRawRowsCore on FwdReal) operation for operation.
 template <class HashT, int N>
+inline void pointsGradRowsCore(const VecU (&k)[N][2], const VecF (&d)[N][2], const VecF* s, VecF& value, VecF* grad)
+{
+    FwdV<N> f[N], g[N], sf[N];
+    for (int a = 0; a < N; ++a) {
+        f[a] = fwdConst<N>(d[a][0]);
+        f[a].d[a] = splatF(1.0f);
+        g[a] = fwdSub<N>(f[a], fwdConst<N>(splatF(1.0f)));
+        sf[a] = fwdConst<N>(s[a]);
+        sf[a].d[a] = splatF(30.0f) * d[a][0] * d[a][0] * d[a][1] * d[a][1];  // fadeQuinticDeriv
+    }
+    VecU part[1 << N];  // the chain hash per corner, as pointsGradCore()
+    part[0] = HashT::perm(k[N - 1][0]);
+    part[1] = HashT::perm(k[N - 1][1]);
+    int count = 2;
+    for (int a = N - 2; a >= 0; --a) {
+        VecU next[1 << N];
+        for (int c = 0; c < count; ++c) {
+            next[2 * c] = HashT::perm(k[a][0] + part[c]);
+            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
+        }
+        count *= 2;
+        for (int c = 0; c < count; ++c) part[c] = next[c];
+    }
+    constexpr int kFace = 1 << (N - 1);
+    FwdV<N> face[2][2];
+    for (int o = 0; o < 2; ++o) {
+        FwdV<N> gx[kFace], r[kFace];
+        for (int t = 0; t < kFace; ++t) {
+            const int c = o | (t << 1);
+            const VecU nh = ~part[c];
+            gx[t] = fwdConst<N>(VecF(VecU(splatF(1.0f)) ^ (nh << 31)));  // gradBit: F(+-1)
+            FwdV<N> dd = fwdFlip<N>(((c >> 1) & 1) ? g[1] : f[1], (nh << 30) & 0x80000000u);
+            for (int a = 2; a < N; ++a)
+                dd = fwdAdd<N>(dd, fwdFlip<N>(((c >> a) & 1) ? g[a] : f[a], (nh << (31 - a)) & 0x80000000u));
+            r[t] = dd;
+        }
+        int width = kFace;
+        for (int a = 1; a < N; ++a) {  // nestedLerp over axes 1 .. N - 1, axis 1 innermost
+            width >>= 1;
+            for (int j = 0; j < width; ++j) {
+                gx[j] = fwdLerp<N>(sf[a], gx[2 * j], gx[2 * j + 1]);
+                r[j] = fwdLerp<N>(sf[a], r[2 * j], r[2 * j + 1]);
+            }
+        }
+        face[o][0] = gx[0];
+        face[o][1] = r[0];
+    }
+    const FwdV<N> a0 = fwdAdd<N>(fwdMul<N>(f[0], face[0][0]), face[0][1]);
+    const FwdV<N> a1 = fwdAdd<N>(fwdMul<N>(g[0], face[1][0]), face[1][1]);
+    const FwdV<N> raw = fwdLerp<N>(sf[0], a0, a1);
+    const VecF scale = splatF(2.0f / float(N));
+    value = scale * raw.v;
+    for (int a = 0; a < N; ++a) grad[a] = scale * raw.d[a];
+}
+
+/// Value and gradient of the 16 points at index p0 of the axis arrays.
+template <class HashT, int N, bool RowsT>
 inline void pointsGradBlock(const AxisData* ax, size_t p0, VecF& value, VecF* grad)
 {
     VecU k[N][2];
@@ -798,16 +918,18 @@ inline void pointsGradBlock(const AxisData* ax, size_t p0, VecF& value, VecF* gr
         d[a][1] = loadF(ax[a].fm1 + p0);
         s[a] = loadF(ax[a].s + p0);
     }
-    pointsGradCore<HashT, N>(k, d, s, value, grad);
+    if constexpr (RowsT) pointsGradRowsCore<HashT, N>(k, d, s, value, grad);
+    else pointsGradCore<HashT, N>(k, d, s, value, grad);
 }
 
-template <class HashT, int N>
-void pointsGradDirect(const PointGradJob& job)
+/// Values and gradients of job.n points (mode direct, or rows where RowsT).
+template <class HashT, int N, bool RowsT>
+void pointsGradRun(const PointGradJob& job)
 {
     size_t p = 0;
     VecF value, grad[N];
     for (; p + kLanes <= job.n; p += kLanes) {
-        pointsGradBlock<HashT, N>(job.axis, p, value, grad);
+        pointsGradBlock<HashT, N, RowsT>(job.axis, p, value, grad);
         storeF(job.value + p, value);
         for (int a = 0; a < N; ++a) storeF(job.grad[a] + p, grad[a]);
     }
@@ -827,7 +949,7 @@ void pointsGradDirect(const PointGradJob& job)
         }
         ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
     }
-    pointsGradBlock<HashT, N>(ax, 0, value, grad);
+    pointsGradBlock<HashT, N, RowsT>(ax, 0, value, grad);
     float tmp[kLanes];
     const size_t rest = job.n - p;
     storeF(tmp, value);
@@ -867,7 +989,11 @@ struct PointsK {
 
 template <class HashT, int N>
 struct PointsGradK {
-    static void run(const PointGradJob& j) { pointsGradDirect<HashT, N>(j); }
+    static void run(const PointGradJob& j)
+    {
+        if (j.rows) pointsGradRun<HashT, N, true>(j);
+        else pointsGradRun<HashT, N, false>(j);
+    }
 };
 
 void gridEntry(const GridJob& job) { byHashDims<GridK>(job); }
@@ -1749,7 +1875,7 @@ __attribute__((noinline, flatten)) void gradFusedBlockExact(const PointsGradFuse
         }
     AxisData ax[N];
     for (int a = 0; a < N; ++a) ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
-    pointsGradBlock<HashT, N>(ax, 0, value, grad);
+    pointsGradBlock<HashT, N, false>(ax, 0, value, grad);
     for (int l = 0; l < kLanes; ++l)
         if (zero[l]) {
             value[l] = 0.0f;
