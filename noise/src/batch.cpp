@@ -475,7 +475,7 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
     if (fusedPoints(noise, fractal, pts, n, out)) return true;
     const KernelTable& kt = table();
     const int dims = noise.dims();
-    if (!kt.points || !batchVectorised(noise.spec(), dims)) return false;
+    if (!kt.points || !gridVectorised(noise.spec(), dims)) return false;  // rows: this path, never the fused one
     const NoiseSpec& ns = noise.spec();
     Scratch& sc = scratch();
     for (int a = 0; a < dims; ++a) sc.axis[a].resize(kPointChunk);
@@ -490,6 +490,7 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
     simd::PointJob job{};
     job.dims = dims;
     job.hash = hashId(ns.hash);
+    job.rows = ns.mode == Mode::Rows;
     for (int a = 0; a < dims; ++a) job.axis[a] = sc.axis[a].data();
 
     for (size_t c0 = 0; c0 < n; c0 += kPointChunk) {
@@ -766,7 +767,7 @@ void evalPoints(const Fractal& fractal, const double* pts, size_t n, double* out
 void evalPoints(const Noise& noise, const double* pts, size_t n, double* out)
 {
     // Where the batch path runs, the point evaluator's value is a float widened (exactly).
-    if (!batchVectorised(noise.spec(), noise.dims())) {
+    if (!gridVectorised(noise.spec(), noise.dims())) {
         for (size_t i = 0; i < n; ++i) out[i] = noise.eval(pts + i * size_t(noise.dims()));
         return;
     }

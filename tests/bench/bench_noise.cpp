@@ -47,7 +47,7 @@ GridSpec leafGrid(int lx, int ly, int lz, int dims)
 }
 
 /// The label: the SIMD level, or that the batch call ran the scalar loop for this configuration.
-std::string batchLabel(const Noise& n) { return batchVectorised(n.spec(), n.dims()) ? batchTarget() : "scalar loop"; }
+std::string batchLabel(const Noise& n) { return gridVectorised(n.spec(), n.dims()) ? batchTarget() : "scalar loop"; }
 std::string batchLabel(const Fractal& f) { return batchLabel(f.noise()); }
 
 template <class EvalT>
@@ -300,6 +300,17 @@ void registerAll()
         benchmark::RegisterBenchmark((base + "points-scalar").c_str(), [dims](benchmark::State& st) {
             const Noise n(NoiseSpec{}, dims);
             runPointsScalar(st, n, dims);
+        });        // Mode rows: the lane kernel (the split path) and the scalar evaluator.
+        const std::string rows = "noise/modified/" + std::to_string(dims) + "d/rows/";
+        benchmark::RegisterBenchmark((rows + "points").c_str(), [dims](benchmark::State& st) {
+            NoiseSpec ns;
+            ns.mode = Mode::Rows;
+            runPoints(st, Noise(ns, dims), dims);
+        });
+        benchmark::RegisterBenchmark((rows + "points-scalar").c_str(), [dims](benchmark::State& st) {
+            NoiseSpec ns;
+            ns.mode = Mode::Rows;
+            runPointsScalar(st, Noise(ns, dims), dims);
         });
     }
     benchmark::RegisterBenchmark("fbm6/modified/3d/points", [](benchmark::State& st) {

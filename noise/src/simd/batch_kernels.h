@@ -43,6 +43,7 @@ struct GridJob {
 struct PointJob {
     int dims;
     int hash;
+    bool rows;  ///< mode rows (modifiedRawRows' operations), else direct
     size_t n;
     AxisData axis[4];
     float* out;

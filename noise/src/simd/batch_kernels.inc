@@ -657,8 +657,37 @@ void gridRows(const GridJob& job)
 }
 
 // ---- Points: every lane has its own cell, so the whole chain runs on lanes.
+/// (2/N) raw_N of mode rows from the corner hashes h[c]: modifiedRawRows() (modified.h) on lanes,
+/// operation for operation.
+template <int N>
+inline VecF rowsFromHashes(const VecU* h, const LaneFrac<N>& fr)
+{
+    constexpr int kFace = 1 << (N - 1);
+    const VecF one = splatF(1.0f);
+    VecF face[2][2];
+#pragma GCC unroll 2
+    for (int o = 0; o < 2; ++o) {
+        VecF gx[kFace], r[kFace];
+#pragma GCC unroll 8
+        for (int t = 0; t < kFace; ++t) {
+            const int c = o | (t << 1);
+            const VecU nh = ~h[c];
+            gx[t] = signedTerm<0>(nh, one);
+            VecF d = signedTerm<1>(nh, fr.d[1][(c >> 1) & 1]);
+            if constexpr (N >= 3) d = d + signedTerm<2>(nh, fr.d[2][(c >> 2) & 1]);
+            if constexpr (N == 4) d = d + signedTerm<3>(nh, fr.d[3][(c >> 3) & 1]);
+            r[t] = d;
+        }
+        face[o][0] = nestedLerp<N - 1>(gx, fr.s + 1);
+        face[o][1] = nestedLerp<N - 1>(r, fr.s + 1);
+    }
+    const VecF a0 = fr.d[0][0] * face[0][0] + face[0][1];
+    const VecF a1 = fr.d[0][1] * face[1][0] + face[1][1];
+    return splatF(2.0f / float(N)) * lerpV(fr.s[0], a0, a1);
+}
 
-template <class HashT, int N>
+
+template <class HashT, int N, bool RowsT = false>
 inline VecF pointsBlock(const AxisData* ax, size_t p0)
 {
     LaneFrac<N> fr;
@@ -687,14 +716,16 @@ inline VecF pointsBlock(const AxisData* ax, size_t p0)
     }
     // part index: bit 0 = axis 0 offset, bit 1 = axis 1, ... (axis a's bit is shifted up once per
     // later level), which is the corner numbering of modifiedRawDirect().
-    return directFromHashes<N>(part, fr);
+    if constexpr (RowsT) return rowsFromHashes<N>(part, fr);
+    else return directFromHashes<N>(part, fr);
 }
 
-template <class HashT, int N>
+/// job.n points of mode direct, or of mode rows where RowsT.
+template <class HashT, int N, bool RowsT>
 void pointsDirect(const PointJob& job)
 {
     size_t p = 0;
-    for (; p + kLanes <= job.n; p += kLanes) storeF(job.out + p, pointsBlock<HashT, N>(job.axis, p));
+    for (; p + kLanes <= job.n; p += kLanes) storeF(job.out + p, pointsBlock<HashT, N, RowsT>(job.axis, p));
     if (p == job.n) return;
     // Tail: copy the remaining points into padded lanes (padding repeats the last point).
     uint32_t i0[4][kLanes], i1[4][kLanes];
@@ -712,7 +743,7 @@ void pointsDirect(const PointJob& job)
         ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
     }
     float tmp[kLanes];
-    storeF(tmp, pointsBlock<HashT, N>(ax, 0));
+    storeF(tmp, pointsBlock<HashT, N, RowsT>(ax, 0));
     std::memcpy(job.out + p, tmp, (job.n - p) * sizeof(float));
 }
 
@@ -984,7 +1015,11 @@ struct GridK {
 };
 template <class HashT, int N>
 struct PointsK {
-    static void run(const PointJob& j) { pointsDirect<HashT, N>(j); }
+    static void run(const PointJob& j)
+    {
+        if (j.rows) pointsDirect<HashT, N, true>(j);
+        else pointsDirect<HashT, N, false>(j);
+    }
 };
 
 template <class HashT, int N>
