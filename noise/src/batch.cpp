@@ -315,7 +315,7 @@ bool simdGrid(const Noise& noise, const Fractal* fractal, const GridSpec& g, flo
 {
     const KernelTable& kt = table();
     const int dims = noise.dims();
-    if (!kt.grid || !gridVectorised(noise.spec(), dims)) return false;
+    if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
     if (g.count[0] <= 0 || g.count[1] <= 0 || g.count[2] <= 0) return true;
     const NoiseSpec& ns = noise.spec();
     Scratch& sc = scratch();
@@ -398,7 +398,8 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
     const KernelTable& kt = table();
     const int dims = noise.dims();
     const NoiseSpec& ns = noise.spec();
-    if (!kt.pointsFused || !batchVectorised(ns, dims)) return false;
+    // The fused kernels (the split in the kernel) are mode direct's only; rows takes simdPoints' split path.
+    if (!kt.pointsFused || !batchVectorised(ns, dims) || ns.mode != Mode::Direct) return false;
     for (int a = 0; a < dims; ++a)
         if (ns.period[size_t(a)] != 0) return false;
     simd::PointsFusedJob job{};
@@ -475,7 +476,7 @@ bool simdPoints(const Noise& noise, const Fractal* fractal, const double* pts, s
     if (fusedPoints(noise, fractal, pts, n, out)) return true;
     const KernelTable& kt = table();
     const int dims = noise.dims();
-    if (!kt.points || !gridVectorised(noise.spec(), dims)) return false;  // rows: this path, never the fused one
+    if (!kt.points || !batchVectorised(noise.spec(), dims)) return false;
     const NoiseSpec& ns = noise.spec();
     Scratch& sc = scratch();
     for (int a = 0; a < dims; ++a) sc.axis[a].resize(kPointChunk);
@@ -554,7 +555,7 @@ void requireGradient(const Noise& noise)
 
 /// The gradient path for noise alone (fractal null) or a fractal: values and gradients per point
 /// as Noise::evalGrad / Fractal::evalGrad give them, in ValueT / GradT.  SIMD where
-/// gridVectorised() (direct, or rows on the split path) and the kernels have a gradient entry; the octaves are summed in double per
+/// batchVectorised() (direct, or rows on the split path) and the kernels have a gradient entry; the octaves are summed in double per
 /// point with the accumulation Fractal::evalGrad uses (fractal_grad.h), so the same bits.
 template <class ValueT, class GradT>
 void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, ValueT* value, GradT* grad)
@@ -571,8 +572,7 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
             for (size_t a = 0; a < nd; ++a) grad[i * nd + a] = GradT(g[a]);
         }
     };
-    // Mode rows takes the split path's kernel (its rows core); direct takes either.
-    if (!kt.pointsGrad || !gridVectorised(noise.spec(), dims)) {
+    if (!kt.pointsGrad || !batchVectorised(noise.spec(), dims)) {
         scalar(0, n);
         return;
     }
@@ -599,7 +599,7 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
     for (int a = 0; a < dims; ++a) periodic = periodic || ns.period[size_t(a)] != 0;
     // Without a period the kernel splits the coordinates itself (octaveCoordinate() is then
     // p L^i + o_i, formed in the kernel the same way): the same cells and fractions.
-    const bool fused = kt.pointsGradFused && !periodic && !job.rows;
+    const bool fused = kt.pointsGradFused && !periodic && !job.rows;  // the fused kernel is direct's only
     simd::PointsGradFusedJob fjob{};
     fjob.dims = dims;
     fjob.hash = job.hash;
@@ -676,14 +676,8 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
 
 bool batchVectorised(const NoiseSpec& spec, int dims)
 {
-    return spec.variant == Variant::Modified && spec.mode == Mode::Direct && spec.precision == Precision::Float &&
-           (dims == 3 || dims == 4);
-}
-
-bool gridVectorised(const NoiseSpec& spec, int dims)
-{
-    return batchVectorised(spec, dims) || (spec.variant == Variant::Modified && spec.mode == Mode::Rows &&
-                                           spec.precision == Precision::Float && (dims == 3 || dims == 4));
+    return spec.variant == Variant::Modified && (spec.mode == Mode::Direct || spec.mode == Mode::Rows) &&
+           spec.precision == Precision::Float && (dims == 3 || dims == 4);
 }
 
 void evalGrid(const Fractal& fractal, const GridSpec& grid, float* out)
@@ -712,7 +706,7 @@ bool AxisSplits::assign(const Noise& noise, int axis, const double* q, size_t n)
     if (!mImpl) mImpl = std::make_unique<Impl>();
     mImpl->n = 0;
     const KernelTable& kt = table();
-    if (!kt.grid || !gridVectorised(noise.spec(), noise.dims()) || axis < 0 || axis >= noise.dims()) return false;
+    if (!kt.grid || !batchVectorised(noise.spec(), noise.dims()) || axis < 0 || axis >= noise.dims()) return false;
     for (size_t i = 0; i < n; ++i)
         if (!std::isfinite(q[i])) return false;  // simdGrid's gridFinite: such a grid takes the scalar loop
     // prepGridAxes' split of the same coordinates (q = p for noise alone): the same kernel call
@@ -726,7 +720,7 @@ bool evalGridSplit(const Noise& noise, const AxisSplits* const* axes, const int*
 {
     const KernelTable& kt = table();
     const int dims = noise.dims();
-    if (!kt.grid || !gridVectorised(noise.spec(), dims)) return false;
+    if (!kt.grid || !batchVectorised(noise.spec(), dims)) return false;
     if (count[0] <= 0 || count[1] <= 0 || count[2] <= 0) return true;
     simd::GridJob job{};
     job.dims = dims;
@@ -767,7 +761,7 @@ void evalPoints(const Fractal& fractal, const double* pts, size_t n, double* out
 void evalPoints(const Noise& noise, const double* pts, size_t n, double* out)
 {
     // Where the batch path runs, the point evaluator's value is a float widened (exactly).
-    if (!gridVectorised(noise.spec(), noise.dims())) {
+    if (!batchVectorised(noise.spec(), noise.dims())) {
         for (size_t i = 0; i < n; ++i) out[i] = noise.eval(pts + i * size_t(noise.dims()));
         return;
     }

@@ -47,7 +47,7 @@ GridSpec leafGrid(int lx, int ly, int lz, int dims)
 }
 
 /// The label: the SIMD level, or that the batch call ran the scalar loop for this configuration.
-std::string batchLabel(const Noise& n) { return gridVectorised(n.spec(), n.dims()) ? batchTarget() : "scalar loop"; }
+std::string batchLabel(const Noise& n) { return batchVectorised(n.spec(), n.dims()) ? batchTarget() : "scalar loop"; }
 std::string batchLabel(const Fractal& f) { return batchLabel(f.noise()); }
 
 template <class EvalT>
@@ -280,7 +280,7 @@ void registerAll()
                 benchmark::ClobberMemory();
             }
             st.SetItemsProcessed(int64_t(st.iterations()) * int64_t(g.size()));
-            st.SetLabel(gridVectorised(n.spec(), 4) ? batchTarget() : "scalar loop");
+            st.SetLabel(batchVectorised(n.spec(), 4) ? batchTarget() : "scalar loop");
         });
     }
     benchmark::RegisterBenchmark("grid64/fbm6/modified/3d/batch", [](benchmark::State& st) {

@@ -175,14 +175,15 @@ TEST(Batch, TargetIsReported)
     NoiseSpec d;
     d.precision = Precision::Double;
     EXPECT_FALSE(batchVectorised(d, 3));
-    EXPECT_FALSE(gridVectorised(d, 3));
     NoiseSpec rows;
     rows.mode = Mode::Rows;
-    EXPECT_FALSE(batchVectorised(rows, 3));  // its points take the scalar loop
-    EXPECT_TRUE(gridVectorised(rows, 3));
-    EXPECT_TRUE(gridVectorised(rows, 4));
+    EXPECT_TRUE(batchVectorised(rows, 3));
+    EXPECT_TRUE(batchVectorised(rows, 4));
     rows.precision = Precision::Double;
-    EXPECT_FALSE(gridVectorised(rows, 4));
+    EXPECT_FALSE(batchVectorised(rows, 4));
+    NoiseSpec factored;
+    factored.mode = Mode::Factored;
+    EXPECT_FALSE(batchVectorised(factored, 3));
 }
 
 TEST(Batch, NoiseGridEqualsPointEvaluator)

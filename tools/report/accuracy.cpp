@@ -216,7 +216,7 @@ AccuracyReport runAccuracy(const AccuracyOptions& opt)
     if (dims >= 2) {
         const Fractal f(withMode(Mode::Rows, Precision::Float), fs, dims);
         const double t = batchPath(f);
-        const bool simd = noise::gridVectorised(f.noise().spec(), dims);
+        const bool simd = noise::batchVectorised(f.noise().spec(), dims);
         addRow("rows float batch", std::string("mode rows (the direct sum by x rows of a cell: other last bits), noise::evalGrid, ") +
                                        (simd ? noise::batchTarget() : "scalar loop (not vectorised)"),
                f.octavesEvaluated(), v, t);

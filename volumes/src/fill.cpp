@@ -461,7 +461,7 @@ struct OctavePlan {
         for (size_t k = octaves.size(); k-- > 0;) rest[k] = rest[k + 1] + octaves[k].weight;
         absValue = fs.kind == noise::FractalKind::Turbulence;
         const bool kind = fs.kind == noise::FractalKind::Fbm || fs.kind == noise::FractalKind::None || absValue;
-        enabled = kind && octaves.size() >= 2 && noise::gridVectorised(fr.noise().spec(), fr.dims());
+        enabled = kind && octaves.size() >= 2 && noise::batchVectorised(fr.noise().spec(), fr.dims());
         margin = 1e-6 * (1.0 + rest[0]) + 1e-9;
     }
     /// One axis of one octave over the domain's index range: the octave coordinate of each index

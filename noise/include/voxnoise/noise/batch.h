@@ -51,7 +51,7 @@ public:
     AxisSplits(AxisSplits&&) noexcept;
     AxisSplits& operator=(AxisSplits&&) noexcept;
     /// Splits q[0, n) for axis @a axis (0 .. dims - 1: its period) of @a noise; false, and empty,
-    /// where the noise's grids are not vectorised (gridVectorised), the batch target has no grid kernel, or
+    /// where the noise is not vectorised (batchVectorised), the batch target has no grid kernel, or
     /// a coordinate is not finite (evalGrid's scalar cases).
     bool assign(const Noise& noise, int axis, const double* q, size_t n);
     size_t size() const;
@@ -97,10 +97,8 @@ std::vector<std::string> batchTargets();
 /// Switch the batch kernels to @a name (one of batchTargets()); false, and no change, otherwise.
 /// For tests and benchmarks; not to be called while another thread evaluates.
 bool setBatchTarget(const std::string& name);
-/// Whether evalGrid / evalPoints take the SIMD path for this noise (else the scalar loop).
+/// Whether evalGrid / evalPoints / evalPointsGrad take the SIMD path for this noise (else the
+/// scalar loop): modified noise in float, 3D or 4D, modes direct and rows.
 bool batchVectorised(const NoiseSpec& spec, int dims);
-/// Whether evalGrid, AxisSplits and evalGridSplit take the SIMD grid kernel: batchVectorised, or
-/// mode `rows` (float, 3D or 4D), whose points take the scalar loop.
-bool gridVectorised(const NoiseSpec& spec, int dims);
 
 }  // namespace voxnoise::noise

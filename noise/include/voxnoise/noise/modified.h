@@ -135,20 +135,6 @@ inline RealT modifiedRawDirectShared(const AxisSplit* split)
     return v[0];
 }
 
-/// raw_n evaluated by x rows (mode `rows`, n = 2..4): the same function as modifiedRawDirect(),
-/// summed in another order, so its last bits differ (within 2e-6 in float, 1e-12 in double,
-/// test_modified.cpp).  Along x every factor of the spec's sum but f_x is fixed, so
-///     raw_n = lerp(s_x, f_x G_0 + R_0, (f_x - 1) G_1 + R_1)
-/// where, on the x face o of the cell (corners with offset o on x), G_o is the nested lerp
-/// (axis 1 innermost, as modifiedRawDirect() blends) of the x gradient signs g_x = +-1 and R_o the
-/// nested lerp of the corners' other terms ((t_y + t_z) + t_w), t_a = g_a (f_a - o_a).  It is
-/// Olano's factorisation (the spec's "Factored evaluation", a lerp of T + f Gz) turned to the x
-/// axis: a grid then computes G_0, R_0, G_1, R_1 once per lattice cell and x row of lanes, and each
-/// voxel costs two products, two adds and a lerp (batch_kernels.inc, gridRows).
-/// Order, operation for operation: f_a = RealT(split.f), s_a = fadeQuintic(f_a), f_a - 1; per
-/// face the 2^(n-1) corners c = o + 2 t (t's bit a - 1 = offset on axis a); G_o, R_o by nested
-/// lerps over axes 1..n-1; a_0 = f_0 G_0 + R_0 and a_1 = (f_0 - 1) G_1 + R_1 (product, then add:
-/// no fused multiply-add); raw = lerp(s_0, a_0, a_1).
 namespace detail {
 
 /// modifiedRawRows() on given fractions f, f - 1 (g) and fades s, so that derivative.h can run it
@@ -180,6 +166,20 @@ inline RealT modifiedRawRowsCore(const AxisSplit* split, const RealT* f, const R
 
 }  // namespace detail
 
+/// raw_n evaluated by x rows (mode `rows`, n = 2..4): the same function as modifiedRawDirect(),
+/// summed in another order, so its last bits differ (within 2e-6 in float, 1e-12 in double,
+/// test_modified.cpp).  Along x every factor of the spec's sum but f_x is fixed, so
+///     raw_n = lerp(s_x, f_x G_0 + R_0, (f_x - 1) G_1 + R_1)
+/// where, on the x face o of the cell (corners with offset o on x), G_o is the nested lerp
+/// (axis 1 innermost, as modifiedRawDirect() blends) of the x gradient signs g_x = +-1 and R_o the
+/// nested lerp of the corners' other terms ((t_y + t_z) + t_w), t_a = g_a (f_a - o_a).  It is
+/// Olano's factorisation (the spec's "Factored evaluation", a lerp of T + f Gz) turned to the x
+/// axis: a grid then computes G_0, R_0, G_1, R_1 once per lattice cell and x row of lanes, and each
+/// voxel costs two products, two adds and a lerp (batch_kernels.inc, gridRows).
+/// Order, operation for operation: f_a = RealT(split.f), s_a = fadeQuintic(f_a), f_a - 1; per
+/// face the 2^(n-1) corners c = o + 2 t (t's bit a - 1 = offset on axis a); G_o, R_o by nested
+/// lerps over axes 1..n-1; a_0 = f_0 G_0 + R_0 and a_1 = (f_0 - 1) G_1 + R_1 (product, then add:
+/// no fused multiply-add); raw = lerp(s_0, a_0, a_1).
 template <class RealT, class HashT, int N>
 inline RealT modifiedRawRows(const AxisSplit* split)
 {
