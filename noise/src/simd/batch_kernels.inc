@@ -392,7 +392,9 @@ inline void gridPlane(const GridJob& job, const GridScratch& g, const GridTime& 
     // Lane l is plane index m0 + l = j nz + k: copy the z data in runs, the y data per run.
     size_t l = 0, j = m0 / nz, k = m0 % nz;
     if (nz == 8 && k == 0) {
-        // A leaf's z rows (the fill's boxes): whole runs of 8, copied as 8-lane vectors.
+        // A leaf's z rows (the fill's boxes): whole runs of 8, copied as 8-lane vectors.  (The loop
+        // below with its run given as the constant 8 was measured 3-5% slower on fillbox octaves
+        // 0-2, so this copy of its body stays.)
         for (; l + 8 <= len; l += 8, ++j) {
             std::memcpy(g.sFz + l, Z.f, 8 * sizeof(float));
             std::memcpy(g.sFz1 + l, Z.fm1, 8 * sizeof(float));
@@ -587,6 +589,28 @@ void gridDirect(const GridJob& job)
     }
 }
 
+/// One x face of mode rows (modifiedRawRowsCore): from the face's corner hashes nh[t] = ~h of
+/// corner c = o + 2 t, G = the nested lerp of the x gradient signs and R = that of the signed
+/// y, z (, w) terms summed, over axes 1 .. N - 1 (axis 1 innermost).  d[a] = {f_a, f_a - 1} and
+/// s[a - 1] = the fade of axis a, for a >= 1.
+template <int N>
+inline void rowsFace(const VecU* nh, const VecF (*d)[2], const VecF* s, VecF& G, VecF& R)
+{
+    constexpr int kFace = 1 << (N - 1);
+    const VecF one = splatF(1.0f);
+    VecF gx[kFace], r[kFace];
+#pragma GCC unroll 8
+    for (int t = 0; t < kFace; ++t) {
+        gx[t] = signedTerm<0>(nh[t], one);
+        VecF v = signedTerm<1>(nh[t], d[1][t & 1]);
+        if constexpr (N >= 3) v = v + signedTerm<2>(nh[t], d[2][(t >> 1) & 1]);
+        if constexpr (N == 4) v = v + signedTerm<3>(nh[t], d[3][(t >> 2) & 1]);
+        r[t] = v;
+    }
+    G = nestedLerp<N - 1>(gx, s);
+    R = nestedLerp<N - 1>(r, s);
+}
+
 /// Mode `rows` on a grid (modified.h's modifiedRawRows, operation for operation): per x lattice
 /// cell and lane the face values G_0, R_0, G_1, R_1 (the corner hashes' last permutation, the
 /// signed y, z (, w) terms summed and blended by nested lerps over y, z (, w)); then each x row
@@ -605,7 +629,7 @@ void gridRows(const GridJob& job)
     float* const cR0 = cG0 + kArrayStride;
     float* const cG1 = cR0 + kArrayStride;
     float* const cR1 = cG1 + kArrayStride;
-    const VecF one = splatF(1.0f), half = splatF(2.0f / float(N));
+    const VecF half = splatF(2.0f / float(N));
     for (size_t m0 = 0; m0 < plane; m0 += kChunkLanes) {
         const size_t len = (plane - m0 < kChunkLanes) ? plane - m0 : kChunkLanes;
         const size_t padded = (len + kLanes - 1) / kLanes * kLanes;
@@ -615,26 +639,21 @@ void gridRows(const GridJob& job)
         for (size_t i = 0; i < nx; ++i) {
             const uint32_t x[2] = {X.i0[i], X.i1[i]};
             if (!cached || x[0] != cx0 || x[1] != cx1) {
-                const VecF dw[2] = {splatF(tm.fw[0]), splatF(tm.fw[1])};
                 for (size_t l = 0; l < padded; l += kLanes) {
-                    const VecF dy[2] = {loadF(gs.sFy + l), loadF(gs.sFy1 + l)};
-                    const VecF dz[2] = {loadF(gs.sFz + l), loadF(gs.sFz1 + l)};
-                    VecF s[3] = {loadF(gs.sSy + l), loadF(gs.sSz + l), splatF(tm.sw)};
+                    // d[a] for axes 1 .. N - 1 (d[0] unused: x is per row), the fades of y, z (, w).
+                    const VecF d[4][2] = {{},
+                                          {loadF(gs.sFy + l), loadF(gs.sFy1 + l)},
+                                          {loadF(gs.sFz + l), loadF(gs.sFz1 + l)},
+                                          {splatF(tm.fw[0]), splatF(tm.fw[1])}};
+                    const VecF s[3] = {loadF(gs.sSy + l), loadF(gs.sSz + l), splatF(tm.sw)};
                     VecF face[2][2];
 #pragma GCC unroll 2
                     for (int o = 0; o < 2; ++o) {
-                        VecF gx[kTerms], r[kTerms];
+                        VecU nh[kTerms];
 #pragma GCC unroll 8
-                        for (int t = 0; t < kTerms; ++t) {  // corner c = o + 2 t
-                            const VecU nh = lastNot<HashT>(loadU(gs.sT + size_t(t) * kArrayStride + l), x[o]);
-                            gx[t] = signedTerm<0>(nh, one);
-                            VecF d = signedTerm<1>(nh, dy[t & 1]);
-                            d = d + signedTerm<2>(nh, dz[(t >> 1) & 1]);
-                            if constexpr (N == 4) d = d + signedTerm<3>(nh, dw[(t >> 2) & 1]);
-                            r[t] = d;
-                        }
-                        face[o][0] = nestedLerp<N - 1>(gx, s);
-                        face[o][1] = nestedLerp<N - 1>(r, s);
+                        for (int t = 0; t < kTerms; ++t)  // corner c = o + 2 t
+                            nh[t] = lastNot<HashT>(loadU(gs.sT + size_t(t) * kArrayStride + l), x[o]);
+                        rowsFace<N>(nh, d, s, face[o][0], face[o][1]);
                     }
                     storeF(cG0 + l, face[0][0]);
                     storeF(cR0 + l, face[0][1]);
@@ -663,29 +682,40 @@ template <int N>
 inline VecF rowsFromHashes(const VecU* h, const LaneFrac<N>& fr)
 {
     constexpr int kFace = 1 << (N - 1);
-    const VecF one = splatF(1.0f);
     VecF face[2][2];
 #pragma GCC unroll 2
     for (int o = 0; o < 2; ++o) {
-        VecF gx[kFace], r[kFace];
+        VecU nh[kFace];
 #pragma GCC unroll 8
-        for (int t = 0; t < kFace; ++t) {
-            const int c = o | (t << 1);
-            const VecU nh = ~h[c];
-            gx[t] = signedTerm<0>(nh, one);
-            VecF d = signedTerm<1>(nh, fr.d[1][(c >> 1) & 1]);
-            if constexpr (N >= 3) d = d + signedTerm<2>(nh, fr.d[2][(c >> 2) & 1]);
-            if constexpr (N == 4) d = d + signedTerm<3>(nh, fr.d[3][(c >> 3) & 1]);
-            r[t] = d;
-        }
-        face[o][0] = nestedLerp<N - 1>(gx, fr.s + 1);
-        face[o][1] = nestedLerp<N - 1>(r, fr.s + 1);
+        for (int t = 0; t < kFace; ++t) nh[t] = ~h[o | (t << 1)];
+        rowsFace<N>(nh, fr.d, fr.s + 1, face[o][0], face[o][1]);
     }
     const VecF a0 = fr.d[0][0] * face[0][0] + face[0][1];
     const VecF a1 = fr.d[0][1] * face[1][0] + face[1][1];
     return splatF(2.0f / float(N)) * lerpV(fr.s[0], a0, a1);
 }
 
+
+/// The lanes' 2^N corner hashes from their cells k[a] = {i0, i1}.  chainHash: H = P(k0 + P(k1 +
+/// P(k2 (+ P(k3))))), last axis innermost; part[c] holds the hash of the trailing axes for the
+/// corner bits c of those axes, so that at the end part's index has bit a = the offset on axis a
+/// (axis a's bit is shifted up once per later level): modifiedRawDirect()'s corner numbering.
+template <class HashT, int N>
+inline void cornerHashes(const VecU (&k)[N][2], VecU (&part)[1 << N])
+{
+    part[0] = HashT::perm(k[N - 1][0]);
+    part[1] = HashT::perm(k[N - 1][1]);
+    int count = 2;
+    for (int a = N - 2; a >= 0; --a) {
+        VecU next[1 << N];
+        for (int c = 0; c < count; ++c) {
+            next[2 * c] = HashT::perm(k[a][0] + part[c]);
+            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
+        }
+        count *= 2;
+        for (int c = 0; c < count; ++c) part[c] = next[c];
+    }
+}
 
 template <class HashT, int N, bool RowsT = false>
 inline VecF pointsBlock(const AxisData* ax, size_t p0)
@@ -699,23 +729,8 @@ inline VecF pointsBlock(const AxisData* ax, size_t p0)
         fr.d[a][1] = loadF(ax[a].fm1 + p0);
         fr.s[a] = loadF(ax[a].s + p0);
     }
-    // chainHash: H = P(k0 + P(k1 + P(k2 (+ P(k3))))), last axis innermost; partial[c] holds the
-    // hash of the trailing axes for the corner bits c of those axes.
     VecU part[1 << N];
-    part[0] = HashT::perm(k[N - 1][0]);
-    part[1] = HashT::perm(k[N - 1][1]);
-    int count = 2;
-    for (int a = N - 2; a >= 0; --a) {
-        VecU next[1 << N];
-        for (int c = 0; c < count; ++c) {
-            next[2 * c] = HashT::perm(k[a][0] + part[c]);
-            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
-        }
-        count *= 2;
-        for (int c = 0; c < count; ++c) part[c] = next[c];
-    }
-    // part index: bit 0 = axis 0 offset, bit 1 = axis 1, ... (axis a's bit is shifted up once per
-    // later level), which is the corner numbering of modifiedRawDirect().
+    cornerHashes<HashT, N>(k, part);
     if constexpr (RowsT) return rowsFromHashes<N>(part, fr);
     else return directFromHashes<N>(part, fr);
 }
@@ -776,19 +791,8 @@ inline void pointsGradCore(const VecU (&k)[N][2], const VecF (&d)[N][2], const V
 {
     VecF ds[N];
     for (int a = 0; a < N; ++a) ds[a] = splatF(30.0f) * d[a][0] * d[a][0] * d[a][1] * d[a][1];  // fadeQuinticDeriv
-    VecU part[1 << N];  // the chain hash per corner, as pointsBlock()
-    part[0] = HashT::perm(k[N - 1][0]);
-    part[1] = HashT::perm(k[N - 1][1]);
-    int count = 2;
-    for (int a = N - 2; a >= 0; --a) {
-        VecU next[1 << N];
-        for (int c = 0; c < count; ++c) {
-            next[2 * c] = HashT::perm(k[a][0] + part[c]);
-            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
-        }
-        count *= 2;
-        for (int c = 0; c < count; ++c) part[c] = next[c];
-    }
+    VecU part[1 << N];  // the chain hash per corner
+    cornerHashes<HashT, N>(k, part);
     const VecU one = VecU(splatF(1.0f));
     DualV<N> v[1 << N];
 #pragma GCC unroll 16
@@ -891,19 +895,8 @@ inline void pointsGradRowsCore(const VecU (&k)[N][2], const VecF (&d)[N][2], con
         sf[a] = fwdConst<N>(s[a]);
         sf[a].d[a] = splatF(30.0f) * d[a][0] * d[a][0] * d[a][1] * d[a][1];  // fadeQuinticDeriv
     }
-    VecU part[1 << N];  // the chain hash per corner, as pointsGradCore()
-    part[0] = HashT::perm(k[N - 1][0]);
-    part[1] = HashT::perm(k[N - 1][1]);
-    int count = 2;
-    for (int a = N - 2; a >= 0; --a) {
-        VecU next[1 << N];
-        for (int c = 0; c < count; ++c) {
-            next[2 * c] = HashT::perm(k[a][0] + part[c]);
-            next[2 * c + 1] = HashT::perm(k[a][1] + part[c]);
-        }
-        count *= 2;
-        for (int c = 0; c < count; ++c) part[c] = next[c];
-    }
+    VecU part[1 << N];  // the chain hash per corner
+    cornerHashes<HashT, N>(k, part);
     constexpr int kFace = 1 << (N - 1);
     FwdV<N> face[2][2];
     for (int o = 0; o < 2; ++o) {
