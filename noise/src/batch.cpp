@@ -398,13 +398,14 @@ bool fusedPoints(const Noise& noise, const Fractal* fractal, const double* pts, 
     const KernelTable& kt = table();
     const int dims = noise.dims();
     const NoiseSpec& ns = noise.spec();
-    // The fused kernels (the split in the kernel) are mode direct's only; rows takes simdPoints' split path.
-    if (!kt.pointsFused || !batchVectorised(ns, dims) || ns.mode != Mode::Direct) return false;
+    // The fused kernels (the split in the kernel) blend in mode direct's order or in mode rows'.
+    if (!kt.pointsFused || !batchVectorised(ns, dims)) return false;
     for (int a = 0; a < dims; ++a)
         if (ns.period[size_t(a)] != 0) return false;
     simd::PointsFusedJob job{};
     job.dims = dims;
     job.hash = hashId(ns.hash);
+    job.rows = ns.mode == Mode::Rows;
     if (!fractal) {
         job.n = n;
         job.pts = pts;
@@ -555,7 +556,7 @@ void requireGradient(const Noise& noise)
 
 /// The gradient path for noise alone (fractal null) or a fractal: values and gradients per point
 /// as Noise::evalGrad / Fractal::evalGrad give them, in ValueT / GradT.  SIMD where
-/// batchVectorised() (direct, or rows on the split path) and the kernels have a gradient entry; the octaves are summed in double per
+/// batchVectorised() (direct or rows) and the kernels have a gradient entry; the octaves are summed in double per
 /// point with the accumulation Fractal::evalGrad uses (fractal_grad.h), so the same bits.
 template <class ValueT, class GradT>
 void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, size_t n, ValueT* value, GradT* grad)
@@ -599,10 +600,11 @@ void pointsGrad(const Noise& noise, const Fractal* fractal, const double* pts, s
     for (int a = 0; a < dims; ++a) periodic = periodic || ns.period[size_t(a)] != 0;
     // Without a period the kernel splits the coordinates itself (octaveCoordinate() is then
     // p L^i + o_i, formed in the kernel the same way): the same cells and fractions.
-    const bool fused = kt.pointsGradFused && !periodic && !job.rows;  // the fused kernel is direct's only
+    const bool fused = kt.pointsGradFused && !periodic;
     simd::PointsGradFusedJob fjob{};
     fjob.dims = dims;
     fjob.hash = job.hash;
+    fjob.rows = job.rows;
     fjob.value = job.value;
     for (int a = 0; a < dims; ++a) fjob.grad[a] = job.grad[a];
     const FractalSpec* fs = fractal ? &fractal->spec() : nullptr;

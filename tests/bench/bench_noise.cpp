@@ -300,7 +300,8 @@ void registerAll()
         benchmark::RegisterBenchmark((base + "points-scalar").c_str(), [dims](benchmark::State& st) {
             const Noise n(NoiseSpec{}, dims);
             runPointsScalar(st, n, dims);
-        });        // Mode rows: the lane kernel (the split path) and the scalar evaluator.
+        });
+        // Mode rows: the lane kernels (fused, as direct's) and the scalar evaluator.
         const std::string rows = "noise/modified/" + std::to_string(dims) + "d/rows/";
         benchmark::RegisterBenchmark((rows + "points").c_str(), [dims](benchmark::State& st) {
             NoiseSpec ns;
@@ -370,6 +371,15 @@ void registerGradient()
             fs.octaves = 6;
             const Fractal f(NoiseSpec{}, fs, dims);
             runPointsGrad(st, f, dims);
+        });
+        // Mode rows, the same pairs.
+        NoiseSpec rows;
+        rows.mode = Mode::Rows;
+        benchmark::RegisterBenchmark(("grad/modified/" + d + "/rows/points/value").c_str(), [dims, rows](benchmark::State& st) {
+            runPoints(st, Noise(rows, dims), dims);
+        });
+        benchmark::RegisterBenchmark(("grad/modified/" + d + "/rows/points/value+grad").c_str(), [dims, rows](benchmark::State& st) {
+            runPointsGrad(st, Noise(rows, dims), dims);
         });
     }
 }

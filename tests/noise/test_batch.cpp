@@ -744,23 +744,32 @@ TEST(Batch, PointsGradEqualEvalPointsAndEvalGradBitForBit)
 
 TEST(Batch, PointsGradOfRandomPointsAndEveryLength)
 {
-    // The SIMD path's lane tails (every length 0 to 40) and chunks, 3D and 4D, noise and fbm.
+    // The SIMD path's lane tails (every length 0 to 40) and chunks, 3D and 4D, noise and fbm, in
+    // modes direct and rows, every hash (finite points: the fused kernels, which split the
+    // coordinates themselves).
     std::mt19937_64 rng(77);
     for (int dims : {3, 4}) {
         std::uniform_real_distribution<double> u(-256, 256);
         std::vector<double> pts(600 * size_t(dims));
         for (double& x : pts) x = u(rng);
-        const Noise noise(NoiseSpec{}, dims);
-        const Fractal fr(NoiseSpec{}, FractalSpec{}, dims);
-        forEachTarget([&](const std::string& t) {
-            for (size_t len = 0; len <= 40; ++len) {
-                EXPECT_EQ(gradMismatches<float>(noise, pts, len, dims), 0u) << dims << "d " << len << " " << t;
-                EXPECT_EQ(gradMismatches<float>(fr, pts, len, dims), 0u) << dims << "d fbm " << len << " " << t;
+        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+            for (Mode mode : {Mode::Direct, Mode::Rows}) {
+                NoiseSpec ns;
+                ns.hash = h;
+                ns.mode = mode;
+                const Noise noise(ns, dims);
+                const Fractal fr(ns, FractalSpec{}, dims);
+                const std::string what = describe(ns, dims, "");
+                forEachTarget([&](const std::string& t) {
+                    for (size_t len = 0; len <= 40; ++len) {
+                        EXPECT_EQ(gradMismatches<float>(noise, pts, len, dims), 0u) << what << t << " " << len;
+                        EXPECT_EQ(gradMismatches<float>(fr, pts, len, dims), 0u) << what << t << " fbm " << len;
+                    }
+                    // Across the 256-point chunks of the batch path.
+                    EXPECT_EQ(gradMismatches<float>(noise, pts, 600, dims), 0u) << what << t << " 600";
+                    EXPECT_EQ(gradMismatches<double>(fr, pts, 600, dims), 0u) << what << t << " fbm 600";
+                });
             }
-            // Across the 256-point chunks of the batch path.
-            EXPECT_EQ(gradMismatches<float>(noise, pts, 600, dims), 0u) << dims << "d 600 " << t;
-            EXPECT_EQ(gradMismatches<double>(fr, pts, 600, dims), 0u) << dims << "d fbm 600 " << t;
-        });
     }
 }
 

@@ -56,6 +56,7 @@ struct PointJob {
 struct PointsFusedJob {
     int dims;
     int hash;
+    bool rows;  ///< mode rows (modifiedRawRows' operations), else direct
     size_t n;
     const double* pts;
     bool transform;
@@ -83,6 +84,7 @@ struct PointGradJob {
 struct PointsGradFusedJob {
     int dims;
     int hash;
+    bool rows;  ///< mode rows (modifiedRawRowsGrad's operations), else direct
     size_t n;
     const double* pts;
     bool transform;

@@ -1225,7 +1225,8 @@ inline VecF pointsFromCells(const VecU (&k)[N][2], const LaneFrac<N>& fr)
 }
 
 /// One block of 16 points at p (16 * N doubles); false = some lane needs the exact split.
-template <class HashT, int N, uint64_t RingT, bool TransformT>
+/// RowsT: mode rows (rowsFromHashes on the corner hashes), else direct (pointsFromCells).
+template <class HashT, int N, uint64_t RingT, bool TransformT, bool RowsT = false>
 inline bool fusedBlockFast(const PointsFusedJob& job, const double* p, VecF& out)
 {
     VecU k[N][2];
@@ -1252,13 +1253,19 @@ inline bool fusedBlockFast(const PointsFusedJob& job, const double* p, VecF& out
     bool all = true;
     for (int l = 0; l < 8; ++l) all = all && ok[l] != 0;
     if (!all) return false;
-    out = pointsFromCells<HashT, N>(k, fr);
+    if constexpr (RowsT) {
+        VecU h[1 << N];
+        cornerHashes<HashT, N>(k, h);
+        out = rowsFromHashes<N>(h, fr);
+    } else {
+        out = pointsFromCells<HashT, N>(k, fr);
+    }
     return true;
 }
 
 /// The same block through splitAxis() lane by lane (the exact path), non-finite lanes giving 0.
 /// Out of line (a rare block), flattened so that splitAxis() is inlined here too.
-template <class HashT, int N, uint64_t RingT>
+template <class HashT, int N, uint64_t RingT, bool RowsT = false>
 __attribute__((noinline, flatten)) VecF fusedBlockExact(const PointsFusedJob& job, const double* p)
 {
     alignas(64) uint32_t i0[N][kLanes], i1[N][kLanes];
@@ -1282,20 +1289,20 @@ __attribute__((noinline, flatten)) VecF fusedBlockExact(const PointsFusedJob& jo
         }
     AxisData ax[N];
     for (int a = 0; a < N; ++a) ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
-    VecF v = pointsBlock<HashT, N>(ax, 0);
+    VecF v = pointsBlock<HashT, N, RowsT>(ax, 0);
     for (int l = 0; l < kLanes; ++l)
         if (zero[l]) v[l] = 0.0f;
     return v;
 }
 
-template <class HashT, int N, uint64_t RingT, bool TransformT>
+template <class HashT, int N, uint64_t RingT, bool TransformT, bool RowsT = false>
 void pointsFusedRun(const PointsFusedJob& job)
 {
     size_t i = 0;
     for (; i + kLanes <= job.n; i += kLanes) {
         const double* p = job.pts + i * N;
         VecF v;
-        if (!fusedBlockFast<HashT, N, RingT, TransformT>(job, p, v)) v = fusedBlockExact<HashT, N, RingT>(job, p);
+        if (!fusedBlockFast<HashT, N, RingT, TransformT, RowsT>(job, p, v)) v = fusedBlockExact<HashT, N, RingT, RowsT>(job, p);
         storeF(job.out + i, v);
     }
     if (i == job.n) return;
@@ -1306,7 +1313,7 @@ void pointsFusedRun(const PointsFusedJob& job)
         for (int a = 0; a < N; ++a) pad[l * N + a] = job.pts[src * N + size_t(a)];
     }
     VecF v;
-    if (!fusedBlockFast<HashT, N, RingT, TransformT>(job, pad, v)) v = fusedBlockExact<HashT, N, RingT>(job, pad);
+    if (!fusedBlockFast<HashT, N, RingT, TransformT, RowsT>(job, pad, v)) v = fusedBlockExact<HashT, N, RingT, RowsT>(job, pad);
     float tmp[kLanes];
     storeF(tmp, v);
     std::memcpy(job.out + i, tmp, (job.n - i) * sizeof(float));
@@ -1315,6 +1322,11 @@ void pointsFusedRun(const PointsFusedJob& job)
 template <class HashT, int N, uint64_t RingT>
 void pointsFusedT(const PointsFusedJob& job)
 {
+    if (job.rows) {
+        if (job.transform) pointsFusedRun<HashT, N, RingT, true, true>(job);
+        else pointsFusedRun<HashT, N, RingT, false, true>(job);
+        return;
+    }
     if (job.transform) pointsFusedRun<HashT, N, RingT, true>(job);
     else pointsFusedRun<HashT, N, RingT, false>(job);
 }
@@ -1462,7 +1474,7 @@ inline void bbs61CornerFlips(__m512i (&k)[N][2], __m512i (&flips)[1 << N])
 
 /// One block of 64 points (64 * N doubles at p); false = some lane needs the exact split (the
 /// caller then redoes the block 16 points at a time through the existing path).
-template <int N, bool TransformT>
+template <int N, bool TransformT, bool RowsT = false>
 inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
 {
     VecF fd[4][N];  // f per sub-block of 16 points and axis
@@ -1513,6 +1525,33 @@ inline bool bbs61Block64(const PointsFusedJob& job, const double* p, float* out)
         for (int a = 0; a < N; ++a) {
             d[a][0] = fd[b][a];
             d[a][1] = fd[b][a] - 1.0f;
+        }
+        if constexpr (RowsT) {
+            // Mode rows (rowsFromHashes' operations): per x face o the corners c = o + 2 t, the
+            // x gradient sign as a factor +-1 and the signed y, z (, w) terms summed.
+            constexpr int kFace = kCorners / 2;
+            VecF face[2][2];
+#pragma GCC unroll 2
+            for (int o = 0; o < 2; ++o) {
+                VecF gx[kFace], r[kFace];
+#pragma GCC unroll 8
+                for (int t = 0; t < kFace; ++t) {
+                    const int c = o | (t << 1);
+                    const __m512i w = _mm512_maskz_permutexvar_epi8(__mmask64(0x8888888888888888ull), widen, flips[c]);
+                    gx[t] = VecF(_mm512_ternarylogic_epi32(w, __m512i(splatF(1.0f)), sign, 0x6c));
+                    VecF v = VecF(_mm512_ternarylogic_epi32(__m512i(VecU(w) << 1u), __m512i(d[1][(c >> 1) & 1]), sign, 0x6c));
+#pragma GCC unroll 4
+                    for (int a = 2; a < N; ++a)
+                        v = v + VecF(_mm512_ternarylogic_epi32(__m512i(VecU(w) << unsigned(a)), __m512i(d[a][(c >> a) & 1]), sign, 0x6c));
+                    r[t] = v;
+                }
+                face[o][0] = nestedLerp<N - 1>(gx, fs[b] + 1);
+                face[o][1] = nestedLerp<N - 1>(r, fs[b] + 1);
+            }
+            const VecF a0 = d[0][0] * face[0][0] + face[0][1];
+            const VecF a1 = d[0][1] * face[1][0] + face[1][1];
+            storeF(out + 16 * b, splatF(2.0f / float(N)) * lerpV(fs[b][0], a0, a1));
+            continue;
         }
         VecF v[kCorners];
 #pragma GCC unroll 16
@@ -1782,7 +1821,7 @@ inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, cons
     return true;
 }
 
-template <int N, bool TransformT>
+template <int N, bool TransformT, bool RowsT>
 void bbs61PointsRun(const PointsFusedJob& job)
 {
     __m512d offv[3] = {};  // bbs61Block64Two()'s octave offsets (3D)
@@ -1795,15 +1834,15 @@ void bbs61PointsRun(const PointsFusedJob& job)
     size_t i = 0;
     for (; i + 4 * kLanes <= job.n; i += 4 * kLanes) {
         const double* p = job.pts + i * N;
-        if constexpr (N == 3) {
+        if constexpr (N == 3 && !RowsT) {  // the two-pass block blends in the direct order only
             if (bbs61Block64Two<N, TransformT, true>(job, offv, p, job.out + i)) continue;
             if (bbs61Block64Two<N, TransformT, false>(job, offv, p, job.out + i)) continue;
         }
-        if (bbs61Block64<N, TransformT>(job, p, job.out + i)) continue;
+        if (bbs61Block64<N, TransformT, RowsT>(job, p, job.out + i)) continue;
         for (int b = 0; b < 4; ++b) {  // a block with an exact-path lane: 16 points at a time
             const double* pb = p + 16 * N * b;
             VecF v;
-            if (!fusedBlockFast<Bbs61, N, 61, TransformT>(job, pb, v)) v = fusedBlockExact<Bbs61, N, 61>(job, pb);
+            if (!fusedBlockFast<Bbs61, N, 61, TransformT, RowsT>(job, pb, v)) v = fusedBlockExact<Bbs61, N, 61, RowsT>(job, pb);
             storeF(job.out + i + 16 * b, v);
         }
     }
@@ -1812,14 +1851,19 @@ void bbs61PointsRun(const PointsFusedJob& job)
     rest.n = job.n - i;
     rest.pts = job.pts + i * N;
     rest.out = job.out + i;
-    pointsFusedRun<Bbs61, N, 61, TransformT>(rest);
+    pointsFusedRun<Bbs61, N, 61, TransformT, RowsT>(rest);
 }
 
 template <int N>
 void bbs61PointsT(const PointsFusedJob& job)
 {
-    if (job.transform) bbs61PointsRun<N, true>(job);
-    else bbs61PointsRun<N, false>(job);
+    if (job.rows) {
+        if (job.transform) bbs61PointsRun<N, true, true>(job);
+        else bbs61PointsRun<N, false, true>(job);
+        return;
+    }
+    if (job.transform) bbs61PointsRun<N, true, false>(job);
+    else bbs61PointsRun<N, false, false>(job);
 }
 #endif  // __AVX512VBMI__
 
@@ -1844,10 +1888,11 @@ __attribute__((flatten)) void pointsFusedEntry(const PointsFusedJob& job)
 }
 
 // ---- Points with the gradient straight from interleaved coordinates: the fused split above
-// (fusedBlockFast's steps, the same cells and fractions) feeding pointsGradCore(); blocks with a
+// (fusedBlockFast's steps, the same cells and fractions) feeding pointsGradCore() (mode rows:
+// pointsGradRowsCore()); blocks with a
 // lane off the fast path take splitAxis() lane by lane (fusedBlockExact's way).
 
-template <class HashT, int N, uint64_t RingT, bool TransformT>
+template <class HashT, int N, uint64_t RingT, bool TransformT, bool RowsT>
 inline bool gradFusedBlockFast(const PointsGradFusedJob& job, const double* p, VecF& value, VecF* grad)
 {
     VecU k[N][2];
@@ -1874,11 +1919,12 @@ inline bool gradFusedBlockFast(const PointsGradFusedJob& job, const double* p, V
     bool all = true;
     for (int l = 0; l < 8; ++l) all = all && ok[l] != 0;
     if (!all) return false;
-    pointsGradCore<HashT, N>(k, d, s, value, grad);
+    if constexpr (RowsT) pointsGradRowsCore<HashT, N>(k, d, s, value, grad);
+    else pointsGradCore<HashT, N>(k, d, s, value, grad);
     return true;
 }
 
-template <class HashT, int N, uint64_t RingT>
+template <class HashT, int N, uint64_t RingT, bool RowsT>
 __attribute__((noinline, flatten)) void gradFusedBlockExact(const PointsGradFusedJob& job, const double* p, VecF& value,
                                                             VecF* grad)
 {
@@ -1903,7 +1949,7 @@ __attribute__((noinline, flatten)) void gradFusedBlockExact(const PointsGradFuse
         }
     AxisData ax[N];
     for (int a = 0; a < N; ++a) ax[a] = {i0[a], i1[a], f[a], fm1[a], s[a]};
-    pointsGradBlock<HashT, N, false>(ax, 0, value, grad);
+    pointsGradBlock<HashT, N, RowsT>(ax, 0, value, grad);
     for (int l = 0; l < kLanes; ++l)
         if (zero[l]) {
             value[l] = 0.0f;
@@ -1911,15 +1957,15 @@ __attribute__((noinline, flatten)) void gradFusedBlockExact(const PointsGradFuse
         }
 }
 
-template <class HashT, int N, uint64_t RingT, bool TransformT>
+template <class HashT, int N, uint64_t RingT, bool TransformT, bool RowsT>
 void pointsGradFusedRun(const PointsGradFusedJob& job)
 {
     size_t i = 0;
     VecF value, grad[N];
     for (; i + kLanes <= job.n; i += kLanes) {
         const double* p = job.pts + i * N;
-        if (!gradFusedBlockFast<HashT, N, RingT, TransformT>(job, p, value, grad))
-            gradFusedBlockExact<HashT, N, RingT>(job, p, value, grad);
+        if (!gradFusedBlockFast<HashT, N, RingT, TransformT, RowsT>(job, p, value, grad))
+            gradFusedBlockExact<HashT, N, RingT, RowsT>(job, p, value, grad);
         storeF(job.value + i, value);
         for (int a = 0; a < N; ++a) storeF(job.grad[a] + i, grad[a]);
     }
@@ -1929,8 +1975,8 @@ void pointsGradFusedRun(const PointsGradFusedJob& job)
         const size_t src = (i + size_t(l) < job.n) ? i + size_t(l) : job.n - 1;
         for (int a = 0; a < N; ++a) pad[l * N + a] = job.pts[src * N + size_t(a)];
     }
-    if (!gradFusedBlockFast<HashT, N, RingT, TransformT>(job, pad, value, grad))
-        gradFusedBlockExact<HashT, N, RingT>(job, pad, value, grad);
+    if (!gradFusedBlockFast<HashT, N, RingT, TransformT, RowsT>(job, pad, value, grad))
+        gradFusedBlockExact<HashT, N, RingT, RowsT>(job, pad, value, grad);
     float tmp[kLanes];
     const size_t rest = job.n - i;
     storeF(tmp, value);
@@ -1944,8 +1990,13 @@ void pointsGradFusedRun(const PointsGradFusedJob& job)
 template <class HashT, int N, uint64_t RingT>
 void pointsGradFusedT(const PointsGradFusedJob& job)
 {
-    if (job.transform) pointsGradFusedRun<HashT, N, RingT, true>(job);
-    else pointsGradFusedRun<HashT, N, RingT, false>(job);
+    if (job.rows) {
+        if (job.transform) pointsGradFusedRun<HashT, N, RingT, true, true>(job);
+        else pointsGradFusedRun<HashT, N, RingT, false, true>(job);
+        return;
+    }
+    if (job.transform) pointsGradFusedRun<HashT, N, RingT, true, false>(job);
+    else pointsGradFusedRun<HashT, N, RingT, false, false>(job);
 }
 
 __attribute__((flatten)) void pointsGradFusedEntry(const PointsGradFusedJob& job)
