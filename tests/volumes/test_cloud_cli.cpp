@@ -345,7 +345,8 @@ TEST(CloudCli, ModeRowsGivesItsFormulaForAnyThreadCountAndOtherLastBitsThanDirec
     vntest::TempDir dir;
     const std::string rows = R"({"domain": {"voxelSize": 0.05}, "noise": {"mode": "rows"}, "animation": {"frames": [7, 7]},
         "outputs": {"temperature": true}})";
-    const std::string direct = R"({"domain": {"voxelSize": 0.05}, "animation": {"frames": [7, 7]}, "outputs": {"temperature": true}})";
+    const std::string direct = R"({"domain": {"voxelSize": 0.05}, "noise": {"mode": "direct"}, "animation": {"frames": [7, 7]},
+        "outputs": {"temperature": true}})";
     const volumes::Scene s = volumes::parseScene(rows, "rows.json");
     ASSERT_EQ(s.noise.mode, noise::Mode::Rows);
     const std::string rowsPath = dir.write("rows.json", rows);

@@ -40,6 +40,28 @@ TEST(Scene, PrintedSceneParsesBackToTheSameScene)
     EXPECT_EQ(u.voxelSize, s.voxelSize);
 }
 
+// /noise/mode defaults to rows for modified noise (the fastest grids) and to direct for the other
+// variants, which have that form only; a mode given is kept, and the printed scene says which.
+TEST(Scene, ModeDefaultsToRowsForModifiedNoiseAndDirectOtherwise)
+{
+    using voxnoise::noise::Mode;
+    auto printedMode = [](const Scene& s) { return nlohmann::json::parse(s.json)["noise"]["mode"].get<std::string>(); };
+    const Scene d = defaultScene();
+    EXPECT_EQ(d.noise.mode, Mode::Rows);
+    EXPECT_EQ(printedMode(d), "rows");
+    const Scene direct = parseScene(R"({"noise": {"mode": "direct"}})", "d.json");
+    EXPECT_EQ(direct.noise.mode, Mode::Direct);
+    EXPECT_EQ(printedMode(direct), "direct");
+    for (const char* variant : {"improved", "value-linear", "value-cubic"}) {  // the 4D ones (the scene is animated)
+        const Scene v = parseScene(std::string(R"({"noise": {"variant": ")") + variant + "\"}}", "v.json");
+        EXPECT_EQ(v.noise.mode, Mode::Direct) << variant;
+        EXPECT_EQ(printedMode(v), "direct") << variant;
+        EXPECT_EQ(parseScene(v.json, "printed").json, v.json) << variant;  // the printed scene parses back
+    }
+    // Another variant with a mode given is the error it was (modes are modified noise's).
+    EXPECT_THROW(parseScene(R"({"noise": {"variant": "improved", "mode": "rows"}})", "bad.json"), SceneError);
+}
+
 TEST(Scene, StaticSceneUses3DNoise)
 {
     const Scene s = parseScene(R"({"animation": {"evolution": 0, "wind": [1, 0, 0]}})", "s.json");

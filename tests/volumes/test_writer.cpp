@@ -156,16 +156,21 @@ struct WriterScope {
 
 // The fill's passes (fill.cpp: candidates, runs, envelope, base noise, erosion, leaves) give the
 // voxels of the commit that made the transfer smooth and added the domain fade (docs/SCENES.md,
-// "How density is made"): these hashes were taken then, after the restated formula of
-// test_cloud_cli.cpp and test_density.cpp matched the fill bit for bit.  A speed change keeps them.
+// "How density is made"), in mode direct: these hashes were taken then, after the restated
+// formula of test_cloud_cli.cpp and test_density.cpp matched the fill bit for bit.  The same
+// scenes in mode rows (the default since; its own last bits) were taken when rows became the
+// default, after CloudCli.ModeRowsGivesItsFormulaForAnyThreadCountAndOtherLastBitsThanDirect
+// matched the fill to the point evaluator in that mode.  A speed change keeps all four.
 TEST(Writer, PassesGiveTheVoxelsOfTheStartingCommit)
 {
     const vntest::TempDir dir;
     const std::string small = kSmall;
     const std::string body = small.substr(1, small.size() - 2);
     const std::pair<std::string, uint64_t> cases[] = {
-        {"{}", 13380042566006364247ULL},
-        {"{" + body + R"(, "outputs": {"temperature": true}})", 16527401395696835642ULL},
+        {R"({"noise": {"mode": "direct"}})", 13380042566006364247ULL},
+        {"{" + body + R"(, "noise": {"mode": "direct"}, "outputs": {"temperature": true}})", 16527401395696835642ULL},
+        {"{}", 2630404790712263077ULL},
+        {"{" + body + R"(, "outputs": {"temperature": true}})", 1282094349168083675ULL},
     };
     for (const auto& [json, hash] : cases) {
         SCOPED_TRACE(json);

@@ -73,7 +73,7 @@ const std::vector<Field>& fields()
 
         {"noise/variant", Type::Enum, "modified", 0, 0, false, false, variantList(), "noise function; an animated scene needs one with 4D, a loop one with axis periods (modified, value-*)"},
         {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
-        {"noise/mode", Type::Enum, "direct", 0, 0, false, false, {"direct", "factored", "table", "rows"}, "evaluation of modified noise: direct, factored (2D lookups), table (GPU-style texture), rows (x rows of a lattice cell factored: the fastest grids, other last bits than direct)"},
+        {"noise/mode", Type::Enum, "rows", 0, 0, false, false, {"direct", "factored", "table", "rows"}, "evaluation of modified noise: rows (x rows of a lattice cell factored: the fastest grids; the default for modified, direct for the other variants), direct (the reference order, the voxels of scenes before rows became the default: other last bits), factored (2D lookups), table (GPU-style texture)"},
         {"noise/tableRes", Type::Integer, 16, 1, 256, false, false, {}, "texels per lattice unit of mode table"},
         {"noise/precision", Type::Enum, "float", 0, 0, false, false, {"float", "double"}, "arithmetic of the noise kernels"},
         {"noise/seed", Type::Integer, 0, 0, 4294967295.0, false, false, {}, "moves the noise: adds 61 * frac(seed * alpha_a) to axis a (alpha: the R4 sequence)"},
@@ -562,6 +562,9 @@ Scene parseScene(const std::string& text, const std::string& source)
     }
     json filled = defaultsJson();
     walk(cx, user, "", filled);
+    // /noise/mode's default, rows, is modified noise's: the other variants have one form, direct.
+    const json::json_pointer modeKey("/noise/mode");
+    if (!user.contains(modeKey) && filled.at(json::json_pointer("/noise/variant")) != "modified") filled[modeKey] = "direct";
     Scene s = build(cx, filled);
     for (int a = 0; a < 4; ++a) {
         const double f = double(s.seed) * kSeedAlpha[a];
