@@ -625,10 +625,13 @@ void gridRows(const GridJob& job)
     const size_t plane = ny * nz;
     const GridScratch gs(job.scratch, 1 << N);
     const GridTime tm = gridTime<HashT, N>(job);
-    float* const cG0 = reinterpret_cast<float*>(gs.cXm);
-    float* const cR0 = cG0 + kArrayStride;
-    float* const cG1 = cR0 + kArrayStride;
-    float* const cR1 = cG1 + kArrayStride;
+    // Per lane the face values G_o, R_o of the cached x cell (fG[o], fR[o]).  A face depends only on
+    // its lattice x (its corners' hashes) and the lane's y, z (, w) data, not on the offset o, so
+    // the next cell's face 0 is this cell's face 1: the same operations on the same inputs, the
+    // same bits.  Where a new cell starts at the last one's x1, the arrays swap and only face 1 is
+    // computed.
+    float* fG[2] = {reinterpret_cast<float*>(gs.cXm), reinterpret_cast<float*>(gs.cXm) + 2 * kArrayStride};
+    float* fR[2] = {fG[0] + kArrayStride, fG[1] + kArrayStride};
     const VecF half = splatF(2.0f / float(N));
     for (size_t m0 = 0; m0 < plane; m0 += kChunkLanes) {
         const size_t len = (plane - m0 < kChunkLanes) ? plane - m0 : kChunkLanes;
@@ -639,6 +642,12 @@ void gridRows(const GridJob& job)
         for (size_t i = 0; i < nx; ++i) {
             const uint32_t x[2] = {X.i0[i], X.i1[i]};
             if (!cached || x[0] != cx0 || x[1] != cx1) {
+                const bool shifted = cached && x[0] == cx1;
+                if (shifted) {
+                    std::swap(fG[0], fG[1]);
+                    std::swap(fR[0], fR[1]);
+                }
+                const int oFirst = shifted ? 1 : 0;
                 for (size_t l = 0; l < padded; l += kLanes) {
                     // d[a] for axes 1 .. N - 1 (d[0] unused: x is per row), the fades of y, z (, w).
                     const VecF d[4][2] = {{},
@@ -646,19 +655,16 @@ void gridRows(const GridJob& job)
                                           {loadF(gs.sFz + l), loadF(gs.sFz1 + l)},
                                           {splatF(tm.fw[0]), splatF(tm.fw[1])}};
                     const VecF s[3] = {loadF(gs.sSy + l), loadF(gs.sSz + l), splatF(tm.sw)};
-                    VecF face[2][2];
-#pragma GCC unroll 2
-                    for (int o = 0; o < 2; ++o) {
+                    for (int o = oFirst; o < 2; ++o) {
                         VecU nh[kTerms];
 #pragma GCC unroll 8
                         for (int t = 0; t < kTerms; ++t)  // corner c = o + 2 t
                             nh[t] = lastNot<HashT>(loadU(gs.sT + size_t(t) * kArrayStride + l), x[o]);
-                        rowsFace<N>(nh, d, s, face[o][0], face[o][1]);
+                        VecF G, R;
+                        rowsFace<N>(nh, d, s, G, R);
+                        storeF(fG[o] + l, G);
+                        storeF(fR[o] + l, R);
                     }
-                    storeF(cG0 + l, face[0][0]);
-                    storeF(cR0 + l, face[0][1]);
-                    storeF(cG1 + l, face[1][0]);
-                    storeF(cR1 + l, face[1][1]);
                 }
                 cached = true;
                 cx0 = x[0];
@@ -666,9 +672,10 @@ void gridRows(const GridJob& job)
             }
             const VecF fx = splatF(X.f[i]), fx1 = splatF(X.fm1[i]), sx = splatF(X.s[i]);
             float* const row = job.out + i * plane + m0;
+            const float *g0 = fG[0], *r0 = fR[0], *g1 = fG[1], *r1 = fR[1];
             for (size_t l = 0; l < padded; l += kLanes) {
-                const VecF a0 = fx * loadF(cG0 + l) + loadF(cR0 + l);
-                const VecF a1 = fx1 * loadF(cG1 + l) + loadF(cR1 + l);
+                const VecF a0 = fx * loadF(g0 + l) + loadF(r0 + l);
+                const VecF a1 = fx1 * loadF(g1 + l) + loadF(r1 + l);
                 storeRowVec(row, l, len, half * lerpV(sx, a0, a1));
             }
         }
