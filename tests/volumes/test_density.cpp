@@ -7,6 +7,7 @@
 #include <voxnoise/volumes/scene.h>
 
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -79,6 +80,36 @@ TEST(Density, BoundsHoldForEveryPointOfABox)
                 for (float er : {-1.0f, 0.0f, 1.0f}) ASSERT_LE(m.compose(e, n, er), m.densityBound(eb));
         }
     }
+}
+
+// The fill's slice test e >= supportEnvelope(threshold) gives densityBound(e) > threshold's answer:
+// at the edge itself (the edge passes, the double below it does not), on 20,000 random envelopes
+// and on doubles near the edge, for the default scene, the examples' thresholds and a threshold
+// no envelope reaches (+inf) or every one does (-inf).
+TEST(Density, SupportEnvelopeIsTheEdgeOfTheSliceTest)
+{
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> w(0, 1);
+    for (const char* json : {"{}", R"({"density": {"threshold": 0.2}})", R"({"density": {"threshold": 0.001, "coverage": 0.6}})",
+                             R"({"fractal": {"kind": "fbm"}, "density": {"threshold": 0.05}})"}) {
+        const Scene s = parseScene(json, "s.json");
+        const DensityModel m(s, 3);
+        const double edge = m.supportEnvelope(s.threshold);
+        ASSERT_GT(edge, 0.0) << json;
+        ASSERT_LE(edge, 1.0) << json;
+        EXPECT_GT(m.densityBound(edge), s.threshold) << json;
+        EXPECT_LE(m.densityBound(std::nextafter(edge, 0.0)), s.threshold) << json;
+        auto same = [&](double e) { return (e >= edge) == (m.densityBound(e) > s.threshold); };
+        for (int i = 0; i < 20000; ++i) ASSERT_TRUE(same(w(rng))) << json;
+        double e = edge;
+        for (int i = 0; i < 200; ++i, e = std::nextafter(e, 1.0)) ASSERT_TRUE(same(e)) << json;
+        e = edge;
+        for (int i = 0; i < 200; ++i, e = std::nextafter(e, 0.0)) ASSERT_TRUE(same(e)) << json;
+    }
+    const Scene s = defaultScene();
+    const DensityModel m(s, 1);
+    EXPECT_EQ(m.supportEnvelope(1e9), std::numeric_limits<double>::infinity());
+    EXPECT_EQ(m.supportEnvelope(-1.0), -std::numeric_limits<double>::infinity());
 }
 
 TEST(Density, SkippingFollowsTheShapeNotTheDomain)

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -431,6 +433,26 @@ double DensityModel::densityBound(double envelopeMax) const
     const TransferParams c = transferParams();
     const double e = std::min(1.0, envelopeMax + 1e-9);
     return densityTransfer(c, e, mBaseMax * (1.0 + 1e-6) + 1e-6, 0.0, false);
+}
+
+double DensityModel::supportEnvelope(double threshold) const
+{
+    auto passes = [&](double e) { return densityBound(e) > threshold; };
+    if (passes(0.0)) return -std::numeric_limits<double>::infinity();
+    if (!passes(1.0)) return std::numeric_limits<double>::infinity();
+    uint64_t lo, hi;  // non-negative doubles order as their bit patterns: lo fails, hi passes
+    const double zero = 0.0, one = 1.0;
+    std::memcpy(&lo, &zero, 8);
+    std::memcpy(&hi, &one, 8);
+    while (hi - lo > 1) {
+        const uint64_t mid = lo + (hi - lo) / 2;
+        double e;
+        std::memcpy(&e, &mid, 8);
+        (passes(e) ? hi : lo) = mid;
+    }
+    double e;
+    std::memcpy(&e, &hi, 8);
+    return e;
 }
 
 double DensityModel::envelopeBound(const double lo[3], const double hi[3]) const

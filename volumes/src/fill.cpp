@@ -1042,35 +1042,15 @@ struct FrameFill {
     LookAccumulator look;                          ///< the look figures, leaf by leaf (look_stats.h)
     OctavePlan plan;                               ///< the base noise octave by octave, where enabled
 
-    /// The least envelope e in [0, 1] with densityBound(e) > threshold (+inf: none, then no slice
-    /// has support), found once by bisection over the doubles' order, so that the envelope pass
-    /// tests e >= supportE instead of evaluating densityBound per slice (1.5% of the 0.005 frame's
-    /// samples).  densityBound is non-decreasing, which the slice test already takes (a slice passes
-    /// iff its largest envelope does); where rounding in it could make the two tests disagree, e
-    /// within a few ulps of supportE, the bound's own margins keep every voxel's density below the
-    /// threshold, so no voxel's value or activity depends on the answer.
-    double supportE = std::numeric_limits<double>::infinity();
+    /// DensityModel::supportEnvelope(threshold), once per frame: the envelope pass tests e >= supportE
+    /// instead of evaluating densityBound per slice (1.5% of the 0.005 frame's samples).
+    double supportE;
 
     FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
         : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain), plan(m, s.threshold)
     {
         plan.buildTables(m, domain);
-        auto passes = [&](double e) { return m.densityBound(e) > s.threshold; };
-        if (passes(0.0)) {
-            supportE = -std::numeric_limits<double>::infinity();
-        } else if (passes(1.0)) {
-            uint64_t lo, hi;  // non-negative doubles order as their bit patterns: lo fails, hi passes
-            const double one = 1.0, zero = 0.0;
-            std::memcpy(&lo, &zero, 8);
-            std::memcpy(&hi, &one, 8);
-            while (hi - lo > 1) {
-                const uint64_t mid = lo + (hi - lo) / 2;
-                double e;
-                std::memcpy(&e, &mid, 8);
-                (passes(e) ? hi : lo) = mid;
-            }
-            std::memcpy(&supportE, &hi, 8);
-        }
+        supportE = m.supportEnvelope(s.threshold);
     }
 };
 

@@ -98,6 +98,11 @@ public:
     TransferParams transferParams() const;
     /// An upper bound of compose() for any noise value, given an upper bound of the envelope.
     double densityBound(double envelopeMax) const;
+    /// The least envelope e in [0, 1] with densityBound(e) > @a threshold, by bisection over the
+    /// doubles' order (-inf: every e passes, +inf: none does).  densityBound is non-decreasing, so
+    /// e passes iff e >= this (the fill's slice test); where rounding could make the two differ, e
+    /// within ulps of it, the bound's margins keep every voxel's density below the threshold.
+    double supportEnvelope(double threshold) const;
     /// Upper bound of the envelope over the world box [lo, hi].
     double envelopeBound(const double lo[3], const double hi[3]) const;
 
