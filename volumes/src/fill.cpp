@@ -932,7 +932,7 @@ constexpr size_t kBatchLeaves = 8192;  ///< leaves per batch, at least (the last
 /// Sorts leaf origins into tree order (treeKey's).  Where the origins span fewer than 4096 root
 /// nodes per axis (16.7 M voxels), the key is one uint64 that is also the origin, coded: 12 bits a
 /// root coordinate (from the least), then treeKey's 27 bits of the lower levels; 8 bytes sort
-/// several times faster than the key pairs with their coordinates (0.005 frame: 33 -> 11 ms before
+/// faster than the key pairs with their coordinates (0.005 frame: 25-27 -> 13-15 ms before
 /// the fill's threads start).  Leaf origins are multiples of 8, so the key gives them back.
 void sortTreeOrder(std::vector<openvdb::Coord>& candidates)
 {
