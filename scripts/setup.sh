@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake git pkg-config ca-certificates
   libglm-dev libcli11-dev nlohmann-json3-dev
-  libopenvdb-dev libopenvdb-tools libtbb-dev libtbbmalloc2 libblosc-dev libboost-iostreams-dev
+  libopenvdb-dev libopenvdb-tools libtbb-dev libtbbmalloc2 libblosc-dev liblz4-dev libboost-iostreams-dev
   libopenexr-dev libimath-dev python3 python3-openvdb
   libosmesa6-dev python3-glad zlib1g-dev libpng-dev
   libvtk9-dev xvfb xauth

@@ -1,4 +1,5 @@
-/// @file bench_volumes.cpp  The cloud fill: the default frame, the same domain dense, the noise part alone, and fill + write.
+/// @file bench_volumes.cpp  The cloud fill: the default frame, the same domain dense, the noise part alone, fill + write,
+/// and one leaf's compression (leaf_blosc.h: the frame written here against Blosc's own call).
 ///
 /// Run: voxnoise_bench_volumes --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 /// Items are active voxels (fill) or voxel-octaves (noise), so items_per_second reads off directly.
@@ -9,9 +10,15 @@
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 
+#include "leaf_blosc.h"
+
+#include <openvdb/io/File.h>
+#include <openvdb/openvdb.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 using namespace voxnoise;
 
@@ -88,10 +95,55 @@ void BM_WriteDefault(benchmark::State& state)
     std::filesystem::remove_all(dir);
 }
 
+/// The active values of every leaf of the default cloud's frame 1 (a file written and read back).
+const std::vector<std::vector<float>>& cloudLeaves()
+{
+    static const std::vector<std::vector<float>> leaves = [] {
+        openvdb::initialize();
+        const std::string file = std::filesystem::temp_directory_path() / "voxnoise_bench_leaves.vdb";
+        volumes::writeFrame(volumes::defaultScene(), 1, file);
+        openvdb::io::File f(file);
+        f.open();
+        const auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid("density"));
+        f.close();
+        std::filesystem::remove(file);
+        std::vector<std::vector<float>> out;
+        for (auto leaf = grid->tree().cbeginLeaf(); leaf; ++leaf) {
+            out.emplace_back();
+            for (auto it = leaf->cbeginValueOn(); it; ++it) out.back().push_back(*it);
+        }
+        return out;
+    }();
+    return leaves;
+}
+
+/// One leaf's Blosc bytes, single thread, over the default frame's leaves in tree order:
+/// arg 0 through blosc_compress_ctx (OpenVDB's call), arg 1 framed here around LZ4 (the same bytes).
+void BM_LeafBlosc(benchmark::State& state)
+{
+    const auto& leaves = cloudLeaves();
+    std::vector<char> out(512 * 4 + 16);
+    size_t i = 0, values = 0, bytes = 0;
+    for (auto _ : state) {
+        const auto& v = leaves[i];
+        const int n = state.range(0) ? volumes::bloscLeaf(v.data(), v.size(), out.data())
+                                     : volumes::bloscLeafByLibrary(v.data(), v.size(), out.data());
+        benchmark::DoNotOptimize(out.data());
+        values += v.size();
+        bytes += size_t(n);
+        i = (i + 1) % leaves.size();
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()));
+    state.counters["values_per_leaf"] = double(values) / double(state.iterations());
+    state.counters["ratio"] = double(values * 4) / double(bytes);
+    state.counters["framed_here"] = volumes::bloscLeafFramedHere();
+}
+
 }  // namespace
 
 BENCHMARK(BM_FillDefault)->Name("volumes/fill/default")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FillDense)->Name("volumes/fill/dense")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_NoiseLeaf)->Name("volumes/noise/leaf4d");
 BENCHMARK(BM_WriteDefault)->Name("volumes/write/default")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LeafBlosc)->Name("volumes/blosc/leaf")->Arg(0)->Arg(1);
 BENCHMARK_MAIN();

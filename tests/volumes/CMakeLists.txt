@@ -4,10 +4,11 @@ list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 voxnoise_add_test(test_volumes LABEL volumes
   SOURCES test_scene.cpp test_cloud_cli.cpp test_density.cpp test_writer.cpp test_serialize.cpp test_displace.cpp
-          test_transfer.cpp test_look.cpp test_light.cpp
-  LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb)
+          test_transfer.cpp test_look.cpp test_light.cpp test_leaf_blosc.cpp
+  LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb ${BLOSC_LIBRARY})
 target_include_directories(test_volumes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# test_serialize.cpp is a white-box test of volumes/src/vdb_serialize.h (not a public header).
+# test_serialize.cpp and test_leaf_blosc.cpp are white-box tests of volumes/src/vdb_serialize.h and
+# leaf_blosc.h (not public headers); the latter calls Blosc itself, as the reference.
 target_include_directories(test_volumes PRIVATE ${PROJECT_SOURCE_DIR}/volumes/src)
 
 # grid_io.h's tests: their own folder, whose LABELS add `robust` to `volumes` (ctest -L robust).

@@ -12,6 +12,8 @@
 /// vdb_serialize.h); otherwise, and with VOXNOISE_VDB_WRITER=openvdb, io::File writes the bytes.
 #include "vdb_serialize.h"
 
+#include "leaf_blosc.h"
+
 #include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>
 
@@ -544,8 +546,7 @@ size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t comp
     char* p = buf + kMaskBytes + 1;
     size_t size = 0;
     if (compression & io::COMPRESS_BLOSC) {
-        const int outBytes = blosc_compress_ctx(9, 1, sizeof(float), inBytes, active, p + 8, inBytes + BLOSC_MAX_OVERHEAD,
-                                                BLOSC_LZ4_COMPNAME, inBytes, 1);
+        const int outBytes = bloscLeaf(active, n, p + 8);  // that call's bytes (leaf_blosc.h)
         int64_t word;
         if (outBytes <= 0) {
             word = -int64_t(inBytes);
