@@ -10,6 +10,7 @@
 #include <openvdb/io/Archive.h>
 #include <openvdb/openvdb.h>
 
+#include <cstring>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -120,3 +121,42 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
         }
     }
 }
+
+#if VOXNOISE_FAST_VDB_WRITER
+TEST(Serialize, GatherActiveGivesTheValuesOfTheOnBitsInOrder)
+{
+    // Both paths (AVX-512's compress where the CPU has it, and the portable loop) against the
+    // plain definition, on masks of every density, whole words on and off, and single bits.
+    uint64_t s = 0x2545f4914f6cdd1dULL;
+    auto next = [&s] {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        return s;
+    };
+    float v[512];
+    for (int i = 0; i < 512; ++i) v[i] = float(i) + 0.5f;
+    for (int trial = 0; trial < 2000; ++trial) {
+        uint64_t mask[8];
+        for (int w = 0; w < 8; ++w) {
+            switch ((trial + w) % 6) {
+            case 0: mask[w] = 0; break;
+            case 1: mask[w] = ~uint64_t(0); break;
+            case 2: mask[w] = uint64_t(1) << (next() % 64); break;
+            case 3: mask[w] = next() & next() & next(); break;  // sparse
+            case 4: mask[w] = next() | next(); break;           // dense
+            default: mask[w] = next(); break;
+            }
+        }
+        std::vector<float> want;
+        for (int i = 0; i < 512; ++i)
+            if ((mask[i >> 6] >> (i & 63)) & 1) want.push_back(v[i]);
+        for (const bool portable : {false, true}) {
+            float out[512 + 16];
+            const size_t n = volumes::gatherActive(mask, v, out, portable);
+            ASSERT_EQ(n, want.size()) << "trial " << trial << (portable ? ", portable" : "");
+            ASSERT_EQ(0, std::memcmp(out, want.data(), n * sizeof(float))) << "trial " << trial << (portable ? ", portable" : "");
+        }
+    }
+}
+#endif

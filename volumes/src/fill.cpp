@@ -352,6 +352,18 @@ VOXNOISE_FILL_CLONES unsigned markUndecided(const double* limit, double bound, c
 }
 
 /// n[v] = float(sum[v]) where alive, 0 elsewhere (a stale sum is converted, never kept).
+/// d[v] kept where alive[v], +0 where not (`alive[v] ? d[v] : 0.0`), as a mask of the bits (vectorises;
+/// the loop in the leaf pass was 1.1% of the 0.005 frame's samples: perf, at caa9bef).
+VOXNOISE_FILL_CLONES void zeroDead(const uint8_t* alive, size_t count, double* d)
+{
+    for (size_t v = 0; v < count; ++v) {
+        uint64_t b;
+        std::memcpy(&b, d + v, 8);
+        b &= 0u - uint64_t(alive[v] != 0);
+        std::memcpy(d + v, &b, 8);
+    }
+}
+
 VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, size_t count, float* n)
 {
     for (size_t v = 0; v < count; ++v) {  // alive[v] ? x : +0.0f, as a mask of the bits (vectorises)
@@ -1348,7 +1360,7 @@ private:
             } else {
                 mF.model.composeMany(mB.e.data() + off + v0k, mB.n.data() + off + v0k, nullptr, v1k - v0k, d + v0k);
             }
-            for (size_t v = v0k; v < v1k; ++v) d[v] = a[v] ? d[v] : 0.0;
+            zeroDead(a + v0k, v1k - v0k, d + v0k);
             mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
             mHoldsDensity[k] = mAboveSlices[k] != 0;
         }

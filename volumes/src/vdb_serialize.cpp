@@ -39,6 +39,8 @@
 #include <streambuf>
 #include <string>
 
+#include <immintrin.h>
+
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -523,6 +525,61 @@ bool leafBytesAhead(uint32_t compression)
 #endif
 }
 
+#if VOXNOISE_FAST_VDB_WRITER
+namespace {
+
+/// The values of @a v at the mask's on bits, in index order, into @a out; returns their count.
+/// (Scalar, a bit at a time, it was 1.7% of the 0.005 frame's samples: perf, at caa9bef.)
+size_t gatherScalar(const uint64_t* mask, const float* v, float* out)
+{
+    size_t n = 0;
+    for (size_t w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        if (mask[w] == ~uint64_t(0)) {  // a whole word on: the interior of a cloud
+            std::memcpy(out + n, v + w * 64, 64 * sizeof(float));
+            n += 64;
+            continue;
+        }
+        for (uint64_t on = mask[w]; on != 0; on &= on - 1) out[n++] = v[w * 64 + size_t(__builtin_ctzll(on))];
+    }
+    return n;
+}
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define VOXNOISE_GATHER_AVX512 1
+/// The same with AVX-512's compress, 16 values a step (each step stores 16 floats at out + n, so
+/// @a out has room for 16 more than the leaf's values).
+__attribute__((target("avx512f"))) size_t gatherAvx512(const uint64_t* mask, const float* v, float* out)
+{
+    size_t n = 0;
+    for (size_t w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        const uint64_t word = mask[w];
+        for (size_t q = 0; q < 4; ++q) {
+            const __mmask16 m = __mmask16(word >> (16 * q));
+            if (!m) continue;
+            _mm512_storeu_ps(out + n, _mm512_maskz_compress_ps(m, _mm512_loadu_ps(v + w * 64 + q * 16)));
+            n += size_t(__builtin_popcount(unsigned(m)));
+        }
+    }
+    return n;
+}
+#endif
+
+}  // namespace
+
+size_t gatherActive(const uint64_t* mask, const float* v, float* out, bool portable)
+{
+    if (portable) return gatherScalar(mask, v, out);
+#ifdef VOXNOISE_GATHER_AVX512
+    static const bool avx512 = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx512f") != 0;
+    }();
+    if (avx512) return gatherAvx512(mask, v, out);
+#endif
+    return gatherScalar(mask, v, out);
+}
+#endif
+
 size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t compression, char* buf)
 {
 #if !VOXNOISE_FAST_VDB_WRITER
@@ -537,12 +594,9 @@ size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t comp
     // size first, negative with the raw bytes where Blosc cannot compress) or raw.
     std::memcpy(buf, mask, kMaskBytes);
     buf[kMaskBytes] = char(io::NO_MASK_OR_INACTIVE_VALS);
-    alignas(64) float active[FloatLeaf::SIZE];
-    openvdb::Index n = 0;
-    for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
-        for (uint64_t on = mask[w]; on != 0; on &= on - 1) active[n++] = v[w * 64 + openvdb::Index(__builtin_ctzll(on))];
-    }
-    const size_t inBytes = size_t(n) * sizeof(float);
+    alignas(64) float active[FloatLeaf::SIZE + 16];  // gatherActive may write 16 past the values
+    const size_t n = gatherActive(mask, v, active);
+    const size_t inBytes = n * sizeof(float);
     char* p = buf + kMaskBytes + 1;
     size_t size = 0;
     if (compression & io::COMPRESS_BLOSC) {

@@ -141,6 +141,11 @@ bool leafBytesAhead(uint32_t compression);
 /// returns their count.  Only where leafBytesAhead(compression).
 size_t serializeActiveValues(const uint64_t* mask, const float* values, uint32_t compression, char* out);
 
+/// A leaf's values at @a mask's on bits (NodeMask's 8 words), in index order, into @a out, which has
+/// room for 512 + 16 floats; returns their count. AVX-512's compress where the CPU has it, unless
+/// @a portable (the scalar loop every CPU runs). Fast-writer builds only.
+size_t gatherActive(const uint64_t* mask, const float* values, float* out, bool portable = false);
+
 /// The bytes Tree::writeBuffers writes for @a leaf (fast writer only: false without it) (its value mask, then its values as
 /// io::writeCompressedValues writes them) in a float grid of background @a background written
 /// with @a compression and without half floats, appended to @a out; false, and nothing appended,
