@@ -66,14 +66,20 @@ void LookAccumulator::addLeaf(const openvdb::Coord& origin, const float* values,
 {
     if (!(leafMax > -std::numeric_limits<float>::infinity())) return;  // nothing active
     Local& local = mLocal.local();
-    local.max = std::max(local.max, leafMax);
-    const float near = leafMax - kTopBand;
     // The same three sums as voxel by voxel, cheaper: the values near the top by a branch-light
-    // scan; the faces only in a leaf that has a voxel on one; the columns from the leaf's 64
-    // (x, y) rows of 8 flags (a row holds an active voxel iff its 8 bytes are not all 0).
-    for (uint32_t groups = groupsAtOrAbove(values, on, near); groups; groups &= groups - 1)  // in voxel order
-        for (int v = __builtin_ctz(groups) * 16, e = v + 16; v < e; ++v)
-            if (on[v] && values[v] >= near) local.nearTop.push_back(values[v]);
+    // scan, and only in a leaf whose largest value can still be near the frame's top; the faces
+    // only in a leaf that has a voxel on one; the columns from the leaf's 64 (x, y) rows of 8 flags
+    // (a row holds an active voxel iff its 8 bytes are not all 0).
+    // finish counts x >= max - kTopBand over the frame's max, which is at least this thread's:
+    // float subtraction is monotonic, so a leaf with leafMax < local.max - kTopBand has no value
+    // that counts (groupsAtOrAbove was 1.7% of the 0.005 frame's samples; most leaves skip it).
+    if (!(leafMax < local.max - kTopBand)) {
+        const float near = leafMax - kTopBand;
+        for (uint32_t groups = groupsAtOrAbove(values, on, near); groups; groups &= groups - 1)  // in voxel order
+            for (int v = __builtin_ctz(groups) * 16, e = v + 16; v < e; ++v)
+                if (on[v] && values[v] >= near) local.nearTop.push_back(values[v]);
+    }
+    local.max = std::max(local.max, leafMax);
     const int64_t o[3] = {int64_t(origin.x()), int64_t(origin.y()), int64_t(origin.z())};
     bool touches = false;
     for (int a = 0; a < 3; ++a) {
