@@ -1354,7 +1354,10 @@ private:
             std::fill(d, d + v0k, 0.0);
             std::fill(d + v1k, d + 512, 0.0);
             if (mF.model.erosion()) {  // the coverage stage kept for the erosion's composition
-                mF.model.composeManyKeep(mB.e.data() + off + v0k, mB.n.data() + off + v0k, v1k - v0k, d + v0k, mB.d1.data() + off + v0k);
+                // Until the erosion pass, d is read only as float(d) > threshold (slicesAbove, the
+                // erosion's select, which replaces every value that passes; a value that does not
+                // pass stays inactive): composeManyKeepAbove decides most voxels by comparison.
+                mF.model.composeManyKeepAbove(mB.e.data() + off + v0k, mB.n.data() + off + v0k, v1k - v0k, d + v0k, mB.d1.data() + off + v0k);
                 mKeptLo[k] = int(v0k);
                 mKeptHi[k] = int(v1k);
             } else {
