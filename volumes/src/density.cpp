@@ -263,14 +263,12 @@ void composeKeepAboveKernel(const TransferParams& c, double lo, double hi, const
 {
     const TransferParams p = c;
     constexpr double kInf = std::numeric_limits<double>::infinity();
-    unsigned inside = 0;
-    for (size_t i = 0; i < count; ++i) {
-        const double d = transferCoverage(p, e[i], double(n[i]));
-        d1[i] = d;
-        const bool above = d > hi && d <= 1.0, below = d < lo;
-        out[i] = above ? kInf : 0.0;
-        inside |= unsigned(!above && !below);
-    }
+    // Three loops of selects and a bitwise reduction, no short-circuit: each vectorises (in one
+    // loop with the select GCC left it scalar, 3x composeKeepKernel's time).
+    for (size_t i = 0; i < count; ++i) d1[i] = transferCoverage(p, e[i], double(n[i]));
+    for (size_t i = 0; i < count; ++i) out[i] = (unsigned(d1[i] > hi) & unsigned(d1[i] <= 1.0)) ? kInf : 0.0;
+    unsigned inside = 0;  // neither above (out 0) nor below
+    for (size_t i = 0; i < count; ++i) inside |= unsigned(out[i] == 0.0) & unsigned(!(d1[i] < lo));
     if (!inside) return;
     for (size_t i = 0; i < count; ++i) {
         const double d = d1[i];
