@@ -383,6 +383,26 @@ void shapeBounds(const Scene& s, double lo[3], double hi[3])
 
 namespace {
 
+/// The least x in (0, 1] with passes(x), by bisection over the doubles' order (non-negative doubles
+/// order as their bit patterns), where passes(0) is false and passes(1) true.
+template <typename Passes>
+double leastPassing(const Passes& passes)
+{
+    uint64_t lo, hi;  // lo fails, hi passes
+    const double zero = 0.0, one = 1.0;
+    std::memcpy(&lo, &zero, 8);
+    std::memcpy(&hi, &one, 8);
+    while (hi - lo > 1) {
+        const uint64_t mid = lo + (hi - lo) / 2;
+        double x;
+        std::memcpy(&x, &mid, 8);
+        (passes(x) ? hi : lo) = mid;
+    }
+    double x;
+    std::memcpy(&x, &hi, 8);
+    return x;
+}
+
 /// DensityModel::KeepBand for threshold @a threshold. P(d1) = float(densityOfCoverage(d1)) > threshold
 /// is the exact test. V, the same formula in exact arithmetic (with the rounded constants
 /// remap1 - remap0, scale, contrast), is non-decreasing in d1; the computed value v is within
@@ -400,18 +420,7 @@ DensityModel::KeepBand findKeepBand(const TransferParams& p, float threshold)
     if (!contrastOk || !(p.scale > 0.0) || !std::isfinite(p.scale)) return band;
     auto passes = [&](double d1) { return float(densityOfCoverage(p, d1)) > threshold; };
     if (passes(0.0) || !passes(1.0)) return band;
-    uint64_t lo, hi;  // non-negative doubles order as their bit patterns: lo fails, hi passes
-    const double zero = 0.0, one = 1.0;
-    std::memcpy(&lo, &zero, 8);
-    std::memcpy(&hi, &one, 8);
-    while (hi - lo > 1) {
-        const uint64_t mid = lo + (hi - lo) / 2;
-        double d;
-        std::memcpy(&d, &mid, 8);
-        (passes(d) ? hi : lo) = mid;
-    }
-    double crossing;
-    std::memcpy(&crossing, &hi, 8);
+    const double crossing = leastPassing(passes);
     band.lo = crossing * (1.0 - 1e-6);
     band.hi = crossing * (1.0 + 1e-6);
     const bool belowHolds = !(float(densityOfCoverage(p, band.lo) * (1.0 + 4e-13)) > threshold);
@@ -518,19 +527,7 @@ double DensityModel::supportEnvelope(double threshold) const
     auto passes = [&](double e) { return densityBound(e) > threshold; };
     if (passes(0.0)) return -std::numeric_limits<double>::infinity();
     if (!passes(1.0)) return std::numeric_limits<double>::infinity();
-    uint64_t lo, hi;  // non-negative doubles order as their bit patterns: lo fails, hi passes
-    const double zero = 0.0, one = 1.0;
-    std::memcpy(&lo, &zero, 8);
-    std::memcpy(&hi, &one, 8);
-    while (hi - lo > 1) {
-        const uint64_t mid = lo + (hi - lo) / 2;
-        double e;
-        std::memcpy(&e, &mid, 8);
-        (passes(e) ? hi : lo) = mid;
-    }
-    double e;
-    std::memcpy(&e, &hi, 8);
-    return e;
+    return leastPassing(passes);
 }
 
 double DensityModel::envelopeBound(const double lo[3], const double hi[3]) const
