@@ -70,10 +70,15 @@ void expectSameBytes(const std::vector<float>& v, const std::string& what)
 TEST(LeafBlosc, FramedHereOnTheVerifiedBuild)
 {
     // Debian 12 has Blosc 1.21.3 and LZ4 1.9.4 with liblz4.a (scripts/setup.sh installs liblz4-dev):
-    // there the frame must be active, or this suite would test only the fallback.
+    // there the frame must be active, or this suite would test only the fallback; only a build
+    // with -DVOXNOISE_LEAF_BLOSC=OFF leaves every leaf to Blosc.
+#if VOXNOISE_EXPECT_LEAF_BLOSC
     EXPECT_TRUE(volumes::bloscLeafFramedHere())
         << "Blosc " << blosc_get_version_string()
         << ": the leaf frame is off (another Blosc or LZ4, no liblz4.a, or its first-use check failed)";
+#else
+    EXPECT_FALSE(volumes::bloscLeafFramedHere()) << "built with VOXNOISE_LEAF_BLOSC=OFF, yet the frame is on";
+#endif
 }
 
 TEST(LeafBlosc, SameBytesAsBloscForEveryLengthAndKind)
