@@ -351,7 +351,6 @@ VOXNOISE_FILL_CLONES unsigned markUndecided(const double* limit, double bound, c
     return count;
 }
 
-/// n[v] = float(sum[v]) where alive, 0 elsewhere (a stale sum is converted, never kept).
 /// d[v] kept where alive[v], +0 where not (`alive[v] ? d[v] : 0.0`), as a mask of the bits (vectorises;
 /// the loop in the leaf pass was 1.1% of the 0.005 frame's samples: perf, at caa9bef).
 VOXNOISE_FILL_CLONES void zeroDead(const uint8_t* alive, size_t count, double* d)
@@ -364,6 +363,7 @@ VOXNOISE_FILL_CLONES void zeroDead(const uint8_t* alive, size_t count, double* d
     }
 }
 
+/// n[v] = float(sum[v]) where alive, 0 elsewhere (a stale sum is converted, never kept).
 VOXNOISE_FILL_CLONES void aliveNoise(const double* sum, const uint8_t* alive, size_t count, float* n)
 {
     for (size_t v = 0; v < count; ++v) {  // alive[v] ? x : +0.0f, as a mask of the bits (vectorises)
