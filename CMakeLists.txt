@@ -18,6 +18,18 @@ option(VOXNOISE_TEST_BLENDER "Test the cloud files in Blender (tests/blender, pa
 option(VOXNOISE_BUILD_BENCHMARKS "Build voxnoise_bench (Google Benchmark)" OFF)
 option(VOXNOISE_BUILD_PYTHON "Build the voxnoise Python module and the Blender add-on zip (python/; where Python 3 and pybind11 are found)" ON)
 
+# Compile through ccache where it is installed (scripts/setup.sh installs it): a second build tree,
+# or a fresh clone in another folder, reuses the objects of the first (base_dir makes the paths
+# relative, nohashdir keeps the build folder out of the key of -g objects).
+option(VOXNOISE_CCACHE "Compile through ccache when it is installed" ON)
+find_program(VOXNOISE_CCACHE_PROGRAM ccache)
+if(VOXNOISE_CCACHE AND VOXNOISE_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  foreach(lang C CXX)
+    set(CMAKE_${lang}_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+        ${VOXNOISE_CCACHE_PROGRAM})
+  endforeach()
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(VoxnoiseWarnings)
 include(VoxnoiseDependency)

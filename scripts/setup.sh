@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake git pkg-config ca-certificates
+  build-essential cmake git pkg-config ca-certificates ccache
   libglm-dev libcli11-dev nlohmann-json3-dev
   libopenvdb-dev libopenvdb-tools libtbb-dev libtbbmalloc2 libblosc-dev liblz4-dev libboost-iostreams-dev
   libopenexr-dev libimath-dev python3 python3-openvdb
