@@ -2,7 +2,7 @@
 ///
 /// Each command runs twice: (a) under RLIMIT_FSIZE with SIGXFSZ ignored, so that write(2) fails
 /// with EFBIG part way (a full disk, without filling one), and (b) into a folder it may not write
-/// (mode 0555; as root, which ignores folder modes, the command runs as user nobody instead).
+/// (mode 0555; as root, the command runs without the capabilities that let root ignore folder modes).
 /// Both times it must exit 1, say on at most 4 KiB of stderr which file and why, print no
 /// terminal colour codes, and leave nothing in the folder: no file at the target, no partial,
 /// temporary (.NAME.tmp-*) or empty file.
@@ -114,7 +114,7 @@ bool isRoot() { return ::geteuid() == 0; }
 
 /// One X server for this test process, started once and stopped at exit: `-displayfd` lets Xvfb
 /// pick a free display number itself (no race between shards, unlike `xvfb-run -a`), and `-ac`
-/// lets user nobody connect without an auth file (none is written, so no file can fail to be
+/// lets the commands connect without an auth file (none is written, so no file can fail to be
 /// cleaned up: CI once saw xvfb-run exit 5, "problem while cleaning up temporary directory",
 /// for a command that had exited 1 as it should). The commands run with this DISPLAY and never
 /// under xvfb-run, whose files would be under the case's own limits.
@@ -161,8 +161,8 @@ private:
     std::string mDisplay;
 };
 
-/// The inputs the cases read, readable by everyone (the read-only cases run as nobody when the
-/// tests run as root).  The scene and the mesh are written at once; the files made by real runs
+/// The inputs the cases read, readable by everyone (the read-only cases run without root's
+/// override of file modes).  The scene and the mesh are written at once; the files made by real runs
 /// (a frame, its two tiles, an accuracy CSV) on first use, so that a shard makes only its own.
 struct Inputs {
     std::string dir, scene, mesh;
@@ -371,25 +371,18 @@ TEST_P(WriteFault, ExitsOneNamesTheFileAndTheCauseAndLeavesNothing)
     const std::string command = quote(c.exe) + " " + expand(c.args, out);
     if (fault == Fault::FileSizeLimit) {
         inner += "ulimit -f " + std::to_string(c.limitKiB) + "; trap '' XFSZ; exec " + command;
-    } else if (isRoot()) {
-        // User nobody must reach the executables (and voxnoise-render next to voxnoise): a build
-        // under a folder only root may enter (mktemp -d makes 0700 folders, /root is 0700) would
-        // fail every case here for that reason alone.
-        const std::string dir = c.exe.substr(0, c.exe.rfind('/'));
-        ASSERT_EQ(runScript("exec setpriv --reuid=65534 --regid=65534 --clear-groups test -x " + quote(c.exe) + " -a -r " +
-                            quote(dir))
-                      .code,
-                  0)
-            << "user nobody cannot reach " << c.exe
-            << ": a folder above the build is not searchable by others; run the suite from a checkout that others can read";
-        inner += "exec setpriv --reuid=65534 --regid=65534 --clear-groups " + command;
     } else {
+        // Root ignores folder modes through CAP_DAC_OVERRIDE (and CAP_DAC_READ_SEARCH): the command
+        // runs without them, as root still, so it reaches the build wherever the checkout is (under
+        // /root or a mktemp -d folder, mode 0700, which another user could not enter) and meets the
+        // 0555 folder as any user would.
         fs::permissions(locked, fs::perms(0555));
-        inner += "exec " + command;
+        if (isRoot()) inner += "exec setpriv --bounding-set=-dac_override,-dac_read_search -- " + command;
+        else inner += "exec " + command;
     }
     // The VTK commands get this process's own display (not their own re-run under xvfb-run, which
     // would write its auth file under the same limits, nor the display the suite may run under,
-    // whose auth file user nobody cannot read).
+    // whose auth file a command without root's override of file modes may not read).
     std::string script = inner;
     if (c.display) {
         script = "export DISPLAY=" + display + "; unset XAUTHORITY; " + inner;
