@@ -17,10 +17,34 @@ what=${1:-cloud}
 
 fast=0
 if [ "$what" = test ] && [ "${1:-}" = --fast ]; then fast=1; shift; fi
+case "$what" in
+  cloud|test) ;;
+  *) echo "usage: ./run.sh cloud [voxnoise cloud options] | ./run.sh test [--fast] [ctest options]" >&2; exit 2 ;;
+esac
 
-bash scripts/setup.sh
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DVOXNOISE_BUILD_TESTS=ON >/dev/null
-cmake --build "$BUILD_DIR" -j "$JOBS"
+# Each step's wall time, so that a slow step shows where the time goes.
+t0=$SECONDS
+took() { echo "run.sh: $1 took $((SECONDS - t0)) s"; t0=$SECONDS; }
+
+if [ "$what" = cloud ]; then
+  # Only what the cloud and its pictures need: its packages, and the two executables. A build tree
+  # made here first leaves out the tests, gpu/ and the Python module; `./run.sh test` turns them on.
+  bash scripts/setup.sh cloud
+  took "the packages"
+  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
+    cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DVOXNOISE_BUILD_TESTS=OFF -DVOXNOISE_BUILD_GPU=OFF \
+      -DVOXNOISE_BUILD_PYTHON=OFF >/dev/null
+  fi
+  cmake --build "$BUILD_DIR" -j "$JOBS" --target voxnoise voxnoise-render
+  took "the build of voxnoise and voxnoise-render"
+else
+  bash scripts/setup.sh
+  took "the packages"
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DVOXNOISE_BUILD_TESTS=ON -DVOXNOISE_BUILD_GPU=ON \
+    -DVOXNOISE_BUILD_PYTHON=ON >/dev/null
+  cmake --build "$BUILD_DIR" -j "$JOBS"
+  took "the Release build"
+fi
 
 # ctest in DIR with the given options, under a virtual display when there is none (VTK renders).
 run_ctest() {
@@ -36,6 +60,7 @@ case "$what" in
   cloud)
     vn="$BUILD_DIR/tools/voxnoise"
     "$vn" cloud "$@"
+    took "the frames"
     # The pictures, next to the VDB files: the sequence rendered (numbered PNGs, and an MP4 when
     # ffmpeg is installed) and a slice through the first frame.
     out=out; prev=""
@@ -54,24 +79,26 @@ case "$what" in
     "$vn" render "$pattern" --size 640x480
     "$vn" slice "$first" --axis y -o "${first%.vdb}_slice_y.png"
     "$vn" slice "$first" --axis z -o "${first%.vdb}_slice_z.png"
+    took "the pictures"
     echo "run.sh: the cloud and its pictures are in $out/"
     ;;
   test)
     run_ctest "$BUILD_DIR" "$@"
+    took "the Release suite"
     [ "$fast" = 1 ] && exit 0
     # The whole suite again with ASan + UBSan (cmake/VoxnoiseSanitize.cmake); any report fails its test.
     echo "run.sh: the suite under ASan + UBSan (build-asan/)"
     cmake --preset asan >/dev/null
     cmake --build --preset asan -j "$JOBS"
+    took "the ASan + UBSan build"
     run_ctest build-asan "$@"
+    took "the ASan + UBSan suite"
     # The libFuzzer targets, a clang tree of their own (tests/fuzz/CMakeLists.txt).
     echo "run.sh: the fuzz targets (build-fuzz/)"
     cmake --preset fuzz >/dev/null
     cmake --build --preset fuzz -j "$JOBS"
+    took "the fuzz build"
     run_ctest build-fuzz -L fuzz "$@"
-    ;;
-  *)
-    echo "usage: ./run.sh cloud [voxnoise cloud options] | ./run.sh test [--fast] [ctest options]" >&2
-    exit 2
+    took "the fuzz targets"
     ;;
 esac

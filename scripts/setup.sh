@@ -1,20 +1,31 @@
 #!/usr/bin/env bash
-# Install every Debian 12 package VoxNoise needs to build, test and run. Idempotent: it runs
-# apt-get only when a package is missing, and `apt-get update` once before that.
+# Install the Debian 12 packages VoxNoise needs. Idempotent: it runs apt-get only when a package is
+# missing, and `apt-get update` once before that.
+#   scripts/setup.sh cloud   what `./run.sh cloud` needs: build voxnoise and voxnoise-render, run them
+#   scripts/setup.sh         everything: also the tests' clients and peers (Blender, Slurm, clang's
+#                            libFuzzer, OpenVDB AX, OSMesa for gpu/, the Python module's build)
 set -euo pipefail
 
-PACKAGES=(
+CLOUD=(
   build-essential cmake git pkg-config ca-certificates ccache
-  libglm-dev libcli11-dev nlohmann-json3-dev
-  libopenvdb-dev libopenvdb-tools libtbb-dev libtbbmalloc2 libblosc-dev liblz4-dev libboost-iostreams-dev
-  libopenexr-dev libimath-dev python3 python3-openvdb
-  libosmesa6-dev python3-glad zlib1g-dev libpng-dev
+  libcli11-dev nlohmann-json3-dev
+  libopenvdb-dev libtbb-dev libtbbmalloc2 libblosc-dev liblz4-dev libboost-iostreams-dev
+  libopenexr-dev libimath-dev zlib1g-dev libpng-dev libassimp-dev
   libvtk9-dev xvfb xauth
-  libgtest-dev libbenchmark-dev libnoise-dev libassimp-dev
+)
+REST=(
+  libglm-dev libosmesa6-dev python3-glad
+  python3 python3-openvdb libopenvdb-tools
+  libgtest-dev libbenchmark-dev libnoise-dev
   slurm-wlm munge libopenvdb-ax-tools blender
   clang libclang-rt-14-dev
   python3-dev python3-pybind11 pybind11-dev python3-pytest python3-numpy
 )
+case "${1:-all}" in
+  cloud) PACKAGES=("${CLOUD[@]}") ;;
+  all) PACKAGES=("${CLOUD[@]}" "${REST[@]}") ;;
+  *) echo "usage: scripts/setup.sh [cloud|all]" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do
