@@ -1,4 +1,5 @@
 /// @file test_velocity.cpp  velocity.h: the scene keys, the grid in the file, curl of the stated potential, divergence, determinism.
+#include <voxnoise/io/error.h>
 #include <voxnoise/volumes/fill.h>
 #include <voxnoise/volumes/scene.h>
 #include <voxnoise/volumes/velocity.h>
@@ -370,3 +371,47 @@ TEST(VelocityCli, MergedTilesEqualTheUntiledFrame)
     EXPECT_EQ(velocityOf(f)->activeVoxelCount(), f.density->activeVoxelCount());
     EXPECT_EQ(vtest::vdbDifference(vntest::slurp(dir / "ref/cloud_0002.vdb"), vntest::slurp(dir / "tiles/cloud_0002.vdb")), "");
 }
+
+namespace {
+
+// A velocity grid is read as floats through its length ("velocity") and its components
+// ("velocity.x", ".y", ".z"): `voxnoise slice` and `render` take it, voxel for voxel.
+TEST(VelocityRead, SliceTakesTheLengthAndEachComponent)
+{
+    const vntest::TempDir dir;
+    const Scene s = sceneWith();
+    writeFrame(s, 2, dir / "f.vdb");
+    const auto f = vntest::readVdb(dir / "f.vdb");
+    const auto vel = velocityOf(f);
+    ASSERT_TRUE(vel);
+    const openvdb::CoordBBox box = vel->evalActiveVoxelBoundingBox();
+    SlicePosition at;
+    at.kind = SlicePosition::Kind::Index;
+    at.index = (box.min().z() + box.max().z()) / 2;
+    auto acc = vel->getConstAccessor();
+    for (int view = -1; view < 3; ++view) {
+        const std::string name = view < 0 ? "velocity" : "velocity." + std::string(1, char('x' + view));
+        SCOPED_TRACE(name);
+        const GridSlice sl = readSlice(dir / "f.vdb", name, 2, at);
+        ASSERT_EQ(sl.width, box.dim().x());
+        ASSERT_EQ(sl.height, box.dim().y());
+        size_t moving = 0;
+        for (int y = 0; y < sl.height; ++y)
+            for (int x = 0; x < sl.width; ++x) {
+                const openvdb::Vec3s v = acc.getValue(openvdb::Coord(sl.originX + x, sl.originY + y, at.index));
+                const float want = view < 0 ? v.length() : v[view];
+                ASSERT_EQ(sl.values[size_t(y) * size_t(sl.width) + size_t(x)], want) << x << ", " << y;
+                moving += want != 0;
+            }
+        EXPECT_GT(moving, 100u);
+    }
+    try {
+        readSlice(dir / "f.vdb", "velocity.w", 2, at);
+        FAIL() << "no error";
+    } catch (const voxnoise::io::InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("grid 'velocity.w' not found; the file has: density, velocity"), std::string::npos)
+            << e.what();
+    }
+}
+
+}  // namespace

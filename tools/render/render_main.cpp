@@ -264,7 +264,7 @@ CommandSetup renderCommand(int argc, char** argv)
         render->add_option("-o,--output", o->output, "PNG to write (default: the input with .png; for a sequence, a #### pattern)");
         render->add_option("--size", o->size, "Image size WxH (default 960x720)");
         render->add_option("--camera", o->camera, "azimuth,elevation[,distance]: degrees around and above the z-up centre (default 35,20; distance auto)");
-        render->add_option("--grid", o->grid, "Grid to render")->capture_default_str();
+        render->add_option("--grid", o->grid, "Grid to render: a float grid, or a vector grid as NAME (its length) or NAME.x, NAME.y, NAME.z")->capture_default_str();
         render->add_option("--mesh", o->mesh, "Render this mesh (.obj, .ply, .stl) instead of a volume");
         render->add_option("--up", o->up, "With --mesh: y or z, the mesh's up axis (default by format: y for .obj, .gltf, .glb, "
                                           ".fbx; z for .ply, .stl), turned to the render's z up");
@@ -335,7 +335,7 @@ CommandSetup sliceCommand()
         o->indexOpt = slice->add_option("--index", o->index, "Index coordinate K of the slice");
         o->atOpt->excludes(o->indexOpt);
         slice->add_option("-o,--output", o->sreq.output, "out.png or out.exr (default: the input with _<axis><K>.png)");
-        slice->add_option("--grid", o->sreq.grid, "Grid to slice")->capture_default_str();
+        slice->add_option("--grid", o->sreq.grid, "Grid to slice: a float grid, or a vector grid as NAME (its length) or NAME.x, NAME.y, NAME.z")->capture_default_str();
         slice->footer("EXR: one FLOAT channel Y, data window = the slice's index window; pixel (x, y) holds voxel (x, y, K)\n"
                       "for --axis z, (K, x, y) for x, (x, K, y) for y. Needs no display. Without --at or --index the\n"
                       "middle of the active voxels is cut.");

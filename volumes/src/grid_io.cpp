@@ -320,24 +320,75 @@ struct Unpack {
 
 /// Float grid @a name of @a path (delayLoad off: every leaf is read now, so every error is thrown
 /// here and none later while sampling).
+/// What a float reader (render, slice, the Python module's dense read) takes of grid NAME: a float
+/// grid itself; of a Vec3s grid (velocity) its length, and as NAME.x, NAME.y, NAME.z one component.
+/// A grid whose own name ends in ".x" is taken as itself.
+struct GridView {
+    std::string grid;    ///< the file's grid
+    bool vector = false;  ///< a Vec3s grid
+    int component = -1;  ///< 0, 1, 2; -1: the length
+};
+
+GridView viewOf(const std::string& path, const VdbLayout& layout, const std::string& name)
+{
+    auto find = [&](const std::string& n) -> const GridEntry* {
+        for (const auto& g : layout.grids)
+            if (g.name == n) return &g;
+        return nullptr;
+    };
+    const bool dotted = name.size() > 2 && name[name.size() - 2] == '.' && name.back() >= 'x' && name.back() <= 'z';
+    const GridEntry* g = find(name);
+    GridView v{name};
+    if (!g && dotted) {
+        g = find(name.substr(0, name.size() - 2));
+        if (g && g->type == openvdb::Vec3STree::treeType()) v = GridView{g->name, true, name.back() - 'x'};
+        else g = nullptr;
+    }
+    if (!g)
+        throw InputError(fileMessage(path, "grid '" + name + "' not found; the file has: " +
+                                               (layout.grids.empty() ? std::string("no grids") : gridNames(layout)) +
+                                               " (choose one with --grid; a vector grid as NAME, its length, or NAME.x, .y, .z)"));
+    if (g->type == openvdb::Vec3STree::treeType()) v.vector = true;
+    else if (g->type != openvdb::FloatTree::treeType())
+        throw InputError(fileMessage(path, "grid '" + name + "' is a " + g->type +
+                                               " grid, neither float nor Vec3s; choose one with --grid (the file has: " +
+                                               gridNames(layout) + ")"));
+    return v;
+}
+
+/// Grid @a name of @a path as floats (viewOf): a vector grid becomes a float grid of the same
+/// transform and active voxels holding the length or the component.
 openvdb::FloatGrid::Ptr readFloatGrid(const std::string& path, const VdbLayout& layout, const std::string& name)
 {
+    const GridView view = viewOf(path, layout, name);
     openvdb::GridBase::Ptr base;
     try {
         openvdb::io::File file(path);
         file.open(/*delayLoad=*/false);
-        base = file.readGrid(name);
+        base = file.readGrid(view.grid);
         file.close();
     } catch (const std::bad_alloc&) {
-        throw damaged(path, "grid '" + detail::oneLine(name, 60) + "': a size in it asks for more memory than a grid can need");
+        throw damaged(path, "grid '" + detail::oneLine(view.grid, 60) + "': a size in it asks for more memory than a grid can need");
     } catch (const std::exception& e) {
-        throw damaged(path, "grid '" + detail::oneLine(name, 60) + "': " + detail::oneLine(e.what()));
+        throw damaged(path, "grid '" + detail::oneLine(view.grid, 60) + "': " + detail::oneLine(e.what()));
     }
-    auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+    openvdb::FloatGrid::Ptr grid;
+    if (const auto vec = view.vector ? openvdb::gridPtrCast<openvdb::Vec3SGrid>(base) : nullptr) {
+        grid = openvdb::FloatGrid::create(0.f);
+        grid->setTransform(vec->transform().copy());
+        grid->setName(name);
+        grid->tree().topologyUnion(vec->tree());
+        auto acc = vec->getConstAccessor();
+        for (auto it = grid->beginValueOn(); it; ++it) {
+            const openvdb::Vec3s x = acc.getValue(it.getCoord());
+            it.setValue(view.component < 0 ? x.length() : x[view.component]);
+        }
+    } else {
+        grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+    }
     if (!grid) throw InputError(fileMessage(path, "grid '" + name + "' holds " + base->valueType() + " values, not float"));
     const double vs = grid->voxelSize()[0];
     if (!std::isfinite(vs) || vs <= 0) throw damaged(path, "grid '" + name + "' has voxel size " + std::to_string(vs));
-    (void)layout;
     return grid;
 }
 
@@ -349,18 +400,7 @@ openvdb::CoordBBox activeBox(const std::string& path, const openvdb::FloatGrid& 
     return bbox;
 }
 
-void requireGrid(const std::string& path, const VdbLayout& layout, const std::string& name)
-{
-    for (const auto& g : layout.grids)
-        if (g.name == name) {
-            if (g.type != openvdb::FloatTree::treeType())
-                throw InputError(fileMessage(path, "grid '" + name + "' is a " + g.type + " grid, not a float grid; choose one with --grid (the file has: " +
-                                                       gridNames(layout) + ")"));
-            return;
-        }
-    throw InputError(fileMessage(path, "grid '" + name + "' not found; the file has: " +
-                                           (layout.grids.empty() ? std::string("no grids") : gridNames(layout)) + " (choose one with --grid)"));
-}
+void requireGrid(const std::string& path, const VdbLayout& layout, const std::string& name) { (void)viewOf(path, layout, name); }
 
 std::string denseInChild(const std::string& path, const VdbLayout& layout, const std::string& name, uint64_t maxVoxels)
 {

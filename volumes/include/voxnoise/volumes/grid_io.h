@@ -66,8 +66,9 @@ struct DenseVolume {
     uint64_t activeVoxels = 0;
 };
 
-/// Reads float grid @a grid of @a path.  InputError when the file is bad, the grid missing (the
-/// message lists the grids the file has), not a float grid, or without active voxels.
+/// Reads float grid @a grid of @a path; of a Vec3s grid (velocity) "NAME" reads its length and
+/// "NAME.x", "NAME.y", "NAME.z" one component.  InputError when the file is bad, the grid missing
+/// (the message lists the grids the file has), neither float nor Vec3s, or without active voxels.
 DenseVolume readDenseVolume(const std::string& path, const std::string& grid, uint64_t maxVoxels);
 
 /// Where an axis-aligned slice is cut.
@@ -91,7 +92,7 @@ struct GridSlice {
     float minValue = 0, maxValue = 0;
 };
 
-/// Cuts float grid @a grid of @a path normal to @a axis (0, 1, 2).  InputError as readDenseVolume,
+/// Cuts grid @a grid of @a path (as readDenseVolume reads it) normal to @a axis (0, 1, 2).  InputError as readDenseVolume,
 /// and when the position lies outside the active voxels (the message states the valid range).
 GridSlice readSlice(const std::string& path, const std::string& grid, int axis, const SlicePosition& at);
 
