@@ -5,6 +5,8 @@
 #include "farm_util.h"
 
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <thread>
 
 using namespace farmtest;
@@ -97,7 +99,13 @@ TEST_F(Slurm, CancelledTaskIsResubmittedAndCompletesTheSet)
     // The merge depended on every task (afterok), so Slurm dropped it: 3 tiles done, no frame merged.
     EXPECT_NE(r.out.find("done 3,"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("frames complete 0/2"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("missing: frame 2 tile 2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("missing: frame 2 tile 2 (log: " + dir + "/out/farm/logs/task_" + job + "_3.log)"), std::string::npos)
+        << r.out;
+    // Each submission's tasks log under its own job: the resubmitted task (array index 0 again)
+    // leaves the first submission's task 0 log as it was.
+    const std::string firstLog = dir + "/out/farm/logs/task_" + job + "_0.log";
+    ASSERT_TRUE(std::filesystem::exists(firstLog)) << sh("ls " + dir + "/out/farm/logs");
+    const std::string firstLogText = slurp(firstLog);
     // Resubmit: only the cancelled task and the merge run.
     r = run("farm slurm " + scene + " -o " + dir + "/out --tiles 2 --frames 1-2", dir);
     ASSERT_EQ(r.code, 0) << r.err;
@@ -105,6 +113,25 @@ TEST_F(Slurm, CancelledTaskIsResubmittedAndCompletesTheSet)
     ASSERT_TRUE(waitForQueue(180)) << sh("squeue");
     r = run("farm status " + dir + "/out", dir);
     EXPECT_NE(r.out.find("frames complete 2/2"), std::string::npos) << r.out;
+    EXPECT_EQ(slurp(firstLog), firstLogText);
+    EXPECT_EQ(sh("ls " + dir + "/out/farm/logs | grep -c '^task_.*_0.log$'"), "2\n") << sh("ls " + dir + "/out/farm/logs");
+}
+
+// Without a usable Slurm configuration sbatch fails on stderr: the error says what it said. (An
+// empty slurm.conf fails at once; a missing one only after sbatch's 60 s of retries.)
+TEST(Farm, SbatchFailureSaysWhatSbatchSaid)
+{
+    const std::string dir = tempDir("noconf");
+    const std::string scene = writeScene(dir, 0.05);
+    std::ofstream(dir + "/empty-slurm.conf").flush();
+    setenv("SLURM_CONF", (dir + "/empty-slurm.conf").c_str(), 1);
+    const Result r = run("farm slurm " + scene + " -o " + dir + "/o --frames 1", dir);
+    unsetenv("SLURM_CONF");
+    EXPECT_EQ(r.code, 1) << r.err;
+    const size_t at = r.err.find("sbatch failed: ");
+    ASSERT_NE(at, std::string::npos) << r.err;
+    EXPECT_GT(r.err.size(), at + 15 + 10) << "nothing after 'sbatch failed:': " << r.err;
+    EXPECT_NE(r.err.find("--dry-run"), std::string::npos) << r.err;
 }
 
 TEST(Farm, DryRunPrintsTheScriptsAndBadInputIsRefused)

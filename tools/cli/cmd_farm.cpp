@@ -47,9 +47,10 @@ std::string shellQuote(const std::string& s)
     return r + "'";
 }
 
-/// Run a command, capture stdout; returns the exit status.
-int capture(const std::string& cmd, std::string& out)
+/// Run a command, capture stdout (and stderr, with @a withErrors); returns the exit status.
+int capture(const std::string& cmdIn, std::string& out, bool withErrors = false)
 {
+    const std::string cmd = withErrors ? cmdIn + " 2>&1" : cmdIn;
     out.clear();
     FILE* p = popen(cmd.c_str(), "r");
     if (!p) return -1;
@@ -58,6 +59,14 @@ int capture(const std::string& cmd, std::string& out)
     while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
     const int st = pclose(p);
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/// "sbatch failed: WHAT IT SAID", or a hint where it said nothing (no Slurm controller configured).
+std::string sbatchFailure(const std::string& what, std::string said)
+{
+    while (!said.empty() && (said.back() == '\n' || said.back() == ' ')) said.pop_back();
+    if (said.empty()) said = "it printed nothing; is Slurm configured here (slurm.conf, a running slurmctld)?";
+    return what + " failed: " + said + " (the scripts are written: --dry-run prints them)";
 }
 
 volumes::Scene loadScene(const std::string& path)
@@ -128,7 +137,7 @@ int runSlurm(const FarmOptions& o)
     std::ostringstream array;
     array << header << "#SBATCH --job-name=voxnoise-cloud\n"
           << "#SBATCH --cpus-per-task=" << o.cpus << "\n"
-          << "#SBATCH --output=" << farmDir << "/logs/task_%a.log\n"
+          << "#SBATCH --output=" << farmDir << "/logs/task_%A_%a.log\n"
           << "# One line of tasks.txt per array index: frame and tile.\n"
           << "set -euo pipefail\n"
           << "read -r frame tile < <(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " << shellQuote(farmDir + "/tasks.txt") << ")\n"
@@ -139,7 +148,7 @@ int runSlurm(const FarmOptions& o)
     // A cancelled or failed array task makes afterok unsatisfiable: let Slurm drop the merge then,
     // so that the next submission's merge is the only one.
     merge << header << "#SBATCH --job-name=voxnoise-merge\n#SBATCH --cpus-per-task=1\n#SBATCH --kill-on-invalid-dep=yes\n"
-          << "#SBATCH --output=" << farmDir << "/logs/merge.log\n"
+          << "#SBATCH --output=" << farmDir << "/logs/merge_%j.log\n"
           << "exec " << shellQuote(exe) << " merge " << shellQuote(dir) << " --frames " << first << "-" << last << "\n";
     io::writeFileAtomically(farmDir + "/array.sbatch", array.str());
     io::writeFileAtomically(farmDir + "/merge.sbatch", merge.str());
@@ -169,7 +178,7 @@ int runSlurm(const FarmOptions& o)
     std::string out;
     std::string arrayJob;
     if (!tasks.empty()) {
-        if (capture(arrayCmd, out) != 0) throw UsageError("sbatch failed: " + out, kExitFailure);
+        if (capture(arrayCmd, out, true) != 0) throw UsageError(sbatchFailure("sbatch", out), kExitFailure);
         arrayJob = out.substr(0, out.find_first_of(";\n"));
         state["array_job"] = arrayJob;
         std::cout << "submitted array job " << arrayJob << "\n";
@@ -177,7 +186,7 @@ int runSlurm(const FarmOptions& o)
     if (!toMerge.empty()) {
         const std::string cmd = "sbatch --parsable" + (arrayJob.empty() ? "" : " --dependency=afterok:" + arrayJob) + " " +
                                 shellQuote(farmDir + "/merge.sbatch");
-        if (capture(cmd, out) != 0) throw UsageError("sbatch (merge) failed: " + out, kExitFailure);
+        if (capture(cmd, out, true) != 0) throw UsageError(sbatchFailure("sbatch (merge)", out), kExitFailure);
         const std::string mergeJob = out.substr(0, out.find_first_of(";\n"));
         state["merge_job"] = mergeJob;
         std::cout << "submitted merge job " << mergeJob << (arrayJob.empty() ? "" : " (after " + arrayJob + " succeeds)") << "\n";
@@ -237,7 +246,7 @@ int runStatus(const std::string& dirIn)
             } else {
                 ++failed;
                 failures.push_back("frame " + std::to_string(f) + " tile " + std::to_string(t) +
-                                   (i >= 0 ? " (log: " + dir + "/farm/logs/task_" + std::to_string(i) + ".log)" : ""));
+                                   (i >= 0 && !job.empty() ? " (log: " + dir + "/farm/logs/task_" + job + "_" + std::to_string(i) + ".log)" : ""));
             }
         }
     }
