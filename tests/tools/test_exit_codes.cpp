@@ -106,18 +106,30 @@ TEST(ExitCodes, EveryHelpStatesTheConvention)
     for (const std::string& c : commands()) helps.push_back({c});
 #ifdef VOXNOISE_TEST_HAVE_VOLUMES
     helps.push_back({"farm", "slurm"});
+    helps.push_back({"farm", "status"});
     helps.push_back({"report", "accuracy"});
+    helps.push_back({"report", "stability"});
+    helps.push_back({"report", "figure"});
 #endif
 #ifdef VOXNOISE_TEST_HAVE_RENDER
     helps.push_back({"plot"});  // voxnoise-render's own
 #endif
     for (const auto& h : helps) {
-        std::vector<std::string> argv = {h[0] == "plot" ? std::string(VOXNOISE_RENDER_EXE) : kExe};
+        const bool own = h[0] == "plot";
+        std::vector<std::string> argv = {own ? std::string(VOXNOISE_RENDER_EXE) : kExe};
         argv.insert(argv.end(), h.begin(), h.end());
         argv.push_back("--help");
         p = runProcess(argv, dir.path);
+        const std::string what = h[0] + (h.size() > 1 ? " " + h[1] : "") + " --help:\n" + p.out;
         EXPECT_EQ(p.code, 0) << h[0] << ": " << p.err;
-        EXPECT_NE(p.out.find(convention), std::string::npos) << h[0] << (h.size() > 1 ? " " + h[1] : "") << " --help:\n" << p.out;
+        const size_t at = p.out.find(convention);
+        EXPECT_NE(at, std::string::npos) << what;
+        EXPECT_EQ(p.out.find("Exit status:", at + 1), std::string::npos) << "the exit status twice: " << what;
+        EXPECT_EQ(p.out.find("Run '"), std::string::npos) << "the top level's footer: " << what;
+        // The usage line names what the user ran: voxnoise, also where a sibling executable answers.
+        const std::string usage = "Usage: " + std::string(own ? "voxnoise-render" : "voxnoise") + " " + h[0] + " ";
+        EXPECT_NE(p.out.find(usage), std::string::npos) << what;
+        EXPECT_EQ(p.out.find(own ? "voxnoise-gpu" : "Usage: voxnoise-"), std::string::npos) << what;
     }
 }
 

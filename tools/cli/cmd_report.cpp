@@ -178,7 +178,6 @@ CommandSetup reportCommand()
         stab->footer("Exits 1 when a row fails.");
         auto* fig = app.add_subcommand("figure", "Slices of Perlin 1985, improved and modified noise (perm289, bbs61) at a generic and an integer z, with histograms, gradients on the lattice plane and direct against factored");
         fig->add_option("-o,--output", o->dir, "Folder for figure.png and figure.md")->capture_default_str();
-        fig->footer("Exit status: 0 success, 2 bad input or usage, 1 failure while working (I/O error, disk full).");
         return [o, acc, fig]() -> int {
             if (fig->parsed()) return runFigureReport(o->dir);
             if (acc->parsed()) return runAccuracy(o->scene, o->dir, o->quick, o->noGpu, o->noPlot);

@@ -142,11 +142,13 @@ std::string firstUnknownOption(CLI::App* app, int argc, char** argv, int from)
     return "";
 }
 
-/// Every --help ends with the exit status, nested subcommands' (farm slurm, report accuracy) too.
+/// Every --help ends with the exit status once, nested subcommands' (farm slurm, report accuracy)
+/// too.  A subcommand starts with a copy of its parent's footer (CLI11), which may hold it already.
 void appendExitStatus(CLI::App* app)
 {
     const std::string own = app->get_footer();
-    app->footer(own.empty() ? std::string(kExitStatusHelp) : own + "\n" + kExitStatusHelp);
+    if (own.find(kExitStatusHelp) == std::string::npos)
+        app->footer(own.empty() ? std::string(kExitStatusHelp) : own + "\n" + kExitStatusHelp);
     for (CLI::App* s : app->get_subcommands([](CLI::App*) { return true; })) appendExitStatus(s);
 }
 
@@ -157,10 +159,18 @@ int runCommandLine(const Program& program, const std::vector<Command>& table, in
     static const bool kCleanupInstalled = (io::installInterruptCleanup(), true);
     (void)kCleanupInstalled;
 
-    CLI::App app{program.description, program.exe};
+    // Forwarded commands run a sibling executable with argv[0] "voxnoise": point to what the user
+    // ran, in the usage lines of --help too.
+    std::string helpName = program.exe;
+    if (argc > 0 && argv[0]) {
+        const std::string self = argv[0];
+        const std::string base = self.substr(self.rfind('/') == std::string::npos ? 0 : self.rfind('/') + 1);
+        if (base == "voxnoise") helpName = base;
+    }
+
+    CLI::App app{program.description, helpName};
     app.set_version_flag("--version", program.version);
     app.require_subcommand(0, 1);
-    app.footer("Run '" + program.exe + " <command> --help' for the options of one command.\n" + kExitStatusHelp);
     std::function<int()> run;
     for (const Command& cmd : table) {
         CLI::App* sub = app.add_subcommand(cmd.name, cmd.summary);
@@ -168,14 +178,8 @@ int runCommandLine(const Program& program, const std::vector<Command>& table, in
         appendExitStatus(sub);
         sub->callback([&run, fn] { run = fn; });
     }
-
-    // Forwarded commands run a sibling executable with argv[0] "voxnoise": point to what the user ran.
-    std::string helpName = program.exe;
-    if (argc > 0 && argv[0]) {
-        const std::string self = argv[0];
-        const std::string base = self.substr(self.rfind('/') == std::string::npos ? 0 : self.rfind('/') + 1);
-        if (base == "voxnoise") helpName = base;
-    }
+    // After the commands: a subcommand copies its parent's footer when it is made (CLI11).
+    app.footer("Run '" + helpName + " <command> --help' for the options of one command.\n" + kExitStatusHelp);
 
     // The command is the first argument; the top level has only --help and --version.
     const std::string first = argc > 1 ? argv[1] : "";
