@@ -192,9 +192,9 @@ std::function<int()> setupDisplace(CLI::App& sub)
     sub.add_option("--foldover-warn", o->foldWarn, "Warn when more than this fraction of triangles flips")->capture_default_str();
     sub.footer("Vertex path: vertices at one position (the two sides of a UV seam or of a hard edge) move as one point,\n"
                "along the corner-angle-weighted normal of all faces around it, so no seam opens. The output keeps the\n"
-               "vertices, triangles and UVs and gets smooth normals of the moved surface (hard edges are smoothed\n"
-               "unless --keep-hard-edges); "
-               "polygons come out as triangles.");
+               "vertices, the file's faces (quads and n-gons stay what they were in OBJ and PLY; STL holds triangles;\n"
+               "--subdivide makes triangles) and UVs, and gets smooth normals of the moved surface (hard edges are\n"
+               "smoothed unless --keep-hard-edges).");
     return [o] { return run(*o); };
 }
 
