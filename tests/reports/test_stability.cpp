@@ -35,7 +35,11 @@ TEST_P(Stability, EveryRowPasses)
     ctx.scratchDir = scratch();
     const auto rows = voxnoise::report::runStabilityCase(GetParam(), ctx);
     ASSERT_FALSE(rows.empty());
-    for (const auto& r : rows) EXPECT_TRUE(r.pass) << r.id << "\n  property: " << r.property << "\n  measured: " << r.value;
+    for (const auto& r : rows) {
+        EXPECT_TRUE(r.pass) << r.id << "\n  property: " << r.property << "\n  measured: " << r.value;
+        // A passing row's value does not read as a failure ("NOT usable | pass").
+        EXPECT_EQ(r.value.find("NOT "), std::string::npos) << r.id << ": " << r.value;
+    }
 }
 
 std::string caseName(const ::testing::TestParamInfo<StabilityCase>& info)

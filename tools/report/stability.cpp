@@ -135,9 +135,10 @@ std::vector<StabilityRow> coordsFloatStorage(StabilityContext&)
         // (at most 2 per unit here, sqrt(3) ulp/2 per point), and by the range 2: checked as finite and <= 2.
         rows.push_back(row("coords/float-stored/" + pow10Name(e),
                            "point rounded to float before the split (a float vertex attribute), double kernels: "
-                           "max error vs the exact point (usable while <= 1e-3)",
+                           "max error vs the exact point finite and <= 2, the noise's range (precise enough to use "
+                           "while <= 1e-3)",
                            "max |diff| " + num(m.floatStored) + " (float ulp " + num(floatUlp(std::pow(10.0, e))) +
-                               ")" + (usable ? ", usable" : ", NOT usable"),
+                               ")" + (usable ? ", precise enough" : ", bounded but too coarse to use"),
                            m.finite && m.floatStored <= 2.0));
     }
     rows.push_back(row("coords/float-stored/limit",
