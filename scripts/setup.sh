@@ -10,7 +10,7 @@ CLOUD=(
   build-essential cmake git pkg-config ca-certificates ccache
   libcli11-dev nlohmann-json3-dev
   libopenvdb-dev libtbb-dev libtbbmalloc2 libblosc-dev liblz4-dev libboost-iostreams-dev
-  libopenexr-dev libimath-dev zlib1g-dev libpng-dev libassimp-dev
+  libopenexr-dev libimath-dev zlib1g-dev libpng-dev libassimp-dev libfreetype-dev fonts-dejavu-core
   libvtk9-dev xvfb xauth
 )
 REST=(

@@ -22,14 +22,17 @@ if(TARGET voxnoise::volumes)
   voxnoise_use_tbbmalloc(voxnoise)  # cmake/VoxnoiseDependency.cmake says why
 endif()
 if(TARGET voxnoise::volumes)
-  # tools/report: `voxnoise report accuracy|stability` (issue 6); a library so tests/reports runs the suite too.
+  # tools/report: `voxnoise report accuracy|stability|figure`; a library so tests/reports runs the suite too.
   find_package(Imath CONFIG QUIET)
   voxnoise_require(Imath_FOUND "Imath (half floats)" libimath-dev VOXNOISE_BUILD_VOLUMES)
+  find_package(Freetype QUIET)
+  voxnoise_require(FREETYPE_FOUND "FreeType (the figure's labels)" libfreetype-dev VOXNOISE_BUILD_VOLUMES)
   add_library(voxnoise_report STATIC report/report_io.cpp report/accuracy.cpp report/stability.cpp
-    report/figure.cpp)
+    report/figure.cpp report/label.cpp)
   add_library(voxnoise::report ALIAS voxnoise_report)
   target_include_directories(voxnoise_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(voxnoise_report PUBLIC voxnoise::noise voxnoise::volumes PRIVATE Imath::Imath voxnoise::warnings)
+  target_link_libraries(voxnoise_report PUBLIC voxnoise::noise voxnoise::volumes
+    PRIVATE Imath::Imath Freetype::Freetype voxnoise::warnings)
   if(TARGET voxnoise::gpu)
     target_link_libraries(voxnoise_report PUBLIC voxnoise::gpu)
     target_compile_definitions(voxnoise_report PRIVATE VOXNOISE_HAVE_GPU=1)

@@ -91,8 +91,27 @@ TEST(Figure, CommandWritesThePictureAndTheNumbers)
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("Borne out"), std::string::npos) << r.out;
     const voxnoise::io::Image img = voxnoise::io::readPng(dir + "/figure.png");
-    EXPECT_EQ(img.width, 4 * 256 + 5 * 8);
-    EXPECT_EQ(img.height, 2 * (256 + 4 + 64) + 3 * 8);
+    // 256-pixel slices: labels of caps 12 pixels, a band of 4 caps and 2 gaps above, 9 caps left.
+    const int cap = 12, head = 4 * cap + 2 * 8, left = 9 * cap;
+    EXPECT_EQ(img.width, left + 4 * 256 + 5 * 8);
+    EXPECT_EQ(img.height, head + 2 * (256 + 4 + 64) + 3 * 8);
+    // Text in the title band, above each of the four columns and left of each row: dark pixels
+    // where the picture itself is white.
+    auto inked = [&](int x0, int y0, int x1, int y1) {
+        int n = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) n += img.rgba[(size_t(y) * size_t(img.width) + size_t(x)) * 4] < 100;
+        return n;
+    };
+    EXPECT_GT(inked(0, 0, img.width, 2 * cap), 200) << "no title";
+    for (int col = 0; col < 4; ++col) {
+        const int x0 = left + 8 + col * (256 + 8);
+        EXPECT_GT(inked(x0, 2 * cap, x0 + 256, head), 40) << "no name above column " << col;
+    }
+    for (int row = 0; row < 2; ++row) {
+        const int y0 = head + 8 + row * (256 + 4 + 64 + 8);
+        EXPECT_GT(inked(0, y0, left, y0 + 256), 20) << "no z left of row " << row;
+    }
     std::ifstream f(dir + "/figure.md");
     std::stringstream md;
     md << f.rdbuf();

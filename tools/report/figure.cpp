@@ -1,6 +1,7 @@
 /// @file figure.cpp  The comparison figure (figure.h): slices of four noises, their statistics, the gradients on a lattice plane, direct against factored.
 #include "report/figure.h"
 
+#include "report/label.h"
 #include "report/report_io.h"
 
 #include <voxnoise/io/image.h>
@@ -183,18 +184,30 @@ void writeFigureFiles(const FigureReport& r, const std::string& dir, const std::
 {
     // Columns: the four noises; rows: the generic slice, then the integer slice; each slice over
     // its histogram (bars scaled to the largest bin of all slices).
+    // Above them a title and the noises' names, left of them which z each row is.
     const FigureOptions& o = r.options;
     const int px = o.pixels, gap = 8, histH = px / 4, cellH = px + 4 + histH;
+    const int cap = std::max(8, px / 20), head = 4 * cap + 2 * gap, left = 9 * cap;
     io::Image img;
-    img.width = 4 * px + 5 * gap;
-    img.height = 2 * cellH + 3 * gap;
+    img.width = left + 4 * px + 5 * gap;
+    img.height = head + 2 * cellH + 3 * gap;
     img.rgba.assign(size_t(img.width) * size_t(img.height) * 4, 255);
+    const uint8_t ink[3] = {20, 20, 20}, grey[3] = {90, 90, 90};
+    drawLabel(img, gap, gap, "Slices of four gradient noises: value -1 black to 1 white, each over its histogram of [-1, 1]", cap,
+              ink);
+    const std::string rowName[2][2] = {{"z = " + num(o.genericZ), "between planes"}, {"z = " + num(o.integerZ), "lattice plane"}};
+    for (int row = 0; row < 2; ++row) {
+        const int y = head + gap + row * (cellH + gap) + px / 2 - cap;
+        drawLabel(img, gap, y, rowName[row][0], cap, ink);
+        drawLabel(img, gap, y + 2 * cap, rowName[row][1], cap * 3 / 4, grey);
+    }
     size_t top = 1;
     for (const SliceStats& s : r.slices) top = std::max(top, *std::max_element(s.histogram.begin(), s.histogram.end()));
     for (size_t k = 0; k < r.slices.size(); ++k) {
         const SliceStats& s = r.slices[k];
         const int col = int(k / 2), row = int(k % 2);
-        const int x0 = gap + col * (px + gap), y0 = gap + row * (cellH + gap);
+        const int x0 = left + gap + col * (px + gap), y0 = head + gap + row * (cellH + gap);
+        if (row == 0) drawLabel(img, x0, head - cap - gap / 2, s.noise, cap, ink);
         for (int y = 0; y < px; ++y)
             for (int x = 0; x < px; ++x) {
                 // y up: the slice's row y = 0 at the bottom.

@@ -55,9 +55,10 @@ struct FigureReport {
 
 FigureReport runFigure(const FigureOptions& options = FigureOptions{});
 
-/// figure.png (the slices in a row per noise, generic z left, integer z right, each over its
-/// histogram; grey = value from -1 black to 1 white) and figure.md (the numbers) in @a dir.
-/// Throws io::IoError naming the file when a write fails.
+/// figure.png (a column per noise, its name above it, the generic z above the integer z, each
+/// slice over its histogram; grey = value from -1 black to 1 white; a title, and each row's z on
+/// its left) and figure.md (the numbers) in @a dir.  Throws io::IoError naming the file when a
+/// write fails, std::runtime_error when there is no font for the labels (label.h).
 void writeFigureFiles(const FigureReport& report, const std::string& dir, const std::string& header);
 
 }  // namespace voxnoise::report
