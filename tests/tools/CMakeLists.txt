@@ -37,4 +37,10 @@ if(TARGET voxnoise::volumes)
     LIBS nlohmann_json::nlohmann_json)
   target_compile_definitions(test_tools_scene_corpus PRIVATE ${_robust_defs})
   voxnoise_test_labels(test_tools_scene_corpus tools robust)
+
+  # The scene key table in docs/SCENES.md against `voxnoise cloud --scene-reference`, byte for byte.
+  add_test(NAME tools.docs_scene_reference
+    COMMAND ${CMAKE_COMMAND} -DVOXNOISE=$<TARGET_FILE:voxnoise> -DDOC=${PROJECT_SOURCE_DIR}/docs/SCENES.md
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_scene_reference.cmake)
+  set_tests_properties(tools.docs_scene_reference PROPERTIES LABELS tools)
 endif()
