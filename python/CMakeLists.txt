@@ -61,7 +61,23 @@ add_custom_command(OUTPUT ${VOXNOISE_BLENDER_ZIP}
           ${PROJECT_SOURCE_DIR}/examples/loop.json ${PROJECT_SOURCE_DIR}/examples/wispy.json
   COMMENT "Blender add-on zip")
 add_custom_target(voxnoise_blender_zip ALL DEPENDS ${VOXNOISE_BLENDER_ZIP})
-install(FILES ${VOXNOISE_BLENDER_ZIP} DESTINATION ${CMAKE_INSTALL_DATADIR}/voxnoise)
+# The installed zip is made again at install time with installed.json: this prefix's module folder
+# and executable, where the add-on looks when its preferences name none.
+install(CODE "
+  set(_prefix \"\${CMAKE_INSTALL_PREFIX}\")
+  execute_process(COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/blender/make_zip.py
+    \"\$ENV{DESTDIR}\${_prefix}/${CMAKE_INSTALL_DATADIR}/voxnoise/voxnoise_blender.zip\"
+    ${CMAKE_CURRENT_SOURCE_DIR}/blender/voxnoise_blender ${PROJECT_SOURCE_DIR}/examples
+    \"\${_prefix}/${VOXNOISE_PYTHON_INSTALL_DIR}\" \"\${_prefix}/${CMAKE_INSTALL_BINDIR}/voxnoise\"
+    RESULT_VARIABLE _rc)
+  if(NOT _rc EQUAL 0)
+    message(FATAL_ERROR \"the Blender add-on zip could not be written\")
+  endif()
+  message(STATUS \"Installing: \$ENV{DESTDIR}\${_prefix}/${CMAKE_INSTALL_DATADIR}/voxnoise/voxnoise_blender.zip\")
+  if(NOT _prefix STREQUAL \"/usr/local\")
+    message(STATUS \"voxnoise Python module: PYTHONPATH=\${_prefix}/${VOXNOISE_PYTHON_INSTALL_DIR} python3 -c 'import voxnoise'\")
+  endif()
+")
 
 if(VOXNOISE_BUILD_TESTS)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/python ${PROJECT_BINARY_DIR}/tests/python)

@@ -30,4 +30,13 @@ if(VOXNOISE_TEST_BLENDER AND TARGET voxnoise::volumes)
             ${PROJECT_BINARY_DIR}/python/voxnoise_blender.zip ${PROJECT_BINARY_DIR}/python $<TARGET_FILE:voxnoise> ${_work})
   set_tests_properties(python.blender_addon PROPERTIES LABELS python TIMEOUT 300
     FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
+  # A prefix install (docs/PYTHON.md): the module by the printed PYTHONPATH line, the add-on from
+  # the installed zip with empty preferences.
+  set(_pwork ${CMAKE_CURRENT_BINARY_DIR}/prefix_work)
+  add_test(NAME python.prefix_install
+    COMMAND ${CMAKE_COMMAND} -E env BLENDER_USER_SCRIPTS=${_pwork}/scripts BLENDER_USER_CONFIG=${_pwork}/config
+            ${VOXNOISE_BLENDER} -b --factory-startup --python-exit-code 1
+            --python ${CMAKE_CURRENT_SOURCE_DIR}/check_prefix_install.py -- ${PROJECT_BINARY_DIR} ${_pwork})
+  set_tests_properties(python.prefix_install PROPERTIES LABELS python TIMEOUT 300
+    FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
 endif()

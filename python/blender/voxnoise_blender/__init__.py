@@ -90,10 +90,21 @@ def _prefs(context):
     return addon.preferences if addon else None
 
 
+def _installed():
+    """The module folder and executable of the install this zip came from (installed.json, written
+    by cmake --install for its prefix); empty where the zip is the build's."""
+    try:
+        with open(os.path.join(_HERE, "installed.json"), encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return {}
+
+
 def _import_module(context):
     """The voxnoise module, or None (then the executable does the work)."""
     prefs = _prefs(context)
-    for extra in (prefs.module_path if prefs else "", os.environ.get("VOXNOISE_PYTHON_PATH", "")):
+    for extra in (prefs.module_path if prefs else "", os.environ.get("VOXNOISE_PYTHON_PATH", ""),
+                  _installed().get("module_path", "")):
         extra = bpy.path.abspath(extra) if extra else ""
         if extra and os.path.isdir(extra) and extra not in sys.path:
             sys.path.insert(0, extra)
@@ -106,8 +117,10 @@ def _import_module(context):
 
 def _executable(context):
     prefs = _prefs(context)
-    exe = bpy.path.abspath(prefs.executable) if prefs and prefs.executable else shutil.which("voxnoise")
-    if not exe or not os.path.isfile(exe):
+    candidates = (bpy.path.abspath(prefs.executable) if prefs and prefs.executable else "",
+                  _installed().get("executable", ""), shutil.which("voxnoise") or "")
+    exe = next((c for c in candidates if c and os.path.isfile(c)), "")
+    if not exe:
         raise RuntimeError("VoxNoise: neither the voxnoise Python module nor the voxnoise executable was found; "
                            "install VoxNoise (cmake --install) or set the add-on's preferences")
     return exe
