@@ -2,9 +2,14 @@
 # A real single-node Slurm cluster on this machine, for tests and for trying `voxnoise farm slurm`.
 #   scripts/slurm-local.sh start DIR   # munged + slurmctld + slurmd with state in DIR; prints `export SLURM_CONF=...`
 #   scripts/slurm-local.sh stop DIR    # stops the daemons by the pids in DIR
-# Runs as root (SlurmUser=root), ProctrackType=proctrack/linuxproc, TaskPlugin=task/none, as tested in
+# Runs as root (through sudo for another user; SlurmUser=root), ProctrackType=proctrack/linuxproc, TaskPlugin=task/none, as tested in
 # docs/ENVIRONMENT.md. Needs the Debian packages slurm-wlm and munge (scripts/setup.sh installs them).
 set -euo pipefail
+# The daemons run as root: a user with sudo starts them through it (jobs then run as that user).
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "slurm-local.sh: the Slurm daemons need root, and there is no sudo" >&2; exit 1; }
+  exec sudo -n --preserve-env=PATH bash "$0" "$@"
+fi
 cmd=${1:?usage: slurm-local.sh start|stop DIR}
 dir=$(mkdir -p "${2:?usage: slurm-local.sh start|stop DIR}" && cd "$2" && pwd)
 host=$(hostname -s)

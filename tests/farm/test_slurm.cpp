@@ -1,6 +1,6 @@
 /// @file test_slurm.cpp  voxnoise farm on a real single-node Slurm cluster (munged, slurmctld, slurmd on localhost).
 ///
-/// The fixture starts the cluster with scripts/slurm-local.sh (as root, which CI is) and stops it
+/// The fixture starts the cluster with scripts/slurm-local.sh (as root, or through sudo) and stops it
 /// afterwards; a machine without slurm-wlm and munge fails here with the package names, by design.
 #include "farm_util.h"
 
@@ -51,7 +51,7 @@ protected:
     }
     static void TearDownTestSuite()
     {
-        sh("scancel -u root 2>/dev/null; bash '" + std::string(VOXNOISE_SOURCE_DIR) + "/scripts/slurm-local.sh' stop '" +
+        sh("scancel -u \"$(id -un)\" 2>/dev/null; bash '" + std::string(VOXNOISE_SOURCE_DIR) + "/scripts/slurm-local.sh' stop '" +
            gClusterDir + "' 2>&1");
     }
 };
