@@ -15,7 +15,7 @@ add_executable(voxnoise
 )
 target_link_libraries(voxnoise PRIVATE voxnoise::cli voxnoise::noise voxnoise::warnings)
 if(TARGET voxnoise::volumes)
-  target_sources(voxnoise PRIVATE cli/cmd_cloud.cpp cli/cmd_info.cpp cli/cmd_merge.cpp cli/cmd_farm.cpp)
+  target_sources(voxnoise PRIVATE cli/cmd_cloud.cpp cli/cmd_info.cpp cli/cmd_merge.cpp cli/cmd_farm.cpp cli/cmd_displace.cpp)
   find_package(nlohmann_json REQUIRED)
   target_link_libraries(voxnoise PRIVATE voxnoise::volumes voxnoise::io nlohmann_json::nlohmann_json)
   target_compile_definitions(voxnoise PRIVATE VOXNOISE_HAVE_VOLUMES=1)

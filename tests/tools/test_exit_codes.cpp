@@ -35,13 +35,13 @@ std::vector<std::string> commands()
 {
     std::vector<std::string> c = {"sample"};
 #ifdef VOXNOISE_TEST_HAVE_VOLUMES
-    for (const char* n : {"cloud", "info", "merge", "farm", "report"}) c.push_back(n);
+    for (const char* n : {"cloud", "info", "merge", "farm", "report", "displace"}) c.push_back(n);
 #endif
 #ifdef VOXNOISE_TEST_HAVE_GPU
     c.push_back("crosscheck");
 #endif
 #ifdef VOXNOISE_TEST_HAVE_RENDER
-    for (const char* n : {"render", "slice", "displace"}) c.push_back(n);
+    for (const char* n : {"render", "slice"}) c.push_back(n);
 #endif
     return c;
 }

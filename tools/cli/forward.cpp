@@ -52,7 +52,6 @@ constexpr const char* kNoRender = "this build has no VTK renderer (build with -D
 }
 CommandSetup renderCommand() { return forwardCommand("voxnoise-render", "render", kNoRender); }
 CommandSetup sliceCommand() { return forwardCommand("voxnoise-render", "slice", kNoRender); }
-CommandSetup displaceCommand() { return forwardCommand("voxnoise-render", "displace", kNoRender); }
 #endif
 
 }  // namespace voxnoise::tools

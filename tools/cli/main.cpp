@@ -11,6 +11,7 @@ CommandSetup cloudCommand();
 CommandSetup infoCommand();
 CommandSetup mergeCommand();
 CommandSetup farmCommand();
+CommandSetup displaceCommand();
 #ifndef VOXNOISE_HAVE_GPU
 CommandSetup reportCommand();
 #endif
@@ -18,7 +19,6 @@ CommandSetup reportCommand();
 #ifdef VOXNOISE_HAVE_RENDER
 CommandSetup renderCommand();
 CommandSetup sliceCommand();
-CommandSetup displaceCommand();
 #endif
 
 namespace {
@@ -39,6 +39,7 @@ const std::vector<Command>& voxnoiseCommands()
          mergeCommand()},
         {"farm", "Run a scene's frames and tiles as a Slurm job array (farm slurm), and follow it (farm status)",
          farmCommand()},
+        {"displace", "Displace a mesh by fractal noise (vertex or volume path), or write an EXR map", displaceCommand()},
 #ifdef VOXNOISE_HAVE_GPU
         {"report", "Accuracy against run time of every evaluation path, and the stability suite (runs voxnoise-gpu)",
          forwardCommand("voxnoise-gpu", "report", kNoGpu)},
@@ -54,8 +55,6 @@ const std::vector<Command>& voxnoiseCommands()
         {"render", "Volume-render a .vdb (or a cloud_####.vdb sequence) or a mesh to PNG (runs voxnoise-render)",
          renderCommand()},
         {"slice", "Cut a slice of a .vdb grid to a colour-mapped PNG or an exact EXR (runs voxnoise-render)", sliceCommand()},
-        {"displace", "Displace a mesh by fractal noise (vertex or volume path), or write an EXR map (runs voxnoise-render)",
-         displaceCommand()},
 #endif
     };
     return kCommands;

@@ -17,7 +17,6 @@ add_executable(voxnoise-render
   slice.cpp
   scene_render.cpp
   vdb_to_image.cpp
-  displace_cmd.cpp
   plot.cpp
   cycles.cpp
 )

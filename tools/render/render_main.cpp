@@ -2,7 +2,6 @@
 ///
 /// `voxnoise render` and `voxnoise slice` run this program, because libGL and libOSMesa must
 /// never share a process (docs/ENVIRONMENT.md: GL calls then silently do nothing).
-#include "displace_cmd.h"
 #include "cycles.h"
 #include "headless.h"
 #include "plot.h"
@@ -343,36 +342,12 @@ CommandSetup sliceCommand()
     };
 }
 
-/// A missing input file is bad input (exit 2), whichever reader would have met it first.
-void requireReadable(const CLI::App& sub, const char* option, const char* what)
-{
-    const CLI::Option* opt = sub.get_option_no_throw(option);
-    if (!opt || !opt->count()) return;
-    const std::string path = opt->as<std::string>();
-    if (FILE* f = std::fopen(path.c_str(), "rb")) {
-        std::fclose(f);
-        return;
-    }
-    const int err = errno;
-    // The wording of io's readers ("'PATH': no such file"), so every command says it alike.
-    if (err == ENOENT) throw BadInput(voxnoise::io::fileMessage(path, "no such file (" + std::string(what) + ", " + option + ")"));
-    throw BadInput(voxnoise::io::fileMessage(path, "cannot read the " + std::string(what) + " (" + option + ")", err));
-}
-
 /// voxnoise-render's one command table.
 std::vector<Command> renderCommands(int argc, char** argv)
 {
     return {
         {"render", "Volume-render a fog grid (or a sequence cloud_####.vdb), or a mesh, to PNG", renderCommand(argc, argv)},
         {"slice", "Cut an axis-aligned slice: colour-mapped PNG, or exact float EXR", sliceCommand()},
-        {"displace", "Displace a mesh along its normals by a scene's fractal noise; EXR maps",
-         [](CLI::App& sub) -> std::function<int()> {
-             auto run = voxnoise::render::setupDisplace(sub);
-             return [run, &sub] {
-                 requireReadable(sub, "--mesh", "mesh");
-                 return run();
-             };
-         }},
         {"plot", "Draw accuracy.png (error against run time, log-log) from voxnoise report's accuracy.csv",
          [argc, argv](CLI::App& sub) { return voxnoise::render::setupPlot(sub, argc, argv); }},
     };

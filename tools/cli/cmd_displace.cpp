@@ -1,10 +1,13 @@
-/// @file displace_cmd.cpp  `voxnoise displace`: vertex path, volume path, EXR displacement map.
-#include "displace_cmd.h"
+/// @file cmd_displace.cpp  `voxnoise displace`: vertex path, volume path, EXR displacement map.
+#include "command.h"
+
+#include <voxnoise/io/error.h>
 
 #include <voxnoise/io/mesh.h>
 #include <voxnoise/volumes/displace.h>
 #include <voxnoise/volumes/scene.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -12,7 +15,7 @@
 #include <sstream>
 #include <string>
 
-namespace voxnoise::render {
+namespace voxnoise::tools {
 
 namespace {
 
@@ -164,7 +167,18 @@ int run(const Options& o)
     return 0;
 }
 
-}  // namespace
+/// A missing input mesh is bad input (exit 2), whichever reader would have met it first.
+void requireMesh(const std::string& path)
+{
+    if (path.empty()) return;
+    if (FILE* f = std::fopen(path.c_str(), "rb")) {
+        std::fclose(f);
+        return;
+    }
+    const int err = errno;
+    if (err == ENOENT) throw io::InputError(io::fileMessage(path, "no such file (mesh, --mesh)"));
+    throw io::InputError(io::fileMessage(path, "cannot read the mesh (--mesh)", err));
+}
 
 std::function<int()> setupDisplace(CLI::App& sub)
 {
@@ -195,7 +209,14 @@ std::function<int()> setupDisplace(CLI::App& sub)
                "vertices, the file's faces (quads and n-gons stay what they were in OBJ and PLY; STL holds triangles;\n"
                "--subdivide makes triangles) and UVs, and gets smooth normals of the moved surface (hard edges are\n"
                "smoothed unless --keep-hard-edges).");
-    return [o] { return run(*o); };
+    return [o] {
+        requireMesh(o->mesh);
+        return run(*o);
+    };
 }
 
-}  // namespace voxnoise::render
+}  // namespace
+
+CommandSetup displaceCommand() { return setupDisplace; }
+
+}  // namespace voxnoise::tools
