@@ -8,6 +8,7 @@ voxnoise_require(PNG_FOUND "libpng (PNG images)" libpng-dev "the io module (alwa
 add_library(voxnoise_io STATIC
   src/atomic_file.cpp
   src/folder.cpp
+  src/folder_lock.cpp
   src/image.cpp
   src/mesh.cpp
 )

@@ -4,6 +4,7 @@ add_library(voxnoise_noise STATIC
   src/perlin.cpp
   src/fractal.cpp
   src/batch.cpp
+  src/options.cpp
 )
 add_library(voxnoise::noise ALIAS voxnoise_noise)
 # Batch kernels, one copy per x86-64 level, picked at run time (noise/src/batch.cpp); only these

@@ -19,11 +19,10 @@ endif()
 
 set(_pkg ${CMAKE_CURRENT_BINARY_DIR}/voxnoise)  # PYTHONPATH=build/python imports it
 # NO_EXTRAS: no link-time optimisation, so the noise kernels are the ones the library compiled and tested.
-pybind11_add_module(voxnoise_python MODULE NO_EXTRAS src/module.cpp src/points.cpp
-  ${PROJECT_SOURCE_DIR}/tools/cli/noise_options.cpp)
-# The noise options go through the command line's own parser (noise_options.cpp), so every name,
-# default and message is that of `voxnoise sample`.
-target_link_libraries(voxnoise_python PRIVATE voxnoise::noise voxnoise::cli voxnoise::warnings)
+pybind11_add_module(voxnoise_python MODULE NO_EXTRAS src/module.cpp src/points.cpp)
+# The noise options go through the checks `voxnoise sample` uses (noise/options.h), and cloud()
+# through the frame-run service of `voxnoise cloud` (volumes/run.h): nothing of tools/ is linked.
+target_link_libraries(voxnoise_python PRIVATE voxnoise::noise voxnoise::io voxnoise::warnings)
 if(TARGET voxnoise::volumes)
   target_sources(voxnoise_python PRIVATE src/clouds.cpp)
   target_link_libraries(voxnoise_python PRIVATE voxnoise::volumes voxnoise::io)

@@ -26,11 +26,13 @@ add_library(voxnoise_volumes STATIC
   src/look_stats.cpp
   src/light.cpp
   src/grid_io.cpp
+  src/grid_data.cpp
   src/vdb_serialize.cpp
   src/leaf_blosc.cpp
   src/displace.cpp
   src/tiles.cpp
   src/velocity.cpp
+  src/run.cpp
 )
 add_library(voxnoise::volumes ALIAS voxnoise_volumes)
 # The leaf loops of density.cpp call sqrt: without errno (no value changes, sqrt is exact either

@@ -17,7 +17,6 @@
 #ifdef __linux__
 #include <linux/falloc.h>
 #endif
-#include <sys/file.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -403,27 +402,6 @@ std::string readFile(const std::string& path, size_t maxBytes)
     }
     ::close(fd);
     return out;
-}
-
-DirectoryLock::DirectoryLock(const std::string& dir)
-    : mLockPath((std::filesystem::path(dir.empty() ? "." : dir) / ".voxnoise.lock").string())
-{
-}
-
-DirectoryLock::~DirectoryLock()
-{
-    if (mFd >= 0) ::close(mFd);  // closing drops the flock; the file stays (removing it would race)
-}
-
-bool DirectoryLock::tryLock()
-{
-    if (mFd < 0) {
-        mFd = ::open(mLockPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-        if (mFd < 0) throw IoError(fileMessage(mLockPath, "cannot create the lock file", errno));
-    }
-    if (::flock(mFd, LOCK_EX | LOCK_NB) == 0) return true;
-    if (errno == EWOULDBLOCK) return false;
-    throw IoError(fileMessage(mLockPath, "cannot lock", errno));
 }
 
 }  // namespace voxnoise::io

@@ -6,16 +6,20 @@
 #include <string>
 #include <vector>
 
-#include "noise_options.h"
+#include <voxnoise/noise/options.h>
 
 namespace voxnoise::python {
 
 namespace py = pybind11;
 
-/// The options of `voxnoise sample` (["--noise", "modified", "--hash", "pcg", ...], only those the
-/// caller gave) through the command line's own parser and checks, so that every default, name and
-/// message is the command line's.  Throws tools::UsageError or CLI::ParseError as `voxnoise sample` would.
-tools::NoiseSetup parseNoiseArgs(const std::vector<std::string>& args);
+/// The options of `voxnoise sample` as keywords ({"noise": "modified", "hash": "pcg", "table_res": 8,
+/// "period": [0, 0, 0, 48], ...}, only those the caller gave) through noise::resolveNoiseArgs, the
+/// command line's checks and defaults; messages name the keywords (pythonName).  Throws
+/// std::invalid_argument (ValueError).
+noise::NoiseSetup parseNoiseArgs(const py::dict& args);
+
+/// A command-line option's name as the Python keyword: "table-res" -> "table_res".
+std::string pythonName(const std::string& option);
 
 void bindPoints(py::module_& m);  ///< sample, grid (points.cpp)
 void bindClouds(py::module_& m);  ///< Scene, cloud, read_grid, info (clouds.cpp)

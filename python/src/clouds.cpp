@@ -1,148 +1,173 @@
 /// @file clouds.cpp  `voxnoise.Scene`, `voxnoise.cloud`, `voxnoise.read_grid` and `voxnoise.info`.
 ///
-/// cloud() runs the frame loop of `voxnoise cloud` (tools/cli/cmd_cloud.cpp) on the same library
-/// calls: loadSceneFile / parseScene, estimateMemory against the budget, the other-scene check,
-/// removeStaleTemporaries, FrameSequenceWriter (its alreadyComplete for the rerun skip), which writes
-/// each frame through io::AtomicFile.  So its files hold the command line's voxels (the bytes too,
-/// but the header's random UUID).  It does not install the command line's signal handlers (they
-/// would exit the interpreter, or Blender): Ctrl-C raises KeyboardInterrupt once the frame in
-/// hand is written, and the frame lock of DIR/.voxnoise.lock is the command line's alone.
+/// cloud() is the frame-run service of `voxnoise cloud` (volumes/run.h: the checks, the folder
+/// lock, the other-scene check, the rerun skip, FrameSequenceWriter), so its files hold the command
+/// line's voxels (the bytes too, but the header's random UUID), and its messages name its keyword
+/// arguments.  It does not install the command line's signal handlers (they would exit the
+/// interpreter, or Blender): Ctrl-C raises KeyboardInterrupt once the frame in hand is written.
 #include "bindings.h"
 
 #include <voxnoise/io/error.h>
-#include <voxnoise/io/folder.h>
 #include <voxnoise/volumes/fill.h>
+#include <voxnoise/volumes/grid_data.h>
 #include <voxnoise/volumes/grid_io.h>
+#include <voxnoise/volumes/run.h>
 #include <voxnoise/volumes/scene.h>
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
-#include <cerrno>
-#include <cstdio>
 #include <exception>
-#include <filesystem>
 #include <limits>
 #include <sstream>
-
-#include <unistd.h>
 
 namespace voxnoise::python {
 
 namespace {
 
-std::string mib(uint64_t b)
+/// What progress() and cloud()'s result hold for a frame: the short line's fields, and the counters.
+py::dict toDict(const volumes::FrameReport& r)
 {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.1f MiB", double(b) / 1048576.0);
-    return buf;
-}
-
-uint64_t halfTheRam()
-{
-    const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-    return pages > 0 && page > 0 ? uint64_t(pages) * uint64_t(page) / 2 : (uint64_t(4) << 30);
-}
-
-struct FrameResult {
-    volumes::FrameStats stats;
-    std::string file;
-    bool skipped = false;
-};
-
-py::dict toDict(const FrameResult& r)
-{
+    const volumes::FrameStats& st = r.stats;
     py::dict d;
-    d["frame"] = r.stats.frame;
+    d["frame"] = st.frame;
     d["file"] = r.file;
     d["skipped"] = r.skipped;
-    if (!r.skipped) {
-        d["time"] = r.stats.time;
-        d["active_voxels"] = r.stats.activeVoxels;
-        d["min"] = r.stats.minValue;
-        d["max"] = r.stats.maxValue;
-        d["octaves"] = r.stats.octaves;
-        d["file_bytes"] = r.stats.fileBytes;
-        d["fill_seconds"] = r.stats.fillSeconds;
-        d["write_seconds"] = r.stats.writeSeconds;
-    }
+    d["done"] = r.done;
+    d["total"] = r.total;
+    d["line"] = volumes::frameLine(r);
+    if (r.skipped) return d;
+    d["time"] = st.time;
+    d["active_voxels"] = st.activeVoxels;
+    d["file_bytes"] = st.fileBytes;
+    d["seconds"] = r.seconds();
+    d["fill_seconds"] = st.fillSeconds;
+    d["write_seconds"] = st.writeSeconds;
+    d["min"] = st.minValue;
+    d["max"] = st.maxValue;
+    d["octaves"] = st.octaves;
+    py::dict c;  // the counters `voxnoise cloud --verbose` prints
+    c["domain_voxels"] = st.domainVoxels;
+    c["leaves_tested"] = st.leavesTested;
+    c["leaves_evaluated"] = st.leavesEvaluated;
+    c["voxels_evaluated"] = st.voxelsEvaluated;
+    c["undecided_voxels"] = st.undecidedVoxels;
+    c["voxel_octaves"] = st.voxelOctaves;
+    c["voxel_octaves_saved"] = st.voxelOctavesSaved;
+    c["erosion_voxels"] = st.erosionVoxels;
+    c["active_leaves"] = st.activeLeaves;
+    c["octaves_requested"] = st.octavesRequested;
+    c["erosion_octaves"] = st.erosionOctaves;
+    c["erosion_octaves_requested"] = st.erosionOctavesRequested;
+    c["memory_bytes"] = st.memoryBytes;
+    c["noise_cpu_seconds"] = st.noiseCpuSeconds;
+    c["velocity_cpu_seconds"] = st.velocityCpuSeconds;
+    c["max_value_voxels"] = st.maxValueVoxels;
+    c["boundary_voxels"] = st.boundaryVoxels;
+    c["outline_cover"] = st.outlineCover;
+    d["counters"] = c;
     return d;
 }
+
+/// Reports to the Python callback with the GIL held; a raised exception (or a signal) stops the
+/// run: no frame after the one in flight is started, and the exception propagates.
+class PyListener : public volumes::RunListener {
+public:
+    explicit PyListener(const py::object& progress) : mProgress(progress) {}
+    bool frame(const volumes::FrameReport& r) override
+    {
+        py::gil_scoped_acquire gil;
+        mResults.push_back(toDict(r));
+        if (mError) return false;
+        try {
+            if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            if (!mProgress.is_none()) mProgress(r.done, r.total, mResults.back());
+        } catch (...) {
+            mError = std::current_exception();
+            return false;
+        }
+        return true;
+    }
+    void warning(const std::string& text) override
+    {
+        py::gil_scoped_acquire gil;
+        if (mError) return;
+        try {
+            py::module_::import("warnings").attr("warn")("voxnoise.cloud: " + text, py::module_::import("builtins").attr("RuntimeWarning"), 2);
+        } catch (...) {
+            mError = std::current_exception();  // warnings turned into errors (python -W error)
+        }
+    }
+    std::exception_ptr error() const { return mError; }
+    py::list results() const
+    {
+        py::list out;
+        for (const py::dict& d : mResults) out.append(d);
+        return out;
+    }
+
+private:
+    py::object mProgress;
+    std::vector<py::dict> mResults;
+    std::exception_ptr mError;
+};
 
 py::list cloud(const volumes::Scene& scene, const std::string& outDir, int first, int last, int threads, bool force,
                uint64_t budget, const py::object& progress)
 {
-    using namespace voxnoise::volumes;
-    if (last < first)
-        throw std::invalid_argument("frames: first frame " + std::to_string(first) + " is after last frame " +
-                                    std::to_string(last));
-    if (threads < 0) throw std::invalid_argument("threads: must be 0 (all cores) or more, got " + std::to_string(threads));
-    if (budget == 0) budget = halfTheRam();
-    io::MadeFolders made(outDir);
-    if (::access(outDir.c_str(), W_OK) != 0) throw io::IoError(io::fileMessage(outDir, "the output folder is not writable", errno));
-    // The bound depends on the folder's file system (framesStream); a refusal leaves no folder it made.
-    const MemoryEstimate est = estimateMemory(scene, framesStream(scene, outDir), threads);
-    if (est.bytes > budget) {
-        throw std::invalid_argument("the scene needs up to " + mib(est.bytes) + " per frame (" + std::to_string(est.leaves) +
-                                    " leaves of the shape's bounding box in a domain of " +
-                                    std::to_string(domainIndexBox(scene).voxels()) + " voxels" +
-                                    (est.streamed ? ", streamed to the file" : "") + "), more than the budget of " +
-                                    mib(budget) + "; use a larger /domain/voxelSize, a smaller shape, or raise max_memory" +
-                                    streamingHint(scene, est, budget, outDir, threads));
-    }
-    made.keep();
-
-    auto outputFile = [&](int frame) { return (std::filesystem::path(outDir) / framePath(scene.path, frame)).string(); };
-    if (!force)
-        for (int frame = first; frame <= last; ++frame)
-            if (const std::string why = otherSceneInFile(outputFile(frame), scene); !why.empty())
-                throw std::invalid_argument(why);
-    for (int frame = first; frame <= last; ++frame) removeStaleTemporaries(outputFile(frame));
-
-    std::vector<FrameResult> results;
-    std::exception_ptr pyError;  // from the progress callback or a signal: stops after the frame in hand
-    const int total = last - first + 1;
-    // Runs with the GIL held; reports every frame, in order, once its file is complete (or skipped).
-    auto report = [&](const FrameResult& r) {
-        results.push_back(r);
-        if (pyError) return;
-        py::gil_scoped_acquire gil;
-        try {
-            if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-            if (!progress.is_none()) progress(int(results.size()), total, toDict(r));
-        } catch (...) {
-            pyError = std::current_exception();
-        }
-    };
-    {
+    volumes::RunOptions o;
+    o.output = outDir;
+    o.first = first;
+    o.last = last;
+    o.threads = threads;
+    o.force = force;
+    o.maxMemory = budget;
+    volumes::RunNames names;
+    names.output = "out_dir";
+    names.frames = "frames";
+    names.threads = "threads";
+    names.force = "force=True";
+    names.maxMemory = "max_memory";
+    PyListener listener(progress);
+    try {
         py::gil_scoped_release nogil;
-        auto limit = limitThreads(threads);
-        FrameSequenceWriter writer([&](const FrameStats& st, const std::string& file) { report({st, file, false}); });
-        for (int frame = first; frame <= last && !pyError; ++frame) {
-            const std::string file = outputFile(frame);
-            if (!force && writer.alreadyComplete(scene, frame, file)) {
-                FrameResult r;
-                r.stats.frame = frame;
-                r.file = file;
-                r.skipped = true;
-                report(r);
-                continue;
-            }
-            writer.submit(scene, frame, file);
-        }
-        writer.finish();
+        volumes::runFrames(scene, o, listener, names);
+    } catch (...) {
+        if (listener.error()) std::rethrow_exception(listener.error());  // the callback's exception first
+        throw;
     }
-    if (pyError) std::rethrow_exception(pyError);
-    py::list out;
-    for (const FrameResult& r : results) out.append(toDict(r));
-    return out;
+    if (listener.error()) std::rethrow_exception(listener.error());
+    return listener.results();
 }
 
-py::dict readGrid(const std::string& path, const std::string& grid)
+std::pair<int, int> parseFrames(const std::string& text)
+{
+    int a = 0, b = 0;
+    volumes::parseFrameRange(text, a, b, "frames");
+    return {a, b};
+}
+
+/// The grid's entry in the file, refused (ValueError naming read_grid's arguments) when missing.
+volumes::GridEntry findGrid(const std::string& path, const std::string& grid)
+{
+    const volumes::VdbLayout layout = volumes::checkVdbFile(path);
+    for (const volumes::GridEntry& g : layout.grids)
+        if (g.name == grid) return g;
+    throw io::InputError(io::fileMessage(path, "grid '" + grid + "' not found; the file has: " +
+                                                   (layout.grids.empty() ? std::string("no grids") : volumes::gridNames(layout)) +
+                                                   " (choose one with grid=...)"));
+}
+
+py::dict readDense(const std::string& path, const std::string& grid)
 {
     volumes::DenseVolume v;
     {
         py::gil_scoped_release nogil;
+        const volumes::GridEntry entry = findGrid(path, grid);
+        if (entry.type.find("float") == std::string::npos || entry.type.find("Vec3") != std::string::npos)
+            throw io::InputError(io::fileMessage(path, "grid '" + grid + "' is a " + entry.type +
+                                                           " grid; a dense array holds a float grid: read it with read_grid(path, grid='" +
+                                                           grid + "', sparse=True)"));
         v = volumes::readDenseVolume(path, grid, std::numeric_limits<uint64_t>::max());
     }
     // values[(k * ny + j) * nx + i]: x fastest, so (nz, ny, nx) in C order, returned as [i, j, k].
@@ -157,6 +182,35 @@ py::dict readGrid(const std::string& path, const std::string& grid)
     d["min"] = v.minValue;
     d["max"] = v.maxValue;
     return d;
+}
+
+py::dict readSparse(const std::string& path, const std::string& grid)
+{
+    volumes::SparseGrid g;
+    {
+        py::gil_scoped_release nogil;
+        findGrid(path, grid);
+        g = volumes::readSparseGrid(path, grid);
+    }
+    const py::ssize_t n = py::ssize_t(g.coords.size() / 3);
+    py::array_t<int32_t> coords({n, py::ssize_t(3)});
+    std::copy(g.coords.begin(), g.coords.end(), coords.mutable_data());
+    py::array_t<float> values = g.components == 1 ? py::array_t<float>(n) : py::array_t<float>({n, py::ssize_t(3)});
+    std::copy(g.values.begin(), g.values.end(), values.mutable_data());
+    py::dict d;
+    d["coords"] = coords;
+    d["values"] = values;
+    d["type"] = g.type;
+    d["index_min"] = g.indexMin;
+    d["index_max"] = g.indexMax;
+    d["voxel_size"] = g.voxelSize;
+    d["active_voxels"] = g.activeVoxels;
+    return d;
+}
+
+py::dict readGrid(const std::string& path, const std::string& grid, bool sparse)
+{
+    return sparse ? readSparse(path, grid) : readDense(path, grid);
 }
 
 }  // namespace
@@ -181,11 +235,19 @@ void bindClouds(py::module_& m)
     m.def("_cloud", &cloud, py::arg("scene"), py::arg("out_dir"), py::arg("first"), py::arg("last"), py::arg("threads"),
           py::arg("force"), py::arg("budget"), py::arg("progress"));
     m.def("_frame_path", &volumes::framePath, py::arg("pattern"), py::arg("frame"));
-    m.def("read_grid", &readGrid, py::arg("path"), py::arg("grid") = "density",
-          "The float grid @a grid of a .vdb file as a dict: values (a dense float32 array over the active voxels' "
-          "index box, [i, j, k], 0 where inactive), index_min, index_max, voxel_size, active_voxels, min, max. "
-          "Raises ValueError with `voxnoise info`'s message for a missing or damaged file.");
-    m.def("info", [](const std::string& path) {
+    m.def("_parse_frames", &parseFrames, py::arg("text"));
+    m.def("read_grid", &readGrid, py::arg("path"), py::arg("grid") = "density", py::arg("sparse") = false,
+          "Grid @a grid of a .vdb file as a dict.  Dense (the default, float grids): values (a float32 array over "
+          "the active voxels' index box, [i, j, k], 0 where inactive), index_min, index_max, voxel_size, "
+          "active_voxels, min, max.  sparse=True (float and Vec3s grids, velocity included): coords (an (N, 3) int32 "
+          "array of the active voxels' indices), values ((N,) float32, or (N, 3) for a Vec3s grid), type ('float' "
+          "or 'vec3s'), index_min, index_max, voxel_size, active_voxels.  Raises ValueError naming the file for a "
+          "missing or damaged file or grid.");
+    m.def("_info_json", [](const std::string& path) {
+        py::gil_scoped_release nogil;
+        return volumes::describeVdbJson(path);
+    }, py::arg("path"));
+    m.def("info_text", [](const std::string& path) {
         std::ostringstream os;
         {
             py::gil_scoped_release nogil;

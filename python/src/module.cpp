@@ -1,8 +1,7 @@
 /// @file module.cpp  The `voxnoise._voxnoise` extension: exception translation and the parts' bindings.
 ///
 /// The library's errors become the Python exceptions a caller expects, with the command line's
-/// message unchanged: bad input (tools::UsageError, io::InputError, CLI::ParseError,
-/// std::invalid_argument) is ValueError, a failure while working (io::IoError) is OSError, a scene
+/// message unchanged: bad input (io::InputError, std::invalid_argument) is ValueError, a failure while working (io::IoError) is OSError, a scene
 /// error is voxnoise.SceneError (a ValueError with .path and .line).  Nothing reaches Python as a crash.
 #include "bindings.h"
 
@@ -33,12 +32,8 @@ PYBIND11_MODULE(_voxnoise, m)
             exc.attr("line") = e.line;
             PyErr_SetObject(sceneError.ptr(), exc.ptr());
 #endif
-        } catch (const tools::UsageError& e) {
-            PyErr_SetString(e.code == tools::kExitBadInput ? PyExc_ValueError : PyExc_OSError, e.what());
         } catch (const io::IoError& e) {
             PyErr_SetString(PyExc_OSError, e.what());
-        } catch (const CLI::ParseError& e) {
-            PyErr_SetString(PyExc_ValueError, e.what());
         } catch (const std::bad_alloc&) {
             PyErr_SetString(PyExc_MemoryError, "out of memory; try a smaller job (fewer points, a smaller grid, a larger voxel size)");
         }

@@ -1,7 +1,7 @@
 /// @file points.cpp  `voxnoise.sample` and `voxnoise.grid`: noise at NumPy points and on regular grids.
 ///
-/// sample() does what `voxnoise sample` does (tools/cli/cmd_sample.cpp): the same option parser,
-/// the same checks in the same order, q = p * frequency, and the values of Fractal::eval, bit for
+/// sample() does what `voxnoise sample` does (tools/cli/cmd_sample.cpp): the same option checks
+/// (noise/options.h) in the same order, the options named as Python's keywords, q = p * frequency, and the values of Fractal::eval, bit for
 /// bit.  Where those values are floats (precision float, no fractal: a float noise widened to
 /// double) it takes the library's batch point path, noise::evalPoints, the one the SIMD kernels
 /// serve; a fractal sums its octaves in double, which only the point evaluator gives.
@@ -10,6 +10,7 @@
 #include <voxnoise/noise/batch.h>
 #include <voxnoise/noise/fractal.h>
 #include <voxnoise/noise/noise.h>
+#include <voxnoise/noise/options.h>
 
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -19,19 +20,42 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
 namespace voxnoise::python {
 
-tools::NoiseSetup parseNoiseArgs(const std::vector<std::string>& args)
+noise::NoiseSetup parseNoiseArgs(const py::dict& kw)
 {
-    CLI::App app("voxnoise sample");
-    tools::NoiseOptions opts;
-    tools::addNoiseOptions(app, opts, /*requireNoise=*/true);
-    std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
-    app.parse(reversed);
-    return tools::resolveNoiseOptions(app, opts);
+    noise::NoiseArgs a;
+    auto text = [&kw](const char* key, std::optional<std::string>& to) {
+        if (kw.contains(key)) to = kw[key].cast<std::string>();
+    };
+    auto number = [&kw](const char* key, std::optional<double>& to) {
+        if (kw.contains(key)) to = kw[key].cast<double>();
+    };
+    text("noise", a.noise);
+    text("hash", a.hash);
+    text("mode", a.mode);
+    text("precision", a.precision);
+    text("fractal", a.fractal);
+    if (kw.contains("table_res")) a.tableRes = kw["table_res"].cast<int>();
+    if (kw.contains("period")) a.period = kw["period"].cast<std::vector<double>>();
+    number("frequency", a.frequency);
+    number("octaves", a.octaves);
+    number("lacunarity", a.lacunarity);
+    number("gain", a.gain);
+    number("footprint", a.footprint);
+    return noise::resolveNoiseArgs(a, pythonName);
+}
+
+std::string pythonName(const std::string& option)
+{
+    std::string name = option;
+    for (char& c : name)
+        if (c == '-') c = '_';
+    return name;
 }
 
 namespace {
@@ -44,7 +68,7 @@ std::string shapeText(const py::array& a)
 }
 
 /// `voxnoise sample` refuses, before reading any point, a combination no dimension can run.
-void checkSomeDimension(const tools::NoiseSetup& setup)
+void checkSomeDimension(const noise::NoiseSetup& setup)
 {
     for (int d = 1; d <= 4; ++d) {
         try {
@@ -59,9 +83,9 @@ void checkSomeDimension(const tools::NoiseSetup& setup)
 /// With @a gradient, returns (values, gradients): gradients[i, a] = d values[i] / d points[i, a]
 /// from noise::evalPointsGrad (the values are the same bits as without), times --frequency
 /// (values are the noise at p * frequency).
-py::object sample(const py::array& points, const std::vector<std::string>& args, bool float32, bool gradient)
+py::object sample(const py::array& points, const py::dict& args, bool float32, bool gradient)
 {
-    const tools::NoiseSetup setup = parseNoiseArgs(args);
+    const noise::NoiseSetup setup = parseNoiseArgs(args);
     checkSomeDimension(setup);
     if (points.ndim() != 2)
         throw std::invalid_argument("points: expected an (N, d) array of N points with d = 1 to 4 coordinates, got shape " +
@@ -155,9 +179,9 @@ py::object sample(const py::array& points, const std::vector<std::string>& args,
 
 /// The C++ batch path alone (noise::evalPoints into floats, C-contiguous float64 points, no
 /// checks beyond the shape): the yardstick of tests/python/bench_sample.py.
-py::array_t<float> evalPointsRaw(const py::array_t<double, py::array::c_style>& points, const std::vector<std::string>& args)
+py::array_t<float> evalPointsRaw(const py::array_t<double, py::array::c_style>& points, const py::dict& args)
 {
-    const tools::NoiseSetup setup = parseNoiseArgs(args);
+    const noise::NoiseSetup setup = parseNoiseArgs(args);
     if (points.ndim() != 2) throw std::invalid_argument("points: expected (N, d)");
     const noise::Fractal fractal(setup.noise, setup.fractal, int(points.shape(1)));
     py::array_t<float> out(points.shape(0));
@@ -170,9 +194,9 @@ py::array_t<float> evalPointsRaw(const py::array_t<double, py::array::c_style>& 
 }
 
 py::array_t<float> grid(const std::vector<double>& origin, const std::vector<double>& step, const std::vector<int64_t>& shape,
-                        const std::vector<int64_t>& first, const std::vector<std::string>& args)
+                        const std::vector<int64_t>& first, const py::dict& args)
 {
-    const tools::NoiseSetup setup = parseNoiseArgs(args);
+    const noise::NoiseSetup setup = parseNoiseArgs(args);
     checkSomeDimension(setup);
     if (origin.size() != 3 && origin.size() != 4)
         throw std::invalid_argument("grid: origin has " + std::to_string(origin.size()) +

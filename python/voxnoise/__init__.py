@@ -8,62 +8,58 @@ A thin layer over the C++ library (the extension ``voxnoise._voxnoise``); the li
     g = voxnoise.grid((0, 0, 0), 0.05, (64, 64, 64), fractal="fbm")  # (64, 64, 64) float32
     voxnoise.cloud(voxnoise.Scene("examples/stratus.json"), "out/stratus", frames=(1, 3))
 
-The noise options are those of ``voxnoise sample`` and go through the command line's own parser,
-so names, defaults and error messages are the command line's; an option left at None is not
-given (the command line's default applies).  Bad input raises ValueError (TypeError for a wrong
-type) with the command line's message; a scene error is a SceneError (a ValueError) that also
+The noise options are those of ``voxnoise sample``, checked by the same library code, so the
+defaults and the checks are the command line's; an option left at None is not given (the command
+line's default applies).  Bad input raises ValueError (TypeError for a wrong type) with the
+command line's message, naming the keyword (``table_res``) where the command line names its
+option (``--table-res``); a scene error is a SceneError (a ValueError) that also
 carries the JSON path and the line.
 """
 import json as _json
 import math as _math
 import numbers as _numbers
 import os as _os
-import re as _re
 
 import numpy as _np
 
 from . import _voxnoise as _core
 
 __version__ = _core.__version__
-__all__ = ["sample", "grid", "Scene", "SceneError", "cloud", "read_grid", "info", "batch_target", "noise_names"]
+__all__ = ["sample", "grid", "Scene", "SceneError", "cloud", "read_grid", "info", "info_text", "batch_target",
+           "noise_names"]
 
 batch_target = _core.batch_target
 noise_names = _core.noise_names
 HAVE_VOLUMES = _core.HAVE_VOLUMES
 
 
-def _text(x):
-    # repr of a Python float is the shortest text that reads back as the same double (what
-    # CLI11's parser then reads); numpy scalars go through float() first.
-    if isinstance(x, bool):
-        raise TypeError("expected a number, got %r" % (x,))
-    if isinstance(x, _numbers.Integral):
-        return str(int(x))
-    if isinstance(x, _numbers.Real):
-        return repr(float(x))
-    raise TypeError("expected a number, got %r" % (x,))
+def _number(x, what):
+    if isinstance(x, bool) or not isinstance(x, _numbers.Real):
+        raise TypeError("%s: expected a number, got %r" % (what, x))
+    return float(x)
 
 
 def _noise_args(noise, hash, mode, table_res, precision, period, frequency, fractal, octaves, lacunarity, gain,
                 footprint):
-    """The argument list `voxnoise sample` would get for these options (only those given)."""
-    args = ["--noise", str(noise)]
-    for flag, value in (("--hash", hash), ("--mode", mode), ("--precision", precision), ("--fractal", fractal)):
+    """The options given (not None) as the keywords the library checks (noise/options.h)."""
+    args = {}
+    for key, value in (("noise", noise), ("hash", hash), ("mode", mode), ("precision", precision),
+                       ("fractal", fractal)):
         if value is not None:
             if not isinstance(value, str):
-                raise TypeError("%s: expected a name (a string), got %r" % (flag[2:], value))
-            args += [flag, value]
+                raise TypeError("%s: expected a name (a string), got %r" % (key, value))
+            args[key] = value
     if table_res is not None:
         if isinstance(table_res, bool) or not isinstance(table_res, _numbers.Integral):
             raise TypeError("table_res: expected an integer, got %r" % (table_res,))
-        args += ["--table-res", str(int(table_res))]
+        args["table_res"] = int(table_res)
     if period is not None:
         items = [period] if isinstance(period, _numbers.Number) else list(period)
-        args += ["--period", ",".join(_text(k) for k in items)]
-    for flag, value in (("--frequency", frequency), ("--octaves", octaves), ("--lacunarity", lacunarity),
-                        ("--gain", gain), ("--footprint", footprint)):
+        args["period"] = [_number(k, "period") for k in items]
+    for key, value in (("frequency", frequency), ("octaves", octaves), ("lacunarity", lacunarity), ("gain", gain),
+                       ("footprint", footprint)):
         if value is not None:
-            args += [flag, _text(value)]
+            args[key] = _number(value, key)
     return args
 
 
@@ -121,7 +117,16 @@ def _index(v, what):
 if HAVE_VOLUMES:
     SceneError = _core.SceneError
     read_grid = _core.read_grid
-    info = _core.info
+    info_text = _core.info_text
+
+    def info(path):
+        """A .vdb file's facts as a dict (what ``voxnoise info`` prints; ``info_text`` gives that text):
+        file, file_bytes, file_version, metadata (the file's, e.g. voxnoise_scene, voxnoise_frame), and
+        grids, one dict each: name, type ("float", "vec3s"), class, half, voxel_size, active_voxels,
+        memory_bytes, index_bbox and world_bbox (None when empty), value_range (float grids), background,
+        metadata.  Raises ValueError naming the file when it is missing or damaged.
+        """
+        return _json.loads(_core._info_json(_os.fspath(path)))
 
     class Scene:
         """A cloud scene (docs/SCENES.md): from a file (JSON, comments allowed), a dict, or the default
@@ -197,12 +202,7 @@ if HAVE_VOLUMES:
         if frames is None:
             return scene.frame_range
         if isinstance(frames, str):
-            # The syntax of --frames (cmd_cloud.cpp): A-B, A..B, A:B or one frame A.
-            m = _re.match(r"^\s*(-?[0-9]+)\s*(?:(?:-|\.\.|:)\s*(-?[0-9]+))?\s*$", frames)
-            if not m:
-                raise ValueError("frames: '%s' is not a frame range; use A-B (e.g. 1-48) or one frame number" % frames)
-            a = int(m.group(1))
-            return (a, int(m.group(2)) if m.group(2) is not None else a)
+            return tuple(_core._parse_frames(frames))  # the syntax of --frames: A-B, A..B, A:B or one frame A
         if isinstance(frames, _numbers.Integral) and not isinstance(frames, bool):
             return (int(frames), int(frames))
         a, b = frames
@@ -215,11 +215,18 @@ if HAVE_VOLUMES:
         holding another scene's frames under these names is refused (ValueError) unless ``force``.
 
         scene: a Scene, a path, a dict or None (the default cumulus).  frames: None (the scene's
-        /animation/frames), one frame, (first, last) or "A-B".  threads: 0 = all cores (the voxels are
-        the same for any count).  progress: called as progress(done, total, frame_info) after each
-        frame; an exception it raises stops the run after that frame and propagates.
-        max_memory: bytes per frame (default half the RAM), as --max-memory.
-        Returns one dict per frame (frame, file, skipped, active_voxels, min, max, ...).
+        /animation/frames), one frame, (first, last) or "A-B"; frames are 0 to 1000000.  threads: 0 =
+        all cores (the voxels are the same for any count).  progress: called as progress(done, total,
+        frame_info) as each frame's file is complete (or skipped), in order; an exception it raises
+        stops the run and propagates: the frame being filled while that frame's file was written may
+        still complete, no frame after it is started.  max_memory: bytes per frame (default half the
+        RAM), as --max-memory.  Once the first frame is written, a range whose files would not fit
+        the folder's free space is refused (ValueError) unless ``force``; the run's warnings (an empty
+        frame, a range of 10 GiB or more) are RuntimeWarnings.
+        Returns one dict per frame, as progress gets them: frame, file, skipped, done, total, line (what
+        ``voxnoise cloud`` prints for it), and for a frame written active_voxels, file_bytes, seconds,
+        fill_seconds, write_seconds, time, min, max, octaves and counters (a dict of what
+        ``voxnoise cloud --verbose`` prints).
         """
         if not isinstance(scene, Scene):
             scene = Scene(scene)

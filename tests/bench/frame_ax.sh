@@ -2,7 +2,7 @@
 # Issue 14, target 1: one production-scale frame against OpenVDB AX in the same run.
 #   - vdb_ax -v --threads 2 --opt O3: bench_ax.sh's 6-octave simplexnoise fBm written into the active
 #     voxels of frame 1 of SCENE (made once, first), its execution time as vdb_ax -v reports it;
-#   - then twice: voxnoise cloud SCENE --frames 1 --threads 2 --force, the frame loop and the fill
+#   - then twice: voxnoise cloud SCENE --frames 1 --threads 2 --force --verbose, the frame loop and the fill
 #     it reports, and /usr/bin/time's user, sys and peak RSS;
 # ROUNDS times, interleaved, one line a run with the ratios AX / loop and AX / fill.
 #   tests/bench/frame_ax.sh [BUILD_DIR] [SCENE] [ROUNDS]
@@ -26,7 +26,7 @@ for r in $(seq "$rounds"); do
   ax=$(vdb_ax -v --threads 2 --opt O3 -i "$input" -f "$work/fbm.ax" -o "$work/ax.vdb" 2>&1 |
        awk '/Execution success/ { getline; gsub(/[^0-9.]/, "", $0); print; exit }')
   for k in 1 2; do
-    /usr/bin/time -f "%U %S %M" -o "$work/t.txt" "$vn" cloud "$scene" -o "$work/out" --frames 1 --threads 2 --force > "$work/log.txt" 2>&1
+    /usr/bin/time -f "%U %S %M" -o "$work/t.txt" "$vn" cloud "$scene" -o "$work/out" --frames 1 --threads 2 --force --verbose > "$work/log.txt" 2>&1
     fill=$(sed -n 's/.*fill \([0-9.]*\) s + write \([0-9.]*\) s.*/\1/p' "$work/log.txt")
     loop=$(sed -n 's/.*frame loop \([0-9.]*\) s.*/\1/p' "$work/log.txt")
     read -r usr sys rss < "$work/t.txt"

@@ -13,6 +13,7 @@ and VOXNOISE_TEST_WORK (a scratch folder).  What it holds the module to:
 """
 import json
 import os
+import re
 import shutil
 import subprocess
 import threading
@@ -167,8 +168,28 @@ def test_bad_options_raise_the_command_lines_message(args):
     message = cli_error(args, text="0.5 0.25\n")
     with pytest.raises(ValueError) as e:
         voxnoise.sample(np.array([[0.5, 0.25]]), **kwargs_of(args))
-    # The command line names the input line that set the dimension; the module names the array.
-    assert str(e.value).replace("points: 2 coordinates per point", "line 1: 2 numbers") == message
+    # The command line names the input line that set the dimension; the module names the array;
+    # where the command line names an option (--table-res), the module names the keyword (table_res).
+    got = str(e.value).replace("points: 2 coordinates per point", "line 1: 2 numbers")
+    assert python_names(got) == python_names(message)
+    for flag in args[::2]:
+        if flag != "--noise" and flag + " " in message:
+            assert flag[2:].replace("-", "_") in got, (flag, got)
+
+
+def python_names(text):
+    return re.sub(r"--([a-z][a-z-]*)", lambda m: m.group(1).replace("-", "_"), text)
+
+
+def test_option_messages_name_the_keywords():
+    with pytest.raises(ValueError, match=r"^table_res applies to mode table only$"):
+        voxnoise.sample(np.zeros((2, 3)), table_res=8)
+    with pytest.raises(ValueError, match=r"^octaves needs fractal fbm\|turbulence\|ridged$"):
+        voxnoise.sample(np.zeros((2, 3)), octaves=3)
+    with pytest.raises(ValueError, match="takes no hash"):
+        voxnoise.sample(np.zeros((2, 3)), noise="perlin1985", hash="pcg")
+    with pytest.raises(TypeError, match="period"):
+        voxnoise.sample(np.zeros((2, 3)), period=["a"])
 
 
 def test_wrong_shapes_dtypes_and_names_raise():
@@ -412,7 +433,7 @@ def test_cloud_writes_the_files_of_voxnoise_cloud():
             assert ga["index_min"] == gb["index_min"] and ga["active_voxels"] == gb["active_voxels"] > 0
             np.testing.assert_array_equal(ga["values"].view(np.uint32), gb["values"].view(np.uint32))
         assert voxnoise.read_grid(b)["active_voxels"] > 1000
-        assert voxnoise.info(b) == cli("info", b).stdout
+        assert voxnoise.info_text(b) == cli("info", b).stdout
     # frames differ from each other (the animation moves)
     assert np.any(voxnoise.read_grid(os.path.join(work, "py", names[0]))["values"] !=
                   voxnoise.read_grid(os.path.join(work, "py", names[2]))["values"])
@@ -442,8 +463,25 @@ def test_cloud_reruns_skip_refuse_other_scenes_and_stop_on_a_raising_callback():
         voxnoise.cloud(scene, work, progress=stop)
     # Frame 1 reports once frame 2 has filled (its file is written while the next frame fills):
     # the run stops there, frame 3 is never started, and nothing partial is left.
-    assert sorted(os.listdir(work)) == ["cloud_0001.vdb", "cloud_0002.vdb"]
-    assert all(voxnoise.read_grid(os.path.join(work, n))["active_voxels"] > 0 for n in os.listdir(work))
+    assert sorted(n for n in os.listdir(work) if n.endswith(".vdb")) == ["cloud_0001.vdb", "cloud_0002.vdb"]
+    assert sorted(n for n in os.listdir(work) if not n.endswith(".vdb")) == [".voxnoise.lock"]
+    assert all(voxnoise.read_grid(os.path.join(work, n))["active_voxels"] > 0 for n in os.listdir(work)
+               if n.endswith(".vdb"))
+    # A raise at the second report of five frames: frames 1-3 (3 was in flight), never 4 or 5.
+    longer = voxnoise.Scene(dict(SMALL, animation={"frames": [1, 5]}))
+    calls = []
+
+    def stop_at_two(done, total, info):
+        calls.append(info["frame"])
+        if done == 2:
+            raise Stop("enough")
+
+    shutil.rmtree(work)
+    with pytest.raises(Stop):
+        voxnoise.cloud(longer, work, progress=stop_at_two)
+    assert calls == [1, 2]
+    assert sorted(n for n in os.listdir(work) if n.endswith(".vdb")) == ["cloud_0001.vdb", "cloud_0002.vdb",
+                                                                          "cloud_0003.vdb"]
 
 
 def test_cloud_bad_input_raises():
@@ -460,7 +498,91 @@ def test_cloud_bad_input_raises():
     open(blocker, "w").close()
     with pytest.raises(OSError, match="cannot create output folder"):
         voxnoise.cloud(SMALL, os.path.join(blocker, "sub"))
+    with pytest.raises(ValueError, match="frames: frame -5 of -5--3 is negative"):
+        voxnoise.cloud(SMALL, work, frames="-5--3")
+    with pytest.raises(ValueError, match="frames: frame 1000001 of 1-1000001 is past 1000000"):
+        voxnoise.cloud(SMALL, work, frames=(1, 1000001))
+    with pytest.raises(ValueError, match="raise max_memory"):
+        voxnoise.cloud(SMALL, work, max_memory=1000)
     with pytest.raises(ValueError, match="no_such.vdb"):
         voxnoise.read_grid(os.path.join(WORK, "no_such.vdb"))
     with pytest.raises(ValueError, match="damaged|not a .vdb"):
         voxnoise.read_grid(blocker)
+
+
+def test_progress_gets_the_frame_line_its_fields_and_the_counters():
+    work = os.path.join(WORK, "fields")
+    shutil.rmtree(work, ignore_errors=True)
+    infos = []
+    frames = voxnoise.cloud(SMALL, work, frames=(1, 2), progress=lambda done, total, info: infos.append(info))
+    assert [i["frame"] for i in infos] == [1, 2] and frames == infos
+    for i in infos:
+        assert i["done"] in (1, 2) and i["total"] == 2 and not i["skipped"]
+        assert i["active_voxels"] > 1000 and i["file_bytes"] == os.path.getsize(i["file"]) > 0
+        assert i["seconds"] == pytest.approx(i["fill_seconds"] + i["write_seconds"])
+        assert len(i["line"]) <= 120 and i["line"].startswith("frame %d (%d/2): %d active voxels, %s, " % (
+            i["frame"], i["done"], i["active_voxels"], os.path.basename(i["file"])))
+        c = i["counters"]
+        assert c["domain_voxels"] >= c["voxels_evaluated"] > 0 and c["undecided_voxels"] > 0
+        assert 0 <= c["max_value_voxels"] <= i["active_voxels"] and 0 < c["outline_cover"] <= 1
+    again = voxnoise.cloud(SMALL, work, frames=(1, 2))
+    assert [(i["skipped"], i["line"]) for i in again] == [
+        (True, "frame 1 (1/2): cloud_0001.vdb is complete for this scene, skipped"),
+        (True, "frame 2 (2/2): cloud_0002.vdb is complete for this scene, skipped")]
+
+
+def test_info_is_a_dict_of_the_files_facts():
+    work = os.path.join(WORK, "info")
+    shutil.rmtree(work, ignore_errors=True)
+    scene = voxnoise.Scene(dict(SMALL, velocity={"enabled": True}))
+    voxnoise.cloud(scene, work, frames=2)
+    path = os.path.join(work, "cloud_0002.vdb")
+    d = voxnoise.info(path)
+    assert d["file"] == path and d["file_bytes"] == os.path.getsize(path)
+    assert d["metadata"]["voxnoise_frame"] == 2 and json.loads(d["metadata"]["voxnoise_scene"]) == scene.to_dict()
+    grids = {g["name"]: g for g in d["grids"]}
+    assert sorted(grids) == ["density", "temperature", "velocity"]
+    dens = grids["density"]
+    dense = voxnoise.read_grid(path)
+    assert dens["type"] == "float" and dens["class"] == "fog volume" and dens["half"] is False
+    assert dens["active_voxels"] == dense["active_voxels"]
+    assert dens["index_bbox"] == [list(dense["index_min"]), list(dense["index_max"])]
+    assert dens["voxel_size"] == pytest.approx([0.08, 0.08, 0.08])
+    assert dens["value_range"] == [pytest.approx(dense["min"]), pytest.approx(dense["max"])]
+    assert grids["velocity"]["type"] == "vec3s" and grids["velocity"]["value_range"] is None
+    text = voxnoise.info_text(path)
+    assert "active voxels:  %d " % dens["active_voxels"] in text
+    with pytest.raises(ValueError, match="no_such.vdb"):
+        voxnoise.info(os.path.join(work, "no_such.vdb"))
+
+
+def test_read_grid_sparse_gives_the_active_voxels_velocity_included():
+    work = os.path.join(WORK, "sparse")
+    shutil.rmtree(work, ignore_errors=True)
+    voxnoise.cloud(dict(SMALL, velocity={"enabled": True}), work, frames=1)
+    path = os.path.join(work, "cloud_0001.vdb")
+    dense = voxnoise.read_grid(path)
+    sp = voxnoise.read_grid(path, grid="density", sparse=True)
+    n = sp["active_voxels"]
+    assert sp["type"] == "float" and sp["coords"].shape == (n, 3) and sp["values"].shape == (n,) and n == dense["active_voxels"]
+    assert sp["coords"].dtype == np.int32 and sp["values"].dtype == np.float32
+    # Every active voxel's value is the dense array's at its index; the dense array is 0 elsewhere.
+    idx = sp["coords"] - np.array(dense["index_min"])
+    np.testing.assert_array_equal(dense["values"][idx[:, 0], idx[:, 1], idx[:, 2]], sp["values"])
+    rest = dense["values"].copy()
+    rest[idx[:, 0], idx[:, 1], idx[:, 2]] = 0
+    assert not rest.any()
+    assert len({tuple(c) for c in sp["coords"].tolist()}) == n
+    vel = voxnoise.read_grid(path, grid="velocity", sparse=True)
+    assert vel["type"] == "vec3s" and vel["values"].shape == (n, 3) and vel["values"].dtype == np.float32
+    # The velocity grid lies on the density's active voxels.
+    assert sorted(map(tuple, vel["coords"].tolist())) == sorted(map(tuple, sp["coords"].tolist()))
+    assert np.all(np.isfinite(vel["values"])) and np.any(vel["values"] != 0)
+    # Messages name read_grid's arguments, not the command line's options.
+    with pytest.raises(ValueError) as e:
+        voxnoise.read_grid(path, grid="velocity")
+    assert "sparse=True" in str(e.value) and "--grid" not in str(e.value)
+    with pytest.raises(ValueError) as e:
+        voxnoise.read_grid(path, grid="smoke", sparse=True)
+    assert "grid 'smoke' not found; the file has: density, temperature, velocity (choose one with grid=...)" in str(e.value)
+    assert "--grid" not in str(e.value)

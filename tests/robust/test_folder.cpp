@@ -1,6 +1,7 @@
-/// @file test_folder.cpp  io::MadeFolders: the folders a command makes for its output, and taken back when it fails.
+/// @file test_folder.cpp  io::MadeFolders (the folders a command makes, taken back when it fails) and io::FolderLock.
 #include <voxnoise/io/error.h>
 #include <voxnoise/io/folder.h>
+#include <voxnoise/io/folder_lock.h>
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 
 namespace fs = std::filesystem;
 using voxnoise::io::IoError;
+using voxnoise::io::FolderLock;
 using voxnoise::io::MadeFolders;
 
 namespace {
@@ -84,6 +86,43 @@ TEST(MadeFolders, AnExistingFolderIsUsedAsItIs)
     Scratch s;
     MadeFolders made(s.dir.string());
     EXPECT_TRUE(made.made().empty());
+}
+
+TEST(FolderLock, OverlappingFramesOfOneSeriesClashOtherFramesAndSeriesShareTheFolder)
+{
+    Scratch s;
+    FolderLock first(s.dir.string());
+    ASSERT_TRUE(first.tryLock("cloud_####.vdb", 1, 48));
+    EXPECT_EQ(first.path(), (s.dir / ".voxnoise.lock").string());
+    {
+        FolderLock second(s.dir.string());  // another open file description: as another process
+        EXPECT_FALSE(second.tryLock("cloud_####.vdb", 48, 60)) << "frame 48 was taken twice";
+        EXPECT_FALSE(second.tryLock("cloud_####.vdb", 10, 10));
+        EXPECT_TRUE(second.tryLock("cloud_####.vdb", 49, 60)) << "other frames of the same files";
+        EXPECT_TRUE(second.tryLock("stratus_####.vdb", 1, 48)) << "the same frames of other files";
+        EXPECT_TRUE(second.tryLock("cloud_####.tile0001-of-0002.vdb", 1, 48)) << "a tile of the same frames";
+        FolderLock third(s.dir.string());
+        EXPECT_FALSE(third.tryLock("stratus_####.vdb", 5, 5));
+    }
+    FolderLock again(s.dir.string());  // the second's locks ended with it
+    EXPECT_TRUE(again.tryLock("stratus_####.vdb", 1, FolderLock::kMaxNumber));
+    EXPECT_FALSE(again.tryLock("cloud_####.vdb", 0, 1)) << "the first still holds frame 1";
+    // The file says what it is.
+    std::ifstream in(first.path());
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line.rfind("voxnoise cloud: lock of the frames", 0), 0u) << line;
+}
+
+TEST(FolderLock, RefusesNumbersOutsideItsRangeAndAFolderItCannotWrite)
+{
+    Scratch s;
+    FolderLock lock(s.dir.string());
+    EXPECT_THROW(lock.tryLock("a", -1, 3), std::invalid_argument);
+    EXPECT_THROW(lock.tryLock("a", 3, 2), std::invalid_argument);
+    EXPECT_THROW(lock.tryLock("a", 0, FolderLock::kMaxNumber + 1), std::invalid_argument);
+    FolderLock missing((s.dir / "no_such_folder").string());
+    EXPECT_THROW(missing.tryLock("a", 1, 1), IoError);
 }
 
 }  // namespace

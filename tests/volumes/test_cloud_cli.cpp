@@ -200,9 +200,9 @@ TEST(CloudCli, EndToEndSmallSceneReadsBackWithNamesClassTransformAndMetadata)
     vntest::TempDir dir;
     const std::string scenePath = dir.write("small.json", kSmallScene);
     const volumes::Scene s = volumes::parseScene(kSmallScene, "small.json");
-    const auto r = vntest::run("cloud " + scenePath + " -o " + (dir / "out") + " --threads 2", dir);
+    const auto r = vntest::run("cloud " + scenePath + " -o " + (dir / "out") + " --threads 2 --verbose", dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    // Plain lines (no TTY), one summary per frame, with the evaluated-vs-domain count.
+    // Plain lines (no TTY), one summary per frame, with (--verbose) the evaluated-vs-domain count.
     for (int f = 1; f <= 4; ++f) EXPECT_NE(r.out.find("frame " + std::to_string(f) + " ("), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("of " + std::to_string(domainVoxels(s)) + " domain voxels"), std::string::npos) << r.out;
     EXPECT_EQ(r.out.find('\r'), std::string::npos);
@@ -392,14 +392,14 @@ TEST(CloudCli, RerunSkipsCompleteFramesAndForceRedoesThem)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     auto r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 1-3", dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("frame 1: " + out + "/cloud_0001.vdb is complete for this scene, skipped"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("frame 2: "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("frame 1 (1/3): cloud_0001.vdb is complete for this scene, skipped"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("frame 2 (2/3): "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("1 frame written, 2 skipped"), std::string::npos) << r.out;
     EXPECT_EQ(std::filesystem::last_write_time(out + "/cloud_0001.vdb"), t1);
 
     r = vntest::run("cloud " + scenePath + " -o " + out + " --frames 1 --force", dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_EQ(r.out.find("skipped ("), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find(", skipped"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("1 frame written, 0 skipped"), std::string::npos) << r.out;
     EXPECT_NE(std::filesystem::last_write_time(out + "/cloud_0001.vdb"), t1);
 
@@ -550,7 +550,7 @@ TEST(CloudCli, EmptyAndNoiseFreeFramesAreReportedWithWhy)
                         dir.write("coarse.json", R"({"domain": {"min": [-1, -1, -1], "max": [1, 1, 1], "voxelSize": 0.3},
                           "fractal": {"frequency": 2.0, "octaves": 4}, "shape": {"type": "sphere", "center": [0, 0, 0], "radius": 0.9},
                           "animation": {"frames": [1, 1]}})") +
-                        " -o " + (dir / "coarse"),
+                        " -o " + (dir / "coarse") + " --verbose",
                     dir);
     EXPECT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.err.find("warning: the band limit drops all 4 octaves of the base noise"), std::string::npos) << r.err;

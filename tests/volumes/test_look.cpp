@@ -74,7 +74,7 @@ TEST(Look, TheFiguresSeeASlabAndAShapeLargerThanTheDomain)
 TEST(Look, TheFrameLinePrintsTheFigures)
 {
     vntest::TempDir dir;
-    const auto r = vntest::run("cloud -o " + (dir / "out") + " --frames 1", dir);
+    const auto r = vntest::run("cloud -o " + (dir / "out") + " --frames 1 --verbose", dir);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("frame 1 look: "), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("% of active voxels at the top value (within 1e-3), 0 boundary voxels above 1e-3, outline from above "),

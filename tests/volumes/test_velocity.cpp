@@ -334,7 +334,7 @@ TEST(VelocityCli, SwitchWritesTheGrid)
   "density": {"coverage": 2.0},
   "animation": {"frames": [1, 1]}
 })");
-    auto r = vntest::run("cloud " + scene + " -o " + (dir / "out") + " --velocity --frames 1", dir);
+    auto r = vntest::run("cloud " + scene + " -o " + (dir / "out") + " --velocity --frames 1 --verbose", dir);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("frame 1 velocity: curl noise at"), std::string::npos) << r.out;
     r = vntest::run("info " + (dir / "out/cloud_0001.vdb"), dir);

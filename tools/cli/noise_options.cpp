@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <stdexcept>
 
 namespace voxnoise::tools {
 
@@ -29,55 +30,25 @@ void addNoiseOptions(CLI::App& sub, NoiseOptions& o, bool requireNoise)
 
 NoiseSetup resolveNoiseOptions(const CLI::App& sub, const NoiseOptions& o)
 {
-    NoiseSetup s;
-    auto variant = noise::parseVariant(o.noise);
-    if (!variant) throw UsageError("unknown noise '" + o.noise + "'; choose one of: " + noise::variantNames());
-    s.noise.variant = *variant;
-    const noise::VariantInfo& info = noise::variantInfo(*variant);
-    auto hash = noise::parseHash(o.hash);
-    if (!hash) throw UsageError("unknown hash '" + o.hash + "'; choose one of: " + noise::hashNames());
-    if (sub.count("--hash") && !info.usesHash)
-        throw UsageError(std::string("noise '") + info.name + "' has its own permutation table and takes no --hash");
-    s.noise.hash = *hash;
-    auto mode = noise::parseMode(o.mode);
-    if (!mode) throw UsageError("unknown mode '" + o.mode + "'; choose one of: " + noise::modeNames());
-    s.noise.mode = *mode;
-    s.noise.tableRes = o.tableRes;
-    if (sub.count("--table-res") && *mode != noise::Mode::Table)
-        throw UsageError("--table-res applies to --mode table only");
-    auto prec = noise::parsePrecision(o.precision);
-    if (!prec) throw UsageError("unknown precision '" + o.precision + "'; choose float or double");
-    s.noise.precision = *prec;
-    if (sub.count("--period")) {  // also an explicit empty --period, which is refused below
-        const auto k = parseNumberList(o.period, "--period");
-        if (k.size() > 4) throw UsageError("--period takes at most 4 values (X,Y,Z,W), got " + std::to_string(k.size()));
-        for (size_t a = 0; a < k.size(); ++a) {
-            if (k[a] < 0 || k[a] != std::floor(k[a]) || k[a] > 9007199254740992.0)
-                throw UsageError("--period: axis " + std::to_string(a + 1) + " has '" + std::to_string(k[a]) +
-                                 "'; a period is a whole number >= 1 (0 = none)");
-            s.noise.period[a] = uint64_t(k[a]);
-        }
-    }
-    if (!std::isfinite(o.frequency) || o.frequency <= 0)
-        throw UsageError("--frequency must be a finite number > 0, got " + std::to_string(o.frequency));
-    s.frequency = o.frequency;
-    auto fractal = noise::parseFractal(o.fractal);
-    if (!fractal) throw UsageError("unknown fractal '" + o.fractal + "'; choose none, fbm, turbulence or ridged");
-    s.fractal.kind = *fractal;
-    if (*fractal == noise::FractalKind::None) {
-        for (const char* opt : {"--octaves", "--lacunarity", "--gain", "--footprint"})
-            if (sub.count(opt)) throw UsageError(std::string(opt) + " needs --fractal fbm|turbulence|ridged");
-    }
-    s.fractal.octaves = o.octaves;
-    s.fractal.lacunarity = o.lacunarity;
-    s.fractal.gain = o.gain;
-    s.fractal.footprint = o.footprint;
+    noise::NoiseArgs a;
+    a.noise = o.noise;
+    auto given = [&sub](const char* option) { return sub.count(option) > 0; };
+    if (given("--hash")) a.hash = o.hash;
+    if (given("--mode")) a.mode = o.mode;
+    if (given("--precision")) a.precision = o.precision;
+    if (given("--fractal")) a.fractal = o.fractal;
+    if (given("--table-res")) a.tableRes = o.tableRes;
+    if (given("--period")) a.period = parseNumberList(o.period, "--period");  // also an explicit empty --period, refused there
+    if (given("--frequency")) a.frequency = o.frequency;
+    if (given("--octaves")) a.octaves = o.octaves;
+    if (given("--lacunarity")) a.lacunarity = o.lacunarity;
+    if (given("--gain")) a.gain = o.gain;
+    if (given("--footprint")) a.footprint = o.footprint;
     try {
-        noise::validate(s.fractal, s.noise);
+        return noise::resolveNoiseArgs(a);
     } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
     }
-    return s;
 }
 
 std::vector<double> parseNumberList(const std::string& text, const std::string& what)

@@ -3,8 +3,7 @@
 
 #include "command.h"
 
-#include <voxnoise/noise/fractal.h>
-#include <voxnoise/noise/noise.h>
+#include <voxnoise/noise/options.h>
 
 #include <string>
 
@@ -16,15 +15,12 @@ struct NoiseOptions {
     double frequency = 1.0, octaves = 6.0, lacunarity = 2.0, gain = 0.5, footprint = 0.0;
 };
 
-struct NoiseSetup {
-    noise::NoiseSpec noise;
-    noise::FractalSpec fractal;
-    double frequency = 1.0;
-};
+using NoiseSetup = noise::NoiseSetup;
 
 void addNoiseOptions(CLI::App& sub, NoiseOptions& o, bool requireNoise);
 
-/// Check names and numbers and build the specs; throws UsageError naming the option.
+/// The options given, through noise::resolveNoiseArgs (the checks Python's sample() shares);
+/// throws UsageError naming the option.
 NoiseSetup resolveNoiseOptions(const CLI::App& sub, const NoiseOptions& o);
 
 }  // namespace voxnoise::tools

@@ -110,7 +110,7 @@ const std::vector<Field>& fields()
         {"density/scale", Type::Number, 1.0, 0, 1e3, true, false, {}, "final multiplier: density = scale * r^contrast"},
         {"density/threshold", Type::Number, 0.02, 0, 1e3, false, false, {}, "voxels with density <= threshold stay inactive (background 0)"},
 
-        {"animation/frames", Type::Frames, {1, 48}, -1e6, 1e6, false, false, {}, "[first, last] frame numbers (inclusive), first <= last"},
+        {"animation/frames", Type::Frames, {1, 48}, 0, 1e6, false, false, {}, "[first, last] frame numbers (inclusive), 0 <= first <= last"},
         {"animation/fps", Type::Number, 24.0, 0, 1000, true, false, {}, "frames per second; frame f is at time t = f / fps"},
         {"animation/wind", Type::Vec3, {0.15, 0.05, 0.0}, -1e4, 1e4, false, false, {}, "drift of the noise through the shape, world units per second (must be 0 with a loop)"},
         {"animation/evolution", Type::Number, 0.25, -1e4, 1e4, false, false, {}, "speed along the 4th noise axis w, lattice units per second; 0 = 3D noise"},

@@ -106,21 +106,4 @@ void installInterruptCleanup();
 /// @a maxBytes: refuse larger files (InputError) before reading them.
 std::string readFile(const std::string& path, size_t maxBytes = size_t(1) << 34);
 
-/// An advisory lock on @a dir (a file ".voxnoise.lock" in it, flock: the kernel drops it when the
-/// process ends, so a crash cannot leave it stuck).  tryLock() is false when another process holds it.
-class DirectoryLock {
-public:
-    explicit DirectoryLock(const std::string& dir);
-    ~DirectoryLock();
-    DirectoryLock(const DirectoryLock&) = delete;
-    DirectoryLock& operator=(const DirectoryLock&) = delete;
-    /// Throws IoError when the lock file cannot be opened (read-only folder, ...).
-    bool tryLock();
-    const std::string& lockPath() const { return mLockPath; }
-
-private:
-    std::string mLockPath;
-    int mFd = -1;
-};
-
 }  // namespace voxnoise::io
