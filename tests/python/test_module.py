@@ -449,7 +449,7 @@ def test_cloud_reruns_skip_refuse_other_scenes_and_stop_on_a_raising_callback():
     forced = voxnoise.cloud(scene, work, frames=2, force=True)
     assert [(f["frame"], f["skipped"]) for f in forced] == [(2, False)]
     other = dict(SMALL, density={"threshold": 0.2})
-    with pytest.raises(ValueError, match="cloud_0002.vdb.*--force"):
+    with pytest.raises(ValueError, match=r"cloud_0002.vdb.*use another output folder, or force=True to overwrite"):
         voxnoise.cloud(other, work, frames=(2, 3))
 
     class Stop(Exception):

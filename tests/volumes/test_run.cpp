@@ -147,7 +147,10 @@ TEST(RunFrames, ARangeWhoseFilesWouldNotFitTheDiskIsRefusedAfterTheFirstFrame)
 {
     vntest::TempDir dir;
     const std::string out = dir / "out";
-    const std::string scene = dir.write("tiny.json", kTiny);
+    // Finer voxels than kTiny's, so that a million frames exceed any disk this suite runs on.
+    std::string fine = kTiny;
+    fine.replace(fine.find("\"voxelSize\": 0.08"), 17, "\"voxelSize\": 0.03");
+    const std::string scene = dir.write("fine.json", fine);
     auto r = vntest::run("cloud " + scene + " -o " + out + " --frames 1-1000000", dir);
     struct statvfs st;
     ASSERT_EQ(::statvfs(out.c_str(), &st), 0);
