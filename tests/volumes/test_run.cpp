@@ -7,6 +7,7 @@
 #include <voxnoise/volumes/scene.h>
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -230,4 +231,28 @@ TEST(RunFrames, MessagesNameTheCallersOptions)
     o.last = 2;
     names.frames = "frames";
     EXPECT_THROW(runFrames(scene, o, quiet, names), io::InputError);
+}
+
+TEST(RunFrames, FindsTheFramesAndStaleTemporariesOfItsOwnNamesInTheFolder)
+{
+    vntest::TempDir dir;
+    const std::string out = dir / "out";
+    // Digits right before the frame number, and a neighbour whose name differs only in them.
+    std::string a = kTiny;
+    a.insert(a.rfind('}'), R"(, "outputs": {"path": "shot2####.vdb"})");
+    ASSERT_EQ(vntest::run("cloud " + dir.write("a.json", a) + " -o " + out + " --frames 1-2 --quiet", dir).code, 0);
+    std::string b = a;
+    b.replace(b.find("\"coverage\": 1.5"), 15, "\"coverage\": 1.4");
+    auto r = vntest::run("cloud " + dir.write("b.json", b) + " -o " + out + " --frames 2-3", dir);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find(out + "/shot20002.vdb holds a frame of a different scene"), std::string::npos) << r.err;
+    // A run's stale temporaries go; another name's stay.
+    const std::string stale = out + "/.shot20003.vdb.tmp-12345", others = out + "/.shot30003.vdb.tmp-12345";
+    std::ofstream(stale) << "x";
+    std::ofstream(others) << "x";
+    r = vntest::run("cloud " + dir.write("a.json", a) + " -o " + out + " --frames 3 --quiet", dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(stale));
+    EXPECT_TRUE(std::filesystem::exists(others));
+    EXPECT_TRUE(std::filesystem::exists(out + "/shot20003.vdb"));
 }

@@ -265,41 +265,44 @@ struct FolderFiles {
     std::vector<std::string> temporaries;
 };
 
-FolderFiles findRunFiles(const FrameLoop& loop, const RunOptions& o)
+FolderFiles findRunFiles(const Scene& scene, const FrameLoop& loop, const RunOptions& o)
 {
-    FolderFiles found;
     namespace fs = std::filesystem;
-    const fs::path firstFile(loop.outputFile(o.first));
-    const fs::path dir = firstFile.parent_path();
-    // The name around its frame number: what two frames' names share before and after the digits
-    // that differ.
-    const std::string a = firstFile.filename().string();
-    const std::string b = fs::path(loop.outputFile(o.first == kMaxFrame ? 0 : o.first + 1)).filename().string();
-    size_t pre = 0;
-    while (pre < a.size() && pre < b.size() && a[pre] == b[pre]) ++pre;
-    while (pre > 0 && std::isdigit(static_cast<unsigned char>(a[pre - 1]))) --pre;
-    size_t post = 0;
-    while (post < a.size() - pre && post < b.size() - pre && a[a.size() - 1 - post] == b[b.size() - 1 - post]) ++post;
-    while (post > 0 && std::isdigit(static_cast<unsigned char>(a[a.size() - post]))) --post;
-    const std::string prefix = a.substr(0, pre), suffix = a.substr(a.size() - post);
-    auto frameOf = [&](const std::string& name) -> int {
-        if (name.size() <= prefix.size() + suffix.size() || name.compare(0, prefix.size(), prefix) != 0 ||
-            name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    FolderFiles found;
+    const fs::path pattern = fs::path(tilePath((fs::path(o.output) / scene.path).string(), o.tile));
+    const std::string name = pattern.filename().string();
+    const size_t h0 = name.find('#'), h1 = name.find_last_of('#');
+    if (h0 == std::string::npos) {  // the frame number in a folder's name: frame by frame
+        std::error_code ec;
+        for (int frame = o.first; frame <= o.last; ++frame) {
+            const std::string file = loop.outputFile(frame);
+            if (fs::exists(file, ec)) found.frames.push_back(frame);
+            const std::string prefix = "." + fs::path(file).filename().string() + ".tmp-";
+            for (const auto& e : fs::directory_iterator(fs::path(file).parent_path(), ec))
+                if (e.path().filename().string().rfind(prefix, 0) == 0) found.temporaries.push_back(e.path().string());
+        }
+        return found;
+    }
+    const std::string prefix = name.substr(0, h0), suffix = name.substr(h1 + 1);
+    auto frameOf = [&](const std::string& file) -> int {
+        if (file.size() <= prefix.size() + suffix.size() || file.compare(0, prefix.size(), prefix) != 0 ||
+            file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
             return -1;
-        const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+        const std::string digits = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
         if (digits.size() > 10 || !std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
             return -1;
         const long long frame = std::stoll(digits);
-        if (frame < o.first || frame > o.last || fs::path(loop.outputFile(int(frame))).filename().string() != name) return -1;
+        if (frame < o.first || frame > o.last || fs::path(loop.outputFile(int(frame))).filename().string() != file) return -1;
         return int(frame);
     };
     std::error_code ec;
+    const fs::path dir = pattern.parent_path();
     for (const auto& entry : fs::directory_iterator(dir.empty() ? fs::path(".") : dir, ec)) {
-        const std::string name = entry.path().filename().string();
-        const size_t tmp = name.find(".tmp-");
-        if (name[0] == '.' && tmp != std::string::npos && tmp > 1) {
-            if (frameOf(name.substr(1, tmp - 1)) >= 0) found.temporaries.push_back(entry.path().string());
-        } else if (const int frame = frameOf(name); frame >= 0) {
+        const std::string file = entry.path().filename().string();
+        const size_t tmp = file.find(".tmp-");
+        if (file[0] == '.' && tmp != std::string::npos && tmp > 1) {
+            if (frameOf(file.substr(1, tmp - 1)) >= 0) found.temporaries.push_back(entry.path().string());
+        } else if (const int frame = frameOf(file); frame >= 0) {
             found.frames.push_back(frame);
         }
     }
@@ -333,7 +336,7 @@ RunSummary runFrames(const Scene& scene, const RunOptions& o, RunListener& liste
     auto threads = limitThreads(o.threads);
 
     FrameLoop loop(scene, o, names, plan, listener);
-    const FolderFiles files = findRunFiles(loop, o);
+    const FolderFiles files = findRunFiles(scene, loop, o);
     // Frames of another scene (or files voxnoise did not write) under this run's names are kept
     // unless forced: a run into the wrong folder must not destroy another scene's frames.
     if (!o.force)
