@@ -197,7 +197,7 @@ TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
     const bool streams = framesStream(s, dir / "probe");
     EXPECT_TRUE(std::filesystem::is_empty(dir / "probe")) << "the probe's temporary is left";
     const std::string out = dir / "out";
-    const auto r = vntest::run("cloud " + scene + " -o " + out + " --frames 1 --threads 2 --max-memory 300M", dir);
+    const auto r = vntest::run("cloud " + scene + " -o " + out + " --frames 1 --threads 2 --max-memory 300M --verbose", dir);
     if (streams) {  // ext4, XFS
         EXPECT_EQ(r.code, 0) << r.err;
         EXPECT_NE((r.out + r.err).find("per frame, streamed (budget 300.0 MiB)"), std::string::npos) << r.out << r.err;
