@@ -22,7 +22,12 @@ add_library(voxnoise_volumes STATIC
   src/scene.cpp
   src/json_lines.cpp
   src/density.cpp
+  src/leaf_candidates.cpp
+  src/octave_plan.cpp
+  src/fill_kernels.cpp
   src/fill.cpp
+  src/frame_grids.cpp
+  src/frame_writer.cpp
   src/look_stats.cpp
   src/light.cpp
   src/grid_io.cpp

@@ -1,0 +1,240 @@
+/// @file frame_writer.cpp  The frame files: the atomic write of a frame's grids (serialised here or by io::File), streaming, direct writes, FrameSequenceWriter.
+#include "frame_leaves.h"
+#include "vdb_serialize.h"
+
+#include <voxnoise/io/atomic_file.h>
+#include <voxnoise/io/error.h>
+#include <voxnoise/version.h>
+
+#include <openvdb/io/Archive.h>
+#include <openvdb/io/File.h>
+
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <future>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace voxnoise::volumes {
+
+using namespace detail;
+
+namespace detail {
+
+/// Whether the fill serialises the frame's leaves and drops their values (FilledLeaves::
+/// valuesDropped): full floats, and a writer that takes leaf bytes made ahead.
+bool leavesSerialisedInFill(const Scene& s) { return !s.half && leafBytesAhead(fileCompression(s)); }
+
+/// Whether the frame's leaves go to the file as they are made (fillLeaves with a file): one
+/// float grid whose leaves the fill serialises (no temperature, no velocity), unless
+/// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
+/// (AtomicFile::enablePrepend).
+bool streamable(const Scene& s)
+{
+    const char* v = std::getenv("VOXNOISE_STREAM");
+    if (v && std::string(v) == "0") return false;
+    return leavesSerialisedInFill(s) && !s.temperature && !s.velocity;
+}
+
+
+/// Whether a frame's file goes to the disk with O_DIRECT (AtomicFile::preferDirectWrites): yes,
+/// unless VOXNOISE_DIRECT_IO=0.  A frame at voxel 0.005 (290 MiB) writes in about half the time
+/// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Direct writes").
+bool directWrites()
+{
+    static const bool on = [] {
+        const char* v = std::getenv("VOXNOISE_DIRECT_IO");
+        return !(v && std::string(v) == "0");
+    }();
+    return on;
+}
+
+}  // namespace detail
+
+namespace {
+
+/// Write a filled frame to @a file through its temporary file; @a scratch is the caller's.
+FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
+                       VdbScratch& scratch, const PrecomputedLeaves* pre)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    openvdb::GridCPtrVec grids{f.density};
+    if (f.temperature) grids.push_back(f.temperature);
+    if (f.velocity) grids.push_back(f.velocity);
+
+    openvdb::MetaMap meta;
+    meta.insertMeta("creator", openvdb::StringMetadata("voxnoise " VOXNOISE_VERSION_STRING));
+    meta.insertMeta("voxnoise_version", openvdb::StringMetadata(VOXNOISE_VERSION_STRING));
+    meta.insertMeta("voxnoise_scene", openvdb::StringMetadata(s.json));
+    meta.insertMeta("voxnoise_variant", openvdb::StringMetadata(noise::toString(s.noise.variant)));
+    meta.insertMeta("voxnoise_hash", openvdb::StringMetadata(noise::toString(s.noise.hash)));
+    meta.insertMeta("voxnoise_mode", openvdb::StringMetadata(noise::toString(s.noise.mode)));
+    meta.insertMeta("voxnoise_frame", openvdb::Int32Metadata(frame));
+    meta.insertMeta("voxnoise_time", openvdb::DoubleMetadata(f.stats.time));
+    meta.insertMeta("voxnoise_voxel_size", openvdb::DoubleMetadata(s.voxelSize));
+    meta.insertMeta("voxnoise_noise_dims", openvdb::Int32Metadata(s.noiseDims()));
+    meta.insertMeta("voxnoise_octaves", openvdb::Int32Metadata(f.stats.octaves));
+    meta.insertMeta("voxnoise_octaves_requested", openvdb::Int32Metadata(f.stats.octavesRequested));
+    meta.insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(f.stats.activeVoxels)));
+    requestHeadPadding(meta, grids.size());  // streamed or not: the same bytes
+    if (tile.tiled()) {  // voxnoise merge checks and then drops these (tiles.cpp)
+        meta.insertMeta("voxnoise_tile", openvdb::StringMetadata(std::to_string(tile.index) + "/" + std::to_string(tile.count)));
+        meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
+    }
+
+    // io::File::write's bytes (Archive::write, seekable), with each leaf compressed once and in
+    // parallel (vdb_serialize.cpp), passed to an AtomicFile as they are made: the header, then
+    // each grid's compressed leaves straight from the compression buffers, so the whole file is
+    // never in memory beside the tree.  The frame is complete or absent, also on a full disk or a
+    // signal (an io::IoError from a write leaves the temporary removed).
+    if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
+        throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
+    // Streamed (f.stream): the leaves' bytes are in the file; the bytes before them (header,
+    // metadata, topology) go in front (AtomicFile::prepend), in whole blocks (the head padding),
+    // made by serializeVdb with the streamed leaves skipped: the file's bytes are those of a frame
+    // not streamed.  The head comes to the sink in one piece (nothing follows a one-grid file's
+    // leaf data), from the serialiser's buffer: it goes in front from there, once the leaf data's
+    // sync (fillLeaves) is done.  That buffer is sized for it at once (fresh pages cost: a
+    // doubling buffer touches twice the head's size).
+    std::optional<io::AtomicFile> own;
+    io::AtomicFile* out = f.stream.get();
+    bool placed = false;
+    ByteSink sink;
+    if (out) {
+        if (out->path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
+        f.pre->streamed = true;
+        f.pre->streamedOrder = std::move(f.streamedOrder);
+        f.pre->streamedSizes = std::move(f.streamedSizes);
+        pre = f.pre.get();
+        scratch.file.reserve(f.pre->streamedOrder.size() * 72 + (size_t(8) << 20));
+        static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
+        sink = [&](const char* data, size_t n) {
+            if (n == 0) return;
+            if (placed) throw std::logic_error("a streamed .vdb's head came in two pieces");
+            placed = true;
+            if (n % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
+            if (f.syncing.valid()) f.syncing.get();  // rethrows its IoError (the temporary is gone then)
+            out->prepend(data, n);
+        };
+    } else {
+        out = &own.emplace(file);
+        if (directWrites()) out->preferDirectWrites();
+        if (f.pre) f.pre->sinkGathers = out->gathers();  // the leaves' bytes straight into the file's stage
+        sink = [out](const char* data, size_t n) { out->write(data, n); };
+    }
+    try {
+        serializeVdb(scratch, grids, meta, fileCompression(s), sink, pre);
+    } catch (const io::IoError&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
+    }
+    if (f.stream && !placed) throw std::logic_error("a streamed .vdb without its head");
+    f.stats.fileBytes = uint64_t(out->size());
+    out->commit();
+    f.stats.writeSeconds = seconds(t0);
+    return f.stats;
+}
+
+/// The trees of @a leaves, written to @a file.
+FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, const Tile& tile, FilledLeaves& leaves,
+                         VdbScratch& scratch)
+{
+    Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees
+    // The leaves' bytes made in the fill, or (pre null) serializeVdb compresses the leaves.
+    return writeFilled(s, frame, file, tile, filled, scratch, filled.pre.get());
+}
+
+}  // namespace
+
+bool framesStream(const Scene& s, const std::string& folder)
+{
+    if (!streamable(s)) return false;
+    try {
+        io::AtomicFile probe((std::filesystem::path(folder) / ".voxnoise_stream_probe").string());
+        return probe.enablePrepend();  // the temporary goes with probe (never committed)
+    } catch (const io::IoError&) {
+        return false;
+    }
+}
+
+FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
+{
+    FilledLeaves leaves = fillLeaves(s, frame, tile, nullptr, &file);
+    VdbScratch scratch;
+    return buildAndWrite(s, frame, file, tile, leaves, scratch);
+}
+
+struct FrameSequenceWriter::Impl {
+    Done done;
+    std::future<FrameStats> pending;
+    std::string pendingFile;
+    VdbScratch scratch;  ///< used by one write at a time, kept across the frames
+    FillProgress progress;
+
+    void collect()
+    {
+        if (!pending.valid()) return;
+        const FrameStats st = pending.get();  // rethrows the write's error
+        done(st, pendingFile);
+    }
+};
+
+FrameSequenceWriter::FrameSequenceWriter(Done done) : mImpl(std::make_unique<Impl>())
+{
+    mImpl->done = std::move(done);
+}
+
+FrameSequenceWriter::~FrameSequenceWriter()
+{
+    if (mImpl->pending.valid()) mImpl->pending.wait();  // the write removes its own temporary on failure
+}
+
+void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::string& file, const Tile& tile)
+{
+    // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
+    // next frame's leaves.
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, &mImpl->progress, &file));
+    mImpl->collect();
+    Impl* impl = mImpl.get();
+    const Scene* s = &scene;
+    mImpl->pendingFile = file;
+    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves]() mutable {
+        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, impl->scratch);  // the trees are freed in there
+        leaves.reset();
+        return st;
+    });
+}
+
+void FrameSequenceWriter::finish() { mImpl->collect(); }
+
+bool FrameSequenceWriter::alreadyComplete(const Scene& scene, int frame, const std::string& file, const Tile& tile)
+{
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return false;
+    finish();
+    return tile.tiled() ? tileComplete(file, scene, frame, tile) : frameComplete(file, scene, frame);
+}
+
+void FrameSequenceWriter::setProgress(Progress progress, double after)
+{
+    mImpl->progress.report = std::move(progress);
+    mImpl->progress.after = after;
+}
+
+std::string temporaryPath(const std::string& file) { return io::temporaryPath(file); }
+int removeStaleTemporaries(const std::string& file) { return io::removeStaleTemporaries(file); }
+
+std::shared_ptr<void> limitThreads(int threads)
+{
+    if (threads <= 0) return nullptr;
+    return std::make_shared<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+}
+
+void installInterruptCleanup() { io::installInterruptCleanup(); }
+
+}  // namespace voxnoise::volumes
