@@ -1,11 +1,11 @@
 /// @file fill.cpp  The sparse fill: candidate leaves in runs along x, TBB over the runs, the passes of a run (envelope, base noise, erosion, leaves).
 #include "fill_kernels.h"
 #include "frame_leaves.h"
+#include "leaf_mask.h"
 #include "leaf_candidates.h"
 #include "look_stats.h"
 #include "octave_plan.h"
 
-#include <voxnoise/io/error.h>
 #include <voxnoise/volumes/density.h>
 #include <voxnoise/volumes/velocity.h>
 
@@ -19,7 +19,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <future>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -71,6 +70,7 @@ struct FrameFill {
     const IndexBox domain;
     const std::vector<openvdb::Coord>& candidates;
     FilledLeaves& out;
+    LeafSink& sink;                                ///< takes the finished leaves (leaf_sink.h)
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<uint64_t> undecidedVoxels{0}, voxelOctaves{0}, voxelOctavesSaved{0};
     std::atomic<int64_t> noiseNanos{0}, allocNanos{0}, velocityNanos{0};
@@ -79,7 +79,6 @@ struct FrameFill {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     };
     tbb::enumerable_thread_specific<Range> range;  ///< the value range, per thread (min/max: any order)
-    LeafArenas* arenas = nullptr;                  ///< where out.valuesDropped
     LookAccumulator look;                          ///< the look figures, leaf by leaf (look_stats.h)
     OctavePlan plan;                               ///< the base noise octave by octave, where enabled
 
@@ -87,8 +86,8 @@ struct FrameFill {
     /// instead of evaluating densityBound per slice (1.5% of the 0.005 frame's samples).
     double supportE;
 
-    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o)
-        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), look(domain), plan(m, s.threshold)
+    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o, LeafSink& k)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), sink(k), look(domain), plan(m, s.threshold)
     {
         plan.buildTables(m, domain);
         supportE = m.supportEnvelope(s.threshold);
@@ -574,14 +573,13 @@ private:
         mF.out.density[li] = std::move(leaf);
     }
 
-    /// keepLeaf where the leaves are serialised here: the leaf's bytes into this thread's arena
-    /// and a leaf without values (or the tile tools::prune would make of it); the same for the
+    /// keepLeaf where the sink takes leaf bytes: the leaf's bytes to the sink (made on this
+    /// thread) and a leaf without values (or the tile tools::prune would make of it); the same for the
     /// temperature twin.
     void keepLeafBytes(int l, size_t li, const uint64_t* words, const float* values)
     {
         bool full = true;
         for (int w = 0; w < 8; ++w) full = full && words[w] == ~uint64_t(0);
-        ByteArena& arena = mF.arenas->local();
         FloatLeaf::NodeMaskType mask;
         for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
         auto keep = [&](const float* v, std::unique_ptr<FloatLeaf>& leaf, LeafBytes& bytes, float& tile) {
@@ -589,7 +587,7 @@ private:
                 tile = v[0];
                 return;
             }
-            bytes = arena.commit(serializeActiveValues(words, v, mF.out.compression, arena.room()));
+            bytes = mF.sink.leafBytes(words, v);
             leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), origin(l), 0.0f, false);
             leaf->setValueMask(mask);
         };
@@ -690,7 +688,7 @@ private:
 
 }  // namespace
 
-FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillProgress* progress, const std::string* streamTo)
+FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, LeafSink& sink, const FillProgress* progress)
 {
     initOpenVdb();
     const auto t0 = std::chrono::steady_clock::now();
@@ -698,23 +696,11 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
     FilledLeaves out;
     out.stats = frameHeader(s, model, frame);
     std::vector<openvdb::Coord> candidates = candidateLeaves(s, model, tile, out.stats.leavesTested);
-    out.compression = fileCompression(s);
-    out.valuesDropped = leavesSerialisedInFill(s);
-    if (streamTo && streamable(s)) {  // out.valuesDropped then
-        std::unique_ptr<io::AtomicFile> file;
-        try {
-            file = std::make_unique<io::AtomicFile>(*streamTo);
-        } catch (const io::IoError&) {
-            // not streamed: the write after the fill meets the same error and reports it, as before
-        }
-        if (file && file->enablePrepend()) {
-            if (directWrites()) file->preferDirectWrites();
-            out.stream = std::move(file);
-        }
-    }
+    out.valuesDropped = sink.takesBytes();
+    out.streamed = out.valuesDropped && sink.streams();
     std::vector<Run> runs;
     std::vector<Batch> batches;
-    if (out.stream) batches = treeBatches(candidates, runs);
+    if (out.streamed) batches = treeBatches(candidates, runs);
     else runs = leafRuns(candidates);
     out.density.resize(candidates.size());
     if (s.temperature) out.temperature.resize(candidates.size());
@@ -727,10 +713,8 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
             out.temperatureBytes.resize(candidates.size());
             out.temperatureTile.assign(candidates.size(), none);
         }
-        out.arenas = std::make_unique<LeafArenas>();
     }
-    FrameFill f(s, model, candidates, out);
-    f.arenas = out.arenas.get();
+    FrameFill f(s, model, candidates, out, sink);
     std::unique_ptr<VelocityModel> velocity;
     if (s.velocity) {
         velocity = std::make_unique<VelocityModel>(s, frame);
@@ -748,43 +732,21 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, const FillP
             }
         });
     };
-    if (!out.stream) {
-        fillRuns(0, runs.size());
-    } else {
-        // Batch b's leaves to the file (tree order) while batch b + 1 is filled; one write in
-        // flight, so a batch's arenas are freed (to the pool) before the next batch but one starts.
-        io::AtomicFile& file = *out.stream;
-        out.streamedOrder.reserve(candidates.size());
-        out.streamedSizes.reserve(candidates.size());
-        std::future<void> writing;
-        try {
-            for (Batch& b : batches) {
-                auto arenas = std::make_shared<LeafArenas>();
-                f.arenas = arenas.get();
+    try {
+        if (!out.streamed) {
+            fillRuns(0, runs.size());
+        } else {
+            // Batch by batch in tree order: the sink may pass a batch's leaves on (to the file)
+            // while the next batch is filled.
+            for (const Batch& b : batches) {
                 fillRuns(b.runFirst, b.runLast);
-                if (writing.valid()) writing.get();
-                writing = std::async(std::launch::async, [&out, &file, &b, arenas]() mutable {
-                    for (uint32_t i : b.treeOrder) {
-                        if (!out.density[i]) continue;  // empty, or a tile
-                        file.write(out.densityBytes[i].data, out.densityBytes[i].size);
-                        out.streamedOrder.push_back(out.density[i]->origin());
-                        out.streamedSizes.push_back(out.densityBytes[i].size);
-                        out.densityBytes[i].data = nullptr;  // the arena goes: only the size stays
-                    }
-                    arenas.reset();
-                });
+                sink.batchFilled(out, b.treeOrder);
             }
-            if (writing.valid()) writing.get();
-        } catch (...) {
-            if (writing.valid()) writing.wait();
-            throw;
         }
-        // The leaf data to the disk while the trees and the head are made (writeFilled waits for
-        // it before the head goes in front): commit's fsync then has the head and the metadata
-        // left (0.005: the write after the fill 0.40 -> 0.25 s when this sync was part of the fill).
-        out.syncing = std::async(std::launch::async, [&file]() { file.syncSoFar(); });
-        f.arenas = nullptr;
-        out.arenas.reset();
+        sink.leavesFilled(out);
+    } catch (...) {
+        sink.fillFailed();  // nothing of the sink's may still work on out or batches
+        throw;
     }
     collectStatistics(f, out);
     if (out.valuesDropped) out.candidateOrigins = std::move(candidates);

@@ -1,5 +1,7 @@
 /// @file frame_grids.cpp  The grids of a frame built from its leaves (trees, pruning, statistics) and the memory a frame needs.
-#include "frame_leaves.h"
+#include "frame_grids.h"
+#include "frame_writer.h"
+#include "leaf_arena.h"
 #include "leaf_candidates.h"
 
 #include <voxnoise/volumes/velocity.h>
@@ -66,14 +68,8 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
     };
     if (in.valuesDropped) {
         out.pre = std::make_unique<PrecomputedLeaves>();
-        out.pre->compression = in.compression;
         out.pre->valuesDropped = true;
-        out.arenas = std::move(in.arenas);
     }
-    out.stream = std::move(in.stream);
-    out.streamedOrder = std::move(in.streamedOrder);
-    out.streamedSizes = std::move(in.streamedSizes);
-    out.syncing = std::move(in.syncing);
     // The leaves without values (valuesDropped) and the tiles their constant twins became: the
     // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
     auto assemble = [&](openvdb::FloatGrid& grid, std::vector<std::unique_ptr<FloatLeaf>>& leaves,
@@ -87,7 +83,7 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
         }
         // A streamed frame's leaves are in the file; the writer has their sizes in tree order
         // (streamedSizes), not by leaf: no map of them to build here and to search there.
-        const bool byLeaf = !out.stream;
+        const bool byLeaf = !in.streamed;
         if (byLeaf) out.pre->leaves.reserve(out.pre->leaves.size() + leaves.size() / 2);
         for (size_t i = 0; i < leaves.size(); ++i) {
             if (leaves[i]) {
@@ -169,7 +165,7 @@ MemoryEstimate estimateMemory(const Scene& s, bool streamed, int threads)
     // allocator overhead, and the writer's compressed copy (kMaxLeafBytes).  Per frame: a run of
     // frames also holds the previous frame while it is written.
     if (streamed && streamable(s)) {
-        // A streamed frame (fillLeaves with a file) holds, per leaf: the leaf node without values
+        // A streamed frame (FrameFileSink with a file) holds, per leaf: the leaf node without values
         // and its heap header, the 48 bytes of bookkeeping, its origin in the file's order (12),
         // the batches' sort entry (32) and tree order (4), and its share of the head (72: origin and
         // masks); the tree's internal nodes of the box; the bytes of two batches (the one being
@@ -208,7 +204,5 @@ std::string streamingHint(const Scene& s, const MemoryEstimate& est, uint64_t bu
     return ", or write to a folder on ext4 or XFS (there the frames are streamed to their files and need up to " +
            std::string(need) + "; the file system of " + folder + " cannot put a file's head in front of its leaves)";
 }
-
-FrameStats fillFrame(const Scene& scene, int frame, const Tile& tile) { return buildGrids(scene, fillLeaves(scene, frame, tile)).stats; }
 
 }  // namespace voxnoise::volumes

@@ -1,5 +1,6 @@
 /// @file frame_writer.cpp  The frame files: the atomic write of a frame's grids (serialised here or by io::File), streaming, direct writes, FrameSequenceWriter.
-#include "frame_leaves.h"
+#include "frame_writer.h"
+#include "frame_grids.h"
 #include "vdb_serialize.h"
 
 #include <voxnoise/io/atomic_file.h>
@@ -25,14 +26,13 @@ using namespace detail;
 
 namespace detail {
 
-/// Whether the fill serialises the frame's leaves and drops their values (FilledLeaves::
-/// valuesDropped): full floats, and a writer that takes leaf bytes made ahead.
+uint32_t fileCompression(const Scene& s)
+{
+    return s.codec == Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK : openvdb::io::COMPRESS_NONE;
+}
+
 bool leavesSerialisedInFill(const Scene& s) { return !s.half && leafBytesAhead(fileCompression(s)); }
 
-/// Whether the frame's leaves go to the file as they are made (fillLeaves with a file): one
-/// float grid whose leaves the fill serialises (no temperature, no velocity), unless
-/// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
-/// (AtomicFile::enablePrepend).
 bool streamable(const Scene& s)
 {
     const char* v = std::getenv("VOXNOISE_STREAM");
@@ -40,9 +40,7 @@ bool streamable(const Scene& s)
     return leavesSerialisedInFill(s) && !s.temperature && !s.velocity;
 }
 
-
-/// Whether a frame's file goes to the disk with O_DIRECT (AtomicFile::preferDirectWrites): yes,
-/// unless VOXNOISE_DIRECT_IO=0.  A frame at voxel 0.005 (290 MiB) writes in about half the time
+/// A frame at voxel 0.005 (290 MiB) writes in about half the time
 /// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Direct writes").
 bool directWrites()
 {
@@ -53,12 +51,81 @@ bool directWrites()
     return on;
 }
 
+FrameFileSink::FrameFileSink(const Scene& s, const std::string* file) : mCompression(fileCompression(s)), mTakesBytes(leavesSerialisedInFill(s))
+{
+    if (mTakesBytes) mArenas = std::make_shared<LeafArenas>();
+    if (!file || !streamable(s)) return;
+    std::unique_ptr<io::AtomicFile> f;
+    try {
+        f = std::make_unique<io::AtomicFile>(*file);
+    } catch (const io::IoError&) {
+        return;  // not streamed: the write after the fill meets the same error and reports it
+    }
+    if (f->enablePrepend()) {
+        if (directWrites()) f->preferDirectWrites();
+        mStream = std::move(f);
+    }
+}
+
+FrameFileSink::~FrameFileSink()
+{
+    // Nothing may still use the file when it goes (an uncommitted file removes its temporary).
+    if (mWriting.valid()) mWriting.wait();
+    if (syncing.valid()) syncing.wait();
+}
+
+LeafBytes FrameFileSink::leafBytes(const uint64_t* mask, const float* values)
+{
+    ByteArena& arena = mArenas->local();
+    return arena.commit(serializeActiveValues(mask, values, mCompression, arena.room()));
+}
+
+void FrameFileSink::batchFilled(FilledLeaves& leaves, const std::vector<uint32_t>& treeOrder)
+{
+    // This batch's leaves to the file (tree order) while the next batch is filled; one write in
+    // flight, so a batch's arenas are freed (to the pool) before the next batch but one starts.
+    if (streamedOrder.capacity() == 0) {
+        streamedOrder.reserve(leaves.density.size());
+        streamedSizes.reserve(leaves.density.size());
+    }
+    if (mWriting.valid()) mWriting.get();
+    io::AtomicFile& file = *mStream;
+    mWriting = std::async(std::launch::async, [this, &leaves, &file, &treeOrder, arenas = std::move(mArenas)]() mutable {
+        for (uint32_t i : treeOrder) {
+            if (!leaves.density[i]) continue;  // empty, or a tile
+            file.write(leaves.densityBytes[i].data, leaves.densityBytes[i].size);
+            streamedOrder.push_back(leaves.density[i]->origin());
+            streamedSizes.push_back(leaves.densityBytes[i].size);
+            leaves.densityBytes[i].data = nullptr;  // the arena goes: only the size stays
+        }
+        arenas.reset();
+    });
+    mArenas = std::make_shared<LeafArenas>();  // the next batch's
+}
+
+void FrameFileSink::leavesFilled(FilledLeaves&)
+{
+    if (!mStream) return;
+    if (mWriting.valid()) mWriting.get();
+    // The leaf data to the disk while the trees and the head are made (writeFilled waits for
+    // it before the head goes in front): commit's fsync then has the head and the metadata
+    // left (0.005: the write after the fill 0.40 -> 0.25 s when this sync was part of the fill).
+    io::AtomicFile& file = *mStream;
+    syncing = std::async(std::launch::async, [&file]() { file.syncSoFar(); });
+    mArenas.reset();
+}
+
+void FrameFileSink::fillFailed() noexcept
+{
+    if (mWriting.valid()) mWriting.wait();
+}
+
 }  // namespace detail
 
 namespace {
 
 /// Write a filled frame to @a file through its temporary file; @a scratch is the caller's.
-FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f,
+FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const Tile& tile, Filled& f, FrameFileSink& leaves,
                        VdbScratch& scratch, const PrecomputedLeaves* pre)
 {
     const auto t0 = std::chrono::steady_clock::now();
@@ -93,7 +160,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     // signal (an io::IoError from a write leaves the temporary removed).
     if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
         throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
-    // Streamed (f.stream): the leaves' bytes are in the file; the bytes before them (header,
+    // Streamed (leaves.stream()): the leaves' bytes are in the file; the bytes before them (header,
     // metadata, topology) go in front (AtomicFile::prepend), in whole blocks (the head padding),
     // made by serializeVdb with the streamed leaves skipped: the file's bytes are those of a frame
     // not streamed.  The head comes to the sink in one piece (nothing follows a one-grid file's
@@ -101,14 +168,14 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     // sync (fillLeaves) is done.  That buffer is sized for it at once (fresh pages cost: a
     // doubling buffer touches twice the head's size).
     std::optional<io::AtomicFile> own;
-    io::AtomicFile* out = f.stream.get();
+    io::AtomicFile* out = leaves.stream();
     bool placed = false;
     ByteSink sink;
     if (out) {
         if (out->path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
         f.pre->streamed = true;
-        f.pre->streamedOrder = std::move(f.streamedOrder);
-        f.pre->streamedSizes = std::move(f.streamedSizes);
+        f.pre->streamedOrder = std::move(leaves.streamedOrder);
+        f.pre->streamedSizes = std::move(leaves.streamedSizes);
         pre = f.pre.get();
         scratch.file.reserve(f.pre->streamedOrder.size() * 72 + (size_t(8) << 20));
         static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
@@ -117,7 +184,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
             if (placed) throw std::logic_error("a streamed .vdb's head came in two pieces");
             placed = true;
             if (n % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
-            if (f.syncing.valid()) f.syncing.get();  // rethrows its IoError (the temporary is gone then)
+            if (leaves.syncing.valid()) leaves.syncing.get();  // rethrows its IoError (the temporary is gone then)
             out->prepend(data, n);
         };
     } else {
@@ -133,20 +200,21 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     } catch (const std::exception& e) {
         throw io::IoError(io::fileMessage(file, std::string("cannot serialise the grids: ") + e.what()));
     }
-    if (f.stream && !placed) throw std::logic_error("a streamed .vdb without its head");
+    if (leaves.stream() && !placed) throw std::logic_error("a streamed .vdb without its head");
     f.stats.fileBytes = uint64_t(out->size());
     out->commit();
     f.stats.writeSeconds = seconds(t0);
     return f.stats;
 }
 
-/// The trees of @a leaves, written to @a file.
+/// The trees of @a leaves (filled into @a sink), written to @a file.
 FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, const Tile& tile, FilledLeaves& leaves,
-                         VdbScratch& scratch)
+                         FrameFileSink& sink, VdbScratch& scratch)
 {
     Filled filled = buildGrids(s, std::move(leaves));  // the leaves move into the trees
+    if (filled.pre) filled.pre->compression = fileCompression(s);  // the flags the sink made the bytes with
     // The leaves' bytes made in the fill, or (pre null) serializeVdb compresses the leaves.
-    return writeFilled(s, frame, file, tile, filled, scratch, filled.pre.get());
+    return writeFilled(s, frame, file, tile, filled, sink, scratch, filled.pre.get());
 }
 
 }  // namespace
@@ -164,9 +232,16 @@ bool framesStream(const Scene& s, const std::string& folder)
 
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {
-    FilledLeaves leaves = fillLeaves(s, frame, tile, nullptr, &file);
+    FrameFileSink sink(s, &file);
+    FilledLeaves leaves = fillLeaves(s, frame, tile, sink);
     VdbScratch scratch;
-    return buildAndWrite(s, frame, file, tile, leaves, scratch);
+    return buildAndWrite(s, frame, file, tile, leaves, sink, scratch);
+}
+
+FrameStats fillFrame(const Scene& s, int frame, const Tile& tile)
+{
+    FrameFileSink sink(s, nullptr);  // the leaves as a frame's file would take them, then dropped
+    return buildGrids(s, fillLeaves(s, frame, tile, sink)).stats;
 }
 
 struct FrameSequenceWriter::Impl {
@@ -198,14 +273,16 @@ void FrameSequenceWriter::submit(const Scene& scene, int frame, const std::strin
 {
     // The leaves here; the tree, the file, and freeing the frame on the writer thread, beside the
     // next frame's leaves.
-    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, &mImpl->progress, &file));
+    auto sink = std::make_shared<FrameFileSink>(scene, &file);
+    auto leaves = std::make_shared<FilledLeaves>(fillLeaves(scene, frame, tile, *sink, &mImpl->progress));
     mImpl->collect();
     Impl* impl = mImpl.get();
     const Scene* s = &scene;
     mImpl->pendingFile = file;
-    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves]() mutable {
-        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, impl->scratch);  // the trees are freed in there
+    mImpl->pending = std::async(std::launch::async, [impl, s, frame, file, tile, leaves, sink]() mutable {
+        const FrameStats st = buildAndWrite(*s, frame, file, tile, *leaves, *sink, impl->scratch);  // the trees are freed in there
         leaves.reset();
+        sink.reset();  // the leaves' bytes
         return st;
     });
 }

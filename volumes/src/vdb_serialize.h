@@ -2,6 +2,9 @@
 /// serialiser (leaf data compressed once per leaf and in parallel) or by OpenVDB (volumes-internal).
 #pragma once
 
+#include "leaf_mask.h"
+#include "leaf_sink.h"
+
 #include <voxnoise/volumes/fill.h>
 
 #include <openvdb/openvdb.h>
@@ -48,30 +51,10 @@ private:
     size_t mSize = 0, mCapacity = 0;
 };
 
-/// 64 flags (bytes 0 or 1) as the bits of a word, flag b at bit b: for 8 bytes at a time the
-/// multiply by 0x0102040810204080 moves byte i's low bit to bit 56 + i, with no two partial
-/// products on the same bit (8i + 56 - 7j is distinct for each i, j in 0..7), so no carries.
-inline uint64_t packFlags(const uint8_t* flags)
-{
-    uint64_t bits = 0;
-    for (int b = 0; b < 64; b += 8) {
-        uint64_t x;
-        std::memcpy(&x, flags + b, 8);  // little-endian: byte i of x is flags[b + i]
-        bits |= ((x * 0x0102040810204080ULL) >> 56) << b;
-    }
-    return bits;
-}
-
 /// Scratch kept from one frame to the next (no fresh pages per frame).
 struct VdbScratch {
     Bytes file;                 ///< the serialised file
     std::vector<Bytes> blocks;  ///< the leaf data of one block of leaves each
-};
-
-/// The serialised bytes of one leaf, held elsewhere.
-struct LeafBytes {
-    const char* data = nullptr;
-    size_t size = 0;
 };
 
 /// Leaf bytes made ahead of serializeVdb by a caller that has them, by leaf address: the cloud fill
@@ -88,7 +71,7 @@ struct PrecomputedLeaves {
     /// as they are, not first into the scratch's staging buffer.
     bool sinkGathers = false;
     /// The leaves' bytes are in the file already, in this order of their origins (a streamed
-    /// frame, fill.cpp): the sink gets every byte of the file but theirs, which the caller puts
+    /// frame, frame_writer.cpp): the sink gets every byte of the file but theirs, which the caller puts
     /// after those (io::AtomicFile::prepend); serializeVdb checks that the order is the tree's.
     /// Their sizes are in streamedSizes, in the same order (@a leaves need not hold them).
     bool streamed = false;
