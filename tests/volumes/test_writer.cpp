@@ -217,7 +217,7 @@ TEST(Writer, BaseNoiseFollowsTheUndecidedVoxelsAndStopsEarly)
     EXPECT_GE(sr.voxelsEvaluated, sr.undecidedVoxels);
 }
 
-// The octave adds (fill.cpp): addPiece512 where the CPU and the batch target are AVX-512, the
+// The octave adds (fill_kernels.h): addPiece512 where the CPU and the batch target are AVX-512, the
 // portable addPiece otherwise; both give the sums, the early exit and the next octave's box
 // extents of the other, so every batch target writes the same voxels with the same counters
 // (turbulence: w |v|; fbm: w v; boxes split in z where an octave's axis has exact pieces).

@@ -235,7 +235,7 @@ uint64_t mergeTiles(const TileSet& set)
     const uint64_t active = grids.empty() ? 0 : openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0])->activeVoxelCount();
     fileMeta->removeMeta("voxnoise_active_voxels");
     fileMeta->insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(active)));
-    // The same codec and writer as the untiled write (fill.cpp), from the scene the tiles carry:
+    // The same codec and writer as the untiled write (frame_writer.cpp), from the scene the tiles carry:
     // the merged file has the untiled file's bytes (tests/farm).
     const Scene sc = parseScene(scene, set.framePath);
     VdbScratch scratch;

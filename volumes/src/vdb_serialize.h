@@ -57,8 +57,9 @@ struct VdbScratch {
     std::vector<Bytes> blocks;  ///< the leaf data of one block of leaves each
 };
 
-/// Leaf bytes made ahead of serializeVdb by a caller that has them, by leaf address: the cloud fill
-/// compresses each leaf as it is made and keeps only its bytes (the tree's leaves then have no
+/// Leaf bytes made ahead of serializeVdb by a caller that has them, by leaf address: the frame writer's
+/// leaf sink (frame_writer.h) compresses each leaf on the fill's thread as it is made, and the fill
+/// keeps only its bytes (the tree's leaves then have no
 /// value buffer: @a valuesDropped).
 struct PrecomputedLeaves {
     uint32_t compression = 0;                           ///< the flags they were made with

@@ -7,6 +7,12 @@
 /// and composition run as vectorised loops over each leaf.  A voxel's value depends on its own
 /// index only, so the grid is bit-identical for any number of threads, tile or grouping.
 /// OpenVDB stays inside the .cpp files.
+///
+/// The stages, in volumes/src/: leaf_candidates (which leaves the shape can fill, their orders),
+/// octave_plan (the base noise octave by octave and its early exit), fill_kernels (the leaf
+/// loops), fill.cpp (runs and their passes; the finished leaves go to a LeafSink, leaf_sink.h),
+/// frame_grids (the trees, statistics, memory estimate) and frame_writer (the file: serialising,
+/// streaming, the atomic write, FrameSequenceWriter).
 #pragma once
 
 #include <voxnoise/volumes/grid_io.h>  // frameComplete, describeVdb, sceneOfVdb: reading lives there
@@ -30,11 +36,11 @@ struct FrameStats {
     uint64_t leavesEvaluated = 0;  ///< leaves where some voxel's envelope lets the noise pass: base noise evaluated
     uint64_t voxelsEvaluated = 0;  ///< base-noise voxels evaluated: the first octave's boxes (the x slices of those leaves where the fractal is evaluated whole)
     uint64_t erosionVoxels = 0;    ///< erosion-noise evaluations
-    /// Base noise, issue 14 target 4: the voxels the envelope cannot decide (inside the domain,
+    /// Base noise: the voxels the envelope cannot decide (inside the domain,
     /// where the noise at its bound could lift the density above the threshold: the least any fill
     /// must evaluate), the voxel-octaves evaluated (the boxes the batch kernel ran over, octave by
     /// octave) and those the per-octave early exit saved (a voxel that stops after k of K octaves
-    /// saves K - k).  Without the octave-wise sum (fill.cpp, OctavePlan) the last two are 0.
+    /// saves K - k).  Without the octave-wise sum (OctavePlan, volumes/src/octave_plan.h) the last two are 0.
     uint64_t undecidedVoxels = 0;
     uint64_t voxelOctaves = 0, voxelOctavesSaved = 0;
     uint64_t activeVoxels = 0;
@@ -58,7 +64,7 @@ struct FrameStats {
 /// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches
 /// (where the fill serialises its leaves, each costs its file bytes at most and a leaf node
 /// without values; where the frame is streamed to its file, a leaf node without values and its
-/// bookkeeping, and a few batches of bytes: fill.cpp).
+/// bookkeeping, and a few batches of bytes: volumes/src/frame_grids.cpp).
 struct MemoryEstimate {
     uint64_t leaves = 0;
     uint64_t bytes = 0;
