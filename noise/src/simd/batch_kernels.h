@@ -1,7 +1,8 @@
 /// @file batch_kernels.h  Plain-data interface between batch.cpp (scalar set-up) and the per-target SIMD kernels.
 ///
-/// The kernels live in batch_kernels.inc, compiled once per instruction set (batch_avx512.cpp,
-/// batch_avx2.cpp, batch_sse2.cpp) with that file's -m flags.  Everything there is in an
+/// The kernels live in batch_kernels.inc and the kernels_*.inc parts it includes, compiled once
+/// per instruction set (batch_avx512vbmi.cpp, batch_avx512.cpp, batch_avx2.cpp, batch_sse2.cpp)
+/// with that file's -m flags.  Everything there is in an
 /// anonymous namespace and the one header function used (splitAxis) is inlined by `flatten`,
 /// so that no out-of-line function compiled with -mavx512f exists for the linker to pick for
 /// code that runs on a CPU without it (the ODR trap of per-file flags).  Check after a change:
