@@ -336,6 +336,101 @@ __attribute__((noinline, flatten)) void bbs61Sub16(const PointsFusedJob& job, co
     storeF(out, v);
 }
 
+/// Pass 1 of bbs61Block64Two() in 16-bit lanes: float(f) of every coordinate into fb and the
+/// cells k[a][0] of the 64 points; false where some |floor(q)| >= 2^14 (or q is not finite).
+template <int N, bool TransformT>
+inline __attribute__((always_inline)) bool bbs61CellsInt16(const PointsFusedJob& job, const __m512d* offv, const double* p,
+                                                           float* fb, __m512i (&k)[N][2])
+{
+    const __m512d freq = _mm512_set1_pd(job.freq);
+    // Per group of 64 coordinates: floor(q) as int32 (rounding down), packed to int16 with
+    // signed saturation; |fl| < 2^14 <=> bits 15 and 14 of the word agree (NaN and infinity
+    // convert to INT_MIN, saturate to -2^15 and fail too).  u = fl + 61 * 269 lies in
+    // [25, 32793) and fl mod 61 = u mod 61 = u - 61 floor(u / 61), with floor(u / 61) =
+    // (u * 34380) >> 21 (vpmulhuw, then a shift) exact for every u < 2^16 (34380 = ceil(2^21 /
+    // 61); the error u * 28 / (2^21 * 61) < 0.0144 stays below 1/61; test_batch.cpp's
+    // Batch.PointCellReductionExactBelowBound checks every cell).
+    __m512i bad = _mm512_setzero_si512();
+    __m512i Bg[N];
+    // 61 hidden from the optimiser: GCC otherwise turns the multiply by 61 into three
+    // shifts and subtractions per vector (measured: 18 more instructions per block).
+    __m512i r61w = _mm512_set1_epi16(61);
+    asm("" : "+v"(r61w));
+#pragma GCC unroll 4
+    for (int g = 0; g < N; ++g) {
+        __m512i z[4];
+#pragma GCC unroll 4
+        for (int m = 0; m < 4; ++m) {
+            __m512d x0 = _mm512_loadu_pd(p + 64 * g + 16 * m), x1 = _mm512_loadu_pd(p + 64 * g + 16 * m + 8);
+            if constexpr (TransformT) {
+                x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(8 * g + 2 * m) % 3]);
+                x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(8 * g + 2 * m + 1) % 3]);
+            }
+            fracHalves(x0, x1, fb + 64 * g + 16 * m);
+            z[m] = join256i(_mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
+                            _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+        }
+        const __m512i h[2] = {_mm512_packs_epi32(z[0], z[1]), _mm512_packs_epi32(z[2], z[3])};
+        __m256i r8[2];
+#pragma GCC unroll 2
+        for (int j = 0; j < 2; ++j) {
+            bad = _mm512_ternarylogic_epi32(bad, h[j], _mm512_slli_epi16(h[j], 1), 0xf6);  // bad | (h ^ (h << 1))
+            const __m512i u = _mm512_add_epi16(h[j], _mm512_set1_epi16(61 * 269));
+            const __m512i q = _mm512_srli_epi16(_mm512_mulhi_epu16(u, _mm512_set1_epi16(short(34380))), 5);
+            r8[j] = _mm512_maskz_cvtepi16_epi8(~__mmask32(0), _mm512_sub_epi16(u, _mm512_mullo_epi16(q, r61w)));
+        }
+        Bg[g] = join256i(r8[0], r8[1]);
+    }
+    if (_mm512_test_epi16_mask(bad, _mm512_set1_epi16(short(0x8000))) != 0) return false;
+#pragma GCC unroll 3
+    for (int a = 0; a < 3; ++a)
+        k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(Bg[0], loadIdx(kDeint.w3[a]), Bg[1]),
+                                           loadIdx(kDeint.w3m[a]), Bg[2]);
+    return true;
+}
+
+/// Pass 1 of bbs61Block64Two() in float (the reduction described above): float(f) into fb and the
+/// cells k[a][0]; false where some |floor(q)| >= kCellBound (or q is not finite).
+template <int N, bool TransformT>
+inline __attribute__((always_inline)) bool bbs61CellsFloat(const PointsFusedJob& job, const __m512d* offv, const double* p,
+                                                           float* fb, __m512i (&k)[N][2])
+{
+    constexpr int kPairs = 4 * N;  // 16 interleaved coordinates each
+    const __m512d freq = _mm512_set1_pd(job.freq);
+    const __m512 c = _mm512_set1_ps(1.0f / 61.0f), c2 = _mm512_set1_ps(0.5f * (1.0f / 61.0f));
+    const __m512 r61 = _mm512_set1_ps(61.0f);
+    __m512 big = _mm512_setzero_ps();  // max |float(fl)| (vrangeps)
+    VecB16 cb[kPairs];
+#pragma GCC unroll 16
+    for (int j = 0; j < kPairs; ++j) {
+        __m512d x0 = _mm512_loadu_pd(p + 16 * j), x1 = _mm512_loadu_pd(p + 16 * j + 8);
+        if constexpr (TransformT) {
+            x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(2 * j) % 3]);
+            x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(2 * j + 1) % 3]);
+        }
+        fracHalves(x0, x1, fb + 16 * j);
+        const __m256i i0 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m256i i1 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m512 x = _mm512_maskz_cvtepi32_ps(__mmask16(0xffff), join256i(i0, i1));
+        big = _mm512_range_ps(big, x, 0x0b);  // max |.|
+        const __m512 quot = _mm512_maskz_roundscale_ps(__mmask16(0xffff), _mm512_fmadd_ps(x, c, c2),
+                                                      _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+        const __m512i r = _mm512_maskz_cvttps_epi32(__mmask16(0xffff), _mm512_fnmadd_ps(quot, r61, x));
+        cb[j] = cellBytes(VecI(r));
+    }
+    if (_mm512_cmp_ps_mask(big, _mm512_set1_ps(kCellBound), _CMP_LT_OQ) != 0xffff) return false;
+
+    // Interleaved cell bytes (coordinate 64 m + l in byte l of B[m]) to per-axis lanes k[a][0].
+    __m512i B[N];
+#pragma GCC unroll 4
+    for (int m = 0; m < N; ++m) B[m] = joinBytes(cb[4 * m], cb[4 * m + 1], cb[4 * m + 2], cb[4 * m + 3]);
+#pragma GCC unroll 3
+    for (int a = 0; a < 3; ++a)
+        k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(B[0], loadIdx(kDeint.b3[a]), B[1]),
+                                           loadIdx(kDeint.b3m[a]), B[2]);
+    return true;
+}
+
 /// One block of 64 points (64 * N doubles at p) in the two passes above; false (nothing
 /// written) = some cell is at or beyond kCellBound, or not finite.  offv: the octave offsets
 /// per lane of a vector of 8 interleaved coordinates (vector u uses offv[u % 3]; 3D only:
@@ -346,86 +441,12 @@ template <int N, bool TransformT, bool Int16T>
 inline bool bbs61Block64Two(const PointsFusedJob& job, const __m512d* offv, const double* p, float* out)
 {
     static_assert(N == 3, "the two-pass block is laid out for 3D (4D keeps bbs61Block64: measured 1.5% faster)");
-    constexpr int kPairs = 4 * N;  // 16 interleaved coordinates each
     alignas(64) float fb[64 * N];  // float(f) of every coordinate, interleaved as at p (fracHalves())
-    const __m512d freq = _mm512_set1_pd(job.freq);
     __m512i k[N][2];
     if constexpr (Int16T) {
-        // Per group of 64 coordinates: floor(q) as int32 (rounding down), packed to int16 with
-        // signed saturation; |fl| < 2^14 <=> bits 15 and 14 of the word agree (NaN and infinity
-        // convert to INT_MIN, saturate to -2^15 and fail too).  u = fl + 61 * 269 lies in
-        // [25, 32793) and fl mod 61 = u mod 61 = u - 61 floor(u / 61), with floor(u / 61) =
-        // (u * 34380) >> 21 (vpmulhuw, then a shift) exact for every u < 2^16 (34380 = ceil(2^21 /
-        // 61); the error u * 28 / (2^21 * 61) < 0.0144 stays below 1/61; test_batch.cpp's
-        // Batch.PointCellReductionExactBelowBound checks every cell).
-        __m512i bad = _mm512_setzero_si512();
-        __m512i Bg[N];
-        // 61 hidden from the optimiser: GCC otherwise turns the multiply by 61 into three
-        // shifts and subtractions per vector (measured: 18 more instructions per block).
-        __m512i r61w = _mm512_set1_epi16(61);
-        asm("" : "+v"(r61w));
-#pragma GCC unroll 4
-        for (int g = 0; g < N; ++g) {
-            __m512i z[4];
-#pragma GCC unroll 4
-            for (int m = 0; m < 4; ++m) {
-                __m512d x0 = _mm512_loadu_pd(p + 64 * g + 16 * m), x1 = _mm512_loadu_pd(p + 64 * g + 16 * m + 8);
-                if constexpr (TransformT) {
-                    x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(8 * g + 2 * m) % 3]);
-                    x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(8 * g + 2 * m + 1) % 3]);
-                }
-                fracHalves(x0, x1, fb + 64 * g + 16 * m);
-                z[m] = join256i(_mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
-                                _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
-            }
-            const __m512i h[2] = {_mm512_packs_epi32(z[0], z[1]), _mm512_packs_epi32(z[2], z[3])};
-            __m256i r8[2];
-#pragma GCC unroll 2
-            for (int j = 0; j < 2; ++j) {
-                bad = _mm512_ternarylogic_epi32(bad, h[j], _mm512_slli_epi16(h[j], 1), 0xf6);  // bad | (h ^ (h << 1))
-                const __m512i u = _mm512_add_epi16(h[j], _mm512_set1_epi16(61 * 269));
-                const __m512i q = _mm512_srli_epi16(_mm512_mulhi_epu16(u, _mm512_set1_epi16(short(34380))), 5);
-                r8[j] = _mm512_maskz_cvtepi16_epi8(~__mmask32(0), _mm512_sub_epi16(u, _mm512_mullo_epi16(q, r61w)));
-            }
-            Bg[g] = join256i(r8[0], r8[1]);
-        }
-        if (_mm512_test_epi16_mask(bad, _mm512_set1_epi16(short(0x8000))) != 0) return false;
-#pragma GCC unroll 3
-        for (int a = 0; a < 3; ++a)
-            k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(Bg[0], loadIdx(kDeint.w3[a]), Bg[1]),
-                                               loadIdx(kDeint.w3m[a]), Bg[2]);
-    } else {
-        const __m512 c = _mm512_set1_ps(1.0f / 61.0f), c2 = _mm512_set1_ps(0.5f * (1.0f / 61.0f));
-        const __m512 r61 = _mm512_set1_ps(61.0f);
-        __m512 big = _mm512_setzero_ps();  // max |float(fl)| (vrangeps)
-        VecB16 cb[kPairs];
-#pragma GCC unroll 16
-        for (int j = 0; j < kPairs; ++j) {
-            __m512d x0 = _mm512_loadu_pd(p + 16 * j), x1 = _mm512_loadu_pd(p + 16 * j + 8);
-            if constexpr (TransformT) {
-                x0 = _mm512_add_pd(_mm512_mul_pd(x0, freq), offv[(2 * j) % 3]);
-                x1 = _mm512_add_pd(_mm512_mul_pd(x1, freq), offv[(2 * j + 1) % 3]);
-            }
-            fracHalves(x0, x1, fb + 16 * j);
-            const __m256i i0 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x0, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-            const __m256i i1 = _mm512_maskz_cvt_roundpd_epi32(__mmask8(0xff), x1, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-            const __m512 x = _mm512_maskz_cvtepi32_ps(__mmask16(0xffff), join256i(i0, i1));
-            big = _mm512_range_ps(big, x, 0x0b);  // max |.|
-            const __m512 quot = _mm512_maskz_roundscale_ps(__mmask16(0xffff), _mm512_fmadd_ps(x, c, c2),
-                                                          _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-            const __m512i r = _mm512_maskz_cvttps_epi32(__mmask16(0xffff), _mm512_fnmadd_ps(quot, r61, x));
-            cb[j] = cellBytes(VecI(r));
-        }
-        if (_mm512_cmp_ps_mask(big, _mm512_set1_ps(kCellBound), _CMP_LT_OQ) != 0xffff) return false;
-
-        // Interleaved cell bytes (coordinate 64 m + l in byte l of B[m]) to per-axis lanes k[a][0].
-        __m512i B[N];
-#pragma GCC unroll 4
-        for (int m = 0; m < N; ++m) B[m] = joinBytes(cb[4 * m], cb[4 * m + 1], cb[4 * m + 2], cb[4 * m + 3]);
-#pragma GCC unroll 3
-        for (int a = 0; a < 3; ++a)
-            k[a][0] = _mm512_permutex2var_epi8(_mm512_permutex2var_epi8(B[0], loadIdx(kDeint.b3[a]), B[1]),
-                                               loadIdx(kDeint.b3m[a]), B[2]);
+        if (!bbs61CellsInt16<N, TransformT>(job, offv, p, fb, k)) return false;
+    } else if (!bbs61CellsFloat<N, TransformT>(job, offv, p, fb, k)) {
+        return false;
     }
 
     constexpr int kCorners = 1 << N;
