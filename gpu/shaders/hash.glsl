@@ -1,7 +1,8 @@
 /// @file hash.glsl  GLSL twin of noise/include/voxnoise/noise/hash.h: the permutations P and the chained hash.
 //
-// VN_HASH (set by gpu/src/gpu_noise.cpp) picks P: 0 = bbs61, 1 = perm289, 2 = pcg.  All arithmetic
-// is uint32, which wraps exactly as the C++ does (GLSL 4.50, section 5.9: uint overflow wraps).
+// VN_PERM (set by gpu/src/gpu_noise.cpp from the hash registry, HashInfo::glsl) names the twin
+// that is P, and VN_RING its ring (HashInfo::ring, as a double).  All arithmetic is uint32,
+// which wraps exactly as the C++ does (GLSL 4.50, section 5.9: uint overflow wraps).
 
 // Olano 2005, section 3: square and mod with the Blum-Blum-Shub modulus 61.
 uint vn_permBbs61(uint k)
@@ -25,16 +26,7 @@ uint vn_permPcg(uint v)
     return ((word >> 22u) ^ word) >> 16u;
 }
 
-#if VN_HASH == 0
-#define VN_RING 61.0lf
-uint vn_perm(uint k) { return vn_permBbs61(k); }
-#elif VN_HASH == 1
-#define VN_RING 289.0lf
-uint vn_perm(uint k) { return vn_permPerm289(k); }
-#else
-#define VN_RING 4294967296.0lf
-uint vn_perm(uint k) { return vn_permPcg(k); }
-#endif
+uint vn_perm(uint k) { return VN_PERM(k); }
 
 // H_n with the last axis innermost: H4(X,Y,Z,W) = P(X + P(Y + P(Z + P(W)))) (hash.h chainHash).
 uint vn_chainHash(uint k[4], int n)

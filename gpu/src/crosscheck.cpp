@@ -152,7 +152,7 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
     }
     rep.scene = cfg.scene.empty() ? "built-in" : cfg.scene;
 
-    rep.tablePaths = cfg.noise.hash != noise::Hash::Pcg;
+    rep.tablePaths = noise::hashInfo(cfg.noise.hash).periodic();
     // Each octave's error enters the sum with its weight: the tolerances of one noise evaluation
     // scale by the sum of |weights| (1 for a normalised fbm).
     const double bound = noise::Fractal(cfg.noise, cfg.fractal, dims).amplitudeBound();
@@ -216,7 +216,8 @@ CrosscheckReport runCrosscheck(GlContext& ctx, const CrosscheckConfig& cfg)
                                         "amplitude x the filter tolerance, plus float rounding of p + n a v"));
         shown = &gpuT;
     } else {
-        rep.notes.push_back("pcg has no period, so it has no table: only the analytic paths were compared");
+        rep.notes.push_back(std::string(noise::toString(cfg.noise.hash)) +
+                            " has no period, so it has no table: only the analytic paths were compared");
     }
     rep.basePositions.assign(mesh.positions.begin(), mesh.positions.end());
     rep.gpuValues = rep.tablePaths ? gpuT.values : gpuA.values;

@@ -38,8 +38,9 @@ void checkSpec(const noise::NoiseSpec& s, int dims)
 
 std::string noiseDefines(const noise::NoiseSpec& noise, int dims)
 {
-    const int hash = noise.hash == noise::Hash::Bbs61 ? 0 : noise.hash == noise::Hash::Perm289 ? 1 : 2;
-    return "#define VN_HASH " + std::to_string(hash) + "\n#define VN_MODE " +
+    const noise::HashInfo& hash = noise::hashInfo(noise.hash);
+    return "#define VN_PERM " + std::string(hash.glsl) + "\n#define VN_RING " + std::to_string(hash.ring) +
+           ".0lf\n#define VN_MODE " +
            std::to_string(noise.mode == noise::Mode::Table ? 1 : noise.mode == noise::Mode::Rows ? 2 : 0) + "\n#define VN_DIMS " + std::to_string(dims) + "\n";
 }
 

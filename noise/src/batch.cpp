@@ -76,15 +76,8 @@ const KernelTable& table()
     return *t;
 }
 
-int hashId(Hash h)
-{
-    switch (h) {
-        case Hash::Bbs61: return simd::kHashBbs61;
-        case Hash::Perm289: return simd::kHashPerm289;
-        case Hash::Pcg: return simd::kHashPcg;
-    }
-    return simd::kHashBbs61;
-}
+/// The kernels' hash id: int(h), for a hash with a registry row (hashInfo() throws otherwise).
+int hashId(Hash h) { return int(hashInfo(h).hash); }
 
 /// std::allocator with 64-byte (cache-line) alignment: the kernels' arrays are laid out in
 /// whole cache lines (kArrayStride), so a 512-bit load never straddles two lines. glibc's malloc

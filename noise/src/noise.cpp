@@ -47,15 +47,7 @@ const VariantInfo& variantInfo(Variant v)
 }
 
 const char* toString(Variant v) { return variantInfo(v).name; }
-const char* toString(Hash h)
-{
-    switch (h) {
-        case Hash::Bbs61: return HashBbs61::kName;
-        case Hash::Perm289: return HashPerm289::kName;
-        case Hash::Pcg: return HashPcg::kName;
-    }
-    return "?";
-}
+const char* toString(Hash h) { return hashInfo(h).name; }
 const char* toString(Mode m)
 {
     switch (m) {
@@ -76,8 +68,8 @@ std::optional<Variant> parseVariant(const std::string& s)
 }
 std::optional<Hash> parseHash(const std::string& s)
 {
-    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
-        if (s == toString(h)) return h;
+    for (const HashInfo& info : kHashRegistry)
+        if (s == info.name) return info.hash;
     return std::nullopt;
 }
 std::optional<Mode> parseMode(const std::string& s)
@@ -98,18 +90,16 @@ std::string variantNames()
     for (const auto& info : variantRegistry()) r += (r.empty() ? "" : ", ") + std::string(info.name);
     return r;
 }
-std::string hashNames() { return "bbs61, perm289, pcg"; }
+std::string hashNames(bool periodicOnly)
+{
+    std::string r;
+    for (const HashInfo& info : kHashRegistry)
+        if (!periodicOnly || info.periodic()) r += (r.empty() ? "" : ", ") + std::string(info.name);
+    return r;
+}
 std::string modeNames() { return "direct, factored, table, rows"; }
 
-uint64_t hashPeriod(Hash h)
-{
-    switch (h) {
-        case Hash::Bbs61: return HashBbs61::kRing;
-        case Hash::Perm289: return HashPerm289::kRing;
-        case Hash::Pcg: return 0;
-    }
-    return 0;
-}
+uint64_t hashPeriod(Hash h) { return hashInfo(h).period; }
 
 int modeMinDims(Mode m) { return m == Mode::Direct ? 1 : (m == Mode::Factored ? 3 : 2); }  // table, rows: 2
 
@@ -130,8 +120,9 @@ void validate(const NoiseSpec& spec, int dims)
                                         std::to_string(dims) + "D; use --mode direct");
     }
     if (spec.mode == Mode::Table) {
-        if (spec.hash == Hash::Pcg)
-            throw std::invalid_argument("mode 'table' needs a periodic hash (bbs61 or perm289); pcg has no period");
+        if (!hashInfo(spec.hash).periodic())
+            throw std::invalid_argument("mode 'table' needs a periodic hash (" + hashNames(true) + "); " +
+                                        toString(spec.hash) + " has no period");
         if (spec.tableRes < 1 || spec.tableRes > 256)
             throw std::invalid_argument("table resolution must be 1 to 256 texels per unit, got " +
                                         std::to_string(spec.tableRes));
@@ -541,12 +532,10 @@ Noise::GradFn pickGradDims(const NoiseSpec& spec)
 {
     if (spec.variant == Variant::Improved) return &improvedGradKernel<RealT, N>;
     if (spec.variant != Variant::Modified) return nullptr;
-    switch (spec.hash) {
-        case Hash::Bbs61: return pickGradHashed<RealT, HashBbs61, N>(spec);
-        case Hash::Perm289: return pickGradHashed<RealT, HashPerm289, N>(spec);
-        case Hash::Pcg: return pickGradHashed<RealT, HashPcg, N>(spec);
-    }
-    return nullptr;
+    Noise::GradFn fn = nullptr;
+    if (!withHash(spec.hash, [&](auto h) { fn = pickGradHashed<RealT, decltype(h), N>(spec); }))
+        throw std::logic_error("unknown hash");
+    return fn;
 }
 
 /// The gradient kernel of a validated spec, or null where hasGradient() is false.
@@ -613,12 +602,10 @@ Noise::KernelFn pickDims(const NoiseSpec& spec)
         if constexpr (N <= 3) return &perlinKernel<RealT, N, false>;
         throw std::logic_error("perlin1985 is 1D-3D");
     }
-    switch (spec.hash) {
-        case Hash::Bbs61: return pickHashed<RealT, HashBbs61, N>(spec);
-        case Hash::Perm289: return pickHashed<RealT, HashPerm289, N>(spec);
-        case Hash::Pcg: return pickHashed<RealT, HashPcg, N>(spec);
-    }
-    throw std::logic_error("unknown hash");
+    Noise::KernelFn fn = nullptr;
+    if (!withHash(spec.hash, [&](auto h) { fn = pickHashed<RealT, decltype(h), N>(spec); }))
+        throw std::logic_error("unknown hash");
+    return fn;
 }
 
 template <class RealT>
@@ -642,9 +629,11 @@ std::shared_ptr<const ModifiedTable> sharedTable(Hash h, int res)
     std::lock_guard<std::mutex> lock(mutex);
     auto& slot = cache[{int(h), res}];
     if (!slot) {
-        if (h == Hash::Bbs61) slot = std::make_shared<ModifiedTable>(ModifiedTable::build<HashBbs61>(res));
-        else if (h == Hash::Perm289) slot = std::make_shared<ModifiedTable>(ModifiedTable::build<HashPerm289>(res));
-        else throw std::invalid_argument("the table needs a periodic hash (bbs61 or perm289)");
+        withHash(h, [&](auto policy) {
+            using HashT = decltype(policy);
+            if constexpr (HashT::kPeriod != 0) slot = std::make_shared<ModifiedTable>(ModifiedTable::build<HashT>(res));
+        });
+        if (!slot) throw std::invalid_argument("the table needs a periodic hash (" + hashNames(true) + ")");
     }
     return slot;
 }

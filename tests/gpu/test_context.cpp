@@ -1,6 +1,7 @@
 /// @file test_context.cpp  Tests of context.h and shader.h: a GL 4.5 core context on OSMesa, and shader errors with file and line.
 #include <voxnoise/gpu/context.h>
 #include <voxnoise/gpu/gl.h>
+#include <voxnoise/gpu/gpu_noise.h>
 #include <voxnoise/gpu/shader.h>
 
 #include <gtest/gtest.h>
@@ -50,10 +51,19 @@ TEST(GpuShader, EmbeddedNoiseSourcesCompile)
     for (const char* f : {"hash.glsl", "lattice.glsl", "modified.glsl", "fractal.glsl", "points.vert"})
         EXPECT_NE(shaderFile(f).name.find("gpu/shaders/"), std::string::npos);
     EXPECT_THROW(shaderFile("nonexistent.glsl"), std::out_of_range);
-    EXPECT_NO_THROW(Program("points", "#define VN_HASH 2\n#define VN_MODE 0\n#define VN_DIMS 3\n",
-                            {shaderFile("hash.glsl"), shaderFile("lattice.glsl"), shaderFile("modified.glsl"),
-                             shaderFile("fractal.glsl"), shaderFile("points.vert")},
-                            {}, {"vValue"}));
+    // With the preamble of every registry hash: a row whose GLSL twin (HashInfo::glsl) is missing
+    // from hash.glsl does not compile.
+    for (const noise::HashInfo& info : noise::kHashRegistry) {
+        noise::NoiseSpec s;
+        s.hash = info.hash;
+        EXPECT_NE(shaderFile("hash.glsl").text.find(std::string("uint ") + info.glsl + "(uint"), std::string::npos)
+            << info.name << ": no " << info.glsl << " in hash.glsl";
+        EXPECT_NO_THROW(Program("points", noiseDefines(s, 3),
+                                {shaderFile("hash.glsl"), shaderFile("lattice.glsl"), shaderFile("modified.glsl"),
+                                 shaderFile("fractal.glsl"), shaderFile("points.vert")},
+                                {}, {"vValue"}))
+            << info.name;
+    }
 }
 
 TEST(GpuShader, LogMappingRewritesSourceNumbers)

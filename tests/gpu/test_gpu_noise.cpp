@@ -51,7 +51,7 @@ TEST(GpuNoise, AnalyticMatchesCpuFloatEveryHashAndDimension)
     GlContext ctx;
     noise::FractalSpec none;
     none.kind = noise::FractalKind::None;
-    for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289, noise::Hash::Pcg})
+    for (noise::Hash h : noise::hashList())
         for (int dims = 1; dims <= 4; ++dims) {
             noise::NoiseSpec s;
             s.hash = h;
@@ -70,7 +70,7 @@ TEST(GpuNoise, RowsMatchesCpuFloatEveryHashAndDimension)
     GlContext ctx;
     noise::FractalSpec none;
     none.kind = noise::FractalKind::None;
-    for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289, noise::Hash::Pcg})
+    for (noise::Hash h : noise::hashList())
         for (int dims = 2; dims <= 4; ++dims) {
             noise::NoiseSpec s;
             s.hash = h;
@@ -175,7 +175,7 @@ TEST(GpuNoise, TableWithinFilterToleranceOfCpuEmulation)
     GlContext ctx;
     noise::FractalSpec none;
     none.kind = noise::FractalKind::None;
-    for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289})
+    for (noise::Hash h : noise::hashList(true))
         for (int dims = 2; dims <= 4; ++dims) {
             noise::NoiseSpec s;
             s.hash = h;
@@ -392,7 +392,7 @@ TEST(GpuNoiseGrad, SingleOctaveEveryHashAndDimension)
     GlContext ctx;
     noise::FractalSpec none;
     none.kind = noise::FractalKind::None;
-    for (noise::Hash hash : {noise::Hash::Bbs61, noise::Hash::Perm289, noise::Hash::Pcg})
+    for (noise::Hash hash : noise::hashList())
         for (int dims = 1; dims <= 4; ++dims) {
             noise::NoiseSpec s;
             s.hash = hash;
@@ -496,7 +496,7 @@ TEST(GpuNoiseGrad, MatchesTheCpuAnalyticGradient)
     };
     std::vector<Case> cases;
     for (int dims = 1; dims <= 4; ++dims)
-        for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289, noise::Hash::Pcg})
+        for (noise::Hash h : noise::hashList())
             cases.push_back({noise::FractalKind::None, dims, h});
     for (int dims : {3, 4})
         for (auto kind : {noise::FractalKind::Fbm, noise::FractalKind::Turbulence, noise::FractalKind::Ridged})

@@ -1,6 +1,6 @@
 /// @file tolerance_scan.cpp  The measurement behind the table tolerances of gpu/README.md (not a test: prints numbers).
 ///
-/// For bbs61 and perm289, 2D-4D and r = 4, 16, 32: single-octave modified noise at N random
+/// For each periodic hash of the registry, 2D-4D and r = 4, 16, 32: single-octave modified noise at N random
 /// points in [-300, 300]^n, GPU table vs CPU table emulation (in units of R 2^-24) and CPU table
 /// vs CPU double (times r^2).  Usage: gpu_tolerance_scan [N] (default 200000).
 #include <voxnoise/gpu/crosscheck.h>
@@ -21,7 +21,7 @@ int main(int argc, char** argv)
     gpu::GlContext ctx;
     std::printf("%-8s %3s %3s %14s %10s %10s %14s %10s\n", "hash", "dim", "r", "gpu-cputable", "/R2^-24", "tol", "cputable-dbl",
                 "*r^2");
-    for (noise::Hash h : {noise::Hash::Bbs61, noise::Hash::Perm289})
+    for (noise::Hash h : noise::hashList(true))
         for (int dims = 2; dims <= 4; ++dims)
             for (int r : {4, 16, 32}) {
                 noise::NoiseSpec s;

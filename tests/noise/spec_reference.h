@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <vector>
 
 namespace voxnoise::noise::testref {
 
@@ -45,7 +46,15 @@ inline int64_t specP(Hash h, int64_t k)
 }
 
 /// R, the range of P.
-inline int64_t specRange(Hash h) { return h == Hash::Bbs61 ? 61 : (h == Hash::Perm289 ? 289 : 65536); }
+inline int64_t specRange(Hash h)
+{
+    switch (h) {
+        case Hash::Bbs61: return 61;
+        case Hash::Perm289: return 289;
+        case Hash::Pcg: return 65536;
+    }
+    return -1;
+}
 
 /// H_n(K) = P(K0 + P(K1 + ... P(K_{n-1}))), last axis innermost.  For pcg the sums "wrap as
 /// uint32", which is what specP's cast of the 64-bit sum does.
@@ -135,7 +144,8 @@ inline Noise makeNoise(Variant v, int dims, Hash h = Hash::Bbs61, Precision prec
     return Noise(s, dims);
 }
 
-constexpr Hash kAllHashes[] = {Hash::Bbs61, Hash::Perm289, Hash::Pcg};
+/// Every hash of the registry (hash.h), for the tests that cover every hash.
+inline const std::vector<Hash> kAllHashes = hashList();
 constexpr Precision kBothPrecisions[] = {Precision::Double, Precision::Float};
 
 }  // namespace voxnoise::noise::testref

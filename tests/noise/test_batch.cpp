@@ -110,7 +110,7 @@ std::vector<GridSpec> testGrids(int dims)
 std::vector<NoiseSpec> allSpecs(int dims)
 {
     std::vector<NoiseSpec> r;
-    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+    for (Hash h : hashList())
         for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table, Mode::Rows})
             for (Precision p : {Precision::Float, Precision::Double}) {
                 NoiseSpec s;
@@ -205,7 +205,7 @@ TEST(Batch, NoiseGridEqualsPointEvaluator)
 TEST(Batch, PeriodicNoiseGrid)
 {
     for (int dims : {3, 4})
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Hash h : hashList())
             for (Mode mode : {Mode::Direct, Mode::Rows}) {
             NoiseSpec spec;
             spec.hash = h;
@@ -232,7 +232,7 @@ TEST(Batch, GridOfSplitAxesEqualsPointEvaluator)
     std::mt19937_64 rng(1234);
     std::uniform_real_distribution<double> u(-40.0, 40.0);
     for (int dims : {3, 4})
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Hash h : hashList())
             for (bool periodic : {false, true})
                 for (Mode mode : {Mode::Direct, Mode::Rows}) {
                 NoiseSpec spec;
@@ -281,7 +281,7 @@ TEST(Batch, EveryHashInputIsCovered)
 {
     // Steps just over one lattice unit walk every reduced corner coordinate, so every sum the
     // chained hash forms (coordinate + previous hash) reaches the lane permutations.
-    for (Hash h : {Hash::Bbs61, Hash::Perm289}) {
+    for (Hash h : hashList(true)) {
         NoiseSpec spec;
         spec.hash = h;
         const int ring = int(hashPeriod(h));
@@ -311,7 +311,7 @@ TEST(Batch, FractalGridEqualsPointEvaluator)
         {FractalKind::Turbulence, 2.7, 3, 0.4, 0, true}, {FractalKind::Fbm, 6, 2, 0.5, 1.0, false},
     };
     for (int dims : {3, 4})
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Hash h : hashList())
             for (const Case& c : cases)
                 for (Mode mode : {Mode::Direct, Mode::Rows}) {
                 NoiseSpec ns;
@@ -571,7 +571,7 @@ TEST(Batch, FractalPointsAtSplitEdgesEqualPointEvaluator)
     for (int dims = 1; dims <= 4; ++dims) {
         const size_t n = 531;
         const std::vector<double> pts = mixedPoints(coords, dims, n, rng);
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Hash h : hashList())
             for (const FractalSpec& fs : pointFractals()) {
                 NoiseSpec ns;
                 ns.hash = h;
@@ -752,7 +752,7 @@ TEST(Batch, PointsGradOfRandomPointsAndEveryLength)
         std::uniform_real_distribution<double> u(-256, 256);
         std::vector<double> pts(600 * size_t(dims));
         for (double& x : pts) x = u(rng);
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Hash h : hashList())
             for (Mode mode : {Mode::Direct, Mode::Rows}) {
                 NoiseSpec ns;
                 ns.hash = h;
@@ -864,4 +864,50 @@ TEST(Batch, PointCellReductionExactBelowBound)
     bad = 0;
     for (size_t i = 0; i < m; ++i) bad += bits(gotF[i]) != bits(float(fr.eval(&rp[3 * i])));
     EXPECT_EQ(bad, 0u) << batchTarget() << " fbm";
+}
+
+// Every row of the hash registry has batch kernels on every target: vectorised (not the scalar
+// loop) and the point evaluator's bits through each path (grid, points, fused fractal points,
+// gradients), so a registry hash without a lane form or dispatched to another hash's kernel fails.
+TEST(Batch, EveryRegistryHashHasBatchKernels)
+{
+    std::mt19937_64 rng(2718);
+    std::uniform_real_distribution<double> u(-100.0, 100.0);
+    for (const HashInfo& info : kHashRegistry)
+        for (int dims : {3, 4})
+            for (Mode mode : {Mode::Direct, Mode::Rows}) {
+                NoiseSpec ns;
+                ns.hash = info.hash;
+                ns.mode = mode;
+                EXPECT_TRUE(batchVectorised(ns, dims)) << info.name << " " << dims << "D";
+                const Noise noise(ns, dims);
+                const Fractal fr(ns, FractalSpec{}, dims);
+                const GridSpec g = grid({0.3, -1.7, 2.2, 5.5}, {0.37, 0.41, 0.29}, 9, 7, 19);
+                GridSpec g4 = g;
+                g4.dims = dims;
+                const std::vector<float> wantGrid = scalarGrid(noise, g4), wantFrGrid = scalarGrid(fr, g4);
+                const size_t n = 200;  // several 64-point blocks and a tail
+                std::vector<double> pts(n * size_t(dims));
+                for (double& x : pts) x = u(rng);
+                std::vector<float> want(n), wantFr(n);
+                for (size_t i = 0; i < n; ++i) {
+                    want[i] = float(noise.eval(&pts[i * size_t(dims)]));
+                    wantFr[i] = float(fr.eval(&pts[i * size_t(dims)]));
+                }
+                const std::string what = describe(ns, dims, "");
+                forEachTarget([&](const std::string& t) {
+                    std::vector<float> got(g4.size(), -7.0f);
+                    evalGrid(noise, g4, got.data());
+                    EXPECT_TRUE(sameBits(wantGrid, got)) << what << t << " grid";
+                    evalGrid(fr, g4, got.data());
+                    EXPECT_TRUE(sameBits(wantFrGrid, got)) << what << t << " fbm grid";
+                    std::vector<float> gotPts(n, -7.0f);
+                    evalPoints(noise, pts.data(), n, gotPts.data());
+                    EXPECT_TRUE(sameBits(want, gotPts)) << what << t << " points";
+                    evalPoints(fr, pts.data(), n, gotPts.data());
+                    EXPECT_TRUE(sameBits(wantFr, gotPts)) << what << t << " fbm points";
+                    EXPECT_EQ(gradMismatches<float>(noise, pts, n, dims), 0u) << what << t << " gradient";
+                    EXPECT_EQ(gradMismatches<float>(fr, pts, n, dims), 0u) << what << t << " fbm gradient";
+                });
+            }
 }

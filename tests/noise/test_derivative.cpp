@@ -35,7 +35,7 @@ std::string label(const NoiseSpec& s, int dims)
 std::vector<Case> gradientCases(Precision precision)
 {
     std::vector<Case> r;
-    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+    for (Hash h : hashList())
         for (int dims = 1; dims <= 4; ++dims)
             for (Mode m : {Mode::Direct, Mode::Factored, Mode::Rows}) {
                 if (m != Mode::Direct && dims < modeMinDims(m)) continue;
@@ -294,7 +294,7 @@ TEST(Derivative, PeriodicAxisGradientRepeats)
 // the same gradient up to rounding.
 TEST(Derivative, FactoredGradientEqualsDirect)
 {
-    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+    for (Hash h : hashList())
         for (int dims = 3; dims <= 4; ++dims) {
             NoiseSpec s;
             s.hash = h;
@@ -315,7 +315,7 @@ TEST(Derivative, FactoredGradientEqualsDirect)
 // Rows is the direct form summed in another order: the same gradient up to rounding.
 TEST(Derivative, RowsGradientEqualsDirect)
 {
-    for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+    for (Hash h : hashList())
         for (int dims = 2; dims <= 4; ++dims)
             for (Precision prec : {Precision::Double, Precision::Float}) {
                 NoiseSpec s;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <vector>
 
 using namespace voxnoise::noise;
 using namespace voxnoise::noise::testref;
@@ -109,9 +110,11 @@ TEST(Fractal, NormalisedFractalsStayInRange)
 {
     std::mt19937_64 rng(52);
     std::uniform_real_distribution<double> u(-1000, 1000);
-    const NoiseSpec noises[] = {noiseSpec(Variant::Modified, Hash::Bbs61), noiseSpec(Variant::Modified, Hash::Perm289),
-                                noiseSpec(Variant::Modified, Hash::Pcg, Precision::Float),
-                                noiseSpec(Variant::ValueCubic, Hash::Pcg), noiseSpec(Variant::Perlin1985)};
+    std::vector<NoiseSpec> noises;
+    for (Hash h : hashList()) noises.push_back(noiseSpec(Variant::Modified, h));
+    noises.push_back(noiseSpec(Variant::Modified, Hash::Pcg, Precision::Float));
+    noises.push_back(noiseSpec(Variant::ValueCubic, Hash::Pcg));
+    noises.push_back(noiseSpec(Variant::Perlin1985));
     for (const NoiseSpec& ns : noises)
         for (FractalKind kind : kKinds)
             for (int n : {2, 3}) {

@@ -1,4 +1,4 @@
-/// @file test_hash.cpp  Tests of hash.h: the permutations P against the spec's formulas, and the chained hash.
+/// @file test_hash.cpp  Tests of hash.h: the permutations P against the spec's formulas, the chained hash and the registry.
 #include <voxnoise/noise/hash.h>
 #include <voxnoise/noise/noise.h>
 
@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <random>
 #include <set>
+#include <string>
 
 using namespace voxnoise::noise;
 using testref::specH;
@@ -49,23 +51,18 @@ void expectChainMatchesSpec(Hash h)
 
 TEST(Hash, PermutationsMatchTheSpecFormulas)
 {
-    expectPermMatchesSpec<HashBbs61>(Hash::Bbs61);
-    expectPermMatchesSpec<HashPerm289>(Hash::Perm289);
-    expectPermMatchesSpec<HashPcg>(Hash::Pcg);
+    forEachHash([](auto h) { expectPermMatchesSpec<decltype(h)>(decltype(h)::kId); });
 }
 
 TEST(Hash, ChainedHashIsLastAxisInnermost)
 {
-    expectChainMatchesSpec<HashBbs61, 1>(Hash::Bbs61);
-    expectChainMatchesSpec<HashBbs61, 2>(Hash::Bbs61);
-    expectChainMatchesSpec<HashBbs61, 3>(Hash::Bbs61);
-    expectChainMatchesSpec<HashBbs61, 4>(Hash::Bbs61);
-    expectChainMatchesSpec<HashPerm289, 2>(Hash::Perm289);
-    expectChainMatchesSpec<HashPerm289, 3>(Hash::Perm289);
-    expectChainMatchesSpec<HashPerm289, 4>(Hash::Perm289);
-    expectChainMatchesSpec<HashPcg, 2>(Hash::Pcg);
-    expectChainMatchesSpec<HashPcg, 3>(Hash::Pcg);
-    expectChainMatchesSpec<HashPcg, 4>(Hash::Pcg);
+    forEachHash([](auto h) {
+        using HashT = decltype(h);
+        expectChainMatchesSpec<HashT, 1>(HashT::kId);
+        expectChainMatchesSpec<HashT, 2>(HashT::kId);
+        expectChainMatchesSpec<HashT, 3>(HashT::kId);
+        expectChainMatchesSpec<HashT, 4>(HashT::kId);
+    });
     // The factorisation identities of the spec: H3(X,Y,Z) = H2(X, Y + P(Z)), H4 = H3(X, Y, Z + P(W)).
     for (uint32_t x = 0; x < 61; x += 7)
         for (uint32_t y = 0; y < 61; y += 5)
@@ -101,4 +98,51 @@ TEST(Hash, PeriodsAndRanges)
     std::set<uint32_t> pcg;
     for (uint32_t k = 0; k < 2000000 && pcg.size() < 65536; ++k) pcg.insert(HashPcg::perm(k));
     EXPECT_EQ(pcg.size(), 65536u);
+}
+
+// The registry (hash.h) is the one list of hashes: each row is read from its policy, in the order
+// of Hash, and names, parses, periods and the table rule all follow it.
+TEST(Hash, RegistryRowsFollowThePolicies)
+{
+    ASSERT_FALSE(kHashRegistry.empty());
+    size_t index = 0, visited = 0;
+    std::set<std::string> names;
+    forEachHash([&](auto h) {
+        using HashT = decltype(h);
+        ++visited;
+        const HashInfo& info = hashInfo(HashT::kId);
+        EXPECT_EQ(&info, &kHashRegistry[index]) << HashT::kName;
+        EXPECT_EQ(size_t(info.hash), index++);
+        EXPECT_STREQ(info.name, HashT::kName);
+        EXPECT_EQ(info.ring, HashT::kRing);
+        EXPECT_EQ(info.range, HashT::kRange);
+        EXPECT_EQ(info.period, HashT::kPeriod);
+        EXPECT_EQ(info.glsl, std::string("vn_perm") + char(std::toupper(HashT::kName[0])) + (HashT::kName + 1))
+            << "the GLSL twin's name mirrors the C++ name";
+        EXPECT_TRUE(names.insert(info.name).second) << "two rows named " << info.name;
+        EXPECT_EQ(toString(info.hash), std::string(info.name));
+        ASSERT_TRUE(parseHash(info.name).has_value()) << info.name;
+        EXPECT_EQ(*parseHash(info.name), info.hash);
+        EXPECT_NE(hashNames().find(info.name), std::string::npos) << hashNames();
+        EXPECT_EQ(hashNames(true).find(info.name) != std::string::npos, info.periodic()) << hashNames(true);
+        EXPECT_EQ(hashPeriod(info.hash), info.period);
+        // The spec's own statement of the hash has a row for it too (the range is its check).
+        EXPECT_EQ(testref::specRange(info.hash), int64_t(info.range)) << info.name;
+        // A period of its own: P repeats with it; none: the table is refused.
+        if (info.periodic()) {
+            EXPECT_EQ(info.period, info.ring);
+            for (int64_t k = -500; k < 500; ++k) ASSERT_EQ(specP(info.hash, k), specP(info.hash, k + int64_t(info.period)));
+        }
+        NoiseSpec table;
+        table.hash = info.hash;
+        table.mode = Mode::Table;
+        if (info.periodic()) EXPECT_NO_THROW(validate(table, 3)) << info.name;
+        else EXPECT_THROW(validate(table, 3), std::invalid_argument) << info.name;
+    });
+    EXPECT_EQ(visited, kHashRegistry.size());
+    EXPECT_EQ(hashList().size(), kHashRegistry.size());
+    EXPECT_FALSE(parseHash("md5").has_value());
+    // A value with no row is refused, not taken for another hash.
+    EXPECT_THROW(hashInfo(Hash(int(kHashRegistry.size()))), std::invalid_argument);
+    EXPECT_FALSE(withHash(Hash(int(kHashRegistry.size())), [](auto) {}));
 }

@@ -44,7 +44,7 @@ std::vector<Mode> modesFor(Hash h, int n)
 {
     std::vector<Mode> m = {Mode::Direct};
     if (n >= 3) m.push_back(Mode::Factored);
-    if (n >= 2 && h != Hash::Pcg) m.push_back(Mode::Table);
+    if (n >= 2 && hashInfo(h).periodic()) m.push_back(Mode::Table);
     if (n >= 2) m.push_back(Mode::Rows);
     return m;
 }
@@ -273,7 +273,7 @@ double dyadic(std::mt19937_64& rng) { return double(int64_t(rng() % 204800) - 10
 TEST(Modified, PeriodicHashesAreExactlyPeriodic)
 {
     std::mt19937_64 rng(14);
-    for (Hash h : {Hash::Bbs61, Hash::Perm289})
+    for (Hash h : hashList(true))
         for (int n = 1; n <= 4; ++n)
             for (Mode m : modesFor(h, n))
                 for (Precision prec : kBothPrecisions) {
@@ -352,7 +352,7 @@ TEST(Modified, TableFollowsTheGlLinearRule)
 {
     std::mt19937_64 rng(16);
     std::uniform_real_distribution<double> u(-500, 500);
-    for (Hash h : {Hash::Bbs61, Hash::Perm289})
+    for (Hash h : hashList(true))
         for (int r : {1, 3, 4}) {
             const Noise direct = makeNoise(Variant::Modified, 2, h, Precision::Double);
             const Noise table = makeNoise(Variant::Modified, 2, h, Precision::Double, Mode::Table, {}, r);
@@ -493,9 +493,7 @@ void expectSharedEqualsDirectAllDims(std::mt19937_64& rng)
 TEST(Modified, SharedChainEqualsDirectBitForBit)
 {
     std::mt19937_64 rng(2026);
-    expectSharedEqualsDirectAllDims<HashBbs61>(rng);
-    expectSharedEqualsDirectAllDims<HashPerm289>(rng);
-    expectSharedEqualsDirectAllDims<HashPcg>(rng);
+    forEachHash([&](auto h) { expectSharedEqualsDirectAllDims<decltype(h)>(rng); });
     // The table holds P itself for every chain sum (k < 2 ring).
     for (uint32_t k = 0; k < 2 * HashBbs61::kRing; ++k) EXPECT_EQ(detail::permChain<HashBbs61>(k), HashBbs61::perm(k));
     for (uint32_t k = 0; k < 2 * HashPerm289::kRing; ++k)

@@ -32,7 +32,7 @@ bool legal(Variant v, Hash h, Mode m, int dims)
     if (m == Mode::Direct) return true;
     if (v != Variant::Modified) return false;
     if (m == Mode::Factored) return dims >= 3;
-    return dims >= 2 && h != Hash::Pcg;  // table: 2D-4D, periodic hashes only
+    return dims >= 2 && hashInfo(h).periodic();  // table: 2D-4D, periodic hashes only
 }
 
 NoiseSpec spec(Variant v, Hash h = Hash::Bbs61, Mode m = Mode::Direct, Precision p = Precision::Double)
@@ -215,12 +215,12 @@ struct Big {
 };
 
 /// The period that governs axis @a a of @a s: the axis period if set, else the hash's ring
-/// (61, 289, 2^32 for pcg) or Perlin's 256.
+/// (HashInfo::ring) or Perlin's 256.
 uint64_t governingPeriod(const NoiseSpec& s, int a)
 {
     if (s.variant == Variant::Perlin1985 || s.variant == Variant::Improved) return 256;
     if (s.period[size_t(a)]) return s.period[size_t(a)];
-    return s.hash == Hash::Bbs61 ? 61 : (s.hash == Hash::Perm289 ? 289 : uint64_t(1) << 32);
+    return hashInfo(s.hash).ring;
 }
 
 }  // namespace
@@ -262,7 +262,7 @@ TEST(Noise, LargeCoordinatesEqualTheReducedPoint)
     for (Hash h : kAllHashes)
         for (double big : {9007199254740992.0 * 3, 4.5e18, -4.5e18, 1e19, -1e19, 1.8e19}) {
             const Noise noise = makeNoise(Variant::ValueLinear, 1, h);
-            const uint64_t K = h == Hash::Bbs61 ? 61 : (h == Hash::Perm289 ? 289 : uint64_t(1) << 32);
+            const uint64_t K = hashInfo(h).ring;
             long double r = std::fmod(static_cast<long double>(big), static_cast<long double>(K));
             if (r < 0) r += K;
             const double q = double(r);
@@ -318,7 +318,7 @@ template <class RealT, class HashT, int N>
 void expectEvalEqualsReference(const std::vector<double>& coords, std::mt19937_64& rng)
 {
     NoiseSpec spec;
-    spec.hash = std::string(HashT::kName) == "bbs61" ? Hash::Bbs61 : (std::string(HashT::kName) == "perm289" ? Hash::Perm289 : Hash::Pcg);
+    spec.hash = HashT::kId;
     spec.precision = sizeof(RealT) == 4 ? Precision::Float : Precision::Double;
     const Noise n(spec, N);
     std::uniform_int_distribution<size_t> pick(0, coords.size() - 1);
@@ -366,7 +366,5 @@ TEST(Noise, ModifiedEvalEqualsTheLayersAtSplitEdges)
     std::mt19937_64 rng(5150);
     std::uniform_real_distribution<double> u(-300.0, 300.0);
     for (int i = 0; i < 100; ++i) coords.push_back(u(rng));
-    expectEvalEqualsReferenceAllDims<HashBbs61>(coords, rng);
-    expectEvalEqualsReferenceAllDims<HashPerm289>(coords, rng);
-    expectEvalEqualsReferenceAllDims<HashPcg>(coords, rng);
+    forEachHash([&](auto h) { expectEvalEqualsReferenceAllDims<decltype(h)>(coords, rng); });
 }

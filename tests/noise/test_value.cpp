@@ -152,7 +152,7 @@ TEST(Value, HashAndAxisPeriodsAreExact)
                         for (int i = 0; i < 100; ++i) {
                             double p[4], q[4], r[4];
                             for (int b = 0; b < 4; ++b) p[b] = q[b] = r[b] = dyadic(rng);
-                            if (h != Hash::Pcg) {
+                            if (hashInfo(h).periodic()) {
                                 q[a] += double(hashPeriod(h));
                                 ASSERT_EQ(plain.eval(p), plain.eval(q)) << toString(v) << " " << toString(h) << " axis " << a;
                             }

@@ -112,7 +112,7 @@ TEST(SampleCli, EqualsTheLibraryBitForBitInPercent17g)
     const double pts[3][4] = {{0.3, 1.7, -2.2, 5.5}, {-12.75, 3.125, 1e3, -0.5}, {1e9, 0.25, -7, 2}};
     int runs = 0;
     for (const VariantInfo& info : variantRegistry())
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg})
+        for (Hash h : hashList())
             for (Mode m : {Mode::Direct, Mode::Factored, Mode::Table, Mode::Rows})
                 for (Precision prec : {Precision::Float, Precision::Double})
                     for (int n = info.minDims; n <= info.maxDims; ++n) {

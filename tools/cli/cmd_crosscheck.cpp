@@ -125,7 +125,7 @@ CommandSetup crosscheckCommand()
         sub.add_option("--shape", o->shape, "Generated mesh: sphere or plane")->capture_default_str();
         sub.add_option("--vertices", o->vertices, "About this many vertices for the generated mesh")->capture_default_str();
         sub.add_option("--table-res", o->tableRes, "Texels per lattice unit of the noise texture (1-256)")->capture_default_str();
-        sub.add_option("--hash", o->hash, "bbs61, perm289 or pcg (pcg has no table: analytic paths only)")->capture_default_str();
+        sub.add_option("--hash", o->hash, noise::hashNames() + " (a hash with no period has no table: analytic paths only; periodic: " + noise::hashNames(true) + ")")->capture_default_str();
         sub.add_option("--dims", o->dims, "3, or 4 with w = --time")->capture_default_str();
         sub.add_option("--time", o->time, "The w coordinate of 4D noise")->capture_default_str();
         sub.add_option("--frequency", o->scale, "Noise point = vertex position * frequency")->capture_default_str();

@@ -208,7 +208,9 @@ std::vector<StabilityRow> coordsPeriodic(StabilityContext&)
 {
     std::vector<StabilityRow> rows;
     const bool all[4] = {true, true, true, true};
-    for (Hash h : {Hash::Bbs61, Hash::Perm289}) {
+    for (const noise::HashInfo& info : noise::kHashRegistry) {
+        if (!info.periodic()) continue;
+        const Hash h = info.hash;
         for (Precision pr : {Precision::Double, Precision::Float}) {
             const Noise n(modified(h, pr), 3);
             const auto [bad, total] = periodicMismatches(n, noise::hashPeriod(h), 3, all, 11);
@@ -219,15 +221,18 @@ std::vector<StabilityRow> coordsPeriodic(StabilityContext&)
                                std::to_string(bad) + " of " + std::to_string(total) + " differ", bad == 0));
         }
     }
-    // A user axis period on w with a hash that has none of its own (pcg).
+    // A user axis period on w with a hash that has none of its own.
     const bool wOnly[4] = {false, false, false, true};
-    for (Precision pr : {Precision::Double, Precision::Float}) {
-        const Noise n(modified(Hash::Pcg, pr, {0, 0, 0, 48}), 4);
-        const auto [bad, total] = periodicMismatches(n, 48, 4, wOnly, 13);
-        rows.push_back(row(std::string("coords/periodic/pcg-w48-") + noise::toString(pr),
-                           std::string("4D pcg ") + noise::toString(pr) +
-                               " with period 48 on w: n(x,y,z,w + 48 m) == n(x,y,z,w), |w| from 1e3 to 1e15, both signs",
-                           std::to_string(bad) + " of " + std::to_string(total) + " differ", bad == 0));
+    for (const noise::HashInfo& info : noise::kHashRegistry) {
+        if (info.periodic()) continue;
+        for (Precision pr : {Precision::Double, Precision::Float}) {
+            const Noise n(modified(info.hash, pr, {0, 0, 0, 48}), 4);
+            const auto [bad, total] = periodicMismatches(n, 48, 4, wOnly, 13);
+            rows.push_back(row(std::string("coords/periodic/") + info.name + "-w48-" + noise::toString(pr),
+                               std::string("4D ") + info.name + " " + noise::toString(pr) +
+                                   " with period 48 on w: n(x,y,z,w + 48 m) == n(x,y,z,w), |w| from 1e3 to 1e15, both signs",
+                               std::to_string(bad) + " of " + std::to_string(total) + " differ", bad == 0));
+        }
     }
     return rows;
 }
@@ -237,8 +242,8 @@ std::vector<StabilityRow> negativeCoords(StabilityContext&)
     std::vector<StabilityRow> rows;
     int outside = 0, count = 0;
     for (Precision pr : {Precision::Double, Precision::Float})
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg}) {
-            const Noise n(modified(h, pr), 3);
+        for (const noise::HashInfo& info : noise::kHashRegistry) {
+            const Noise n(modified(info.hash, pr), 3);
             std::mt19937_64 rng(17);
             std::uniform_real_distribution<double> u(0.0, 1.0);
             for (int e = 0; e <= 15; ++e)
@@ -280,11 +285,11 @@ std::vector<StabilityRow> latticeZero(StabilityContext&)
         Hash h;
         int d0, d1;
     };
-    const std::vector<Group> groups = {
-        {"modified-bbs61", Variant::Modified, Hash::Bbs61, 1, 4},   {"modified-perm289", Variant::Modified, Hash::Perm289, 1, 4},
-        {"modified-pcg", Variant::Modified, Hash::Pcg, 1, 4},       {"improved", Variant::Improved, Hash::Bbs61, 3, 4},
-        {"perlin1985", Variant::Perlin1985, Hash::Bbs61, 1, 3},
-    };
+    std::vector<Group> groups;
+    for (const noise::HashInfo& info : noise::kHashRegistry)
+        groups.push_back({std::string("modified-") + info.name, Variant::Modified, info.hash, 1, 4});
+    groups.push_back({"improved", Variant::Improved, Hash::Bbs61, 3, 4});  // the hash is not used by these two
+    groups.push_back({"perlin1985", Variant::Perlin1985, Hash::Bbs61, 1, 3});
     std::vector<StabilityRow> rows;
     for (const Group& g : groups) {
         int nonzero = 0, count = 0;
@@ -320,7 +325,16 @@ std::vector<StabilityRow> time4d(StabilityContext&)
 {
     std::vector<StabilityRow> rows;
     const double W = 1e9;
-    for (Hash h : {Hash::Bbs61, Hash::Pcg}) {
+    // The two ways w is reduced: modulo a hash's own period, or as the uint32 cell of a hash
+    // with none; the first registry hash of each kind.
+    std::vector<Hash> kinds;
+    for (bool periodic : {true, false})
+        for (const noise::HashInfo& info : noise::kHashRegistry)
+            if (info.periodic() == periodic) {
+                kinds.push_back(info.hash);
+                break;
+            }
+    for (Hash h : kinds) {
         const Noise d(modified(h, Precision::Double), 4), f(modified(h, Precision::Float), 4);
         std::mt19937_64 rng(29);
         std::uniform_real_distribution<double> u(0.0, 8.0);
@@ -766,7 +780,8 @@ std::vector<StabilityRow> glslHash(StabilityContext& ctx)
     if (ctx.gpu) {
         if (!ctx.gl) ctx.gl = std::make_shared<gpu::GlContext>();
         auto& gl = *std::static_pointer_cast<gpu::GlContext>(ctx.gl);
-        for (Hash h : {Hash::Bbs61, Hash::Perm289, Hash::Pcg}) {
+        for (const noise::HashInfo& info : noise::kHashRegistry) {
+            const Hash h = info.hash;
             FractalSpec none;
             none.kind = FractalKind::None;
             const NoiseSpec ns = modified(h, Precision::Float);

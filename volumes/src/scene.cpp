@@ -51,6 +51,13 @@ std::vector<std::string> variantList()
     return v;
 }
 
+std::vector<std::string> hashList()
+{
+    std::vector<std::string> v;
+    for (const noise::HashInfo& info : noise::kHashRegistry) v.push_back(info.name);
+    return v;
+}
+
 json defaultBlobs()
 {
     // A cumulus: a big central tower, two shoulders and two smaller turrets on top.
@@ -72,7 +79,7 @@ const std::vector<Field>& fields()
         {"domain/voxelSize", Type::Number, 0.04, 0, 1e6, true, false, {}, "edge of one voxel in world units; voxel (i,j,k) has its centre at (i,j,k) * voxelSize"},
 
         {"noise/variant", Type::Enum, "modified", 0, 0, false, false, variantList(), "noise function; an animated scene needs one with 4D, a loop one with axis periods (modified, value-*)"},
-        {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
+        {"noise/hash", Type::Enum, noise::toString(noise::NoiseSpec{}.hash), 0, 0, false, false, hashList(), "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
         {"noise/mode", Type::Enum, "rows", 0, 0, false, false, {"direct", "factored", "table", "rows"}, "evaluation of modified noise: rows (x rows of a lattice cell factored: the fastest grids; the default for modified, direct for the other variants), direct (the reference order, the voxels of scenes before rows became the default: other last bits), factored (2D lookups), table (GPU-style texture)"},
         {"noise/tableRes", Type::Integer, 16, 1, 256, false, false, {}, "texels per lattice unit of mode table"},
         {"noise/precision", Type::Enum, "float", 0, 0, false, false, {"float", "double"}, "arithmetic of the noise kernels"},

@@ -15,8 +15,6 @@
 
 namespace voxnoise::noise::simd {
 
-enum HashId : int { kHashBbs61 = 0, kHashPerm289 = 1, kHashPcg = 2 };
-
 /// Per-index data of one axis, as the scalar path computes it from splitAxis():
 /// lattice corners i0, i1 (already reduced into the hash's ring), fraction f = float(split.f),
 /// f - 1 and the quintic fade s(f), all in float exactly as modifiedRawDirect() forms them.
@@ -32,7 +30,7 @@ struct AxisData {
 /// out[(i * n[1] + j) * n[2] + k] = (2/N) raw_N at corners/fractions (x[i], y[j], z[k], w[0]).
 struct GridJob {
     int dims;           ///< 3 or 4
-    int hash;           ///< HashId
+    int hash;           ///< int(Hash), a row of the hash registry (hash.h)
     bool rows;          ///< mode `rows` (modifiedRawRows' order), else direct
     int n[3];
     AxisData axis[4];   ///< axis[3] has one entry (the time slice) when dims == 4
@@ -43,7 +41,7 @@ struct GridJob {
 /// n points, each axis's data indexed by point (AxisData arrays of length n).
 struct PointJob {
     int dims;
-    int hash;
+    int hash;  ///< int(Hash)
     bool rows;  ///< mode rows (modifiedRawRows' operations), else direct
     size_t n;
     AxisData axis[4];
@@ -56,7 +54,7 @@ struct PointJob {
 /// kernel; out[i] = (2/N) raw_N, or 0 where a q is not finite (the point evaluator's rule).
 struct PointsFusedJob {
     int dims;
-    int hash;
+    int hash;  ///< int(Hash)
     bool rows;  ///< mode rows (modifiedRawRows' operations), else direct
     size_t n;
     const double* pts;
@@ -71,7 +69,7 @@ struct PointsFusedJob {
 /// modifiedRawDirectGrad() (derivative.h) in its order, so the same bits.
 struct PointGradJob {
     int dims;
-    int hash;
+    int hash;  ///< int(Hash)
     bool rows;  ///< mode rows (modifiedRawRowsGrad's operations), else direct
     size_t n;
     AxisData axis[4];
@@ -84,7 +82,7 @@ struct PointGradJob {
 /// gradient.
 struct PointsGradFusedJob {
     int dims;
-    int hash;
+    int hash;  ///< int(Hash)
     bool rows;  ///< mode rows (modifiedRawRowsGrad's operations), else direct
     size_t n;
     const double* pts;
@@ -111,7 +109,7 @@ struct AccumJob {
 
 /// splitAxis(q[n], period, ring of hash) for n < count into the AxisData arrays (writable).
 struct SplitJob {
-    int hash;
+    int hash;  ///< int(Hash)
     size_t count;
     const double* q;
     uint64_t period;

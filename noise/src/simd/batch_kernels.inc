@@ -22,6 +22,7 @@
 
 #include "batch_kernels.h"
 
+#include <voxnoise/noise/hash.h>
 #include <voxnoise/noise/lattice.h>
 
 #include <cstring>
@@ -42,18 +43,23 @@ namespace {
 
 #include "kernels_gradients.inc"
 
+/// Calls fn(HashT{}) with the registry's policy of the job's hash (hash.h).  batch.cpp's hashId()
+/// refuses a hash with no row, so the trap is not reached: it stops the program rather than
+/// run another hash's kernel.
+template <class FnT>
+inline void byHash(int hash, FnT&& fn)
+{
+    if (!withHash(Hash(hash), fn)) __builtin_trap();
+}
+
 template <template <class, int> class KernelT, class JobT>
 void byHashDims(const JobT& job)
 {
-    if (job.dims == 3) {
-        if (job.hash == kHashBbs61) KernelT<Bbs61, 3>::run(job);
-        else if (job.hash == kHashPerm289) KernelT<Perm289, 3>::run(job);
-        else KernelT<Pcg, 3>::run(job);
-    } else {
-        if (job.hash == kHashBbs61) KernelT<Bbs61, 4>::run(job);
-        else if (job.hash == kHashPerm289) KernelT<Perm289, 4>::run(job);
-        else KernelT<Pcg, 4>::run(job);
-    }
+    byHash(job.hash, [&](auto h) {
+        using LanesT = typename LanesOf<decltype(h)>::type;
+        if (job.dims == 3) KernelT<LanesT, 3>::run(job);
+        else KernelT<LanesT, 4>::run(job);
+    });
 }
 
 template <class HashT, int N>
@@ -94,21 +100,18 @@ void pointsEntry(const PointJob& job) { byHashDims<PointsK>(job); }
 __attribute__((flatten)) void pointsFusedEntry(const PointsFusedJob& job)
 {
 #if defined(__AVX512VBMI__)
-    if (job.hash == kHashBbs61) {
+    if (Hash(job.hash) == Hash::Bbs61) {
         if (job.dims == 3) bbs61PointsT<3>(job);
         else bbs61PointsT<4>(job);
         return;
     }
 #endif
-    if (job.dims == 3) {
-        if (job.hash == kHashBbs61) pointsFusedT<Bbs61, 3, 61>(job);
-        else if (job.hash == kHashPerm289) pointsFusedT<Perm289, 3, 289>(job);
-        else pointsFusedT<Pcg, 3, uint64_t(1) << 32>(job);
-    } else {
-        if (job.hash == kHashBbs61) pointsFusedT<Bbs61, 4, 61>(job);
-        else if (job.hash == kHashPerm289) pointsFusedT<Perm289, 4, 289>(job);
-        else pointsFusedT<Pcg, 4, uint64_t(1) << 32>(job);
-    }
+    byHash(job.hash, [&](auto h) {
+        using HashT = decltype(h);
+        using LanesT = typename LanesOf<HashT>::type;
+        if (job.dims == 3) pointsFusedT<LanesT, 3, HashT::kRing>(job);
+        else pointsFusedT<LanesT, 4, HashT::kRing>(job);
+    });
 }
 
 #include "kernels_gradients_fused.inc"

@@ -166,6 +166,40 @@ struct Pcg {
     }
 };
 
+/// The lanes of a hash policy that has no lane form of its own: its scalar perm() once per lane
+/// (the same integers, for any input).  flatten inlines HashT::perm, so that no out-of-line copy
+/// built with this file's -m flags exists.
+template <class HashT>
+struct LanesGeneric {
+    static constexpr bool kHasLastNot = false;
+    static VecU permLastNot(VecU, int32_t) { return VecU{}; }
+    __attribute__((flatten)) static uint32_t perm(uint32_t k) { return HashT::perm(k); }
+    __attribute__((flatten)) static VecU perm(VecU k)
+    {
+        VecU r;
+        for (int l = 0; l < kLanes; ++l) r[l] = HashT::perm(k[l]);
+        return r;
+    }
+};
+
+/// The lane form of a registry policy (hash.h) that the kernels instantiate.
+template <class HashT>
+struct LanesOf {
+    using type = LanesGeneric<HashT>;
+};
+template <>
+struct LanesOf<HashBbs61> {
+    using type = Bbs61;
+};
+template <>
+struct LanesOf<HashPerm289> {
+    using type = Perm289;
+};
+template <>
+struct LanesOf<HashPcg> {
+    using type = Pcg;
+};
+
 /// ~H for the last step of the chain, H = P(t + x): the hash's shortcut where it has one.
 template <class HashT>
 inline VecU lastNot(VecU t, uint32_t x)

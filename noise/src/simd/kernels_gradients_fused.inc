@@ -119,13 +119,10 @@ void pointsGradFusedT(const PointsGradFusedJob& job)
 
 __attribute__((flatten)) void pointsGradFusedEntry(const PointsGradFusedJob& job)
 {
-    if (job.dims == 3) {
-        if (job.hash == kHashBbs61) pointsGradFusedT<Bbs61, 3, 61>(job);
-        else if (job.hash == kHashPerm289) pointsGradFusedT<Perm289, 3, 289>(job);
-        else pointsGradFusedT<Pcg, 3, uint64_t(1) << 32>(job);
-    } else {
-        if (job.hash == kHashBbs61) pointsGradFusedT<Bbs61, 4, 61>(job);
-        else if (job.hash == kHashPerm289) pointsGradFusedT<Perm289, 4, 289>(job);
-        else pointsGradFusedT<Pcg, 4, uint64_t(1) << 32>(job);
-    }
+    byHash(job.hash, [&](auto h) {
+        using HashT = decltype(h);
+        using LanesT = typename LanesOf<HashT>::type;
+        if (job.dims == 3) pointsGradFusedT<LanesT, 3, HashT::kRing>(job);
+        else pointsGradFusedT<LanesT, 4, HashT::kRing>(job);
+    });
 }

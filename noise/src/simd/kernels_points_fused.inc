@@ -79,9 +79,7 @@ inline void splitRow(const SplitJob& job)
 
 __attribute__((flatten)) void splitEntry(const SplitJob& job)
 {
-    if (job.hash == kHashBbs61) splitRow<61>(job);
-    else if (job.hash == kHashPerm289) splitRow<289>(job);
-    else splitRow<uint64_t(1) << 32>(job);
+    byHash(job.hash, [&](auto h) { splitRow<decltype(h)::kRing>(job); });
 }
 
 // ---- Points straight from interleaved coordinates: the split, the hashes and the blend of a

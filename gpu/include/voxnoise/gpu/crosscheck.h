@@ -65,7 +65,7 @@ struct CrosscheckReport {
     std::vector<PairStats> pairs;
     std::map<std::string, double> nsPerVertex;  ///< per path
     size_t vertices = 0;
-    bool tablePaths = false;  ///< false for pcg (no period, so no table)
+    bool tablePaths = false;  ///< false for a hash with no period (so no table)
     GlInfo gl;
     std::string mesh, scene;
     double imageVariance = -1;  ///< luminance variance of the rendered PNG (-1 = none rendered)

@@ -43,7 +43,7 @@ struct GradResult {
 };
 
 /// One noise + fractal on the GPU.  Throws std::invalid_argument for a spec with no GLSL twin
-/// (only `modified`, modes direct and table, 1D-4D; table 2D-4D with bbs61 or perm289).
+/// (only `modified`, modes direct and table, 1D-4D; table 2D-4D with a periodic hash).
 class GpuNoise {
 public:
     GpuNoise(GlContext& ctx, const noise::NoiseSpec& noise, const noise::FractalSpec& fractal, int dims,
@@ -93,7 +93,8 @@ private:
     double mLastSeconds = 0;
 };
 
-/// The GLSL preamble (#defines) for a spec: VN_HASH, VN_MODE, VN_DIMS.
+/// The GLSL preamble (#defines) for a spec: VN_PERM (the hash's GLSL twin, HashInfo::glsl),
+/// VN_RING (its ring, HashInfo::ring), VN_MODE, VN_DIMS.
 std::string noiseDefines(const noise::NoiseSpec& noise, int dims);
 
 }  // namespace voxnoise::gpu

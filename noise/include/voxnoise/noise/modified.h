@@ -285,7 +285,7 @@ struct ModifiedTable {
     int width = 0;     ///< W = R r
     std::vector<float> rgba;
 
-    /// Build (in double, then rounded to float) for a periodic hash; throws for pcg.
+    /// Build (in double, then rounded to float) for a periodic hash (HashT::kPeriod != 0).
     template <class HashT>
     static ModifiedTable build(int res);
 };
@@ -340,7 +340,7 @@ inline RealT modifiedRawTable(const ModifiedTable& tab, const AxisSplit* split)
 template <class HashT>
 ModifiedTable ModifiedTable::build(int res)
 {
-    static_assert(HashT::kRing < (uint64_t(1) << 16), "the table needs a periodic hash (bbs61, perm289)");
+    static_assert(HashT::kPeriod != 0 && HashT::kRing < (uint64_t(1) << 16), "the table needs a periodic hash");
     ModifiedTable tab;
     tab.res = res;
     tab.period = static_cast<int>(HashT::kRing);

@@ -12,10 +12,11 @@
 #include <string>
 #include <vector>
 
+#include <voxnoise/noise/hash.h>
+
 namespace voxnoise::noise {
 
 enum class Variant { ValueLinear, ValueCubic, Perlin1985, Improved, Modified };
-enum class Hash { Bbs61, Perm289, Pcg };
 enum class Mode { Direct, Factored, Table, Rows };
 enum class Precision { Float, Double };
 
@@ -52,10 +53,11 @@ std::optional<Mode> parseMode(const std::string& s);
 std::optional<Precision> parsePrecision(const std::string& s);
 /// All names of a kind joined by ", " for messages and --help.
 std::string variantNames();
-std::string hashNames();
+/// hashNames(true): the periodic hashes only (those with a table).
+std::string hashNames(bool periodicOnly = false);
 std::string modeNames();
 
-/// The natural period of a hash (61, 289) or 0 for pcg (2^32, treated as none).
+/// The natural period of a hash (HashInfo::period), 0 for none.
 uint64_t hashPeriod(Hash h);
 /// Dimensions in which @a mode exists for modified noise.
 int modeMinDims(Mode m);
