@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 using namespace voxnoise::gpu;
+namespace noise = voxnoise::noise;
 
 TEST(GpuContext, CoreProfile45OnOsmesa)
 {
