@@ -1,4 +1,4 @@
-/// @file accuracy.cpp  Error against run time for every evaluation path (issue 6, `voxnoise report accuracy`).
+/// @file accuracy.cpp  Error against run time for every evaluation path (`voxnoise report accuracy`).
 #include "accuracy.h"
 
 #include "report_io.h"
@@ -95,216 +95,270 @@ void markPareto(std::vector<AccuracyRow>& rows)
     }
 }
 
-AccuracyReport runAccuracy(const AccuracyOptions& opt)
-{
-    const volumes::Scene& scene = opt.scene;
-    AccuracyReport rep;
-    const int reps = opt.quick ? 3 : 7;
-    const int dims = scene.noiseDims();
+namespace {
 
-    // The points: a block of the scene's voxel grid around the shape's centre, at the first frame,
-    // in noise coordinates as the fill computes them (DensityModel::runGrid).
-    const volumes::DensityModel model(scene, scene.frameStart);
-    const volumes::IndexBox box = volumes::domainIndexBox(scene);
-    int64_t origin[3];
-    const int count[3] = {opt.quick ? 16 : 64, opt.quick ? 16 : 64, opt.quick ? 8 : 16};
-    for (int a = 0; a < 3; ++a) {
-        const int64_t mid = (box.lo[size_t(a)] + box.hi[size_t(a)]) / 2;
-        origin[a] = std::max(box.lo[size_t(a)], mid - count[a] / 2);
-    }
-    GridSpec grid = model.runGrid(origin, 1, false);
-    for (int a = 0; a < 3; ++a) grid.count[a] = count[a];
-    const std::vector<double> pts = gridPoints(grid);
-    const size_t n = grid.size();
+/// What the rows of one accuracy run share: the scene's points, the reference values, the specs
+/// the paths vary, and how each path is timed.
+struct AccuracyRun {
+    AccuracyRun(const AccuracyOptions& o, AccuracyReport& r) : opt(o), rep(r) {}
+    const AccuracyOptions& opt;
+    AccuracyReport& rep;
+    int reps = 0, dims = 0;
+    GridSpec grid;
+    std::vector<double> pts;
+    size_t n = 0;
+    NoiseSpec base;
+    FractalSpec fs;                         ///< the scene's fractal with every octave (the reference's)
+    std::vector<double> refValues;
+    std::vector<float> buf;                 ///< batchPath()'s float output
+    std::vector<double> v;                  ///< batchPath()'s output in double, and the rows' scratch
+
+    NoiseSpec withMode(Mode m, Precision p, int res = 16) const
     {
-        std::ostringstream g;
-        g << count[0] << " x " << count[1] << " x " << count[2] << " = " << n << " voxel centres of the scene (voxel size "
-          << num(scene.voxelSize) << ", frame " << scene.frameStart << ", " << dims << "D noise), starting at voxel ("
-          << origin[0] << ", " << origin[1] << ", " << origin[2] << "); noise step " << num(grid.step[0]) << " lattice units";
-        rep.grid = g.str();
-    }
-
-    NoiseSpec base = scene.noise;
-    base.mode = Mode::Direct;
-    FractalSpec fs = scene.fractal;
-    fs.footprint = 0;  // the reference has every octave
-    FractalSpec bandLimited = scene.fractal;
-    bandLimited.footprint = scene.voxelSize * scene.frequency;
-
-    auto withMode = [&](Mode m, Precision p, int res = 16) {
         NoiseSpec s = base;
         s.mode = m;
         s.precision = p;
         s.tableRes = res;
         return s;
-    };
-
-    // Reference: double, direct, every octave.
-    const Fractal ref(withMode(Mode::Direct, Precision::Double), fs, dims);
-    std::vector<double> refValues(n);
-    auto addRow = [&](const std::string& path, const std::string& detail, int octaves, const std::vector<double>& v,
-                      double seconds) {
+    }
+    void addRow(const std::string& path, const std::string& detail, int octaves, const std::vector<double>& values,
+                double seconds)
+    {
         AccuracyRow r;
         r.path = path;
         r.detail = detail;
         r.points = n;
         r.octaves = octaves;
-        const Errors e = compare(v, refValues);
+        const Errors e = compare(values, refValues);
         r.maxAbs = e.maxAbs;
         r.rms = e.rms;
         r.nsPerPoint = seconds * 1e9 / double(n);
         rep.rows.push_back(r);
-    };
-    auto scalarPath = [&](const Fractal& f, std::vector<double>& out) {
+    }
+    double scalarPath(const Fractal& f, std::vector<double>& out) const
+    {
         return medianSeconds([&] { f.evalPoints(pts.data(), n, out.data()); }, reps);
-    };
-    {
-        const double t = scalarPath(ref, refValues);
-        addRow("double direct", "reference: double, direct, scalar point evaluator, every octave", ref.octavesEvaluated(),
-               refValues, t);
-        rep.rows.back().reference = true;
     }
-    // Float direct, scalar and batch (SIMD).
-    const Fractal fdirect(withMode(Mode::Direct, Precision::Float), fs, dims);
-    std::vector<double> scalarFloat(n);
+    double batchPath(const Fractal& f)
     {
-        const double t = scalarPath(fdirect, scalarFloat);
-        addRow("float direct", "float kernels after a split in double, scalar point evaluator (Fractal::eval, octave sum in double)",
-               fdirect.octavesEvaluated(), scalarFloat, t);
-    }
-    std::vector<float> buf(n);
-    std::vector<double> v(n);
-    auto batchPath = [&](const Fractal& f) {
         const double t = medianSeconds([&] { noise::evalGrid(f, grid, buf.data()); }, reps);
         for (size_t i = 0; i < n; ++i) v[i] = double(buf[i]);
         return t;
-    };
+    }
+};
+
+/// The points: a block of the scene's voxel grid around the shape's centre, at the first frame,
+/// in noise coordinates as the fill computes them (DensityModel::runGrid).
+void setUpPoints(AccuracyRun& run)
+{
+    const volumes::Scene& scene = run.opt.scene;
+    const volumes::DensityModel model(scene, scene.frameStart);
+    const volumes::IndexBox box = volumes::domainIndexBox(scene);
+    int64_t origin[3];
+    const int count[3] = {run.opt.quick ? 16 : 64, run.opt.quick ? 16 : 64, run.opt.quick ? 8 : 16};
+    for (int a = 0; a < 3; ++a) {
+        const int64_t mid = (box.lo[size_t(a)] + box.hi[size_t(a)]) / 2;
+        origin[a] = std::max(box.lo[size_t(a)], mid - count[a] / 2);
+    }
+    run.grid = model.runGrid(origin, 1, false);
+    for (int a = 0; a < 3; ++a) run.grid.count[a] = count[a];
+    run.pts = gridPoints(run.grid);
+    run.n = run.grid.size();
+    std::ostringstream g;
+    g << count[0] << " x " << count[1] << " x " << count[2] << " = " << run.n << " voxel centres of the scene (voxel size "
+      << num(scene.voxelSize) << ", frame " << scene.frameStart << ", " << run.dims << "D noise), starting at voxel ("
+      << origin[0] << ", " << origin[1] << ", " << origin[2] << "); noise step " << num(run.grid.step[0]) << " lattice units";
+    run.rep.grid = g.str();
+}
+
+/// Float direct, scalar and batch (SIMD), and the same batch call on every lower SIMD level this
+/// CPU runs, down to the scalar loop: what the vectorisation itself buys (the values must not
+/// change: batch.h promises bit identity).
+void floatRows(AccuracyRun& run, const Fractal& fdirect)
+{
+    std::vector<double> scalarFloat(run.n);
     {
-        const double t = batchPath(fdirect);
+        const double t = run.scalarPath(fdirect, scalarFloat);
+        run.addRow("float direct", "float kernels after a split in double, scalar point evaluator (Fractal::eval, octave sum in double)",
+                   fdirect.octavesEvaluated(), scalarFloat, t);
+    }
+    {
+        const double t = run.batchPath(fdirect);
         size_t differ = 0;
-        for (size_t i = 0; i < n; ++i) differ += v[i] != double(float(scalarFloat[i]));
-        const bool simd = noise::batchVectorised(fdirect.noise().spec(), dims);
-        addRow("float batch", std::string("noise::evalGrid, ") + (simd ? noise::batchTarget() : "scalar loop (not vectorised)") +
-                                  ", band limit off; differs from the scalar float path at " + std::to_string(differ) +
-                                  " points",
-               fdirect.octavesEvaluated(), v, t);
+        for (size_t i = 0; i < run.n; ++i) differ += run.v[i] != double(float(scalarFloat[i]));
+        const bool simd = noise::batchVectorised(fdirect.noise().spec(), run.dims);
+        run.addRow("float batch", std::string("noise::evalGrid, ") + (simd ? noise::batchTarget() : "scalar loop (not vectorised)") +
+                                      ", band limit off; differs from the scalar float path at " + std::to_string(differ) +
+                                      " points",
+                   fdirect.octavesEvaluated(), run.v, t);
     }
-    // The same batch call on every lower SIMD level this CPU runs, down to the scalar loop: what the
-    // vectorisation itself buys (the values must not change: batch.h promises bit identity).
-    {
-        const std::string best = noise::batchTarget();
-        const std::vector<float> bestValues = buf;
-        for (const std::string& target : noise::batchTargets()) {
-            if (target == best || !noise::setBatchTarget(target)) continue;
-            const double t = batchPath(fdirect);
-            size_t differ = 0;
-            for (size_t i = 0; i < n; ++i) differ += buf[i] != bestValues[i];
-            addRow("float batch " + target, "noise::evalGrid forced to " + target + " (setBatchTarget); differs from " + best +
+    const std::string best = noise::batchTarget();
+    const std::vector<float> bestValues = run.buf;
+    for (const std::string& target : noise::batchTargets()) {
+        if (target == best || !noise::setBatchTarget(target)) continue;
+        const double t = run.batchPath(fdirect);
+        size_t differ = 0;
+        for (size_t i = 0; i < run.n; ++i) differ += run.buf[i] != bestValues[i];
+        run.addRow("float batch " + target, "noise::evalGrid forced to " + target + " (setBatchTarget); differs from " + best +
                                                 " at " + std::to_string(differ) + " points",
-                   fdirect.octavesEvaluated(), v, t);
-        }
-        noise::setBatchTarget(best);
+                   fdirect.octavesEvaluated(), run.v, t);
     }
-    // Factored.
+    noise::setBatchTarget(best);
+}
+
+/// Factored, by x rows (mode rows, docs/NOISE-SPEC.md: the grid kernel in float, the point
+/// evaluator in double) and the tables; returns whether the hash has a table.
+bool modeRows(AccuracyRun& run)
+{
+    const FractalSpec& fs = run.fs;
+    const int dims = run.dims;
     for (Precision p : {Precision::Float, Precision::Double}) {
-        const Fractal f(withMode(Mode::Factored, p), fs, dims);
-        const double t = scalarPath(f, v);
-        addRow(std::string("factored ") + noise::toString(p),
-               "3D from two, 4D from four 2D evaluations per octave, scalar point evaluator", f.octavesEvaluated(), v, t);
+        const Fractal f(run.withMode(Mode::Factored, p), fs, dims);
+        const double t = run.scalarPath(f, run.v);
+        run.addRow(std::string("factored ") + noise::toString(p),
+                   "3D from two, 4D from four 2D evaluations per octave, scalar point evaluator", f.octavesEvaluated(), run.v, t);
     }
-    // By x rows (mode rows, docs/NOISE-SPEC.md): the grid kernel in float, the point evaluator in double.
     if (dims >= 2) {
-        const Fractal f(withMode(Mode::Rows, Precision::Float), fs, dims);
-        const double t = batchPath(f);
+        const Fractal f(run.withMode(Mode::Rows, Precision::Float), fs, dims);
+        const double t = run.batchPath(f);
         const bool simd = noise::batchVectorised(f.noise().spec(), dims);
-        addRow("rows float batch", std::string("mode rows (the direct sum by x rows of a cell: other last bits), noise::evalGrid, ") +
-                                       (simd ? noise::batchTarget() : "scalar loop (not vectorised)"),
-               f.octavesEvaluated(), v, t);
-        const Fractal fd(withMode(Mode::Rows, Precision::Double), fs, dims);
-        const double td = scalarPath(fd, v);
-        addRow("rows double", "mode rows in double, scalar point evaluator", fd.octavesEvaluated(), v, td);
+        run.addRow("rows float batch", std::string("mode rows (the direct sum by x rows of a cell: other last bits), noise::evalGrid, ") +
+                                           (simd ? noise::batchTarget() : "scalar loop (not vectorised)"),
+                   f.octavesEvaluated(), run.v, t);
+        const Fractal fd(run.withMode(Mode::Rows, Precision::Double), fs, dims);
+        const double td = run.scalarPath(fd, run.v);
+        run.addRow("rows double", "mode rows in double, scalar point evaluator", fd.octavesEvaluated(), run.v, td);
     }
-    // Tables.
-    const bool tableHash = base.hash != noise::Hash::Pcg && dims >= 2 && base.period[0] == 0 && base.period[1] == 0;
+    const NoiseSpec& base = run.base;
+    const bool tableHash = noise::hashInfo(base.hash).periodic() && dims >= 2 && base.period[0] == 0 && base.period[1] == 0;
     if (tableHash) {
-        for (int r : opt.tableRes) {
-            const Fractal f(withMode(Mode::Table, Precision::Float, r), fs, dims);
-            const double t = scalarPath(f, v);
+        for (int r : run.opt.tableRes) {
+            const Fractal f(run.withMode(Mode::Table, Precision::Float, r), fs, dims);
+            const double t = run.scalarPath(f, run.v);
             const uint64_t W = noise::hashPeriod(base.hash) * uint64_t(r);
-            addRow("table r=" + std::to_string(r),
-                   "CPU emulation of the GL_LINEAR (T, Gz, Gw) table, " + std::to_string(W) + "^2 texels, float, scalar",
-                   f.octavesEvaluated(), v, t);
+            run.addRow("table r=" + std::to_string(r),
+                       "CPU emulation of the GL_LINEAR (T, Gz, Gw) table, " + std::to_string(W) + "^2 texels, float, scalar",
+                       f.octavesEvaluated(), run.v, t);
         }
     } else {
-        rep.notes.push_back(std::string("table rows left out: hash ") + noise::toString(base.hash) +
-                            " has no period (table mode needs bbs61 or perm289)");
+        run.rep.notes.push_back(std::string("table rows left out: hash ") + noise::toString(base.hash) +
+                                " has no period (table mode needs " + noise::hashNames(true) + ")");
     }
-    // GPU (OSMesa llvmpipe, a software rasteriser on the CPU).
+    return tableHash;
+}
+
+/// GPU (OSMesa llvmpipe, a software rasteriser on the CPU): the analytic twin, and the table
+/// where the hash has one.
+void gpuRows(AccuracyRun& run, const Fractal& ref, bool tableHash)
+{
 #ifdef VOXNOISE_HAVE_GPU
-    if (opt.gpu) {
-        try {
-            // One llvmpipe thread, so that the GPU rows are timed on one core like the others.
-            setenv("LP_NUM_THREADS", "1", 0);
-            gpu::GlContext gl;
-            std::vector<std::pair<std::string, NoiseSpec>> gpuPaths = {{"GPU analytic", withMode(Mode::Direct, Precision::Float)}};
-            if (tableHash) gpuPaths.push_back({"GPU table r=16", withMode(Mode::Table, Precision::Float, 16)});
-            for (const auto& [name, ns] : gpuPaths) {
-                gpu::GpuNoise g(gl, ns, fs, dims);
-                std::vector<double> out = g.evalPoints(pts.data(), n);  // warm-up: shader compile, texture upload
-                // Process CPU time of the whole call (upload, draw, read-back): llvmpipe's threads included.
-                const double t = medianSeconds([&] { out = g.evalPoints(pts.data(), n); }, reps);
-                addRow(name,
+    if (!run.opt.gpu) {
+        run.rep.notes.push_back("GPU rows left out (--no-gpu)");
+        return;
+    }
+    try {
+        // One llvmpipe thread, so that the GPU rows are timed on one core like the others.
+        setenv("LP_NUM_THREADS", "1", 0);
+        gpu::GlContext gl;
+        std::vector<std::pair<std::string, NoiseSpec>> gpuPaths = {{"GPU analytic", run.withMode(Mode::Direct, Precision::Float)}};
+        if (tableHash) gpuPaths.push_back({"GPU table r=16", run.withMode(Mode::Table, Precision::Float, 16)});
+        for (const auto& [name, ns] : gpuPaths) {
+            gpu::GpuNoise g(gl, ns, run.fs, run.dims);
+            std::vector<double> out = g.evalPoints(run.pts.data(), run.n);  // warm-up: shader compile, texture upload
+            // Process CPU time of the whole call (upload, draw, read-back): llvmpipe's threads included.
+            const double t = medianSeconds([&] { out = g.evalPoints(run.pts.data(), run.n); }, run.reps);
+            run.addRow(name,
                        std::string(ns.mode == Mode::Table ? "RGBA32F texture, GL_REPEAT + GL_LINEAR" : "GLSL twin computed in the shader") +
                            ", transform feedback, " + gl.info().renderer + " (LP_NUM_THREADS=" +
                            (std::getenv("LP_NUM_THREADS") ? std::getenv("LP_NUM_THREADS") : "?") + "); CPU time of upload, draw and read-back",
                        ref.octavesEvaluated(), out, t);
-            }
-        } catch (const std::exception& e) {
-            rep.notes.push_back(std::string("GPU rows left out: ") + e.what());
         }
-    } else {
-        rep.notes.push_back("GPU rows left out (--no-gpu)");
+    } catch (const std::exception& e) {
+        run.rep.notes.push_back(std::string("GPU rows left out: ") + e.what());
     }
 #else
-    rep.notes.push_back("GPU rows left out: this build has no gpu/ (VOXNOISE_BUILD_GPU=OFF)");
+    (void)ref;
+    (void)tableHash;
+    run.rep.notes.push_back("GPU rows left out: this build has no gpu/ (VOXNOISE_BUILD_GPU=OFF)");
 #endif
-    // Band limit on (the fill's setting for this voxel size), float batch.
+}
+
+/// The float batch with the band limit on (the fill's setting for this voxel size), in half-float
+/// storage (what --half writes), and with fewer octaves (the first octaves keep their weights,
+/// rescaled to the full sum's normalisation).
+void reducedRows(AccuracyRun& run, const Fractal& ref, const Fractal& fdirect)
+{
+    const volumes::Scene& scene = run.opt.scene;
+    const int dims = run.dims;
     {
-        const Fractal f(withMode(Mode::Direct, Precision::Float), bandLimited, dims);
-        const double t = batchPath(f);
-        addRow("band limit on", "float batch with footprint voxelSize x frequency = " + num(bandLimited.footprint) + ": " +
-                                    std::to_string(f.octavesEvaluated()) + " of " + std::to_string(f.octavesRequested()) +
-                                    " octaves evaluated (band limit off = the float batch row)",
-               f.octavesEvaluated(), v, t);
+        FractalSpec bandLimited = scene.fractal;
+        bandLimited.footprint = scene.voxelSize * scene.frequency;
+        const Fractal f(run.withMode(Mode::Direct, Precision::Float), bandLimited, dims);
+        const double t = run.batchPath(f);
+        run.addRow("band limit on", "float batch with footprint voxelSize x frequency = " + num(bandLimited.footprint) + ": " +
+                                        std::to_string(f.octavesEvaluated()) + " of " + std::to_string(f.octavesRequested()) +
+                                        " octaves evaluated (band limit off = the float batch row)",
+                   f.octavesEvaluated(), run.v, t);
     }
-    // Half-float storage of the float batch values (what --half writes).
     {
-        std::vector<float> halfOut(n);
+        std::vector<float> halfOut(run.n);
         const double t = medianSeconds(
             [&] {
-                noise::evalGrid(fdirect, grid, buf.data());
-                for (size_t i = 0; i < n; ++i) halfOut[i] = float(Imath::half(buf[i]));
+                noise::evalGrid(fdirect, run.grid, run.buf.data());
+                for (size_t i = 0; i < run.n; ++i) halfOut[i] = float(Imath::half(run.buf[i]));
             },
-            reps);
-        for (size_t i = 0; i < n; ++i) v[i] = double(halfOut[i]);
-        addRow("half storage", "float batch rounded through Imath::half (16-bit storage, as outputs/half)",
-               fdirect.octavesEvaluated(), v, t);
+            run.reps);
+        for (size_t i = 0; i < run.n; ++i) run.v[i] = double(halfOut[i]);
+        run.addRow("half storage", "float batch rounded through Imath::half (16-bit storage, as outputs/half)",
+                   fdirect.octavesEvaluated(), run.v, t);
     }
-    // Fewer octaves: the first octaves keep their weights (rescaled to the full sum's normalisation).
+    const FractalSpec& fs = run.fs;
     for (int cut : {2, 4}) {
         FractalSpec c = fs;
         c.octaves = fs.octaves - cut;
         if (c.octaves < 1 || scene.fractal.kind == noise::FractalKind::None) continue;
-        const Fractal f(withMode(Mode::Direct, Precision::Float), c, dims);
+        const Fractal f(run.withMode(Mode::Direct, Precision::Float), c, dims);
         const double ratio = ref.octaveWeight(0) / f.octaveWeight(0);
-        const double t = batchPath(f);
-        for (double& x : v) x *= ratio;
-        addRow("octaves " + num(c.octaves), "float batch with " + num(c.octaves) + " of " + num(fs.octaves) +
-                                                " octaves (same weights as the full sum)",
-               f.octavesEvaluated(), v, t);
+        const double t = run.batchPath(f);
+        for (double& x : run.v) x *= ratio;
+        run.addRow("octaves " + num(c.octaves), "float batch with " + num(c.octaves) + " of " + num(fs.octaves) +
+                                                    " octaves (same weights as the full sum)",
+                   f.octavesEvaluated(), run.v, t);
     }
+}
+
+}  // namespace
+
+AccuracyReport runAccuracy(const AccuracyOptions& opt)
+{
+    AccuracyReport rep;
+    AccuracyRun run(opt, rep);
+    run.reps = opt.quick ? 3 : 7;
+    run.dims = opt.scene.noiseDims();
+    setUpPoints(run);
+    run.base = opt.scene.noise;
+    run.base.mode = Mode::Direct;
+    run.fs = opt.scene.fractal;
+    run.fs.footprint = 0;  // the reference has every octave
+    run.refValues.resize(run.n);
+    run.buf.resize(run.n);
+    run.v.resize(run.n);
+
+    // Reference: double, direct, every octave.
+    const Fractal ref(run.withMode(Mode::Direct, Precision::Double), run.fs, run.dims);
+    {
+        const double t = run.scalarPath(ref, run.refValues);
+        run.addRow("double direct", "reference: double, direct, scalar point evaluator, every octave", ref.octavesEvaluated(),
+                   run.refValues, t);
+        rep.rows.back().reference = true;
+    }
+    const Fractal fdirect(run.withMode(Mode::Direct, Precision::Float), run.fs, run.dims);
+    floatRows(run, fdirect);
+    const bool tableHash = modeRows(run);
+    gpuRows(run, ref, tableHash);
+    reducedRows(run, ref, fdirect);
     markPareto(rep.rows);
-    rep.notes.push_back(std::string("times: median of ") + std::to_string(reps) +
+    rep.notes.push_back(std::string("times: median of ") + std::to_string(run.reps) +
                         " samples (each at least 30 ms of repeated calls) after one warm-up, process CPU time (CLOCK_PROCESS_CPUTIME_ID: time the "
                         "core spends on other processes does not count, but a shared host still moves it), one thread, ns per "
                         "voxel for the whole fractal sum");
