@@ -334,7 +334,8 @@ Vec3 vec3(const json& v) { return {v[0].get<double>(), v[1].get<double>(), v[2].
 /// g the root of x^5 = x + 1 (Roberts, "The unreasonable effectiveness of quasirandom sequences", 2018).
 constexpr double kSeedAlpha[4] = {0.8566748838545029, 0.7338918566271551, 0.6287067210378087, 0.5385972572236101};
 
-Scene build(const Context& cx, const json& j)
+/// The scene's keys from a document that the schema has validated and completed (every key present).
+Scene readKeys(const json& j)
 {
     Scene s{Scene::Blank{}};
     auto at = [&](const char* p) -> const json& { return j.at(json::json_pointer(p)); };
@@ -402,8 +403,12 @@ Scene build(const Context& cx, const json& j)
     s.temperature = at("/outputs/temperature").get<bool>();
     s.codec = at("/outputs/codec").get<std::string>() == "none" ? Codec::None : Codec::Blosc;
     s.half = at("/outputs/half").get<bool>();
+    return s;
+}
 
-    // ---- checks between keys ----
+/// The checks between keys, and what follows from them (the loop's period and evolution).
+void checkKeys(const Context& cx, Scene& s)
+{
     static const char* kAxis[3] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a)
         if (!(s.domainMax[size_t(a)] > s.domainMin[size_t(a)]))
@@ -491,6 +496,12 @@ Scene build(const Context& cx, const json& j)
                                       "\" has no analytic gradient, which /velocity/enabled needs (the curl of the potential); "
                                       "use modified (direct, factored or rows) or improved, or turn the velocity off");
     }
+}
+
+Scene build(const Context& cx, const json& j)
+{
+    Scene s = readKeys(j);
+    checkKeys(cx, s);
     s.json = j.dump(2);
     return s;
 }
