@@ -51,6 +51,13 @@ std::vector<std::string> variantList()
     return v;
 }
 
+std::vector<std::string> hashList()
+{
+    std::vector<std::string> v;
+    for (const noise::HashInfo& info : noise::kHashRegistry) v.push_back(info.name);
+    return v;
+}
+
 json defaultBlobs()
 {
     // A cumulus: a big central tower, two shoulders and two smaller turrets on top.
@@ -72,7 +79,7 @@ const std::vector<Field>& fields()
         {"domain/voxelSize", Type::Number, 0.04, 0, 1e6, true, false, {}, "edge of one voxel in world units; voxel (i,j,k) has its centre at (i,j,k) * voxelSize"},
 
         {"noise/variant", Type::Enum, "modified", 0, 0, false, false, variantList(), "noise function; an animated scene needs one with 4D, a loop one with axis periods (modified, value-*)"},
-        {"noise/hash", Type::Enum, "bbs61", 0, 0, false, false, {"bbs61", "perm289", "pcg"}, "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
+        {"noise/hash", Type::Enum, noise::toString(noise::NoiseSpec{}.hash), 0, 0, false, false, hashList(), "lattice hash of modified and value-* noise (docs/NOISE-SPEC.md)"},
         {"noise/mode", Type::Enum, "rows", 0, 0, false, false, {"direct", "factored", "table", "rows"}, "evaluation of modified noise: rows (x rows of a lattice cell factored: the fastest grids; the default for modified, direct for the other variants), direct (the reference order, the voxels of scenes before rows became the default: other last bits), factored (2D lookups), table (GPU-style texture)"},
         {"noise/tableRes", Type::Integer, 16, 1, 256, false, false, {}, "texels per lattice unit of mode table"},
         {"noise/precision", Type::Enum, "float", 0, 0, false, false, {"float", "double"}, "arithmetic of the noise kernels"},
@@ -327,7 +334,8 @@ Vec3 vec3(const json& v) { return {v[0].get<double>(), v[1].get<double>(), v[2].
 /// g the root of x^5 = x + 1 (Roberts, "The unreasonable effectiveness of quasirandom sequences", 2018).
 constexpr double kSeedAlpha[4] = {0.8566748838545029, 0.7338918566271551, 0.6287067210378087, 0.5385972572236101};
 
-Scene build(const Context& cx, const json& j)
+/// The scene's keys from a document that the schema has validated and completed (every key present).
+Scene readKeys(const json& j)
 {
     Scene s{Scene::Blank{}};
     auto at = [&](const char* p) -> const json& { return j.at(json::json_pointer(p)); };
@@ -395,8 +403,12 @@ Scene build(const Context& cx, const json& j)
     s.temperature = at("/outputs/temperature").get<bool>();
     s.codec = at("/outputs/codec").get<std::string>() == "none" ? Codec::None : Codec::Blosc;
     s.half = at("/outputs/half").get<bool>();
+    return s;
+}
 
-    // ---- checks between keys ----
+/// The checks between keys, and what follows from them (the loop's period and evolution).
+void checkKeys(const Context& cx, Scene& s)
+{
     static const char* kAxis[3] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a)
         if (!(s.domainMax[size_t(a)] > s.domainMin[size_t(a)]))
@@ -484,6 +496,12 @@ Scene build(const Context& cx, const json& j)
                                       "\" has no analytic gradient, which /velocity/enabled needs (the curl of the potential); "
                                       "use modified (direct, factored or rows) or improved, or turn the velocity off");
     }
+}
+
+Scene build(const Context& cx, const json& j)
+{
+    Scene s = readKeys(j);
+    checkKeys(cx, s);
     s.json = j.dump(2);
     return s;
 }
