@@ -184,7 +184,7 @@ float vn_modified2(dvec2 p) { return vn_modified(dvec4(p, 0.0lf, 0.0lf), dvec4(0
 float vn_modified3(dvec3 p) { return vn_modified(dvec4(p, 0.0lf), dvec4(0.0lf), 3); }
 float vn_modified4(dvec4 p) { return vn_modified(p, dvec4(0.0lf), 4); }
 
-// ---- Value and gradient in one call (issue 15, item 3), direct mode only ----
+// ---- Value and gradient in one call , direct mode only ----
 //
 // The value is computed by exactly the operations of vn_modifiedRawDirect (same dots, same nested
 // lerps, same order), so it has the value-only path's bits; the gradient rides along.  Each corner

@@ -662,7 +662,7 @@ Mesh readMesh(const std::string& path)
     Assimp::Importer importer;
     // Post-processing: ValidateDataStructure (indices in range, counts consistent), then
     // Triangulate (polygons as triangles) only.  Left out on purpose, because each changes the
-    // vertices that the file gives and issue 12 needs UV seams kept: JoinIdenticalVertices (merges
+    // vertices that the file gives and displacement needs UV seams kept: JoinIdenticalVertices (merges
     // within an epsilon, per aiMesh; weld() below merges exactly, across the file), GenNormals /
     // GenSmoothNormals (invent normals), PreTransformVertices / OptimizeMeshes (merge and reorder
     // meshes; collect() applies the node transforms itself), FindDegenerates (turns triangles into

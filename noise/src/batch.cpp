@@ -4,7 +4,7 @@
 /// octaveCoordinate()) depends on one coordinate only, so it runs once per row of each axis,
 /// not per voxel, with the same arguments Noise::eval / Fractal::eval use, hence the same
 /// corners and fractions.  The kernels (simd/batch_kernels.inc) then reproduce
-/// modifiedRawDirect() on 16 lanes; docs/PERFORMANCE.md describes them.
+/// modifiedRawDirect() on 16 lanes; docs/NOISE.md ("The batch API") describes them.
 #include <voxnoise/noise/batch.h>
 
 #include <voxnoise/noise/hash.h>

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """cloud_compare.py [--unpad] A B: the .vdb files under A and B are byte for byte equal but the header's UUID
 (36 bytes at offset 21: magic 8, file version 4, library version 4 + 4, has-offsets 1).  --unpad: the
-head padding entry (zz_block_padding, since 2026-12-22) taken out of each file first, so that a set
+head padding entry (zz_block_padding) taken out of each file first, so that a set
 from before it compares with one after."""
 import os
 import struct
@@ -24,7 +24,7 @@ PAD = b'zz_block_padding'  # volumes/src/vdb_serialize.h kHeadPaddingName
 
 
 def unpadded(data):
-    """The file without its head padding entry (a one-grid frame since the streamed frames, 2026-12-22):
+    """The file without its head padding entry (a one-grid frame since the streamed frames):
     the file metadata's count one less, the entry gone, the grid's three stream offsets moved back."""
     at = 57  # magic, versions, has-offsets, UUID
     count = struct.unpack_from('<i', data, at)[0]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# cloud_set.sh VOXNOISE OUTDIR: the comparison set of the fill (docs/PERFORMANCE.md, "Cloud fill"):
+# cloud_set.sh VOXNOISE OUTDIR: the comparison set of the fill (docs/PERFORMANCE.md, "How to measure here"):
 # the 48 default frames and frames 1-3 of each examples/*.json, written by the binary VOXNOISE.
 # Compare two sets with tests/bench/cloud_compare.py (every byte but the header's UUID).
 set -euo pipefail

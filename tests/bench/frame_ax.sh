@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 14, target 1: one production-scale frame against OpenVDB AX in the same run.
+# One production-scale frame against OpenVDB AX in the same run.
 #   - vdb_ax -v --threads 2 --opt O3: bench_ax.sh's 6-octave simplexnoise fBm written into the active
 #     voxels of frame 1 of SCENE (made once, first), its execution time as vdb_ax -v reports it;
 #   - then twice: voxnoise cloud SCENE --frames 1 --threads 2 --force --verbose, the frame loop and the fill

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue 14, target 5: how evenly `--tile I/N` splits a frame's work.
+"""How evenly `--tile I/N` splits a frame's work.
 
   tests/bench/tile_balance.py VOXNOISE SCENE [REPS]
 

@@ -20,7 +20,7 @@ add_test(NAME blender.CyclesRendersTheCloudLitBySun
 set_tests_properties(blender.CyclesRendersTheCloudLitBySun PROPERTIES LABELS render TIMEOUT 300
   FAIL_REGULAR_EXPRESSION "FAIL |Traceback")
 
-# Issue 12: displacement of Blender's own Suzanne.  The fixture exports it (OBJ and PLY with
+# Displacement of Blender's own Suzanne.  The fixture exports it (OBJ and PLY with
 # Blender's default options, and STL); test_suzanne checks the displaced files for cracks and
 # structure (GoogleTest); check_displace.py re-imports them in Blender.  `displace` is in
 # voxnoise-render: without the renderer there is nothing to test.

@@ -1,4 +1,4 @@
-"""Blender 3.4 re-imports what `voxnoise displace` made of its own Suzanne (issue 12).
+"""Blender 3.4 re-imports what `voxnoise displace` made of its own Suzanne.
 
 Run by ctest (tests/blender/CMakeLists.txt) after export_suzanne.py (the fixture) as
     blender -b --factory-startup --python-exit-code 1 --python check_displace.py -- VOXNOISE SUZANNE_DIR WORKDIR

@@ -1,4 +1,4 @@
-"""Exports Blender 3.4's Suzanne as a new user would (issue 12): File > Export > Wavefront OBJ
+"""Exports Blender 3.4's Suzanne as a new user would: File > Export > Wavefront OBJ
 and Stanford PLY with the default options (OBJ: UVs and normals, Y up; PLY: UVs and normals,
 Z up), and STL.  The fixture of tests/blender's displacement tests; run by ctest as
     blender -b --factory-startup --python-exit-code 1 --python export_suzanne.py -- WORKDIR

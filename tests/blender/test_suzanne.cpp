@@ -1,4 +1,4 @@
-/// @file test_suzanne.cpp  `voxnoise displace` on Blender 3.4's own Suzanne exports (issue 12):
+/// @file test_suzanne.cpp  `voxnoise displace` on Blender 3.4's own Suzanne exports:
 /// OBJ with UVs and normals (flat shaded: every corner splits), PLY (split at UV seams) and STL,
 /// as export_suzanne.py wrote them (the ctest fixture; VOXNOISE_SUZANNE_DIR names its folder).
 /// No seam opens, the surface stays as closed as it was, and the structure stays.

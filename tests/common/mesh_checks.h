@@ -1,4 +1,4 @@
-/// @file mesh_checks.h  Meshes with UV seams and split normals, and the crack checks of issue 12.
+/// @file mesh_checks.h  Meshes with UV seams and split normals, and the crack checks of the displacement.
 #pragma once
 
 #include <voxnoise/io/mesh.h>

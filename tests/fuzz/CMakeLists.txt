@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 16), built in their own clang tree: `cmake --preset fuzz` and
+# libFuzzer targets, built in their own clang tree: `cmake --preset fuzz` and
 # `cmake --build --preset fuzz` (target voxnoise_fuzzers), run with `ctest --test-dir build-fuzz -L fuzz`.
 # ./run.sh test does all three. Every target is built with ASan + UBSan (cmake/VoxnoiseSanitize.cmake);
 # its ctest test runs it for VOXNOISE_FUZZ_SECONDS from a copy of its committed seed corpus

@@ -193,7 +193,7 @@ TEST(Displace, BadInputIsRefused)
     EXPECT_NE(r.code, 0);
 }
 
-// ---- issue 12: meshes with UV seams and split normals, through the files and the command.
+// ---- meshes with UV seams and split normals, through the files and the command.
 
 namespace {
 

@@ -2,7 +2,7 @@ voxnoise_add_test(test_tools_sample LABEL tools
   SOURCES test_sample_cli.cpp
   LIBS voxnoise::noise)
 
-# Exit codes of every command and `sample` on hostile input (issue 16), and damaged scene files
+# Exit codes of every command and `sample` on hostile input, and damaged scene files
 # through the real `voxnoise cloud`; labels tools and robust (ctest -L robust runs them alone).
 # More than one ctest label for the tests a voxnoise_add_test target discovers: gtest_discover_tests
 # passes one LABELS value only, so a file run after its own sets them all (TEST_INCLUDE_FILES run in order).

@@ -1,4 +1,4 @@
-/// @file test_sample_cli.cpp  End-to-end tests of `voxnoise sample` (issue 2's contract): values, format, exit codes, messages.
+/// @file test_sample_cli.cpp  End-to-end tests of `voxnoise sample` (its input contract): values, format, exit codes, messages.
 ///
 /// Each test runs the real binary (VOXNOISE_EXE) through the shell with files for stdin, stdout
 /// and stderr, and compares with the library linked into this test.

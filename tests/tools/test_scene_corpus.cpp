@@ -1,4 +1,4 @@
-/// @file test_scene_corpus.cpp  Damaged scene files through the real `voxnoise cloud` (issue 16).
+/// @file test_scene_corpus.cpp  Damaged scene files through the real `voxnoise cloud`.
 ///
 /// From each of examples/*.json and the default scene the test makes truncations at 16 offsets and
 /// 64 one-byte changes (fixed seed), plus empty, garbage and NUL-byte files.  Every one goes through

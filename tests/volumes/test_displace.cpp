@@ -1,7 +1,7 @@
 /// @file test_displace.cpp  volumes/displace.h on the vertex path: vertices at one position move as
 /// one point (no seam opens), normals by corner angle, the structure kept, the up-axis frames.
 ///
-/// The meshes are made here with the splits that real files have (issue 12): a cube with a UV
+/// The meshes are made here with the splits that real files have: a cube with a UV
 /// square per face and a normal per face (24 vertices at 8 positions), and a UV sphere with its
 /// seam (a column of vertices twice, u = 0 and u = 1) and a pole vertex per segment.  Blender's
 /// Suzanne is checked in tests/blender/check_displace.py.

@@ -179,7 +179,7 @@ TEST(SceneCli, BadScenesAreRejectedBeforeAnyWorkWithPathLineAndWhatIsAllowed)
     }
 }
 
-// Issue 14 target 2: the budget follows the streamed bound.  At voxel 0.01 the default cloud
+// The budget follows the streamed bound.  At voxel 0.01 the default cloud
 // needs up to 143 MiB streamed and 589 MiB not (peak RSS 82 and 101 MB): a 300 MiB budget runs
 // a streamed frame and refuses an unstreamed one (VOXNOISE_STREAM=0), leaving no folder.
 TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
@@ -300,7 +300,7 @@ TEST(SceneCli, ReferenceDocumentListsEveryKey)
     for (const auto& k : sceneReference()) EXPECT_NE(doc.find("`" + k.path + "`"), std::string::npos) << k.path;
 }
 
-// ---- one source for the defaults (issue 16): the schema ----
+// ---- one source for the defaults: the schema ----
 
 namespace {
 

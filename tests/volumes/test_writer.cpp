@@ -180,7 +180,7 @@ TEST(Writer, PassesGiveTheVoxelsOfTheStartingCommit)
     }
 }
 
-// Issue 14, target 4: the base noise is evaluated at little more than the voxels the envelope
+// The base noise is evaluated at little more than the voxels the envelope
 // cannot decide (at most 1.10x of them), and the per-octave early exit stops voxels whose partial
 // sum cannot reach the threshold; the grids stay those of PassesGiveTheVoxelsOfTheStartingCommit
 // (the hashes above) and of the restated formula (test_cloud_cli.cpp).  The counters are exact

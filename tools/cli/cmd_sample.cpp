@@ -59,7 +59,7 @@ CommandSetup sampleCommand()
             try {
                 fractal = std::make_unique<noise::Fractal>(setup.noise, setup.fractal, dims);
             } catch (const std::invalid_argument& e) {
-                // The dimension comes from the input: name the line that set it (issue 2's contract).
+                // The dimension comes from the input: name the line that set it (the input contract of docs/CLI.md).
                 throw UsageError("line " + std::to_string(firstLine) + ": " + std::to_string(dims) + " numbers, a " +
                                  std::to_string(dims) + "D point, but " + e.what());
             }

@@ -1,4 +1,4 @@
-/// @file stability.cpp  The stiff and extreme cases of `voxnoise report stability` (issue 6).
+/// @file stability.cpp  The stiff and extreme cases of `voxnoise report stability`.
 ///
 /// Every row measures its value here, on this run; nothing below is a stored expected result.
 /// The thresholds are properties stated by the spec (docs/NOISE-SPEC.md) or bounds

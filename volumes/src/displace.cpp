@@ -209,7 +209,7 @@ void subdivide(TriMesh& mesh, int levels)
 PositionGroups groupByPosition(const TriMesh& mesh)
 {
     // Keyed by the bits of the three coordinates: "one position" means exactly one, as the test of
-    // issue 12 asks (gap 0).  A file writes a shared vertex once (OBJ v, PLY vertex), so its
+    // the displacement asks for (gap 0).  A file writes a shared vertex once (OBJ v, PLY vertex), so its
     // copies at seams are bit-identical after reading.
     struct Key {
         uint64_t b[3];

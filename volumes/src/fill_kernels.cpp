@@ -247,7 +247,7 @@ VOXNOISE_FILL_CLONES unsigned markUndecided(const double* limit, double bound, c
 }
 
 /// d[v] kept where alive[v], +0 where not (`alive[v] ? d[v] : 0.0`), as a mask of the bits (vectorises;
-/// the loop in the leaf pass was 1.1% of the 0.005 frame's samples: perf, at caa9bef).
+/// the loop in the leaf pass was 1.1% of the 0.005 frame's samples: perf).
 VOXNOISE_FILL_CLONES void zeroDead(const uint8_t* alive, size_t count, double* d)
 {
     for (size_t v = 0; v < count; ++v) {

@@ -173,7 +173,7 @@ MemoryEstimate estimateMemory(const Scene& s, bool streamed, int threads)
         // nodes), in arenas whose chunks are touched a huge page (2 MiB) at a time, one arena per
         // thread and batch; and the head's 8 MiB spare.  The default cloud (0.02): 77 MiB streamed,
         // 79 MiB not, 57 MB peak RSS; at 0.01: 143 / 589 MiB, 82 / 101 MB; at 0.005: 646 / 4539 MiB,
-        // 158 / 419 MB (2 threads; docs/PERFORMANCE.md, "Session of 2026-12-24").
+        // 158 / 419 MB (2 threads; docs/PERFORMANCE.md, "The cloud frame").
         using Node1 = openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
         using Node2 = openvdb::FloatTree::RootNodeType::ChildNodeType;
         const double t = double(threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency()));

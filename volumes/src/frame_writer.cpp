@@ -41,7 +41,7 @@ bool streamable(const Scene& s)
 }
 
 /// A frame at voxel 0.005 (290 MiB) writes in about half the time
-/// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Direct writes").
+/// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Writing the file").
 bool directWrites()
 {
     static const bool on = [] {

@@ -174,7 +174,7 @@ std::vector<openvdb::Coord> candidateLeaves(const Scene& s, const DensityModel& 
         // envelope e at the leaf's centre lets the noise pass (the shape's body; leaves at its rim
         // pass in a few voxels only) the base noise (4 more), and the erosion noise and the
         // compression, which follow the active voxels and so grow with e (up to 6 more).  Fitted
-        // on the default scene at voxel 0.01 (docs/PERFORMANCE.md, "Balanced tiles").
+        // on the default scene at voxel 0.01 (docs/PERFORMANCE.md, "Tiles and Slurm").
         std::vector<uint64_t> work(candidates.size());
         const double vs = s.voxelSize;
         for (size_t i = 0; i < candidates.size(); ++i) {

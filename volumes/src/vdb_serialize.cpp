@@ -529,7 +529,7 @@ bool leafBytesAhead(uint32_t compression)
 namespace {
 
 /// The values of @a v at the mask's on bits, in index order, into @a out; returns their count.
-/// (Scalar, a bit at a time, it was 1.7% of the 0.005 frame's samples: perf, at caa9bef.)
+/// (Scalar, a bit at a time, it was 1.7% of the 0.005 frame's samples: perf.)
 size_t gatherScalar(const uint64_t* mask, const float* v, float* out)
 {
     size_t n = 0;

@@ -29,8 +29,7 @@ public:
     /// the file system takes it; the tail at commit() goes through the page cache), staged in an
     /// aligned buffer, so the bytes are not copied into the page cache first.  Call before the first
     /// write(); returns false where direct I/O is not available (the writes are then still gathered
-    /// into 4 MiB ones).  Same file, same errors; measured in docs/PERFORMANCE.md ("Integration of
-    /// 2026-12-22, afternoon").
+    /// into 4 MiB ones).  Same file, same errors; measured in docs/PERFORMANCE.md ("Writing the file").
     bool preferDirectWrites();
     /// True after preferDirectWrites: write() gathers small pieces itself (a caller may pass each
     /// piece as it comes, without a buffer of its own).
