@@ -223,6 +223,32 @@ public:
     }
 
 private:
+    /// What the steps of one float grid's write share (Archive::writeGrid's state, and the leaves).
+    struct GridWrite {
+        GridWrite(VdbScratch& scratchIn, io::GridDescriptor& gdIn, const openvdb::FloatGrid& gridIn, std::ostream& osIn,
+                  VectorBuf& sbIn, const ByteSink* sinkIn)
+            : scratch(scratchIn), gd(gdIn), grid(gridIn), os(osIn), sb(sbIn), sink(sinkIn), leaves(gridIn.tree())
+        {
+        }
+        VdbScratch& scratch;
+        io::GridDescriptor& gd;
+        const openvdb::FloatGrid& grid;
+        std::ostream& os;
+        VectorBuf& sb;
+        const ByteSink* sink;
+        openvdb::tree::LeafManager<const openvdb::FloatTree> leaves;
+        size_t leafCount = 0, blockCount = 0;
+        int64_t offsetPos = 0;  ///< where the grid's stream positions go, rewritten at the end
+        uint32_t gridCompression = 0;
+        io::DelayedLoadMetadata delayed;
+        bool sizes = false, toHalf = false, maskCompressed = false, fast = false;
+        float background = 0;
+        const PrecomputedLeaves* pre = nullptr;
+        /// Leaves that are only bytes (the cloud fill's): their bytes go to the file from where they
+        /// are, after the topology (no block copy).
+        std::vector<LeafBytes> direct;
+    };
+
     void writeFloatGrid(VdbScratch& scratch, io::GridDescriptor& gd, const openvdb::FloatGrid& grid, std::ostream& os,
                         VectorBuf& sb, const ByteSink* sink, io::StreamMetadata::Ptr& fileMeta) const
     {
@@ -233,215 +259,240 @@ private:
         io::setStreamMetadataPtr(os, gridMeta, /*transfer=*/false);
 
         gd.writeHeader(os);
-        int64_t offsetPos = int64_t(os.tellp());
+        GridWrite w(scratch, gd, grid, os, sb, sink);
+        w.offsetPos = int64_t(os.tellp());
         gd.writeStreamPos(os);  // placeholder, rewritten below
         gd.setGridPos(os.tellp());
         setGridCompression(os, grid);
-        const uint32_t gridCompression = io::getDataCompression(os);
+        w.gridCompression = io::getDataCompression(os);
 
-        // The leaf buffers, a block of leaves per task, in LeafManager order (the order of
-        // Tree::writeBuffers and of the delayed-load metadata).
-        const openvdb::FloatTree& tree = grid.tree();
-        openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(tree);
-        const size_t leafCount = leaves.leafCount();
-        const size_t blockCount = (leafCount + kLeavesPerBlock - 1) / kLeavesPerBlock;
-        if (scratch.blocks.size() < blockCount) scratch.blocks.resize(blockCount);
-        io::DelayedLoadMetadata delayed;
-        const bool sizes = (compression() & (io::COMPRESS_BLOSC | io::COMPRESS_ZIP)) != 0;
-        if (leafCount > 0) {
-            delayed.resizeMask(leafCount);
-            if (sizes) delayed.resizeCompressedSize(leafCount);
+        planLeaves(w);
+        if (w.pre && w.pre->valuesDropped) directEntries(w);
+        if (w.direct.empty()) serializeBlocks(w);
+        writeHead(w);
+        writeLeafData(w);
+        io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
+    }
+
+    /// The leaf buffers' plan: a block of leaves per task, in LeafManager order (the order of
+    /// Tree::writeBuffers and of the delayed-load metadata), and the flags of the short path.
+    void planLeaves(GridWrite& w) const
+    {
+        w.leafCount = w.leaves.leafCount();
+        w.blockCount = (w.leafCount + kLeavesPerBlock - 1) / kLeavesPerBlock;
+        if (w.scratch.blocks.size() < w.blockCount) w.scratch.blocks.resize(w.blockCount);
+        w.sizes = (compression() & (io::COMPRESS_BLOSC | io::COMPRESS_ZIP)) != 0;
+        if (w.leafCount > 0) {
+            w.delayed.resizeMask(w.leafCount);
+            if (w.sizes) w.delayed.resizeCompressedSize(w.leafCount);
         }
-        const float background = tree.background();
-        const bool toHalf = grid.saveFloatAsHalf();
-        const bool maskCompressed = (gridCompression & io::COMPRESS_ACTIVE_MASK) != 0;
+        w.background = w.grid.tree().background();
+        w.toHalf = w.grid.saveFloatAsHalf();
+        w.maskCompressed = (w.gridCompression & io::COMPRESS_ACTIVE_MASK) != 0;
         // The short path (serializeLeaf, which checks the rest) needs the delayed-load sizes of the
         // archive's flags to be those of the grid's (they differ only by ZIP, dropped for fog
         // volumes and level sets).
-        const bool fast = !toHalf && gridCompression == compression();
-        const PrecomputedLeaves* pre = fast && mPre && mPre->compression == gridCompression ? mPre : nullptr;
-        // Leaves that are only bytes (the cloud fill's): their delayed-load entries here, and the
-        // bytes themselves go to the file from where they are, after the topology (no block copy).
-        std::vector<LeafBytes> direct;
-        if (pre && pre->valuesDropped) {
-            direct.resize(leafCount);
-            if (pre->streamed) {  // the bytes in the file must be the tree's leaves in the tree's order
-                if (!sink) throw std::logic_error("streamed leaves need a sink");
-                if (pre->streamedOrder.size() != leafCount || pre->streamedSizes.size() != leafCount)
-                    throw std::logic_error("the streamed leaves are not the tree's");
+        w.fast = !w.toHalf && w.gridCompression == compression();
+        w.pre = w.fast && mPre && mPre->compression == w.gridCompression ? mPre : nullptr;
+    }
+
+    /// The delayed-load entries of leaves that are only bytes (the cloud fill's, or streamed).
+    void directEntries(GridWrite& w) const
+    {
+        {
+            w.direct.resize(w.leafCount);
+            if (w.pre->streamed) {  // the bytes in the file must be the tree's leaves in the tree's order
+                if (!w.sink) throw std::logic_error("streamed w.leaves need a w.sink");
+                if (w.pre->streamedOrder.size() != w.leafCount || w.pre->streamedSizes.size() != w.leafCount)
+                    throw std::logic_error("the streamed w.leaves are not the tree's");
             }
             // In parallel (each index its own entries): 10-12 ms of the 0.005 frame's write, serial.
-            tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, w.leafCount, 4096), [&](const tbb::blocked_range<size_t>& r) {
                 for (size_t i = r.begin(); i != r.end(); ++i) {
-                    const FloatLeaf& leaf = leaves.leaf(i);
-                    if (pre->streamed) {  // in the file already: only the size is needed
-                        if (leaf.origin() != pre->streamedOrder[i]) throw std::logic_error("the streamed leaves are not in the tree's order");
-                        direct[i] = LeafBytes{nullptr, pre->streamedSizes[i]};
+                    const FloatLeaf& leaf = w.leaves.leaf(i);
+                    if (w.pre->streamed) {  // in the file already: only the size is needed
+                        if (leaf.origin() != w.pre->streamedOrder[i]) throw std::logic_error("the streamed w.leaves are not in the tree's order");
+                        w.direct[i] = LeafBytes{nullptr, w.pre->streamedSizes[i]};
                     } else {
-                        const auto it = pre->leaves.find(&leaf);
-                        if (it == pre->leaves.end()) throw std::logic_error("a leaf without values has no bytes");
-                        direct[i] = it->second;
+                        const auto it = w.pre->leaves.find(&leaf);
+                        if (it == w.pre->leaves.end()) throw std::logic_error("a leaf without values has no bytes");
+                        w.direct[i] = it->second;
                     }
-                    delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                    if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(direct[i].size - kMaskBytes - 1));
+                    w.delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                    if (w.sizes) w.delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(w.direct[i].size - kMaskBytes - 1));
                 }
             });
         }
-        if (direct.empty()) tbb::parallel_for(tbb::blocked_range<size_t>(0, blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
+    }
+
+    /// Every leaf's bytes into its block's buffer, the blocks in parallel.
+    void serializeBlocks(GridWrite& w) const
+    {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, w.blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
                 // Room for the block's leaves at their largest on the short path, so that the
                 // buffer is not regrown (each regrowth would leave the smaller copy to the
                 // allocator's cache, resident); kept for the next frame.
-                scratch.blocks[b].reserve(kLeavesPerBlock * kMaxLeafBytes);
-                VectorBuf bsb(scratch.blocks[b]);
+                w.scratch.blocks[b].reserve(kLeavesPerBlock * kMaxLeafBytes);
+                VectorBuf bsb(w.scratch.blocks[b]);
                 std::ostream bos(&bsb);
-                io::setDataCompression(bos, gridCompression);
-                io::setGridBackgroundValuePtr(bos, &background);
-                const size_t end = std::min(leafCount, (b + 1) * kLeavesPerBlock);
+                io::setDataCompression(bos, w.gridCompression);
+                io::setGridBackgroundValuePtr(bos, &w.background);
+                const size_t end = std::min(w.leafCount, (b + 1) * kLeavesPerBlock);
                 for (size_t i = b * kLeavesPerBlock; i < end; ++i) {
-                    const FloatLeaf& leaf = leaves.leaf(i);
+                    const FloatLeaf& leaf = w.leaves.leaf(i);
                     // The short path: serializeLeaf's bytes (mask, metadata byte, values), made ahead
                     // in the fill or here, without writeCompressedValues' per-leaf MaskCompress pass
                     // and heap buffers.
                     LeafBytes made;
-                    if (pre) {
-                        const auto it = pre->leaves.find(&leaf);
-                        if (it != pre->leaves.end()) made = it->second;
+                    if (w.pre) {
+                        const auto it = w.pre->leaves.find(&leaf);
+                        if (it != w.pre->leaves.end()) made = it->second;
                         else if (mPre && mPre->valuesDropped) throw std::logic_error("a leaf without values has no bytes");
                     }
                     thread_local Bytes here;
                     here.clear();
-                    if (!made.data && fast && serializeLeaf(leaf, background, gridCompression, here)) made = {here.data(), here.size()};
+                    if (!made.data && w.fast && serializeLeaf(leaf, w.background, w.gridCompression, here)) made = {here.data(), here.size()};
                     if (made.data) {
                         bos.write(made.data, std::streamsize(made.size));
-                        delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
-                        if (sizes) delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size - kMaskBytes - 1));
+                        w.delayed.setMask(i, io::NO_MASK_OR_INACTIVE_VALS);
+                        if (w.sizes) w.delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size - kMaskBytes - 1));
                         continue;
                     }
-                    if (mPre && mPre->valuesDropped) throw std::logic_error("leaves without values need the fast writer's flags");
+                    if (mPre && mPre->valuesDropped) throw std::logic_error("w.leaves without values need the w.fast writer's flags");
                     leaf.valueMask().save(bos);  // LeafNode::writeBuffers
                     const size_t valuesAt = bsb.size();
                     io::writeCompressedValues(bos, const_cast<float*>(leaf.buffer().data()), FloatLeaf::SIZE, leaf.valueMask(),
-                                              LeafMask(), toHalf);
+                                              LeafMask(), w.toHalf);
                     // populateDelayedLoadMetadata: the leaf's mask-compression metadata, and the bytes
                     // its compressed values take (the size word and the data).
-                    int8_t maskMeta = int8_t(scratch.blocks[b].data()[valuesAt]);
-                    if (!maskCompressed)
-                        maskMeta = io::MaskCompress<float, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), background).metadata;
-                    delayed.setMask(i, maskMeta);
-                    if (sizes) {
-                        size_t bytes = bsb.size() - valuesAt - valueHeaderBytes(maskMeta, maskCompressed);
-                        if (gridCompression != compression() || (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS)) {
+                    int8_t maskMeta = int8_t(w.scratch.blocks[b].data()[valuesAt]);
+                    if (!w.maskCompressed)
+                        maskMeta = io::MaskCompress<float, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), w.background).metadata;
+                    w.delayed.setMask(i, maskMeta);
+                    if (w.sizes) {
+                        size_t bytes = bsb.size() - valuesAt - valueHeaderBytes(maskMeta, w.maskCompressed);
+                        if (w.gridCompression != compression() || (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS)) {
                             // Archive sizes the leaf with the archive's flags, not the grid's (a fog
                             // volume or level set drops ZIP: the sizes are then those of ZIP data that
                             // is not written), and records a size also where no values are written.
                             bytes = 8 + io::writeCompressedValuesSize(leaf.buffer().data(), FloatLeaf::SIZE, leaf.valueMask(),
-                                                                      uint8_t(maskMeta), toHalf, compression());
+                                                                      uint8_t(maskMeta), w.toHalf, compression());
                         }
-                        delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(bytes));
+                        w.delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(bytes));
                     }
                 }
                 if (!bos) throw std::runtime_error("serialising the leaf buffers failed");
             }
         });
 
-        // Metadata (with the delayed-load sizes and the statistics), transform and topology.
-        const auto copy = openvdb::ConstPtrCast<openvdb::GridBase>(grid.copyGrid());  // shallow
-        copy->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, delayed);
-        if (io::getWriteGridStatsMetadata(os)) {
+    }
+
+    /// Metadata (with the delayed-load sizes and the statistics), transform and topology, and the
+    /// head padding.
+    void writeHead(GridWrite& w) const
+    {
+        const auto copy = openvdb::ConstPtrCast<openvdb::GridBase>(w.grid.copyGrid());  // shallow
+        copy->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, w.delayed);
+        if (io::getWriteGridStatsMetadata(w.os)) {
             const PrecomputedLeaves::GridStatistics* known = nullptr;
             if (mPre)
                 for (const auto& st : mPre->gridStatistics)
-                    if (st.grid == &grid) known = &st;
-            insertStatsMetadata(*copy, known ? *known : evalGridStatistics(grid));
-            if (mPre && mPre->valuesDropped && leafCount > 0) {
+                    if (st.grid == &w.grid) known = &st;
+            insertStatsMetadata(*copy, known ? *known : evalGridStatistics(w.grid));
+            if (mPre && mPre->valuesDropped && w.leafCount > 0) {
                 // Grid::memUsage of the tree with its leaves' value buffers, as the file of the
                 // full tree says (LeafBuffer::memUsage adds SIZE values where they are allocated).
                 const auto mem = copy->template metaValue<int64_t>(openvdb::GridBase::META_FILE_MEM_BYTES);
                 copy->insertMeta(openvdb::GridBase::META_FILE_MEM_BYTES,
-                                 openvdb::Int64Metadata(mem + int64_t(leafCount) * int64_t(FloatLeaf::SIZE * sizeof(float))));
+                                 openvdb::Int64Metadata(mem + int64_t(w.leafCount) * int64_t(FloatLeaf::SIZE * sizeof(float))));
             }
             copy->insertMeta(openvdb::GridBase::META_FILE_COMPRESSION,
-                             openvdb::StringMetadata(io::compressionToString(io::getDataCompression(os))));
+                             openvdb::StringMetadata(io::compressionToString(io::getDataCompression(w.os))));
         }
-        copy->writeMeta(os);
-        grid.writeTransform(os);
-        grid.writeTopology(os);
-        gd.setBlockPos(os.tellp());
+        copy->writeMeta(w.os);
+        w.grid.writeTransform(w.os);
+        w.grid.writeTopology(w.os);
+        w.gd.setBlockPos(w.os.tellp());
         if (mPadAt > 0) {
             // The padding value's length so that the leaf data starts on a kHeadBlock boundary: the
             // bytes after the metadata move up by as much, and the grid's offsets with them.
-            const size_t pad = (kHeadBlock - size_t(gd.getBlockPos()) % kHeadBlock) % kHeadBlock;
+            const size_t pad = (kHeadBlock - size_t(w.gd.getBlockPos()) % kHeadBlock) % kHeadBlock;
             if (pad > 0) {
-                os.flush();
+                w.os.flush();
                 const int32_t size = int32_t(pad);
-                sb.overwrite(mPadAt - sizeof size, &size, sizeof size);
-                sb.insertAt(mPadAt, pad, ' ');
-                gd.setGridPos(gd.getGridPos() + int64_t(pad));
-                gd.setBlockPos(gd.getBlockPos() + int64_t(pad));
-                offsetPos += int64_t(pad);  // insertAt left the put position at the end
+                w.sb.overwrite(mPadAt - sizeof size, &size, sizeof size);
+                w.sb.insertAt(mPadAt, pad, ' ');
+                w.gd.setGridPos(w.gd.getGridPos() + int64_t(pad));
+                w.gd.setBlockPos(w.gd.getBlockPos() + int64_t(pad));
+                w.offsetPos += int64_t(pad);  // insertAt left the put position at the end
             }
         }
-        if (!direct.empty()) {
+    }
+
+    /// The leaf data after the head (from where the bytes are, or the blocks), and the grid's end
+    /// position patched in.
+    void writeLeafData(GridWrite& w) const
+    {
+        if (!w.direct.empty()) {
             size_t leafBytes = 0;
-            for (const LeafBytes& b : direct) leafBytes += b.size;
-            gd.setEndPos(gd.getBlockPos() + int64_t(leafBytes));
-            os.seekp(offsetPos, std::ios_base::beg);
-            gd.writeStreamPos(os);
-            os.seekp(0, std::ios_base::end);
-            if (sink) {
+            for (const LeafBytes& b : w.direct) leafBytes += b.size;
+            w.gd.setEndPos(w.gd.getBlockPos() + int64_t(leafBytes));
+            w.os.seekp(w.offsetPos, std::ios_base::beg);
+            w.gd.writeStreamPos(w.os);
+            w.os.seekp(0, std::ios_base::end);
+            if (w.sink) {
                 // Gathered into writes of about 4 MiB: by the sink where it gathers (an AtomicFile
                 // with a stage), else here (scratch.file is the staging buffer).
                 constexpr size_t kStage = size_t(4) << 20;
-                os.flush();
-                if (!os) throw std::runtime_error("serialising the grid's header failed");
-                sb.flushTo(*sink);
+                w.os.flush();
+                if (!w.os) throw std::runtime_error("serialising the w.grid's header failed");
+                w.sb.flushTo(*w.sink);
                 if (mPre && mPre->streamed) {
                     // in the file already
                 } else if (mPre && mPre->sinkGathers) {
-                    for (const LeafBytes& b : direct) (*sink)(b.data, b.size);
+                    for (const LeafBytes& b : w.direct) (*w.sink)(b.data, b.size);
                 } else {
-                    Bytes& stage = scratch.file;
+                    Bytes& stage = w.scratch.file;
                     stage.reserve(kStage + kMaxLeafBytes);
-                    for (const LeafBytes& b : direct) {
+                    for (const LeafBytes& b : w.direct) {
                         const size_t at = stage.size();
                         stage.resize(at + b.size);
                         std::memcpy(stage.data() + at, b.data, b.size);
                         if (stage.size() >= kStage) {
-                            (*sink)(stage.data(), stage.size());
+                            (*w.sink)(stage.data(), stage.size());
                             stage.clear();
                         }
                     }
-                    if (stage.size() > 0) (*sink)(stage.data(), stage.size());
+                    if (stage.size() > 0) (*w.sink)(stage.data(), stage.size());
                     stage.clear();
                 }
-                sb.skip(leafBytes);
+                w.sb.skip(leafBytes);
             } else {
-                for (const LeafBytes& b : direct) os.write(b.data, std::streamsize(b.size));
+                for (const LeafBytes& b : w.direct) w.os.write(b.data, std::streamsize(b.size));
             }
-        } else if (sink) {
+        } else if (w.sink) {
             // The blocks' sizes are known, so the end position is patched in before any block is
             // passed on: the bytes of the in-memory path below, in the same order.
             size_t blockBytes = 0;
-            for (size_t b = 0; b < blockCount; ++b) blockBytes += scratch.blocks[b].size();
-            gd.setEndPos(gd.getBlockPos() + int64_t(blockBytes));
-            os.seekp(offsetPos, std::ios_base::beg);
-            gd.writeStreamPos(os);
-            os.seekp(0, std::ios_base::end);
-            os.flush();
-            if (!os) throw std::runtime_error("serialising the grid's header failed");
-            sb.flushTo(*sink);
-            for (size_t b = 0; b < blockCount; ++b)
-                if (scratch.blocks[b].size() > 0) (*sink)(scratch.blocks[b].data(), scratch.blocks[b].size());
-            sb.skip(blockBytes);
+            for (size_t b = 0; b < w.blockCount; ++b) blockBytes += w.scratch.blocks[b].size();
+            w.gd.setEndPos(w.gd.getBlockPos() + int64_t(blockBytes));
+            w.os.seekp(w.offsetPos, std::ios_base::beg);
+            w.gd.writeStreamPos(w.os);
+            w.os.seekp(0, std::ios_base::end);
+            w.os.flush();
+            if (!w.os) throw std::runtime_error("serialising the w.grid's header failed");
+            w.sb.flushTo(*w.sink);
+            for (size_t b = 0; b < w.blockCount; ++b)
+                if (w.scratch.blocks[b].size() > 0) (*w.sink)(w.scratch.blocks[b].data(), w.scratch.blocks[b].size());
+            w.sb.skip(blockBytes);
         } else {
-            for (size_t b = 0; b < blockCount; ++b) os.write(scratch.blocks[b].data(), std::streamsize(scratch.blocks[b].size()));
-            gd.setEndPos(os.tellp());
-            os.seekp(offsetPos, std::ios_base::beg);
-            gd.writeStreamPos(os);
-            gd.seekToEnd(os);
+            for (size_t b = 0; b < w.blockCount; ++b) w.os.write(w.scratch.blocks[b].data(), std::streamsize(w.scratch.blocks[b].size()));
+            w.gd.setEndPos(w.os.tellp());
+            w.os.seekp(w.offsetPos, std::ios_base::beg);
+            w.gd.writeStreamPos(w.os);
+            w.gd.seekToEnd(w.os);
         }
-        io::setStreamMetadataPtr(os, fileMeta, /*transfer=*/false);
     }
 
     const PrecomputedLeaves* mPre;
