@@ -20,19 +20,12 @@ namespace voxnoise::volumes {
 
 using io::fileMessage;
 using io::InputError;
+using detail::damaged;
+using detail::initOpenVdb;
+using detail::Pack;
+using detail::Unpack;
 
 namespace {
-
-void initOpenVdb()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
-}
-
-InputError damaged(const std::string& path, const std::string& what)
-{
-    return InputError(fileMessage(path, "damaged or truncated .vdb file (" + what + "); regenerate it"));
-}
 
 /// Every grid and the file metadata of @a path (every leaf read now, so that every error is thrown here).
 void openAll(const std::string& path, openvdb::MetaMap::Ptr& meta, openvdb::GridPtrVecPtr& grids, uint32_t* version)
@@ -114,43 +107,6 @@ nlohmann::json gridJson(const openvdb::GridBase& base)
     return g;
 }
 
-struct Pack {
-    std::string bytes;
-    template <typename T>
-    void put(const T& v)
-    {
-        bytes.append(reinterpret_cast<const char*>(&v), sizeof v);
-    }
-    template <typename T>
-    void putVector(const std::vector<T>& v)
-    {
-        put(uint64_t(v.size()));
-        bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-    }
-};
-
-struct Unpack {
-    const std::string& bytes;
-    size_t pos = 0;
-    template <typename T>
-    void get(T& v)
-    {
-        if (pos + sizeof v > bytes.size()) throw std::runtime_error("short reply from the reader process");
-        std::memcpy(&v, bytes.data() + pos, sizeof v);
-        pos += sizeof v;
-    }
-    template <typename T>
-    void getVector(std::vector<T>& v)
-    {
-        uint64_t n = 0;
-        get(n);
-        if (n > (bytes.size() - pos) / sizeof(T)) throw std::runtime_error("short reply from the reader process");
-        v.resize(size_t(n));
-        std::memcpy(v.data(), bytes.data() + pos, size_t(n) * sizeof(T));
-        pos += size_t(n) * sizeof(T);
-    }
-};
-
 template <typename GridT, int C>
 void gather(const GridT& grid, SparseGrid& out)
 {
@@ -202,8 +158,8 @@ std::string sparseInChild(const std::string& path, const std::string& name)
     p.put(uint64_t(base->activeVoxelCount()));
     for (int a = 0; a < 3; ++a) p.put(int32_t(bbox.empty() ? 0 : bbox.min()[a]));
     for (int a = 0; a < 3; ++a) p.put(int32_t(bbox.empty() ? 0 : bbox.max()[a]));
-    p.putVector(out.coords);
-    p.putVector(out.values);
+    p.put(out.coords);
+    p.put(out.values);
     return p.bytes;
 }
 
@@ -247,8 +203,8 @@ SparseGrid readSparseGrid(const std::string& path, const std::string& grid)
     u.get(s.activeVoxels);
     for (int a = 0; a < 3; ++a) u.get(s.indexMin[size_t(a)]);
     for (int a = 0; a < 3; ++a) u.get(s.indexMax[size_t(a)]);
-    u.getVector(s.coords);
-    u.getVector(s.values);
+    u.get(s.coords);
+    u.get(s.values);
     return s;
 }
 

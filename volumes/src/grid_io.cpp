@@ -67,20 +67,12 @@ namespace voxnoise::volumes {
 
 using io::fileMessage;
 using io::InputError;
+using detail::damaged;
+using detail::initOpenVdb;
+using detail::Pack;
+using detail::Unpack;
 
 namespace {
-
-void initOpenVdb()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
-}
-
-/// "damaged or truncated .vdb file (WHAT); regenerate it", naming the file.
-InputError damaged(const std::string& path, const std::string& what)
-{
-    return InputError(fileMessage(path, "damaged or truncated .vdb file (" + what + "); regenerate it"));
-}
 
 /// Bounds-checked reads of an open file at a cursor; any read past the end is a "truncated" error.
 class FileReader {
@@ -278,43 +270,6 @@ VdbLayout scan(const std::string& path, bool headerOnly)
     if (!headerOnly) readGrids(in, path, out);
     return out;
 }
-
-// ---- Results through the pipe: fixed-size fields and float arrays, in this machine's byte order.
-
-struct Pack {
-    std::string bytes;
-    template <typename T>
-    void put(const T& v)
-    {
-        bytes.append(reinterpret_cast<const char*>(&v), sizeof v);
-    }
-    void put(const std::vector<float>& v)
-    {
-        put(uint64_t(v.size()));
-        bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(float));
-    }
-};
-
-struct Unpack {
-    const std::string& bytes;
-    size_t pos = 0;
-    template <typename T>
-    void get(T& v)
-    {
-        if (pos + sizeof v > bytes.size()) throw std::runtime_error("short reply from the reader process");
-        std::memcpy(&v, bytes.data() + pos, sizeof v);
-        pos += sizeof v;
-    }
-    void get(std::vector<float>& v)
-    {
-        uint64_t n = 0;
-        get(n);
-        if (n > (bytes.size() - pos) / sizeof(float)) throw std::runtime_error("short reply from the reader process");
-        v.resize(size_t(n));
-        std::memcpy(v.data(), bytes.data() + pos, size_t(n) * sizeof(float));
-        pos += size_t(n) * sizeof(float);
-    }
-};
 
 // ---- Inside the child: OpenVDB reads.
 
