@@ -1,6 +1,7 @@
 /// @file frame_leaves.h  The fill's output, the leaves of a frame (FilledLeaves), and the fill's call (volumes-internal).
 #pragma once
 
+#include "grid_read.h"  // initOpenVdb
 #include "leaf_sink.h"
 
 #include <voxnoise/volumes/fill.h>
@@ -10,7 +11,6 @@
 #include <chrono>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 namespace voxnoise::volumes::detail {
@@ -21,12 +21,6 @@ using Vec3Leaf = openvdb::Vec3STree::LeafNodeType;  ///< the velocity grid's (ve
 inline double seconds(std::chrono::steady_clock::time_point t0)
 {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-inline void initOpenVdb()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
 }
 
 /// The leaves of a frame before they go into a tree (fillLeaves), owned until then: the fill's
