@@ -157,7 +157,7 @@ bool AtomicFile::preferDirectWrites()
     if (!mStage) return false;  // unstaged writes, as before
 #ifdef O_DIRECT
     const int flags = ::fcntl(mFd, F_GETFL);
-    if (flags >= 0 && ::fcntl(mFd, F_SETFL, flags | O_DIRECT) == 0) mDirect = mWasDirect = true;  // else EINVAL: not on this file system
+    if (flags >= 0 && ::fcntl(mFd, F_SETFL, flags | O_DIRECT) == 0) mDirect = true;  // else EINVAL: not on this file system
 #endif
     return mDirect;
 }
@@ -197,30 +197,6 @@ void AtomicFile::prepend(const void* data, size_t n)
     }
     const char* p = static_cast<const char*>(data);
     size_t done = 0;
-#ifdef O_DIRECT
-    // Where the file was written direct, the head goes the same way, through the (empty) stage in
-    // whole blocks at offsets that are multiples of kStage: the 0.005 frame's 13 MB head took
-    // 20-29 ms through the page cache.  A direct write refused (EINVAL) leaves the rest buffered.
-    const int flags = mStage && mWasDirect ? ::fcntl(mFd, F_GETFL) : -1;
-    if (flags >= 0 && ::fcntl(mFd, F_SETFL, flags | O_DIRECT) == 0) {
-        int err = 0;
-        while (done < n) {
-            const size_t k = std::min(n - done, kStage);
-            std::memcpy(mStage, p + done, k);
-            const ssize_t w = ::pwrite(mFd, mStage, k, off_t(done));
-            if (w < 0 && errno == EINTR) continue;
-            if (w < 0 && errno == EINVAL) break;
-            if (w <= 0) {
-                err = w < 0 ? errno : ENOSPC;
-                break;
-            }
-            done += size_t(w);
-            if (size_t(w) != k) break;  // short: the rest buffered (its offset may be unaligned now)
-        }
-        ::fcntl(mFd, F_SETFL, flags);
-        if (err) fail("cannot write", err);
-    }
-#endif
     while (done < n) {
         const ssize_t w = ::pwrite(mFd, p + done, n - done, off_t(done));
         if (w < 0) {
@@ -260,7 +236,6 @@ void AtomicFile::writeAll(const char* p, size_t n)
                 // A direct write the file system refuses (a block size above the staging's
                 // alignment, or an unaligned offset after a short write): the rest buffered.
                 endDirect();
-                mWasDirect = false;
                 continue;
             }
             fail("cannot write", errno);

@@ -254,8 +254,7 @@ TEST(AtomicFile, PrependPutsWholeBlocksBeforeTheWrittenBytes)
     // A streamed .vdb: the body first (direct writes, pieces of any size), the head at the end.
     // Where the file system inserts blocks (ext4, XFS) the file is head + body; elsewhere
     // (tmpfs) enablePrepend is false and prepend refuses.
-    // A head of 3 blocks, and one of over two 4 MiB stages (written direct in stage-sized pieces
-    // where the body was written direct).
+    // A head of 3 blocks, and one of over two 4 MiB stages.
     Dir d;
     for (const size_t body : {size_t(2 * (4u << 20) + 777), size_t(3000), size_t(0)})
     for (const size_t blocks : {size_t(3), size_t(2 * 1024 + 3)}) {

@@ -114,54 +114,6 @@ TEST(Density, SupportEnvelopeIsTheEdgeOfTheSliceTest)
     EXPECT_EQ(m.supportEnvelope(-1.0), -std::numeric_limits<double>::infinity());
 }
 
-TEST(Density, ComposeKeepAboveDecidesAsTheThreshold)
-{
-    // composeManyKeepAbove against composeManyKeep: the same coverage stages, the same answer to
-    // float(out) > threshold for every voxel, the same bits inside the band; on random voxels and on
-    // voxels aimed at the band's edges and the crossing (e solved for a coverage stage there).
-    std::mt19937_64 rng(23);
-    std::uniform_real_distribution<double> w(0, 1), jitter(-3e-6, 3e-6);
-    for (const char* json : {"{}", R"({"density": {"threshold": 0.2}})", R"({"density": {"threshold": 0.001, "coverage": 0.6}})",
-                             R"({"fractal": {"kind": "fbm"}, "density": {"threshold": 0.05}})",
-                             R"({"density": {"contrast": 2.5, "remap": [0.1, 0.9], "scale": 3}})"}) {
-        const Scene s = parseScene(json, "s.json");
-        const DensityModel m(s, 2);
-        const auto band = m.keepBand();
-        ASSERT_TRUE(band.on) << json;
-        ASSERT_LT(band.lo, band.hi) << json;
-        const float threshold = float(s.threshold);
-        const TransferParams p = m.transferParams();
-        const double B = m.base().amplitudeBound();
-        const size_t N = 50000;
-        std::vector<double> e(N), out(N), d1(N), outA(N), d1A(N);
-        std::vector<float> n(N);
-        const double crossing = 0.5 * (band.lo + band.hi);
-        const double aims[] = {band.lo, band.hi, crossing};
-        size_t inside = 0;
-        for (size_t i = 0; i < N; ++i) {
-            n[i] = float((p.signedSum ? 2.0 * w(rng) - 1.0 : w(rng)) * B);
-            e[i] = w(rng);
-            if (i % 2) {  // aimed: d1 = nb - (1 - coverage e), so e = (d1 - nb + 1) / coverage
-                const double nb = saturate(p.signedSum ? 0.5 + 0.5 * (p.amplitude * double(n[i])) : p.amplitude * double(n[i]));
-                const double target = aims[i % 3] * (1.0 + jitter(rng));
-                const double ei = (target - nb + 1.0) / p.coverage;
-                if (ei >= 0.0 && ei <= 1.0) e[i] = ei;
-            }
-        }
-        m.composeManyKeep(e.data(), n.data(), N, out.data(), d1.data());
-        m.composeManyKeepAbove(e.data(), n.data(), N, outA.data(), d1A.data());
-        for (size_t i = 0; i < N; ++i) {
-            ASSERT_EQ(std::memcmp(&d1[i], &d1A[i], 8), 0) << json << " voxel " << i;
-            ASSERT_EQ(float(out[i]) > threshold, float(outA[i]) > threshold) << json << " voxel " << i << " d1 " << d1[i];
-            if (d1[i] >= band.lo && d1[i] <= band.hi) {
-                ++inside;
-                ASSERT_EQ(std::memcmp(&out[i], &outA[i], 8), 0) << json << " voxel " << i;
-            }
-        }
-        EXPECT_GT(inside, 100u) << json;  // the aimed voxels reach the band
-    }
-}
-
 TEST(Density, SkippingFollowsTheShapeNotTheDomain)
 {
     // The same sphere in a domain 8x larger: the noise work stays the same.

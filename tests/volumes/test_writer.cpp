@@ -220,7 +220,7 @@ TEST(Writer, BaseNoiseFollowsTheUndecidedVoxelsAndStopsEarly)
 // The octave adds (fill_kernels.h): addPiece512 where the CPU and the batch target are AVX-512, the
 // portable addPiece otherwise; both give the sums, the early exit and the next octave's box
 // extents of the other, so every batch target writes the same voxels with the same counters
-// (turbulence: w |v|; fbm: w v; boxes split in z where an octave's axis has exact pieces).
+// (turbulence: w |v|; fbm: w v; boxes of any extent).
 TEST(Writer, OctaveAddsGiveTheSameFramesOnEveryBatchTarget)
 {
     const vntest::TempDir dir;

@@ -246,36 +246,6 @@ void composeKeepKernel(const TransferParams& c, const double* __restrict e, cons
     scaleLoop(p, count, out);
 }
 
-/// The density of coverage stage @a d1 without erosion, as composeKeepKernel computes it (the
-/// same operations: transferFromCoverage, then scaleLoop's).
-inline double densityOfCoverage(const TransferParams& p, double d1)
-{
-    const double r = transferFromCoverage(p, d1, 0.0, false);
-    return p.contrast == 1.0 ? p.scale * r : p.scale * std::pow(r, p.contrast);
-}
-
-/// composeKeepKernel with the band [lo, hi] (DensityModel::KeepBand): out is +inf above it, 0
-/// below, and composed inside (and for NaN), in a second loop over the chunk only where a voxel
-/// falls there (rare: the band is 2e-6 of the crossing wide).
-VOXNOISE_LEAF_CLONES
-void composeKeepAboveKernel(const TransferParams& c, double lo, double hi, const double* __restrict e,
-                            const float* __restrict n, size_t count, double* __restrict out, double* __restrict d1)
-{
-    const TransferParams p = c;
-    constexpr double kInf = std::numeric_limits<double>::infinity();
-    // Three loops of selects and a bitwise reduction, no short-circuit: each vectorises (in one
-    // loop with the select GCC left it scalar, 3x composeKeepKernel's time).
-    for (size_t i = 0; i < count; ++i) d1[i] = transferCoverage(p, e[i], double(n[i]));
-    for (size_t i = 0; i < count; ++i) out[i] = (unsigned(d1[i] > hi) & unsigned(d1[i] <= 1.0)) ? kInf : 0.0;
-    unsigned inside = 0;  // neither above (out 0) nor below
-    for (size_t i = 0; i < count; ++i) inside |= unsigned(out[i] == 0.0) & unsigned(!(d1[i] < lo));
-    if (!inside) return;
-    for (size_t i = 0; i < count; ++i) {
-        const double d = d1[i];
-        if (!(d > hi && d <= 1.0) && !(d < lo)) out[i] = densityOfCoverage(p, d);
-    }
-}
-
 VOXNOISE_LEAF_CLONES
 void composeErodedKernel(const TransferParams& c, const double* __restrict d1, const float* __restrict m, size_t count,
                          double* __restrict out)
@@ -403,32 +373,6 @@ double leastPassing(const Passes& passes)
     return x;
 }
 
-/// DensityModel::KeepBand for threshold @a threshold. P(d1) = float(densityOfCoverage(d1)) > threshold
-/// is the exact test. V, the same formula in exact arithmetic (with the rounded constants
-/// remap1 - remap0, scale, contrast), is non-decreasing in d1; the computed value v is within
-/// eps = 1e-13 of V, relatively: at most 8 roundings of 2^-53 and, with a contrast c in
-/// [1/16, 16], pow's (c times the argument's, plus one ulp). d* is the least d1 in [0, 1] with P,
-/// found by bisection over the doubles' order; lo = d* (1 - 1e-6), hi = d* (1 + 1e-6). For d1 < lo:
-/// v(d1) <= V(d1)(1 + eps) <= V(lo)(1 + eps) <= v(lo)(1 + eps) / (1 - eps) <= v(lo)(1 + 4e-13), so
-/// where float(v(lo)(1 + 4e-13)) <= threshold, P(d1) is false; for d1 > hi, likewise
-/// v(d1) >= v(hi)(1 - 4e-13), so where float(v(hi)(1 - 4e-13)) > threshold, P(d1) is true. Where
-/// either check fails, or no d1 in [0, 1] crosses, the band is off.
-DensityModel::KeepBand findKeepBand(const TransferParams& p, float threshold)
-{
-    DensityModel::KeepBand band;
-    const bool contrastOk = p.contrast == 1.0 || (p.contrast >= 1.0 / 16 && p.contrast <= 16.0);
-    if (!contrastOk || !(p.scale > 0.0) || !std::isfinite(p.scale)) return band;
-    auto passes = [&](double d1) { return float(densityOfCoverage(p, d1)) > threshold; };
-    if (passes(0.0) || !passes(1.0)) return band;
-    const double crossing = leastPassing(passes);
-    band.lo = crossing * (1.0 - 1e-6);
-    band.hi = crossing * (1.0 + 1e-6);
-    const bool belowHolds = !(float(densityOfCoverage(p, band.lo) * (1.0 + 4e-13)) > threshold);
-    const bool aboveHolds = float(densityOfCoverage(p, band.hi) * (1.0 - 4e-13)) > threshold;
-    band.on = belowHolds && aboveHolds && band.lo > 0.0 && band.hi < 1.0;
-    return band;
-}
-
 }  // namespace
 
 DensityModel::DensityModel(const Scene& scene, int frame) : mScene(scene), mFrame(frame), mTime(frameTime(scene, frame))
@@ -446,7 +390,6 @@ DensityModel::DensityModel(const Scene& scene, int frame) : mScene(scene), mFram
         es.footprint = scene.bandLimit ? scene.voxelSize * scene.frequency * scene.erosionFrequency : 0.0;
         mErosion = std::make_unique<noise::Fractal>(scene.noise, es, dims);
     }
-    mKeepBand = findKeepBand(transferParams(), float(scene.threshold));
 }
 
 noise::GridSpec DensityModel::runGrid(const int64_t origin[3], int leaves, bool erosion) const
@@ -482,12 +425,6 @@ void DensityModel::composeMany(const double* e, const float* n, const float* m, 
 void DensityModel::composeManyKeep(const double* e, const float* n, size_t count, double* out, double* d1) const
 {
     composeKeepKernel(transferParams(), e, n, count, out, d1);
-}
-
-void DensityModel::composeManyKeepAbove(const double* e, const float* n, size_t count, double* out, double* d1) const
-{
-    if (!mKeepBand.on) return composeKeepKernel(transferParams(), e, n, count, out, d1);
-    composeKeepAboveKernel(transferParams(), mKeepBand.lo, mKeepBand.hi, e, n, count, out, d1);
 }
 
 void DensityModel::composeEroded(const double* d1, const float* m, size_t count, double* out) const

@@ -106,7 +106,6 @@ struct RunBuffers {
     std::vector<float> values = std::vector<float>(kMax);
     std::vector<double> d1 = std::vector<double>(kMax);  ///< the base composition's coverage stage (transfer.h)
     std::vector<double> pts = std::vector<double>(kMax * 4);
-    std::vector<AxisPiece> boxPieces[3];  ///< a box's windows of the plan's exact pieces
 };
 
 int64_t nanosSince(std::chrono::steady_clock::time_point t0)
@@ -269,8 +268,8 @@ private:
 
     /// Pass "base noise", octave by octave (OctavePlan) over the stretch [l, l1): per octave, boxes
     /// around the voxels still alive (runs of x slices holding one, each to its y and z extent),
-    /// evaluated at the octave's coordinates through exact grids (exactPieces; the point path
-    /// where a coordinate is no grid's), summed; then the voxels that cannot reach their limit stop.
+    /// evaluated at the octave's coordinates through their splits (the point path where a split
+    /// failed), summed; then the voxels that cannot reach their limit stop.
     void octaveStretch(int l, int l1)
     {
         const OctavePlan& plan = mF.plan;
@@ -403,10 +402,7 @@ private:
             std::fill(d, d + v0k, 0.0);
             std::fill(d + v1k, d + 512, 0.0);
             if (mF.model.erosion()) {  // the coverage stage kept for the erosion's composition
-                // Until the erosion pass, d is read only as float(d) > threshold (slicesAbove, the
-                // erosion's select, which replaces every value that passes; a value that does not
-                // pass stays inactive): composeManyKeepAbove decides most voxels by comparison.
-                mF.model.composeManyKeepAbove(mB.e.data() + off + v0k, mB.n.data() + off + v0k, v1k - v0k, d + v0k, mB.d1.data() + off + v0k);
+                mF.model.composeManyKeep(mB.e.data() + off + v0k, mB.n.data() + off + v0k, v1k - v0k, d + v0k, mB.d1.data() + off + v0k);
                 mKeptLo[k] = int(v0k);
                 mKeptHi[k] = int(v1k);
             } else {
@@ -415,19 +411,6 @@ private:
             zeroDead(a + v0k, v1k - v0k, d + v0k);
             mAboveSlices[k] = slicesAbove(d, float(mS.threshold));
             mHoldsDensity[k] = mAboveSlices[k] != 0;
-        }
-    }
-
-    /// The exact pieces of table @a t over the indices [lo, hi), with begin relative to lo.
-    static void windowPieces(const OctavePlan::AxisTable& t, int64_t lo, int64_t hi, std::vector<AxisPiece>& out)
-    {
-        out.clear();
-        const int64_t b0 = lo - t.lo, e0 = hi - t.lo;
-        auto it = std::upper_bound(t.pieces.begin(), t.pieces.end(), b0,
-                                   [](int64_t v, const AxisPiece& p) { return v < int64_t(p.begin) + p.count; });
-        for (; it != t.pieces.end() && it->begin < e0; ++it) {
-            const int64_t b = std::max<int64_t>(it->begin, b0), e = std::min<int64_t>(int64_t(it->begin) + it->count, e0);
-            out.push_back({int(b - b0), int(e - b), it->origin, it->step, it->first + (b - it->begin)});
         }
     }
 
@@ -443,9 +426,8 @@ private:
         const int cx = x1 - x0, cy = y1 - y0, cz = z1 - z0;
         float* const vals = mB.values.data();
         unsigned stopped = 0;
-        auto add = [&](int bx, int nbx, int by, int nby, int bz, int nbz, const float* v) {
-            const PieceAdd p{mB.sum.data(), mB.limit.data(), mB.alive.data(), ym, zm, x0 + bx, y0 + by, z0 + bz, nbx, nby, nbz,
-                             oc.weight, rest, absValue, init};
+        auto add = [&](const float* v) {
+            const PieceAdd p{mB.sum.data(), mB.limit.data(), mB.alive.data(), ym, zm, x0, y0, z0, cx, cy, cz, oc.weight, rest, absValue, init};
             stopped += plan.add512 ? addPiece512(p, v) : addPiece(p, v);
         };
         if (plan.split[ok]) {  // the frame's splits of these coordinates: the box in one call
@@ -454,53 +436,26 @@ private:
             const int begin[4] = {int(o[0] + x0 - ax[0].lo), int(o[1] + y0 - ax[1].lo), int(o[2] + z0 - ax[2].lo), 0};
             const int count[3] = {cx, cy, cz};
             if (noise::evalGridSplit(noiseFn, axp, begin, count, vals)) {
-                add(0, cx, 0, cy, 0, cz, vals);
+                add(vals);
                 return stopped;
             }
         }
-        if (!ax[0].exact || !ax[1].exact || !ax[2].exact) {  // the point path, at the same coordinates
-            const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
-            const double* qy = ax[1].q.data() + (o[1] + y0 - ax[1].lo);
-            const double* qz = ax[2].q.data() + (o[2] + z0 - ax[2].lo);
-            size_t m = 0;
-            for (int i = 0; i < cx; ++i)
-                for (int j = 0; j < cy; ++j)
-                    for (int kz = 0; kz < cz; ++kz, ++m) {
-                        double* p = mB.pts.data() + m * size_t(dims);
-                        p[0] = qx[i];
-                        p[1] = qy[j];
-                        p[2] = qz[kz];
-                        if (dims == 4) p[3] = plan.qw[ok];
-                    }
-            noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
-            add(0, cx, 0, cy, 0, cz, vals);
-            return stopped;
-        }
-        std::vector<AxisPiece>* pc = mB.boxPieces;
-        windowPieces(ax[0], o[0] + x0, o[0] + x1, pc[0]);
-        windowPieces(ax[1], o[1] + y0, o[1] + y1, pc[1]);
-        windowPieces(ax[2], o[2] + z0, o[2] + z1, pc[2]);
-        for (const AxisPiece& px : pc[0])
-            for (const AxisPiece& py : pc[1])
-                for (const AxisPiece& pz : pc[2]) {
-                    noise::GridSpec gs;
-                    gs.dims = dims;
-                    gs.origin[0] = px.origin;
-                    gs.origin[1] = py.origin;
-                    gs.origin[2] = pz.origin;
-                    gs.origin[3] = plan.qw[ok];
-                    gs.step[0] = px.step;
-                    gs.step[1] = py.step;
-                    gs.step[2] = pz.step;
-                    gs.first[0] = px.first;
-                    gs.first[1] = py.first;
-                    gs.first[2] = pz.first;
-                    gs.count[0] = px.count;
-                    gs.count[1] = py.count;
-                    gs.count[2] = pz.count;
-                    noise::evalGrid(noiseFn, gs, vals);
-                    add(px.begin, px.count, py.begin, py.count, pz.begin, pz.count, vals);
+        // The point path, at the same coordinates (a coordinate some split did not take).
+        const double* qx = ax[0].q.data() + (o[0] + x0 - ax[0].lo);
+        const double* qy = ax[1].q.data() + (o[1] + y0 - ax[1].lo);
+        const double* qz = ax[2].q.data() + (o[2] + z0 - ax[2].lo);
+        size_t m = 0;
+        for (int i = 0; i < cx; ++i)
+            for (int j = 0; j < cy; ++j)
+                for (int kz = 0; kz < cz; ++kz, ++m) {
+                    double* p = mB.pts.data() + m * size_t(dims);
+                    p[0] = qx[i];
+                    p[1] = qy[j];
+                    p[2] = qz[kz];
+                    if (dims == 4) p[3] = plan.qw[ok];
                 }
+        noise::evalPoints(noiseFn, mB.pts.data(), m, vals);
+        add(vals);
         return stopped;
     }
 

@@ -55,47 +55,13 @@ std::vector<Run> groupRuns(const std::vector<openvdb::Coord>& sorted)
     return runs;
 }
 
-/// Sorts leaf origins into tree order (treeKey's).  Where the origins span fewer than 4096 root
-/// nodes per axis (16.7 M voxels), the key is one uint64 that is also the origin, coded: 12 bits a
-/// root coordinate (from the least), then treeKey's 27 bits of the lower levels; 8 bytes sort
-/// faster than the key pairs with their coordinates (0.005 frame: 25-27 -> 13-15 ms before
-/// the fill's threads start).  Leaf origins are multiples of 8, so the key gives them back.
+/// Sorts leaf origins into tree order (treeKey's).
 void sortTreeOrder(std::vector<openvdb::Coord>& candidates)
 {
-    int32_t lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, hi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
-    for (const openvdb::Coord& c : candidates)
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], c[a] >> 12);
-            hi[a] = std::max(hi[a], c[a] >> 12);
-        }
-    bool narrow = true;
-    for (int a = 0; a < 3; ++a) narrow = narrow && int64_t(hi[a]) - int64_t(lo[a]) < 4096;
-    if (!narrow) {
-        std::vector<std::pair<std::pair<uint64_t, uint32_t>, openvdb::Coord>> keyed(candidates.size());
-        tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) { keyed[i] = {treeKey(candidates[i]), candidates[i]}; });
-        tbb::parallel_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-        for (size_t i = 0; i < keyed.size(); ++i) candidates[i] = keyed[i].second;
-        return;
-    }
-    std::vector<uint64_t> keys(candidates.size());
-    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) {
-        const openvdb::Coord& c = candidates[i];
-        uint64_t k = 0;
-        for (int a = 0; a < 3; ++a) k = (k << 12) | uint64_t(int64_t(c[a] >> 12) - lo[a]);  // treeKey's hi, in order
-        k = (k << 27) | treeKey(c).second;
-        keys[i] = k;
-    });
-    tbb::parallel_sort(keys.begin(), keys.end());
-    tbb::parallel_for(size_t(0), keys.size(), [&](size_t i) {
-        const uint64_t k = keys[i];
-        int32_t v[3];
-        for (int a = 0; a < 3; ++a) {
-            const int64_t root = int64_t((k >> (27 + 12 * (2 - a))) & 4095) + lo[a];
-            const int64_t mid = int64_t((k >> (12 + 5 * (2 - a))) & 31), leaf = int64_t((k >> (4 * (2 - a))) & 15);
-            v[a] = int32_t(root * 4096 + mid * 128 + leaf * 8);
-        }
-        candidates[i] = openvdb::Coord(v[0], v[1], v[2]);
-    });
+    std::vector<std::pair<std::pair<uint64_t, uint32_t>, openvdb::Coord>> keyed(candidates.size());
+    tbb::parallel_for(size_t(0), candidates.size(), [&](size_t i) { keyed[i] = {treeKey(candidates[i]), candidates[i]}; });
+    tbb::parallel_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (size_t i = 0; i < keyed.size(); ++i) candidates[i] = keyed[i].second;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-/// @file octave_plan.h  The noise plan: the base fractal octave by octave with its early exit, and the exact grids of each octave's coordinates (volumes-internal).
+/// @file octave_plan.h  The noise plan: the base fractal octave by octave with its early exit, and each octave's coordinates split once a frame (volumes-internal).
 #pragma once
 
 #include "fill_kernels.h"
@@ -13,14 +13,6 @@
 #include <vector>
 
 namespace voxnoise::volumes::detail {
-
-/// One window of a grid axis whose coordinates are exactly origin + double(first + i) * step for
-/// i < count (batch.h's GridSpec rule), from index @a begin of the window.
-struct AxisPiece {
-    int begin, count;
-    double origin, step;
-    int64_t first;
-};
 
 /// The base fractal octave by octave, for the per-octave early exit. Where
 /// the batch kernels evaluate the noise (modified, direct, float: values in [-1, 1], the point
@@ -40,13 +32,11 @@ struct OctavePlan {
         double freq, weight;
     };
     OctavePlan(const DensityModel& m, double threshold);
-    /// (octaveCoordinate of the grid coordinate, as the fractal's evalGrid forms it) and the range
-    /// cut into exact grids (a window of a piece is one too: first + its offset), made once a frame.
+    /// One axis of one octave over the domain's index range: the octave coordinate of each index
+    /// (octaveCoordinate of the grid coordinate, as the fractal's evalGrid forms it), made once a frame.
     struct AxisTable {
-        int64_t lo = 0;               ///< index of q[0]; pieces' begin counts from it
+        int64_t lo = 0;  ///< index of q[0]
         std::vector<double> q;
-        std::vector<AxisPiece> pieces;
-        bool exact = true;            ///< false: some coordinate is no grid's (the point path then)
     };
     void buildTables(const DensityModel& m, const IndexBox& domain);
 
@@ -61,8 +51,8 @@ struct OctavePlan {
     std::vector<double> qw;                      ///< per octave: the w coordinate (4D)
     /// Per octave, the lattice splits of each axis's coordinates (q, and qw as axis 3), made once
     /// a frame where every assign succeeds (split[k] true): a box is then one evalGridSplit call
-    /// over a window of them, not an evalGrid per exact piece, each splitting its coordinates
-    /// again (perf, the 0.005 frame: the per-call split and set-up were ~3% of the samples).
+    /// over a window of them; where one fails (a coordinate not finite), the point evaluator at the
+    /// same coordinates.
     std::vector<std::array<noise::AxisSplits, 4>> splits;
     std::vector<bool> split;
     /// Per octave, the noise with the octave's axis periods (K L^i, as Fractal gives them): a

@@ -74,7 +74,6 @@ private:
     char* mStage = nullptr;   ///< preferDirectWrites: kStage bytes, aligned
     size_t mStaged = 0;       ///< bytes in mStage
     bool mDirect = false;     ///< the descriptor has O_DIRECT
-    bool mWasDirect = false;  ///< direct writes were taken and never refused (prepend writes its head so)
     bool mPrepend = false;    ///< enablePrepend() succeeded
     int mFd = -1;
     int mSlot = -1;  ///< index in the interrupt-cleanup table

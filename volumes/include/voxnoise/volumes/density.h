@@ -90,20 +90,6 @@ public:
     /// composeMany without erosion (m null), also keeping each voxel's coverage stage,
     /// d1[i] = transferCoverage(transferParams(), e[i], n[i]) (transfer.h).
     void composeManyKeep(const double* e, const float* n, size_t count, double* out, double* d1) const;
-    /// composeManyKeep for a reader of out that asks only float(out[i]) > float(threshold), the
-    /// scene's threshold (the fill, before the erosion replaces every value that passes): d1 as
-    /// composeManyKeep's; out[i] the same bits where d1[i] lies in keepBand() (or the band is off),
-    /// +inf where d1[i] lies above it (the density passes), 0 below (it does not). The band's
-    /// second and third stages (a division and a saturation) were 2.6% of the 0.005 frame's samples.
-    void composeManyKeepAbove(const double* e, const float* n, size_t count, double* out, double* d1) const;
-    /// The band [lo, hi] of coverage stages d1 around the threshold's crossing outside which
-    /// composeManyKeepAbove decides by comparison (on: false where the checks in density.cpp fail,
-    /// and then every voxel is composed).
-    struct KeepBand {
-        bool on = false;
-        double lo = 0, hi = 0;
-    };
-    const KeepBand& keepBand() const { return mKeepBand; }
     /// out[i] = compose(e[i], n[i], m[i]) from d1[i] as composeManyKeep left it for the same e and n,
     /// bit for bit (the erosion's composition without its first stage again).
     void composeEroded(const double* d1, const float* m, size_t count, double* out) const;
@@ -126,7 +112,6 @@ private:
     double mTime;
     std::unique_ptr<noise::Fractal> mBase, mErosion;
     double mBaseMax = 1;  ///< the base fractal's amplitude bound
-    KeepBand mKeepBand;
 };
 
 }  // namespace voxnoise::volumes
