@@ -5,7 +5,7 @@ voxnoise_require(CLI11_INCLUDE_DIR "CLI11 (CLI/CLI.hpp)" libcli11-dev "the comma
 add_library(voxnoise_cli STATIC cli/runner.cpp cli/sample_input.cpp)
 add_library(voxnoise::cli ALIAS voxnoise_cli)
 target_include_directories(voxnoise_cli PUBLIC ${CLI11_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(voxnoise_cli PUBLIC voxnoise::io PRIVATE voxnoise::warnings)
+target_link_libraries(voxnoise_cli PUBLIC voxnoise::io PRIVATE voxnoise::noise voxnoise::warnings)  # noise: debug.h
 
 add_executable(voxnoise
   cli/main.cpp

@@ -48,17 +48,48 @@ target_link_libraries(voxnoise_volumes
   PUBLIC voxnoise::noise voxnoise::io
   PRIVATE OpenVDB::openvdb OpenEXR::OpenEXR TBB::tbb nlohmann_json::nlohmann_json ${BLOSC_LIBRARY} voxnoise::warnings)
 target_include_directories(voxnoise_volumes SYSTEM PRIVATE ${BLOSC_INCLUDE_DIR})
-option(VOXNOISE_LEAF_BLOSC "Frame the leaves' Blosc bytes here around LZ4 (where Blosc 1.21.3 and LZ4 1.9.4 are found)" ON)
-if(VOXNOISE_LEAF_BLOSC AND LZ4_INCLUDE_DIR AND LZ4_STATIC_LIBRARY)
-  set_property(SOURCE src/leaf_blosc.cpp APPEND PROPERTY COMPILE_DEFINITIONS VOXNOISE_LEAF_BLOSC=1)
+# The fast writing back-end, one option for all of it: the project's own .vdb serialiser
+# (vdb_serialize.cpp), its Blosc frame around LZ4's fastReset compressor (leaf_blosc.cpp), leaves
+# streamed to the file during the fill and direct (O_DIRECT) writes (frame_writer.cpp). Each writes
+# the bytes OpenVDB 10.0, Blosc 1.21.3 and LZ4 1.9.4 write, so it is compiled only where those
+# versions are found (LZ4 as the static library, which alone exports fastReset); each also checks
+# the libraries it runs with. OFF, or other versions: io::File writes every file, Blosc compresses
+# every leaf, nothing is streamed. VOXNOISE_FAST_IO_BUILT says which the build has (tests expect it).
+option(VOXNOISE_FAST_IO "Compile the fast writing back-end where OpenVDB 10.0, Blosc 1.21.3 and LZ4 1.9.4 (liblz4.a) are found" ON)
+set(_blosc_version "")
+if(BLOSC_INCLUDE_DIR AND EXISTS "${BLOSC_INCLUDE_DIR}/blosc.h")
+  file(STRINGS "${BLOSC_INCLUDE_DIR}/blosc.h" _line REGEX "^#define BLOSC_VERSION_STRING")
+  string(REGEX REPLACE ".*\"([^\"]*)\".*" "\\1" _blosc_version "${_line}")
+endif()
+set(_lz4_version "")
+if(LZ4_INCLUDE_DIR AND EXISTS "${LZ4_INCLUDE_DIR}/lz4.h")
+  foreach(_part MAJOR MINOR RELEASE)
+    file(STRINGS "${LZ4_INCLUDE_DIR}/lz4.h" _line REGEX "^#define LZ4_VERSION_${_part} ")
+    string(REGEX REPLACE "^#define LZ4_VERSION_${_part} +([0-9]+).*" "\\1" _v "${_line}")
+    list(APPEND _lz4_version "${_v}")
+  endforeach()
+  string(REPLACE ";" "." _lz4_version "${_lz4_version}")
+endif()
+set(_found "OpenVDB ${OpenVDB_VERSION}, Blosc ${_blosc_version}, LZ4 ${_lz4_version}")
+if(NOT LZ4_STATIC_LIBRARY)
+  string(APPEND _found " (no liblz4.a)")
+endif()
+set(VOXNOISE_FAST_IO_BUILT OFF)
+if(NOT VOXNOISE_FAST_IO)
+  message(STATUS "voxnoise: the fast writing back-end is off (VOXNOISE_FAST_IO=OFF): io::File writes every file")
+elseif(OpenVDB_VERSION MATCHES "^10\\.0(\\.|$)" AND _blosc_version STREQUAL "1.21.3" AND _lz4_version STREQUAL "1.9.4"
+       AND LZ4_STATIC_LIBRARY)
+  set(VOXNOISE_FAST_IO_BUILT ON)
+  message(STATUS "voxnoise: the fast writing back-end is on (${_found})")
+else()
+  message(STATUS "voxnoise: the fast writing back-end is off: found ${_found}; it is verified on OpenVDB 10.0, "
+                 "Blosc 1.21.3 and LZ4 1.9.4 with liblz4.a (Debian 12). io::File writes every file")
+endif()
+set(VOXNOISE_FAST_IO_BUILT ${VOXNOISE_FAST_IO_BUILT} CACHE INTERNAL "whether the fast writing back-end is compiled")
+if(VOXNOISE_FAST_IO_BUILT)
+  target_compile_definitions(voxnoise_volumes PRIVATE VOXNOISE_FAST_IO=1)
   target_include_directories(voxnoise_volumes SYSTEM PRIVATE ${LZ4_INCLUDE_DIR})
   target_link_libraries(voxnoise_volumes PRIVATE ${LZ4_STATIC_LIBRARY})
 else()
-  message(STATUS "voxnoise: LZ4's static library not found (liblz4-dev): leaves are compressed through Blosc")
-endif()
-# The project's own .vdb serialiser is compiled only for the OpenVDB it was verified against
-# (vdb_serialize.h checks the version); OFF builds it out everywhere: io::File writes every file.
-option(VOXNOISE_FAST_VDB_WRITER "Compile the fast .vdb writer (where OpenVDB is the verified 10.0)" ON)
-if(NOT VOXNOISE_FAST_VDB_WRITER)
-  target_compile_definitions(voxnoise_volumes PUBLIC VOXNOISE_FAST_VDB_WRITER=0)
+  target_compile_definitions(voxnoise_volumes PRIVATE VOXNOISE_FAST_IO=0)
 endif()

@@ -6,6 +6,7 @@
 /// corners and fractions.  The kernels (simd/batch_kernels.inc) then reproduce
 /// modifiedRawDirect() on 16 lanes; docs/NOISE.md ("The batch API") describes them.
 #include <voxnoise/noise/batch.h>
+#include <voxnoise/noise/debug.h>
 
 #include <voxnoise/noise/hash.h>
 #include <voxnoise/noise/lattice.h>
@@ -52,13 +53,13 @@ std::vector<const KernelTable*> supportedTables()
 const KernelTable* initialTable()
 {
     const auto tables = supportedTables();
-    if (const char* env = std::getenv("VOXNOISE_SIMD")) {
+    if (const std::string level = debugValue("simd"); !level.empty()) {
         std::string have;
         for (const KernelTable* t : tables) {
-            if (std::string(env) == t->name) return t;
+            if (level == t->name) return t;
             have += std::string(have.empty() ? "" : ", ") + t->name;
         }
-        std::fprintf(stderr, "voxnoise: VOXNOISE_SIMD=%s is not a SIMD level this CPU runs (%s); using %s\n", env,
+        std::fprintf(stderr, "voxnoise: VOXNOISE_DEBUG simd=%s is not a SIMD level this CPU runs (%s); using %s\n", level.c_str(),
                      have.c_str(), tables.front()->name);
     }
     return tables.front();

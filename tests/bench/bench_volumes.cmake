@@ -6,5 +6,6 @@ if(TARGET voxnoise::volumes)
   target_link_libraries(voxnoise_bench_volumes PRIVATE voxnoise::volumes voxnoise::noise benchmark::benchmark voxnoise::warnings
                         OpenVDB::openvdb)
   target_include_directories(voxnoise_bench_volumes PRIVATE ${PROJECT_SOURCE_DIR}/volumes/src)  # leaf_blosc.h
+  target_compile_definitions(voxnoise_bench_volumes PRIVATE VOXNOISE_FAST_IO=$<BOOL:${VOXNOISE_FAST_IO_BUILT}>)
   voxnoise_use_tbbmalloc(voxnoise_bench_volumes)  # the allocator `voxnoise` runs on, so the fill is timed as there
 endif()

@@ -3,7 +3,7 @@
 ///
 /// The structural check runs in this process, so the fuzzer sees its coverage.  OpenVDB itself
 /// reads in a forked child (a crash there is the defence working, reported as InputError); with
-/// VOXNOISE_GRID_READ_IN_PROCESS=1 it reads here instead, to fuzz OpenVDB 10 directly.
+/// VOXNOISE_DEBUG=read-in-process it reads here instead, to fuzz OpenVDB 10 directly.
 /// Seeds: tests/fuzz/corpus/grid/ (small real cloud frames).
 #include <voxnoise/io/error.h>
 #include <voxnoise/volumes/grid_io.h>

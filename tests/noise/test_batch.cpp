@@ -1,5 +1,6 @@
 /// @file test_batch.cpp  Tests of batch.h: every batch result equals the point evaluator bit for bit, on every SIMD level.
 #include <voxnoise/noise/batch.h>
+#include <voxnoise/noise/debug.h>
 
 #include <gtest/gtest.h>
 
@@ -158,7 +159,7 @@ TEST(Batch, TargetIsReported)
     EXPECT_TRUE(listed) << batchTarget();
 #if defined(__x86_64__)
     // Without an override the dispatcher takes the best level the CPU has.
-    if (!std::getenv("VOXNOISE_SIMD")) {
+    if (debugValue("simd").empty()) {
         __builtin_cpu_init();
         if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
             __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))

@@ -8,8 +8,9 @@ voxnoise_add_test(test_volumes LABEL volumes
           test_grid_data.cpp
   LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb ${BLOSC_LIBRARY})
 target_include_directories(test_volumes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# LeafBlosc.FramedHereOnTheVerifiedBuild expects the leaf frame on unless it was built out.
-target_compile_definitions(test_volumes PRIVATE VOXNOISE_EXPECT_LEAF_BLOSC=$<BOOL:${VOXNOISE_LEAF_BLOSC}>)
+# What the build compiled (volumes/CMakeLists.txt): the white-box tests include vdb_serialize.h, and
+# the back-end's tests expect what was compiled and found, not what was asked for.
+target_compile_definitions(test_volumes PRIVATE VOXNOISE_FAST_IO=$<BOOL:${VOXNOISE_FAST_IO_BUILT}>)
 # test_serialize.cpp and test_leaf_blosc.cpp are white-box tests of volumes/src/vdb_serialize.h and
 # leaf_blosc.h (not public headers); the latter calls Blosc itself, as the reference.
 target_include_directories(test_volumes PRIVATE ${PROJECT_SOURCE_DIR}/volumes/src)

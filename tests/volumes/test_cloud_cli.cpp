@@ -595,12 +595,15 @@ TEST(CloudCli, BothVdbWritersGiveTheSameFilesButTheUuid)
         EXPECT_EQ(r.code, 2);
         EXPECT_NE(r.err.find("verified against OpenVDB 10.0 only"), std::string::npos) << r.err;
     }
-    // The environment variable, checked like the option.
-    ::setenv("VOXNOISE_VDB_WRITER", "zip", 1);
+    // The debugging switch: openvdb-writer gives io::File's bytes; a word it does not know is named
+    // in one line and ignored.
+    ::setenv("VOXNOISE_DEBUG", "openvdb-writer,zip", 1);
     r = vntest::run("cloud " + scenePath + " -o " + (dir / "env") + " --frames 1", dir);
-    ::unsetenv("VOXNOISE_VDB_WRITER");
-    EXPECT_EQ(r.code, 2);
-    EXPECT_NE(r.err.find("VOXNOISE_VDB_WRITER: 'zip' is not a .vdb writer; use 'fast' or 'openvdb'"), std::string::npos) << r.err;
+    ::unsetenv("VOXNOISE_DEBUG");
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(vtest::vdbDifference(vtest::slurp(dir / "env/cloud_0001.vdb"), vtest::slurp(dir / "openvdb/cloud_0001.vdb")), "");
+    EXPECT_NE(r.err.find("VOXNOISE_DEBUG: 'zip' is not a debugging switch"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("'openvdb-writer' is not"), std::string::npos) << r.err;
     r = vntest::run("cloud " + scenePath + " -o " + (dir / "bad") + " --frames 1 --vdb-writer zip", dir);
     EXPECT_EQ(r.code, 2);
 }

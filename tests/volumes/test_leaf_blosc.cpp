@@ -67,17 +67,17 @@ void expectSameBytes(const std::vector<float>& v, const std::string& what)
 
 }  // namespace
 
-TEST(LeafBlosc, FramedHereOnTheVerifiedBuild)
+TEST(LeafBlosc, FramedHereWhereTheBuildHasTheFastBackEnd)
 {
-    // Debian 12 has Blosc 1.21.3 and LZ4 1.9.4 with liblz4.a (scripts/setup.sh installs liblz4-dev):
-    // there the frame must be active, or this suite would test only the fallback; only a build
-    // with -DVOXNOISE_LEAF_BLOSC=OFF leaves every leaf to Blosc.
-#if VOXNOISE_EXPECT_LEAF_BLOSC
+    // VOXNOISE_FAST_IO: what volumes/CMakeLists.txt compiled, after it found the versions. Where it
+    // did, the libraries this test runs with are those versions (one Debian 12 build), so the frame
+    // must be active, or the suite would test only the fallback; where it did not, it is off.
+#if VOXNOISE_FAST_IO
     EXPECT_TRUE(volumes::bloscLeafFramedHere())
         << "Blosc " << blosc_get_version_string()
-        << ": the leaf frame is off (another Blosc or LZ4, no liblz4.a, or its first-use check failed)";
+        << ": the fast back-end is compiled, yet the leaf frame is off (another Blosc or LZ4 at run time, or its first-use check failed)";
 #else
-    EXPECT_FALSE(volumes::bloscLeafFramedHere()) << "built with VOXNOISE_LEAF_BLOSC=OFF, yet the frame is on";
+    EXPECT_FALSE(volumes::bloscLeafFramedHere()) << "built without the fast back-end, yet the leaf frame is on";
 #endif
 }
 

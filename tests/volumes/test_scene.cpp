@@ -181,7 +181,7 @@ TEST(SceneCli, BadScenesAreRejectedBeforeAnyWorkWithPathLineAndWhatIsAllowed)
 
 // The budget follows the streamed bound.  At voxel 0.01 the default cloud
 // needs up to 143 MiB streamed and 589 MiB not (peak RSS 82 and 101 MB): a 300 MiB budget runs
-// a streamed frame and refuses an unstreamed one (VOXNOISE_STREAM=0), leaving no folder.
+// a streamed frame and refuses an unstreamed one (VOXNOISE_DEBUG=no-stream), leaving no folder.
 TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
 {
     vntest::TempDir dir;
@@ -206,10 +206,10 @@ TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
         EXPECT_EQ(r.code, 2) << r.err;
         EXPECT_NE(r.err.find("needs up to"), std::string::npos) << r.err;
     }
-    ::setenv("VOXNOISE_STREAM", "0", 1);
+    ::setenv("VOXNOISE_DEBUG", "no-stream", 1);
     const std::string out2 = dir / "new/out";
     const auto refused = vntest::run("cloud " + scene + " -o " + out2 + " --frames 1 --threads 2 --max-memory 300M", dir);
-    ::unsetenv("VOXNOISE_STREAM");
+    ::unsetenv("VOXNOISE_DEBUG");
     EXPECT_EQ(refused.code, 2) << refused.err;
     char need[64];
     std::snprintf(need, sizeof need, "needs up to %.1f MiB", double(whole.bytes) / (1024.0 * 1024.0));

@@ -122,7 +122,7 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
     }
 }
 
-#if VOXNOISE_FAST_VDB_WRITER
+#if VOXNOISE_FAST_IO
 TEST(Serialize, GatherActiveGivesTheValuesOfTheOnBitsInOrder)
 {
     // Both paths (AVX-512's compress where the CPU has it, and the portable loop) against the

@@ -1,6 +1,6 @@
 /// @file test_writer.cpp  FrameSequenceWriter: frames filled while the previous file is written.
 #include "volumes_test_util.h"
-#include "vdb_serialize.h"  // VOXNOISE_FAST_VDB_WRITER (volumes/src, as for test_serialize.cpp)
+#include "vdb_serialize.h"  // VOXNOISE_FAST_IO (volumes/src, as for test_serialize.cpp)
 
 #include <voxnoise/noise/batch.h>
 #include <voxnoise/volumes/fill.h>
@@ -330,7 +330,7 @@ TEST(Writer, FastWriterOnlyForTheVerifiedOpenVdb)
 {
     const bool verified = OPENVDB_LIBRARY_MAJOR_VERSION_NUMBER == 10 && OPENVDB_LIBRARY_MINOR_VERSION_NUMBER == 0 &&
                           OPENVDB_ABI_VERSION_NUMBER == 10 && openvdb::OPENVDB_FILE_VERSION == 224;
-    EXPECT_EQ(volumes::fastVdbWriterAvailable(), verified && VOXNOISE_FAST_VDB_WRITER);
+    EXPECT_EQ(volumes::fastVdbWriterAvailable(), verified && VOXNOISE_FAST_IO);
     EXPECT_EQ(volumes::parseVdbWriter("openvdb"), volumes::VdbWriter::OpenVdb);
     EXPECT_THROW(volumes::parseVdbWriter("Fast"), std::invalid_argument);
     if (!volumes::fastVdbWriterAvailable()) {

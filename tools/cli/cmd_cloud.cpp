@@ -115,16 +115,15 @@ private:
     std::chrono::steady_clock::time_point mStart = std::chrono::steady_clock::now();
 };
 
-/// --vdb-writer, else VOXNOISE_VDB_WRITER: who writes the .vdb bytes (fill.h, VdbWriter).
+/// --vdb-writer: who writes the .vdb bytes (fill.h, VdbWriter); unset, the default (VOXNOISE_DEBUG's
+/// openvdb-writer, else fast where built).
 void chooseVdbWriter(const std::string& option)
 {
-    const char* env = std::getenv("VOXNOISE_VDB_WRITER");
-    const std::string text = !option.empty() ? option : env ? env : "";
-    if (text.empty()) return;
+    if (option.empty()) return;
     try {
-        volumes::setVdbWriter(volumes::parseVdbWriter(text));
+        volumes::setVdbWriter(volumes::parseVdbWriter(option));
     } catch (const std::invalid_argument& e) {
-        throw UsageError(std::string(option.empty() ? "VOXNOISE_VDB_WRITER" : "--vdb-writer") + ": " + e.what());
+        throw UsageError(std::string("--vdb-writer: ") + e.what());
     }
 }
 
@@ -207,7 +206,7 @@ CommandSetup cloudCommand()
         sub.add_option("--vdb-writer", o->vdbWriter,
                        "Who writes the .vdb bytes: fast (the project's own serialiser, built only for the OpenVDB 10.0 it is "
                        "verified against; the default there) or openvdb (openvdb::io::File); the same bytes but the header's "
-                       "UUID. Default: $VOXNOISE_VDB_WRITER, else fast where built")
+                       "UUID. Default: fast where built")
             ->check(CLI::IsMember({"fast", "openvdb"}));
         sub.add_option("--tile", o->tile,
                        "I/N: fill only spatial tile I of N (runs of leaves cut by estimated work) into NAME.tileIIII-of-NNNN.vdb; "
@@ -223,9 +222,8 @@ CommandSetup cloudCommand()
                    "active voxel, or whose octaves the band limit drops, are reported with a warning on stderr (also\n"
                    "with --quiet).\n"
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
-                   "Environment: VOXNOISE_VDB_WRITER=openvdb|fast, as --vdb-writer; VOXNOISE_DIRECT_IO=0: the frames'\n"
-                   "files through the page cache (default: 4 MiB blocks with O_DIRECT where the file system takes it);\n"
-                   "VOXNOISE_STREAM=0: a one-grid frame written after its fill, not streamed while it is filled.\n"
+                   "Environment: VOXNOISE_DEBUG=no-stream,no-direct-io,openvdb-writer (any of them): frames written after\n"
+                   "their fill, not streamed; files through the page cache, not O_DIRECT; io::File writes the bytes.\n"
                    "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options, a folder of\n"
                    "another scene's frames, a folder in use by another run).");
         return [o]() -> int { return runCloud(*o); };

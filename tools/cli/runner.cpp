@@ -3,6 +3,7 @@
 
 #include <voxnoise/io/atomic_file.h>
 #include <voxnoise/io/error.h>
+#include <voxnoise/noise/debug.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -158,6 +159,9 @@ int runCommandLine(const Program& program, const std::vector<Command>& table, in
 {
     static const bool kCleanupInstalled = (io::installInterruptCleanup(), true);
     (void)kCleanupInstalled;
+    for (const std::string& w : noise::unknownDebugWords())
+        std::cerr << program.exe << ": VOXNOISE_DEBUG: '" << w
+                  << "' is not a debugging switch (no-stream, no-direct-io, openvdb-writer, read-in-process, simd=LEVEL); ignored\n";
 
     // Forwarded commands run a sibling executable with argv[0] "voxnoise": point to what the user
     // ran, in the usage lines of --help too.

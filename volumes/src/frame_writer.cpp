@@ -4,6 +4,7 @@
 #include "vdb_serialize.h"
 
 #include <voxnoise/io/atomic_file.h>
+#include <voxnoise/noise/debug.h>
 #include <voxnoise/io/error.h>
 #include <voxnoise/version.h>
 
@@ -35,19 +36,15 @@ bool leavesSerialisedInFill(const Scene& s) { return !s.half && leafBytesAhead(f
 
 bool streamable(const Scene& s)
 {
-    const char* v = std::getenv("VOXNOISE_STREAM");
-    if (v && std::string(v) == "0") return false;
+    if (noise::debugSwitch("no-stream")) return false;
     return leavesSerialisedInFill(s) && !s.temperature && !s.velocity;
 }
 
-/// A frame at voxel 0.005 (290 MiB) writes in about half the time
-/// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Writing the file").
+/// Part of the fast back-end (VOXNOISE_FAST_IO): the 0.005 frame takes 24% less CPU with them
+/// (docs/PERFORMANCE.md, "Speed paths").
 bool directWrites()
 {
-    static const bool on = [] {
-        const char* v = std::getenv("VOXNOISE_DIRECT_IO");
-        return !(v && std::string(v) == "0");
-    }();
+    static const bool on = VOXNOISE_FAST_IO && !noise::debugSwitch("no-direct-io");
     return on;
 }
 

@@ -25,12 +25,12 @@ bool leavesSerialisedInFill(const Scene& s);
 
 /// Whether the frame's leaves go to the file as they are made (FrameFileSink with a file): one
 /// float grid whose leaves the fill serialises (no temperature, no velocity), unless
-/// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
+/// VOXNOISE_DEBUG=no-stream; and then only where the file system can put the file's head in front
 /// (AtomicFile::enablePrepend).
 bool streamable(const Scene& s);
 
-/// Whether a frame's file goes to the disk with O_DIRECT (AtomicFile::preferDirectWrites): yes,
-/// unless VOXNOISE_DIRECT_IO=0.
+/// Whether a frame's file goes to the disk with O_DIRECT (AtomicFile::preferDirectWrites): yes
+/// where the fast back-end is built (VOXNOISE_FAST_IO), unless VOXNOISE_DEBUG=no-direct-io.
 bool directWrites();
 
 /// The sink of a frame's leaves for its file: where the writer takes leaf bytes made ahead

@@ -28,6 +28,7 @@
 ///   (another thread is inside TBB), the read is done in process, after the structural check.
 /// - Every message OpenVDB gives is cut to one printable line of at most 240 characters.
 #include <voxnoise/volumes/grid_io.h>
+#include <voxnoise/noise/debug.h>
 
 #include "grid_read.h"
 
@@ -649,11 +650,8 @@ std::string runIsolated(const std::string& path, uint64_t fileBytes, const std::
 {
     initOpenVdb();
     // For measuring what the child protects against, and for fuzzing OpenVDB itself (a fuzzer
-    // sees no coverage or crash of a child): VOXNOISE_GRID_READ_IN_PROCESS=1 reads here.
-    static const bool inProcess = [] {
-        const char* v = std::getenv("VOXNOISE_GRID_READ_IN_PROCESS");
-        return v && *v && std::string(v) != "0";
-    }();
+    // sees no coverage or crash of a child): VOXNOISE_DEBUG=read-in-process reads here.
+    static const bool inProcess = noise::debugSwitch("read-in-process");
     if (inProcess) return work();
     // A fork while another thread runs TBB could leave its lock held in the child: read here.
     if (!quiesceTbb()) return work();

@@ -40,7 +40,7 @@
 #include <emmintrin.h>
 #endif
 
-#if VOXNOISE_LEAF_BLOSC
+#if VOXNOISE_FAST_IO
 #define LZ4_STATIC_LINKING_ONLY  // LZ4_compress_fast_extState_fastReset: liblz4.a (the static library) only
 #include <lz4.h>
 #endif
@@ -54,7 +54,7 @@ int bloscLeafByLibrary(const float* values, size_t n, char* out)
                               BLOSC_LZ4_COMPNAME, nbytes, 1);
 }
 
-#if !VOXNOISE_LEAF_BLOSC
+#if !VOXNOISE_FAST_IO
 
 int bloscLeaf(const float* values, size_t n, char* out) { return bloscLeafByLibrary(values, n, out); }
 bool bloscLeafFramedHere() { return false; }
@@ -236,6 +236,6 @@ int bloscLeaf(const float* values, size_t n, char* out)
     return frameHere(values, n, out, threadState());
 }
 
-#endif  // VOXNOISE_LEAF_BLOSC
+#endif  // VOXNOISE_FAST_IO
 
 }  // namespace voxnoise::volumes

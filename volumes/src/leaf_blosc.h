@@ -7,7 +7,7 @@
 /// scratch block and reads the environment every call. bloscLeaf writes the same bytes with one
 /// LZ4 state per thread, reset the cheap way (LZ4_compress_fast_extState_fastReset), and the Blosc
 /// 1.x frame written here. It is compiled only for the Blosc and LZ4 it was verified against
-/// (Debian 12: Blosc 1.21.3, LZ4 1.9.4; VOXNOISE_LEAF_BLOSC), checks itself against the library
+/// (Debian 12: Blosc 1.21.3, LZ4 1.9.4; VOXNOISE_FAST_IO), checks itself against the library
 /// on first use, and otherwise calls the library (bloscLeafByLibrary).
 #pragma once
 

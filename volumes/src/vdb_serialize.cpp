@@ -8,11 +8,13 @@
 /// stores only its active values (every cloud leaf), by OpenVDB's io::writeCompressedValues
 /// otherwise, leaf by leaf as LeafNode::writeBuffers does, only in parallel.
 /// tests/volumes/test_writer.cpp and test_serialize.cpp check the bytes against io::Archive's.
-/// All of that is compiled only for the OpenVDB it was verified against (VOXNOISE_FAST_VDB_WRITER,
-/// vdb_serialize.h); otherwise, and with VOXNOISE_VDB_WRITER=openvdb, io::File writes the bytes.
+/// All of that is compiled only for the OpenVDB it was verified against (VOXNOISE_FAST_IO,
+/// vdb_serialize.h); otherwise, and with VOXNOISE_DEBUG=openvdb-writer, io::File writes the bytes.
 #include "vdb_serialize.h"
 
 #include "leaf_blosc.h"
+
+#include <voxnoise/noise/debug.h>
 
 #include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>
@@ -130,7 +132,7 @@ private:
     size_t mPos = 0, mBase = 0;
 };
 
-#if VOXNOISE_FAST_VDB_WRITER
+#if VOXNOISE_FAST_IO
 // ---- the fast writer: OpenVDB 10.0's layout, through Archive's protected API ----
 
 /// Bytes io::writeCompressedValues writes before the value data for a leaf whose mask-compression
@@ -498,10 +500,10 @@ private:
     const PrecomputedLeaves* mPre;
     mutable size_t mPadAt = 0;  ///< where the head padding's value goes (0: no padding)
 };
-#endif  // VOXNOISE_FAST_VDB_WRITER
+#endif  // VOXNOISE_FAST_IO
 
 /// The file format the fast writer was checked against (OpenVDB 10.0: 224).
-constexpr bool kFastWriterVerified = VOXNOISE_FAST_VDB_WRITER && openvdb::OPENVDB_FILE_VERSION == 224;
+constexpr bool kFastWriterVerified = VOXNOISE_FAST_IO && openvdb::OPENVDB_FILE_VERSION == 224;
 
 constexpr int kUnset = -1;
 std::atomic<int> gWriter{kUnset};  ///< a VdbWriter, or kUnset until chosen
@@ -568,7 +570,7 @@ void Bytes::reserve(size_t n)
 
 bool leafBytesAhead(uint32_t compression)
 {
-#if VOXNOISE_FAST_VDB_WRITER
+#if VOXNOISE_FAST_IO
     return kFastWriterVerified && vdbWriter() == VdbWriter::Fast && shortPathFlags(compression);
 #else
     (void)compression;
@@ -576,7 +578,7 @@ bool leafBytesAhead(uint32_t compression)
 #endif
 }
 
-#if VOXNOISE_FAST_VDB_WRITER
+#if VOXNOISE_FAST_IO
 namespace {
 
 /// The values of @a v at the mask's on bits, in index order, into @a out; returns their count.
@@ -633,7 +635,7 @@ size_t gatherActive(const uint64_t* mask, const float* v, float* out, bool porta
 
 size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t compression, char* buf)
 {
-#if !VOXNOISE_FAST_VDB_WRITER
+#if !VOXNOISE_FAST_IO
     (void)mask, (void)v, (void)compression, (void)buf;
     throw std::logic_error("serializeActiveValues: no fast writer in this build");
 #else
@@ -672,7 +674,7 @@ size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t comp
 
 bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
 {
-#if !VOXNOISE_FAST_VDB_WRITER
+#if !VOXNOISE_FAST_IO
     (void)leaf, (void)background, (void)compression, (void)out;
     return false;
 #else
@@ -710,7 +712,7 @@ void serializeInto(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const
         if (sink && scratch.file.size() > 0) (*sink)(scratch.file.data(), scratch.file.size());
         return;
     }
-#if VOXNOISE_FAST_VDB_WRITER
+#if VOXNOISE_FAST_IO
     // Archive::write renames duplicate or empty grid names and writes a grid that shares another's
     // tree as an instance; those cases (never a cloud's) keep Archive's own code.
     std::set<std::string> names;
@@ -769,15 +771,8 @@ VdbWriter vdbWriter()
 {
     int w = gWriter.load();
     if (w == kUnset) {
-        // VOXNOISE_VDB_WRITER=openvdb (or fast); unset, empty or not valid here: the fast writer
-        // where this build has it (the command line checks the variable and says what is wrong).
-        VdbWriter chosen = fastVdbWriterAvailable() ? VdbWriter::Fast : VdbWriter::OpenVdb;
-        if (const char* env = std::getenv("VOXNOISE_VDB_WRITER"); env && *env) {
-            try {
-                chosen = parseVdbWriter(env);
-            } catch (const std::invalid_argument&) {
-            }
-        }
+        // VOXNOISE_DEBUG=openvdb-writer, else the fast writer where this build has it.
+        const VdbWriter chosen = fastVdbWriterAvailable() && !noise::debugSwitch("openvdb-writer") ? VdbWriter::Fast : VdbWriter::OpenVdb;
         w = int(chosen);
         int expected = kUnset;
         if (!gWriter.compare_exchange_strong(expected, w)) w = expected;

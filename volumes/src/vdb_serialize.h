@@ -11,16 +11,15 @@
 #include <openvdb/version.h>
 
 /// The project's own serialiser reproduces io::Archive's bytes through Archive's protected API and
-/// the layout of OpenVDB 10.0's io/Archive.cc and io/Compression.cc: it is compiled only for the
-/// OpenVDB it was verified against (Debian 12's 10.0.1, ABI 10, file format 224; the format is
-/// checked again in the .cpp). Any other OpenVDB, or -DVOXNOISE_FAST_VDB_WRITER=0, writes every
-/// file through openvdb::io::File.
-#ifndef VOXNOISE_FAST_VDB_WRITER
-#if OPENVDB_LIBRARY_MAJOR_VERSION_NUMBER == 10 && OPENVDB_LIBRARY_MINOR_VERSION_NUMBER == 0 && OPENVDB_ABI_VERSION_NUMBER == 10
-#define VOXNOISE_FAST_VDB_WRITER 1
-#else
-#define VOXNOISE_FAST_VDB_WRITER 0
+/// the layout of OpenVDB 10.0's io/Archive.cc and io/Compression.cc: it is part of the fast writing
+/// back-end (VOXNOISE_FAST_IO, volumes/CMakeLists.txt), compiled only for the OpenVDB it was verified
+/// against (Debian 12's 10.0.1, ABI 10, file format 224; the format is checked again in the .cpp).
+/// Without it openvdb::io::File writes every file.
+#ifndef VOXNOISE_FAST_IO
+#error "VOXNOISE_FAST_IO (0 or 1) comes from volumes/CMakeLists.txt"
 #endif
+#if VOXNOISE_FAST_IO && !(OPENVDB_LIBRARY_MAJOR_VERSION_NUMBER == 10 && OPENVDB_LIBRARY_MINOR_VERSION_NUMBER == 0 && OPENVDB_ABI_VERSION_NUMBER == 10)
+#error "the fast writing back-end is verified on OpenVDB 10.0 (ABI 10) only: configure with -DVOXNOISE_FAST_IO=OFF"
 #endif
 
 #include <cstdint>

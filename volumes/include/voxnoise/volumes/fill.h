@@ -76,7 +76,7 @@ MemoryEstimate estimateMemory(const Scene& scene, bool streamed = false, int thr
 
 /// Whether the frames of @a scene written into @a folder (which exists) are streamed to their
 /// files as they are filled: a frame of one grid whose leaves the fill serialises (density only,
-/// no half floats, the fast writer; VOXNOISE_STREAM=0 turns it off), on a file system that can
+/// no half floats, the fast writer; VOXNOISE_DEBUG=no-stream turns it off), on a file system that can
 /// put the file's head in front of its leaves (probed with a temporary file in @a folder, which
 /// is removed).
 bool framesStream(const Scene& scene, const std::string& folder);
@@ -100,8 +100,8 @@ FrameStats writeFrame(const Scene& scene, int frame, const std::string& file, co
 /// Who makes the bytes of every .vdb the project writes (cloud frames, merged tiles): both give
 /// openvdb::io::File's bytes but the header's random UUID.  Fast: the project's own serialiser
 /// (each leaf compressed once, in parallel), compiled only for the OpenVDB it was verified against
-/// (10.0); OpenVdb: io::File itself.  Default: Fast where this build has it, unless the environment
-/// variable VOXNOISE_VDB_WRITER is "openvdb".  Process-wide.
+/// (10.0) as part of the fast back-end (VOXNOISE_FAST_IO); OpenVdb: io::File itself.  Default:
+/// Fast where this build has it, unless VOXNOISE_DEBUG holds openvdb-writer.  Process-wide.
 enum class VdbWriter { Fast, OpenVdb };
 bool fastVdbWriterAvailable();
 VdbWriter vdbWriter();

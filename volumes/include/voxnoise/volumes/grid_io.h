@@ -13,7 +13,7 @@
 /// 10 would read with garbage lengths (hangs of minutes, gigabytes of allocation, gigabytes of error
 /// text); what OpenVDB then reads runs in a forked child process with its output muted and its
 /// memory and time bounded, because damaged leaf data still makes OpenVDB 10 segfault or abort on
-/// an assertion.  VOXNOISE_GRID_READ_IN_PROCESS=1 reads in this process instead (for fuzzing
+/// an assertion.  VOXNOISE_DEBUG=read-in-process reads in this process instead (for fuzzing
 /// OpenVDB itself and for measuring what the child protects against).  Public types hold no
 /// OpenVDB type.
 #pragma once
