@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <vector>
 
+#include <sys/resource.h>
+
 using namespace voxnoise::volumes;
 
 TEST(Scene, DefaultIsAnAnimatedCumulusOf48Frames)
@@ -182,17 +184,36 @@ TEST(SceneCli, BadScenesAreRejectedBeforeAnyWorkWithPathLineAndWhatIsAllowed)
 // The budget follows the streamed bound.  At voxel 0.01 the default cloud
 // needs up to 143 MiB streamed and 589 MiB not (peak RSS 82 and 101 MB): a 300 MiB budget runs
 // a streamed frame and refuses an unstreamed one (VOXNOISE_DEBUG=no-stream), leaving no folder.
+// A build without the fast back-end (VOXNOISE_FAST_IO) streams nothing: there its one bound (io::File
+// holds the whole file) is refused at 300 MiB and holds a frame's peak RSS.
 TEST(SceneCli, TheMemoryBudgetFollowsTheStreamedBound)
 {
     vntest::TempDir dir;
     const std::string scene = dir.write("s.json", "{\"domain\": {\"voxelSize\": 0.01}}");
     const Scene s = parseScene("{\"domain\": {\"voxelSize\": 0.01}}", "s.json");
     const MemoryEstimate streamed = estimateMemory(s, true, 2), whole = estimateMemory(s, false, 2);
-    EXPECT_TRUE(streamed.streamed);
     EXPECT_FALSE(whole.streamed);
     EXPECT_EQ(streamed.leaves, whole.leaves);
-    EXPECT_LT(streamed.bytes, 300u << 20);
     EXPECT_GT(whole.bytes, 300u << 20);
+    if (!fastVdbWriterAvailable()) {
+        EXPECT_FALSE(streamed.streamed);
+        EXPECT_EQ(streamed.bytes, whole.bytes);
+        const std::string out = dir / "out";
+        const auto refused = vntest::run("cloud " + scene + " -o " + out + " --frames 1 --threads 2 --max-memory 300M", dir);
+        EXPECT_EQ(refused.code, 2) << refused.err;
+        EXPECT_EQ(refused.err.find("ext4"), std::string::npos) << refused.err;  // no folder streams in this build
+        EXPECT_FALSE(std::filesystem::exists(out));
+        const auto r = vntest::run("cloud " + scene + " -o " + out + " --frames 1 --threads 2 --max-memory " +
+                                       std::to_string(whole.bytes / (1u << 20) + 1) + "M",
+                                   dir);
+        EXPECT_EQ(r.code, 0) << r.err;
+        struct rusage ru {};
+        ASSERT_EQ(::getrusage(RUSAGE_CHILDREN, &ru), 0);
+        EXPECT_LE(uint64_t(ru.ru_maxrss) * 1024u, whole.bytes) << "a frame's peak RSS above its bound";
+        return;
+    }
+    EXPECT_TRUE(streamed.streamed);
+    EXPECT_LT(streamed.bytes, 300u << 20);
     std::filesystem::create_directories(dir / "probe");
     const bool streams = framesStream(s, dir / "probe");
     EXPECT_TRUE(std::filesystem::is_empty(dir / "probe")) << "the probe's temporary is left";

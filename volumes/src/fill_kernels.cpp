@@ -213,7 +213,7 @@ unsigned addPiece512(const PieceAdd& p, const float* v) { return addPiece(p, v);
 #endif
 
 /// Whether the fill adds the octaves with addPiece512: an AVX-512 CPU, and the noise's batch
-/// target an AVX-512 one (so VOXNOISE_SIMD=avx2 or setBatchTarget runs the portable add too).
+/// target an AVX-512 one (so VOXNOISE_DEBUG=simd=AVX2 or setBatchTarget runs the portable add too).
 bool useAddPiece512()
 {
 #ifdef VOXNOISE_FILL_AVX512

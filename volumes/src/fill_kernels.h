@@ -45,7 +45,7 @@ unsigned addPiece(const PieceAdd& p, const float* v);
 unsigned addPiece512(const PieceAdd& p, const float* v);
 
 /// Whether the fill adds the octaves with addPiece512: an AVX-512 CPU, and the noise's batch
-/// target an AVX-512 one (so VOXNOISE_SIMD=avx2 or setBatchTarget runs the portable add too).
+/// target an AVX-512 one (so VOXNOISE_DEBUG=simd=AVX2 or setBatchTarget runs the portable add too).
 bool useAddPiece512();
 
 /// alive[v] = 1 where voxel v of a leaf is in a slice of @a slices, inside the domain (@a in null:

@@ -45,6 +45,7 @@
 
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace voxnoise::volumes {
@@ -533,6 +534,11 @@ void writeThroughOpenVdb(Bytes& out, const openvdb::GridCPtrVec& grids, const op
     file.write(grids, meta);
     const off_t size = ::lseek(fd, 0, SEEK_END);
     if (size < 0) throw std::runtime_error(std::string("reading back OpenVDB's bytes: ") + std::strerror(errno));
+    // The memory file counts against the file size limit, and io::File does not check its stream:
+    // bytes cut at the limit (SIGXFSZ ignored, EFBIG) would pass for the file.
+    struct rlimit rl;
+    if (::getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY && uint64_t(size) >= uint64_t(rl.rlim_cur))
+        throw std::runtime_error(std::string("the file reaches the file size limit (ulimit -f): ") + std::strerror(EFBIG));
     out.resize(size_t(size));
     size_t done = 0;
     while (done < out.size()) {

@@ -90,7 +90,7 @@ void evalPointsGrad(const Fractal& fractal, const double* pts, size_t n, double*
 
 /// The instruction set the batch kernels dispatched to on this CPU ("AVX-512-VBMI", "AVX-512",
 /// "AVX2", "SSE2", or "scalar" where no kernel is built).  Chosen once from the CPU (AVX-512 needs
-/// F, BW, DQ and VL; AVX-512-VBMI also VBMI), unless the environment variable VOXNOISE_SIMD names a lower one that the CPU runs.
+/// F, BW, DQ and VL; AVX-512-VBMI also VBMI), unless VOXNOISE_DEBUG (debug.h) names a lower one that the CPU runs (simd=LEVEL).
 const char* batchTarget();
 /// The targets this CPU can run, best first, always ending with "scalar" (the point evaluator).
 std::vector<std::string> batchTargets();
