@@ -61,6 +61,7 @@ extern "C" void onInterruptSignal(int sig)
 /// Direct writes: whole blocks of kStage bytes at offsets that are multiples of kStage, from a
 /// buffer aligned to kStageAlign (O_DIRECT wants the logical block size, 512 or 4096, for all three).
 constexpr size_t kStage = size_t(4) << 20, kStageAlign = 4096;
+constexpr size_t kScratchBuffer = size_t(1) << 20;  ///< ScratchFile's writes
 
 std::string folderOf(const std::string& path)
 {
@@ -296,6 +297,81 @@ void AtomicFile::write(const void* data, size_t n)
         n -= k;
         if (mStaged == kStage) flushStage();
     }
+}
+
+void AtomicFile::append(ScratchFile& from)
+{
+    if (mDone) throw IoError(fileMessage(mPath, "write after the file was finished"));
+    from.flush();
+    if (mStage) {  // what is staged first, and the page cache from here (the offset is unaligned after)
+        if (mDirect) endDirect();
+        if (mStaged > 0) flushStage();
+    }
+    off_t at = 0;
+    const off_t n = off_t(from.size());
+    while (at < n) {
+        ssize_t w = -1;
+#if defined(__linux__)
+        w = ::copy_file_range(from.mFd, &at, mFd, nullptr, size_t(n - at), 0);
+        if (w < 0 && errno == EINTR) continue;
+        if (w > 0) continue;
+        if (w == 0) fail("cannot copy the scratch file's bytes (it ended early)", 0);
+        if (errno != EXDEV && errno != ENOSYS && errno != EINVAL && errno != EOPNOTSUPP) fail("cannot write", errno);
+#endif
+        // No copy_file_range here: read and write.
+        char buf[1 << 16];
+        const ssize_t r = ::pread(from.mFd, buf, std::min(sizeof buf, size_t(n - at)), at);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) fail("cannot read back the scratch file", r < 0 ? errno : EIO);
+        writeAll(buf, size_t(r));
+        at += r;
+    }
+    mSize += size_t(n);
+}
+
+ScratchFile::ScratchFile(const std::string& target) : mTarget(target), mBuffer(new char[kScratchBuffer])
+{
+    const std::string folder = folderOf(target);
+#if defined(__linux__) && defined(O_TMPFILE)
+    mFd = ::open(folder.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+#endif
+    if (mFd < 0) {  // no O_TMPFILE on this file system: a name, removed at once
+        std::string name = (std::filesystem::path(folder) / ".voxnoise-scratch-XXXXXX").string();
+        mFd = ::mkstemp(name.data());
+        if (mFd >= 0) ::unlink(name.c_str());
+    }
+    if (mFd < 0) throw IoError(fileMessage(target, "cannot make a scratch file in '" + folder + "'", errno));
+}
+
+ScratchFile::~ScratchFile()
+{
+    if (mFd >= 0) ::close(mFd);
+}
+
+void ScratchFile::write(const void* data, size_t n)
+{
+    const char* p = static_cast<const char*>(data);
+    while (n > 0) {
+        const size_t k = std::min(n, kScratchBuffer - mBuffered);
+        std::memcpy(mBuffer.get() + mBuffered, p, k);
+        mBuffered += k;
+        mSize += k;
+        p += k;
+        n -= k;
+        if (mBuffered == kScratchBuffer) flush();
+    }
+}
+
+void ScratchFile::flush()
+{
+    size_t done = 0;
+    while (done < mBuffered) {
+        const ssize_t w = ::write(mFd, mBuffer.get() + done, mBuffered - done);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) throw IoError(fileMessage(mTarget, "cannot write its scratch file", w < 0 ? errno : ENOSPC));
+        done += size_t(w);
+    }
+    mBuffered = 0;
 }
 
 void AtomicFile::commit(bool allowEmpty)

@@ -86,6 +86,38 @@ TEST(AtomicFile, CommitWritesTheWholeFileAndLeavesNoTemporary)
     EXPECT_EQ(d.names(), std::vector<std::string>{"a.txt"});
 }
 
+// A scratch file's bytes appended (in the middle of staged writes, direct or not, and after a
+// prepend): the file holds every byte in order, and the scratch file leaves no name in the folder.
+TEST(AtomicFile, AppendedScratchFilesLandInOrderAndLeaveNothing)
+{
+    Dir d;
+    for (const bool direct : {false, true}) {
+        SCOPED_TRACE(direct);
+        std::string part(3 << 20, 'a'), want;
+        for (size_t i = 0; i < part.size(); ++i) part[i] = char('a' + i % 23);
+        {
+            ScratchFile one(d / "a.bin"), two(d / "a.bin");
+            one.write(part.data(), part.size());
+            two.write("second", 6);
+            EXPECT_EQ(one.size(), part.size());
+            AtomicFile f(d / "a.bin");
+            const bool prepends = f.enablePrepend();
+            if (direct) f.preferDirectWrites();
+            f.write(std::string(5 << 20, 'x'));
+            if (prepends) f.prepend(std::string(4096, 'h').data(), 4096);
+            f.append(one);
+            f.write("-");
+            f.append(two);
+            EXPECT_EQ(f.size(), (prepends ? 4096u : 0u) + (5u << 20) + part.size() + 7u);
+            f.commit();
+            want = (prepends ? std::string(4096, 'h') : std::string()) + std::string(5 << 20, 'x') + part + "-second";
+        }
+        EXPECT_TRUE(slurp(d / "a.bin") == want) << "the content differs";
+        EXPECT_EQ(d.names(), std::vector<std::string>{"a.bin"});
+    }
+    EXPECT_THROW(ScratchFile(d / "missing/a.bin"), IoError);
+}
+
 TEST(AtomicFile, ReplacesAnOldFileOnlyAtCommit)
 {
     Dir d;

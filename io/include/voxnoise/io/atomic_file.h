@@ -11,9 +11,12 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 
 namespace voxnoise::io {
+
+class ScratchFile;
 
 class AtomicFile {
 public:
@@ -52,6 +55,10 @@ public:
     /// Appends @a n bytes; throws IoError (and removes the temporary) on a short or failed write.
     void write(const void* data, size_t n);
     void write(const std::string& text) { write(text.data(), text.size()); }
+    /// Appends every byte of @a from (copy_file_range where the kernel has it: no copy through
+    /// this process, none at all where the file system shares extents); writes after it go
+    /// through the page cache.  Throws IoError as write() does.
+    void append(ScratchFile& from);
 
     /// Flush, fsync, close, rename over the target, fsync the folder.  Throws IoError (and removes
     /// the temporary) when any of them fails, or when the file is empty and @a allowEmpty is false.
@@ -80,6 +87,31 @@ private:
     int mSlot = -1;  ///< index in the interrupt-cleanup table
     size_t mSize = 0;
     bool mDone = false;
+};
+
+/// A file without a name in a folder (O_TMPFILE, or a name removed at once), written in order and
+/// then appended to an AtomicFile on the same file system: the bytes of a part of a file that are
+/// made before the part in front of them.  It goes with the object, also on a crash or a signal.
+class ScratchFile {
+public:
+    /// In the folder of @a target (named in the errors); throws IoError when it cannot be made.
+    explicit ScratchFile(const std::string& target);
+    ~ScratchFile();
+    ScratchFile(const ScratchFile&) = delete;
+    ScratchFile& operator=(const ScratchFile&) = delete;
+
+    /// Appends @a n bytes (gathered into 1 MiB writes); throws IoError on a failed write.
+    void write(const void* data, size_t n);
+    /// Bytes written so far.
+    size_t size() const { return mSize; }
+
+private:
+    friend class AtomicFile;
+    void flush();
+    std::string mTarget;
+    std::unique_ptr<char[]> mBuffer;
+    size_t mBuffered = 0, mSize = 0;
+    int mFd = -1;
 };
 
 /// Writes @a n bytes to @a path through an AtomicFile.
