@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """cloud_compare.py [--unpad] A B: the .vdb files under A and B are byte for byte equal but the header's UUID
 (36 bytes at offset 21: magic 8, file version 4, library version 4 + 4, has-offsets 1).  --unpad: the
-head padding entry (zz_block_padding) taken out of each file first, so that a set
-from before it compares with one after."""
+head padding entry (zz_block_padding) taken out of each file first, so that files written with and
+without it compare."""
 import os
 import struct
 import sys
@@ -24,8 +24,9 @@ PAD = b'zz_block_padding'  # volumes/src/vdb_serialize.h kHeadPaddingName
 
 
 def unpadded(data):
-    """The file without its head padding entry (a one-grid frame since the streamed frames):
-    the file metadata's count one less, the entry gone, the grid's three stream offsets moved back."""
+    """The file without its head padding entry: the file metadata's count one less, the entry
+    gone, each grid's three stream offsets moved back (the descriptors follow one another: the
+    next one starts at the grid's end offset)."""
     at = 57  # magic, versions, has-offsets, UUID
     count = struct.unpack_from('<i', data, at)[0]
     p = at + 4
@@ -38,14 +39,15 @@ def unpadded(data):
             cut = p - start
             out = bytearray(data[:start] + data[p:])
             struct.pack_into('<i', out, at, count - 1)
+            grids = struct.unpack_from('<i', out, p - cut)[0]
             q = p - cut + 4  # after the grid count: the descriptor's three strings, then the offsets
-            if struct.unpack_from('<i', out, p - cut)[0] != 1:
-                return bytes(out)
-            for _ in range(3):
-                q += 4 + struct.unpack_from('<i', out, q)[0]
-            for k in range(3):
-                v = struct.unpack_from('<q', out, q + 8 * k)[0]
-                struct.pack_into('<q', out, q + 8 * k, v - cut)
+            for _ in range(grids):
+                for _ in range(3):
+                    q += 4 + struct.unpack_from('<i', out, q)[0]
+                for k in range(3):
+                    v = struct.unpack_from('<q', out, q + 8 * k)[0]
+                    struct.pack_into('<q', out, q + 8 * k, v - cut)
+                q = struct.unpack_from('<q', out, q + 16)[0]  # the end offset: the next descriptor
             return bytes(out)
     return data
 

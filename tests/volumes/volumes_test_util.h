@@ -68,7 +68,8 @@ inline VdbFile readVdb(const std::string& file)
 }
 
 /// Every active voxel of @a a has the same value active in @a b and the other way round.
-inline bool sameVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b, std::string* why = nullptr)
+template <class GridT>
+bool sameVoxels(const GridT& a, const GridT& b, std::string* why = nullptr)
 {
     if (a.activeVoxelCount() != b.activeVoxelCount()) {
         if (why) *why = "active counts " + std::to_string(a.activeVoxelCount()) + " vs " + std::to_string(b.activeVoxelCount());
@@ -77,7 +78,7 @@ inline bool sameVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b,
     auto acc = b.getConstAccessor();
     for (auto it = a.cbeginValueOn(); it; ++it) {
         for (auto c = it.getBoundingBox().begin(); c; ++c) {
-            float v = 0;
+            typename GridT::ValueType v = openvdb::zeroVal<typename GridT::ValueType>();
             if (!acc.probeValue(*c, v) || v != *it) {
                 if (why) {
                     std::ostringstream s;
