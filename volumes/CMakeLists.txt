@@ -27,6 +27,7 @@ add_library(voxnoise_volumes STATIC
   src/fill_kernels.cpp
   src/fill.cpp
   src/frame_grids.cpp
+  src/grids.cpp
   src/frame_writer.cpp
   src/look_stats.cpp
   src/light.cpp

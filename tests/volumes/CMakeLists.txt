@@ -5,7 +5,7 @@ find_package(OpenVDB REQUIRED)
 voxnoise_add_test(test_volumes LABEL volumes
   SOURCES test_scene.cpp test_cloud_cli.cpp test_density.cpp test_writer.cpp test_serialize.cpp test_displace.cpp
           test_transfer.cpp test_look.cpp test_light.cpp test_leaf_blosc.cpp test_run.cpp
-          test_grid_data.cpp
+          test_grid_data.cpp test_grids.cpp
   LIBS voxnoise::volumes voxnoise::noise OpenVDB::openvdb ${BLOSC_LIBRARY})
 target_include_directories(test_volumes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # LeafBlosc.FramedHereOnTheVerifiedBuild expects the leaf frame on unless it was built out.

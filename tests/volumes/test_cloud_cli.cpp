@@ -586,7 +586,8 @@ TEST(CloudCli, BothVdbWritersGiveTheSameFilesButTheUuid)
         std::string why;
         const auto fa = vntest::readVdb(a), fb = vntest::readVdb(b);
         EXPECT_TRUE(vntest::sameVoxels(*fa.density, *fb.density, &why)) << name << ": " << why;
-        EXPECT_EQ(vtest::vdbDifference(vtest::slurp(a), vtest::slurp(b)), "") << name;
+        // io::File writes the head padding entry empty, the fast writer to whole blocks.
+        EXPECT_EQ(vtest::vdbDifference(vtest::unpaddedVdb(vtest::slurp(a)), vtest::unpaddedVdb(vtest::slurp(b))), "") << name;
     }
     if (volumes::fastVdbWriterAvailable()) {
         EXPECT_EQ(vntest::run("cloud " + scenePath + " -o " + (dir / "fast") + " --frames 1 --vdb-writer fast", dir).code, 0);

@@ -74,6 +74,14 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
     auto vectors = openvdb::Vec3SGrid::create();
     vectors->setName("velocity");
     vectors->tree().setValueOn(openvdb::Coord(3, 4, 5), openvdb::Vec3s(1, 2, 3));
+    for (int l = 1; l <= 4; ++l) {  // inactive = background; all active; one other inactive value; two
+        auto* leaf = vectors->tree().touchLeaf(openvdb::Coord(8 * l, 0, 0));
+        for (openvdb::Index i = 0; i < 512; ++i) {
+            const openvdb::Vec3s v(0.001f * float(i), -0.5f * float(l), float((i * 7) % 13));
+            if (l == 2 || i % openvdb::Index(2 + l) == 0) leaf->setValueOn(i, v);
+            else leaf->setValueOff(i, l == 3 ? openvdb::Vec3s(1, 0, 0) : l == 4 ? openvdb::Vec3s(float(i % 2), 0, 0) : openvdb::Vec3s(0.0f));
+        }
+    }
 
     openvdb::MetaMap meta;
     meta.insertMeta("creator", openvdb::StringMetadata("test_serialize"));
@@ -103,15 +111,23 @@ TEST(Serialize, BytesOfArchiveForEveryMaskCaseAndCodec)
                         ++taken;
                     }
                 }
+                size_t vectorsTaken = 0;
+                for (auto leaf = vectors->tree().cbeginLeaf(); leaf; ++leaf, ++k2) {
+                    if (volumes::serializeLeaf(*leaf, vectors->background(), c, made[k2])) {
+                        pre.leaves.emplace(&*leaf, volumes::LeafBytes{made[k2].data(), made[k2].size()});
+                        ++vectorsTaken;
+                    }
+                }
                 if (!volumes::fastVdbWriterAvailable()) {
-                    EXPECT_EQ(taken, 0u);  // no fast writer built: serializeLeaf declines every leaf
+                    EXPECT_EQ(taken + vectorsTaken, 0u);  // no fast writer built: serializeLeaf declines every leaf
                 } else if ((c & io::COMPRESS_ACTIVE_MASK) && !(c & io::COMPRESS_ZIP)) {
                     EXPECT_EQ(taken, 3u);  // leaves 0 and 7 (inactive 0 and -0) and 4 (all active)
+                    EXPECT_EQ(vectorsTaken, 3u);  // the single voxel's leaf, leaves 1 (inactive 0) and 2 (all active)
                 } else {
-                    EXPECT_EQ(taken, 0u);
+                    EXPECT_EQ(taken + vectorsTaken, 0u);
                 }
                 volumes::VdbScratch withPre;
-                volumes::serializeVdb(withPre, sets[k], meta, c, &pre);
+                volumes::serializeVdb(withPre, sets[k], meta, c, &pre);  // the vectors' made leaves too, in set 1
                 EXPECT_EQ(vtest::vdbDifference(ours, std::string(withPre.file.data(), withPre.file.size())), "");
 
                 // Written again into the same scratch (as each frame is): the same bytes.

@@ -310,7 +310,9 @@ TEST(Velocity, SameBytesForAnyThreadCount)
             setVdbWriter(VdbWriter::OpenVdb);
             writeFrame(s, 2, dir / "ov.vdb");
             setVdbWriter(saved);
-            EXPECT_EQ(vtest::vdbDifference(vntest::slurp(dir / "t1.vdb"), vntest::slurp(dir / "ov.vdb")), "");
+            // io::File writes the head padding entry empty, the fast writer to whole blocks.
+            EXPECT_EQ(vtest::vdbDifference(vtest::unpaddedVdb(vntest::slurp(dir / "t1.vdb")), vtest::unpaddedVdb(vntest::slurp(dir / "ov.vdb"))),
+                      "");
         }
     }
 }

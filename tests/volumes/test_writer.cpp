@@ -32,6 +32,7 @@ TEST(Writer, FilesHaveTheBytesOfOpenVdbsWriter)
         {"blosc", small},
         {"temperature, half", "{" + body + R"(, "outputs": {"temperature": true, "half": true}})"},
         {"codec none, temperature", "{" + body + R"(, "outputs": {"codec": "none", "temperature": true}})"},
+        {"temperature, velocity", "{" + body + R"(, "outputs": {"temperature": true}, "velocity": {"enabled": true}})"},
         {"default cumulus", "{}"},
     };
     for (const auto& [name, json] : cases) {
@@ -46,7 +47,7 @@ TEST(Writer, FilesHaveTheBytesOfOpenVdbsWriter)
         const openvdb::GridPtrVecPtr grids = in.getGrids();
         const openvdb::MetaMap::Ptr meta = in.getMetadata();
         in.close();
-        ASSERT_EQ(grids->size(), s.temperature ? 2u : 1u);
+        ASSERT_EQ(grids->size(), 1u + s.temperature + s.velocity);
         openvdb::io::File out(theirs);
         out.setCompression(s.codec == volumes::Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
                                                             : openvdb::io::COMPRESS_NONE);
@@ -270,6 +271,7 @@ TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
         "{" + body + R"(, "outputs": {"temperature": true}})",
         "{" + body + R"(, "outputs": {"temperature": true, "half": true}})",
         "{" + body + R"(, "outputs": {"codec": "none", "temperature": true}})",
+        "{" + body + R"(, "outputs": {"temperature": true}, "velocity": {"enabled": true}})",
         "{}",
     };
     for (const std::string& json : cases) {
@@ -296,18 +298,21 @@ TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
         ASSERT_EQ(a.grids->size(), b.grids->size());
         for (size_t g = 0; g < a.grids->size(); ++g) {
             std::string why;
-            EXPECT_TRUE(vntest::sameVoxels(*openvdb::gridPtrCast<openvdb::FloatGrid>((*a.grids)[g]),
-                                           *openvdb::gridPtrCast<openvdb::FloatGrid>((*b.grids)[g]), &why))
-                << (*a.grids)[g]->getName() << ": " << why;
+            if (auto fa = openvdb::gridPtrCast<openvdb::FloatGrid>((*a.grids)[g]))
+                EXPECT_TRUE(vntest::sameVoxels(*fa, *openvdb::gridPtrCast<openvdb::FloatGrid>((*b.grids)[g]), &why))
+                    << (*a.grids)[g]->getName() << ": " << why;
+            else
+                EXPECT_TRUE(vntest::sameVoxels(*openvdb::gridPtrCast<openvdb::Vec3SGrid>((*a.grids)[g]),
+                                               *openvdb::gridPtrCast<openvdb::Vec3SGrid>((*b.grids)[g]), &why))
+                    << (*a.grids)[g]->getName() << ": " << why;
         }
         if (!b.meta->getMetadata<openvdb::StringMetadata>(volumes::kHeadPaddingName)) {
             EXPECT_EQ(vtest::vdbDifference(vtest::slurp(viaOpenVdb), vtest::slurp(viaFast)), "");
             continue;
         }
-        // One grid: the fast writer pads the head to whole blocks (vdb_serialize.h), io::File
-        // writes the padding entry as it is given (empty); given the OpenVDB writer's grids and the
-        // fast file's metadata, io::File writes the fast file's bytes.
-        ASSERT_EQ(a.grids->size(), 1u);
+        // The fast writer pads the head to whole blocks (vdb_serialize.h), io::File writes the
+        // padding entry as it is given (empty); given the OpenVDB writer's grids and the fast
+        // file's metadata, io::File writes the fast file's bytes.
         for (auto it = a.meta->beginMeta(); it != a.meta->endMeta(); ++it) {
             const auto m = b.meta->operator[](it->first);
             ASSERT_TRUE(m) << it->first;
@@ -318,7 +323,8 @@ TEST(Writer, FastAndOpenVdbWritersGiveTheSameFrames)
         EXPECT_EQ(a.meta->metaCount(), b.meta->metaCount());
         const std::string rewritten = dir / "openvdb_padded.vdb";
         openvdb::io::File out(rewritten);
-        out.setCompression(openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK);
+        out.setCompression(s.codec == volumes::Codec::Blosc ? openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ACTIVE_MASK
+                                                            : openvdb::io::COMPRESS_NONE);
         out.write(*a.grids, *b.meta);
         out.close();
         EXPECT_EQ(vtest::vdbDifference(vtest::slurp(rewritten), vtest::slurp(viaFast)), "");

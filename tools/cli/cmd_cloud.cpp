@@ -59,6 +59,7 @@ public:
     void started(const volumes::RunPlan& plan) override
     {
         mStart = std::chrono::steady_clock::now();
+        if (!plan.notStreamed.empty()) line("frames not streamed to their files: " + plan.notStreamed + "; each frame is held in memory until it is written");
         if (!mO.verbose) return;
         for (const std::string& l : volumes::describeRun(mScene, mO.scene.empty() ? "(default cumulus)" : mO.scene, plan)) line(l);
     }
@@ -225,7 +226,8 @@ CommandSetup cloudCommand()
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
                    "Environment: VOXNOISE_VDB_WRITER=openvdb|fast, as --vdb-writer; VOXNOISE_DIRECT_IO=0: the frames'\n"
                    "files through the page cache (default: 4 MiB blocks with O_DIRECT where the file system takes it);\n"
-                   "VOXNOISE_STREAM=0: a one-grid frame written after its fill, not streamed while it is filled.\n"
+                   "VOXNOISE_STREAM=0: each frame written after its fill, not streamed while it is filled (a run\n"
+                   "whose frames are not streamed says why in one line).\n"
                    "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options, a folder of\n"
                    "another scene's frames, a folder in use by another run).");
         return [o]() -> int { return runCloud(*o); };

@@ -7,7 +7,6 @@
 #include "octave_plan.h"
 
 #include <voxnoise/volumes/density.h>
-#include <voxnoise/volumes/velocity.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -22,6 +21,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <type_traits>
 #include <vector>
 
 namespace voxnoise::volumes::detail {
@@ -73,8 +73,9 @@ struct FrameFill {
     LeafSink& sink;                                ///< takes the finished leaves (leaf_sink.h)
     std::atomic<uint64_t> erosionVoxels{0}, baseLeaves{0}, baseVoxels{0};
     std::atomic<uint64_t> undecidedVoxels{0}, voxelOctaves{0}, voxelOctavesSaved{0};
-    std::atomic<int64_t> noiseNanos{0}, allocNanos{0}, velocityNanos{0};
-    const VelocityModel* velocity = nullptr;       ///< where the scene writes a velocity grid
+    std::atomic<int64_t> noiseNanos{0}, allocNanos{0};
+    const FrameProducers& producers;               ///< the channels' producers (grids.h)
+    std::vector<std::atomic<int64_t>> producerNanos;  ///< by channel, where its row counts the CPU time
     struct Range {
         float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
     };
@@ -86,8 +87,10 @@ struct FrameFill {
     /// instead of evaluating densityBound per slice (1.5% of the 0.005 frame's samples).
     double supportE;
 
-    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o, LeafSink& k)
-        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), sink(k), look(domain), plan(m, s.threshold)
+    FrameFill(const Scene& s, const DensityModel& m, const std::vector<openvdb::Coord>& c, FilledLeaves& o, LeafSink& k,
+              const FrameProducers& p)
+        : scene(s), model(m), domain(domainIndexBox(s)), candidates(c), out(o), sink(k), producers(p),
+          producerNanos(o.grids.size()), look(domain), plan(m, s.threshold)
     {
         plan.buildTables(m, domain);
         supportE = m.supportEnvelope(s.threshold);
@@ -534,8 +537,8 @@ private:
         });
     }
 
-    /// Pass "leaves": leaf l's values (0, the background, where inactive) and active mask into a
-    /// new leaf, kept when a voxel is active, with its temperature twin; the frame's value range.
+    /// Pass "leaves": leaf l's values (0, the background, where inactive) and active mask, and
+    /// when a voxel is active, a leaf of each channel on them (keepChannel); the frame's value range.
     void keepLeaf(int l)
     {
         const size_t li = mRun.first + size_t(l);
@@ -544,77 +547,52 @@ private:
         alignas(64) uint8_t on[512];
         leafValues(d, float(mS.threshold), values, on);
         uint64_t words[8];
-        uint64_t any = 0;
+        uint64_t any = 0, all = ~uint64_t(0);
         for (int w = 0; w < 8; ++w) {
             words[w] = packFlags(on + w * 64);
             any |= words[w];
+            all &= words[w];
         }
         if (!any) return;
         const float leafMax = addToRange(values, on);
         mF.look.addLeaf(origin(l), values, on, leafMax);  // activeMax(values, on) is activeRange's hi
-        if (mF.velocity) keepVelocity(l, li, words);
-        if (mF.out.valuesDropped) {
-            keepLeafBytes(l, li, words, values);
-            return;
-        }
-        const auto ta = std::chrono::steady_clock::now();
-        auto leaf = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);  // allocation and first touch of the buffer
-        mF.allocNanos += nanosSince(ta);
-        std::memcpy(leaf->buffer().data(), values, sizeof values);
-        FloatLeaf::NodeMaskType mask;
-        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
-        leaf->setValueMask(mask);
-        if (mS.temperature) {
-            const double* e = mB.e.data() + size_t(l) * 512;
-            auto t = std::make_unique<FloatLeaf>(origin(l), 0.0f, false);
-            for (auto it = leaf->cbeginValueOn(); it; ++it) t->setValueOn(it.pos(), float(e[it.pos()]));
-            mF.out.temperature[li] = std::move(t);
-        }
-        mF.out.density[li] = std::move(leaf);
+        const LeafInput in{origin(l), words, values, mB.e.data() + size_t(l) * 512};
+        for (size_t c = 0; c < mF.out.grids.size(); ++c) keepChannel(c, li, in, all == ~uint64_t(0));
     }
 
-    /// keepLeaf where the sink takes leaf bytes: the leaf's bytes to the sink (made on this
-    /// thread) and a leaf without values (or the tile tools::prune would make of it); the same for the
-    /// temperature twin.
-    void keepLeafBytes(int l, size_t li, const uint64_t* words, const float* values)
+    /// Channel @a c's leaf of candidate @a li from its producer: where the sink takes leaf bytes,
+    /// the bytes to the sink (made on this thread) and a leaf without values, or the tile
+    /// tools::prune would make of a @a full leaf of one value; else the leaf with its values.
+    void keepChannel(size_t c, size_t li, const LeafInput& in, bool full)
     {
-        bool full = true;
-        for (int w = 0; w < 8; ++w) full = full && words[w] == ~uint64_t(0);
-        FloatLeaf::NodeMaskType mask;
-        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
-        auto keep = [&](const float* v, std::unique_ptr<FloatLeaf>& leaf, LeafBytes& bytes, float& tile) {
-            if (full && constantLeaf(v)) {
-                tile = v[0];
-                return;
+        ChannelLeaves& g = mF.out.grids[c];
+        const GridChannel& ch = *g.channel;
+        const auto tp = std::chrono::steady_clock::now();
+        alignas(64) float buffer[3 * 512];
+        const float* v = ch.produce(mF.producers, in, buffer);
+        if (ch.cpuSeconds) mF.producerNanos[c] += nanosSince(tp);
+        withLeafType(ch.type, [&](auto* type) {
+            using LeafT = std::remove_pointer_t<decltype(type)>;
+            using ValueT = typename LeafT::ValueType;
+            typename LeafT::NodeMaskType mask;
+            for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = in.mask[w];
+            std::unique_ptr<LeafT>& leaf = g.template leaves<LeafT>()[li];
+            if (mF.out.valuesDropped) {
+                if (ch.tiles && full && constantLeaf(v)) {
+                    g.tile[li] = v[0];
+                    return;
+                }
+                g.bytes[li] = mF.sink.leafBytes(in.mask, v, components(ch.type));
+                leaf = std::make_unique<LeafT>(openvdb::PartialCreate(), in.origin, openvdb::zeroVal<ValueT>(), false);
+            } else {
+                const auto ta = std::chrono::steady_clock::now();
+                leaf = std::make_unique<LeafT>(in.origin, openvdb::zeroVal<ValueT>(), false);  // allocation and first touch of the buffer
+                mF.allocNanos += nanosSince(ta);
+                static_assert(sizeof(ValueT) % sizeof(float) == 0);
+                std::memcpy(reinterpret_cast<float*>(leaf->buffer().data()), v, LeafT::SIZE * sizeof(ValueT));
             }
-            bytes = mF.sink.leafBytes(words, v);
-            leaf = std::make_unique<FloatLeaf>(openvdb::PartialCreate(), origin(l), 0.0f, false);
             leaf->setValueMask(mask);
-        };
-        keep(values, mF.out.density[li], mF.out.densityBytes[li], mF.out.densityTile[li]);
-        if (mS.temperature) {
-            const double* e = mB.e.data() + size_t(l) * 512;
-            alignas(64) float t[512];
-            for (int v = 0; v < 512; ++v) t[v] = (words[v >> 6] >> (v & 63)) & 1 ? float(e[v]) : 0.0f;
-            keep(t, mF.out.temperature[li], mF.out.temperatureBytes[li], mF.out.temperatureTile[li]);
-        }
-    }
-
-    /// The velocity twin of a finished leaf (velocity.h), on its active voxels: a full leaf also
-    /// where the density's leaf became a tile or bytes (curl noise is never constant).
-    void keepVelocity(int l, size_t li, const uint64_t* words)
-    {
-        const auto tv = std::chrono::steady_clock::now();
-        const openvdb::Coord& c = origin(l);
-        const int64_t o[3] = {c.x(), c.y(), c.z()};
-        auto leaf = std::make_unique<Vec3Leaf>(c, openvdb::Vec3s(0.0f), false);
-        static_assert(sizeof(openvdb::Vec3s) == 3 * sizeof(float));
-        mF.velocity->leafVelocity(o, words, reinterpret_cast<float*>(leaf->buffer().data()));
-        Vec3Leaf::NodeMaskType mask;
-        for (int w = 0; w < 8; ++w) mask.template getWord<uint64_t>(openvdb::Index(w)) = words[w];
-        leaf->setValueMask(mask);
-        mF.out.velocity[li] = std::move(leaf);
-        mF.velocityNanos += nanosSince(tv);
+        });
     }
 
     /// The leaf's value range into the thread's; returns the leaf's largest active value.
@@ -650,7 +628,8 @@ void collectStatistics(FrameFill& f, FilledLeaves& out)
     st.voxelsEvaluated = f.baseVoxels.load();
     st.noiseCpuSeconds = double(f.noiseNanos.load()) * 1e-9;
     st.allocCpuSeconds = double(f.allocNanos.load()) * 1e-9;
-    st.velocityCpuSeconds = double(f.velocityNanos.load()) * 1e-9;
+    for (size_t c = 0; c < out.grids.size(); ++c)
+        if (out.grids[c].channel->cpuSeconds) st.*(out.grids[c].channel->cpuSeconds) = double(f.producerNanos[c].load()) * 1e-9;
     for (const FrameFill::Range& acc : f.range) {  // what tools::minMax of the tree gives, from the leaf loop
         out.minValue = std::min(out.minValue, acc.lo);
         out.maxValue = std::max(out.maxValue, acc.hi);
@@ -702,26 +681,16 @@ FilledLeaves fillLeaves(const Scene& s, int frame, const Tile& tile, LeafSink& s
     std::vector<Batch> batches;
     if (out.streamed) batches = treeBatches(candidates, runs);
     else runs = leafRuns(candidates);
-    out.density.resize(candidates.size());
-    if (s.temperature) out.temperature.resize(candidates.size());
-    if (s.velocity) out.velocity.resize(candidates.size());
-    if (out.valuesDropped) {
-        const float none = std::numeric_limits<float>::quiet_NaN();
-        out.densityBytes.resize(candidates.size());
-        out.densityTile.assign(candidates.size(), none);
-        if (s.temperature) {
-            out.temperatureBytes.resize(candidates.size());
-            out.temperatureTile.assign(candidates.size(), none);
-        }
+    for (const GridChannel* c : channelsOf(s)) {
+        ChannelLeaves& g = out.grids.emplace_back();
+        g.channel = c;
+        withLeafType(c->type, [&](auto* type) { g.leaves<std::remove_pointer_t<decltype(type)>>().resize(candidates.size()); });
+        if (!out.valuesDropped) continue;
+        g.bytes.resize(candidates.size());
+        if (c->tiles) g.tile.assign(candidates.size(), std::numeric_limits<float>::quiet_NaN());
     }
-    FrameFill f(s, model, candidates, out, sink);
-    std::unique_ptr<VelocityModel> velocity;
-    if (s.velocity) {
-        velocity = std::make_unique<VelocityModel>(s, frame);
-        out.stats.velocityOctaves = velocity->potential().octavesEvaluated();
-        out.stats.velocityOctavesRequested = velocity->potential().octavesRequested();
-    }
-    f.velocity = velocity.get();
+    const FrameProducers producers(s, frame, out.stats);
+    FrameFill f(s, model, candidates, out, sink, producers);
     ProgressTicker ticker(progress, frame, candidates.size());
     auto fillRuns = [&](size_t r0, size_t r1) {
         tbb::parallel_for(tbb::blocked_range<size_t>(r0, r1, 1), [&](const tbb::blocked_range<size_t>& r) {

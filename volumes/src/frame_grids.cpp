@@ -4,8 +4,6 @@
 #include "leaf_arena.h"
 #include "leaf_candidates.h"
 
-#include <voxnoise/volumes/velocity.h>
-
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/NodeManager.h>
@@ -15,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <thread>
+#include <type_traits>
 
 namespace voxnoise::volumes {
 
@@ -47,6 +46,44 @@ void pruneAboveLeaves(openvdb::FloatTree& tree)
     nodes.foreachBottomUp(Upper{&op}, /*threaded=*/true, /*grainSize=*/1);
 }
 
+/// The grid of one channel from its leaves (moved into the tree): where the leaves have no values,
+/// the tiles their constant twins became added, and their bytes by leaf for the writer in @a pre
+/// (not for a streamed frame: the writer has those sizes in tree order, streamedGrids).
+template <class LeafT>
+openvdb::GridBase::Ptr assemble(const Scene& s, ChannelLeaves& g, const FilledLeaves& in, PrecomputedLeaves* pre)
+{
+    using TreeT = typename openvdb::tree::Tree4<typename LeafT::ValueType, 5, 4, 3>::Type;
+    const GridChannel& ch = *g.channel;
+    auto grid = openvdb::Grid<TreeT>::create(openvdb::zeroVal<typename LeafT::ValueType>());
+    grid->setName(gridName(ch, s));
+    if (ch.gridClass != openvdb::GRID_UNKNOWN) grid->setGridClass(ch.gridClass);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(s.voxelSize));
+    grid->setSaveFloatAsHalf(s.half);
+    if (ch.unit) grid->insertMeta("voxnoise_" + gridName(ch, s) + "_unit", openvdb::StringMetadata(ch.unit));
+    TreeT& tree = grid->tree();
+    std::vector<std::unique_ptr<LeafT>>& leaves = g.leaves<LeafT>();
+    if (!in.valuesDropped) {
+        for (auto& l : leaves)
+            if (l) tree.addLeaf(l.release());
+        if constexpr (std::is_same_v<LeafT, FloatLeaf>)
+            if (ch.tiles) openvdb::tools::prune(tree);
+        return grid;
+    }
+    const bool byLeaf = !in.streamed;
+    if (byLeaf) pre->leaves.reserve(pre->leaves.size() + leaves.size() / 2);
+    for (size_t i = 0; i < leaves.size(); ++i) {
+        if (leaves[i]) {
+            if (byLeaf) pre->leaves.emplace(leaves[i].get(), g.bytes[i]);
+            tree.addLeaf(leaves[i].release());
+        } else if (!g.tile.empty() && !std::isnan(g.tile[i])) {
+            tree.addTile(1, in.candidateOrigins[i], typename LeafT::ValueType(g.tile[i]), true);
+        }
+    }
+    if constexpr (std::is_same_v<LeafT, FloatLeaf>)
+        if (ch.tiles) pruneAboveLeaves(tree);
+    return grid;
+}
+
 }  // namespace
 
 /// The grids of a frame from its leaves: a tree each, pruned, and the frame's summary completed.
@@ -57,87 +94,37 @@ Filled buildGrids(const Scene& s, FilledLeaves&& in)
     Filled out;
     out.stats = in.stats;
     FrameStats& st = out.stats;
-    const double vs = s.voxelSize;
-    auto makeGrid = [&](const std::string& name) {
-        auto g = openvdb::FloatGrid::create(0.0f);
-        g->setName(name);
-        g->setGridClass(openvdb::GRID_FOG_VOLUME);
-        g->setTransform(openvdb::math::Transform::createLinearTransform(vs));
-        g->setSaveFloatAsHalf(s.half);
-        return g;
-    };
     if (in.valuesDropped) {
         out.pre = std::make_unique<PrecomputedLeaves>();
         out.pre->valuesDropped = true;
     }
-    // The leaves without values (valuesDropped) and the tiles their constant twins became: the
-    // tree tools::prune makes of the full leaves, whose leaf level the fill has pruned already.
-    auto assemble = [&](openvdb::FloatGrid& grid, std::vector<std::unique_ptr<FloatLeaf>>& leaves,
-                        const std::vector<LeafBytes>& bytes, const std::vector<float>& tiles) {
-        auto& tree = grid.tree();
-        if (!in.valuesDropped) {
-            for (auto& l : leaves)
-                if (l) tree.addLeaf(l.release());
-            openvdb::tools::prune(tree);
-            return;
-        }
-        // A streamed frame's leaves are in the file; the writer has their sizes in tree order
-        // (streamedSizes), not by leaf: no map of them to build here and to search there.
-        const bool byLeaf = !in.streamed;
-        if (byLeaf) out.pre->leaves.reserve(out.pre->leaves.size() + leaves.size() / 2);
-        for (size_t i = 0; i < leaves.size(); ++i) {
-            if (leaves[i]) {
-                if (byLeaf) out.pre->leaves.emplace(leaves[i].get(), bytes[i]);
-                tree.addLeaf(leaves[i].release());
-            } else if (!std::isnan(tiles[i])) {
-                tree.addTile(1, in.candidateOrigins[i], tiles[i], true);
-            }
-        }
-        pruneAboveLeaves(tree);
-    };
-    out.density = makeGrid(s.grid);
-    assemble(*out.density, in.density, in.densityBytes, in.densityTile);
-    if (s.temperature) {
-        out.temperature = makeGrid("temperature");
-        assemble(*out.temperature, in.temperature, in.temperatureBytes, in.temperatureTile);
-    }
-    if (s.velocity) {
-        out.velocity = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
-        out.velocity->setName(kVelocityGridName);
-        out.velocity->setTransform(openvdb::math::Transform::createLinearTransform(vs));
-        out.velocity->setSaveFloatAsHalf(s.half);
-        // World units per second, world axes (velocity.h); Blender's Volume.velocity_unit "SECOND".
-        out.velocity->insertMeta("voxnoise_velocity_unit", openvdb::StringMetadata("world units per second"));
-        for (auto& l : in.velocity)
-            if (l) out.velocity->tree().addLeaf(l.release());
-    }
-    // The file's statistics of the float grids (evalGridStatistics: the walks side by side), kept
-    // for the writer where it takes leaf bytes made here; the frame's count and memory from them.
-    auto statistics = [&](const openvdb::FloatGrid& g) {
+    st.memoryBytes = 0;
+    for (ChannelLeaves& g : in.grids) {
+        const openvdb::GridBase::Ptr grid =
+            withLeafType(g.channel->type, [&](auto* type) { return assemble<std::remove_pointer_t<decltype(type)>>(s, g, in, out.pre.get()); });
+        // The file's statistics (evalGridStatistics: the walks side by side), kept for the writer
+        // where it takes leaf bytes made here; the frame's count and memory from them.
         PrecomputedLeaves::GridStatistics gs;
         if (out.pre) {
-            gs = evalGridStatistics(g);
+            gs = evalGridStatistics(*grid);
             out.pre->gridStatistics.push_back(gs);
         } else {
-            gs.memUsage = g.memUsage();
-            gs.activeVoxels = g.activeVoxelCount();
+            gs.memUsage = grid->memUsage();
+            gs.activeVoxels = grid->activeVoxelCount();
         }
-        return gs;
-    };
-    const PrecomputedLeaves::GridStatistics densityStats = statistics(*out.density);
-    const uint64_t temperatureMemory = out.temperature ? uint64_t(statistics(*out.temperature).memUsage) : 0;
-    st.activeVoxels = densityStats.activeVoxels;
-    st.activeLeaves = out.density->tree().leafCount();
+        // Grid::memUsage of the full tree: leaves without values lack their SIZE values each.
+        const size_t valueBytes = sizeof(float) * size_t(components(g.channel->type));
+        st.memoryBytes += gs.memUsage + (in.valuesDropped ? uint64_t(grid->baseTree().leafCount()) * FloatLeaf::SIZE * valueBytes : 0);
+        if (out.grids.empty()) {  // the density
+            st.activeVoxels = gs.activeVoxels;
+            st.activeLeaves = grid->baseTree().leafCount();
+        }
+        out.grids.push_back(grid);
+    }
     if (st.activeVoxels > 0) {
         st.minValue = in.minValue;
         st.maxValue = in.maxValue;
     }
-    // Grid::memUsage of the full tree: leaves without values lack SIZE floats each.
-    auto memory = [&](const openvdb::FloatGrid& g, uint64_t memUsage) {
-        return memUsage + (in.valuesDropped ? uint64_t(g.tree().leafCount()) * FloatLeaf::SIZE * sizeof(float) : 0);
-    };
-    st.memoryBytes = memory(*out.density, densityStats.memUsage) + (out.temperature ? memory(*out.temperature, temperatureMemory) : 0) +
-                     (out.velocity ? uint64_t(out.velocity->memUsage()) : 0);
     st.fillSeconds += seconds(t0);
     return out;
 }
@@ -157,40 +144,35 @@ MemoryEstimate estimateMemory(const Scene& s, bool streamed, int threads)
     }
     est.leaves = uint64_t(leaves);
     // Every leaf of the bounding box counts, so this is an upper bound (the default cloud at voxel
-    // 0.005 estimates 4.5 GiB unstreamed and peaks at 0.42 GB RSS).  Where the fill serialises the leaves
-    // (leafBytesAhead: Blosc or no codec, no half floats, the fast writer) a frame holds per leaf
-    // a leaf node without values, its bytes (at most kMaxLeafBytes) and 48 bytes of bookkeeping
-    // (candidate origin, pointer, byte span, tile value); the writer streams those bytes to the
-    // file.  Otherwise the leaf with its 512 values, 128 bytes for the internal nodes' share and
-    // allocator overhead, and the writer's compressed copy (kMaxLeafBytes).  Per frame: a run of
-    // frames also holds the previous frame while it is written.
+    // 0.005 estimates 4.5 GiB unstreamed and peaks at 0.42 GB RSS); per leaf, what each channel's
+    // grid holds (heldBytesPerLeaf: serialised in the fill, where leafBytesAhead, or with values).
+    // Per frame: a run of frames also holds the previous frame while it is written.
+    const std::vector<const GridChannel*> channels = channelsOf(s);
     if (streamed && streamable(s)) {
-        // A streamed frame (FrameFileSink with a file) holds, per leaf: the leaf node without values
-        // and its heap header, the 48 bytes of bookkeeping, its origin in the file's order (12),
-        // the batches' sort entry (32) and tree order (4), and its share of the head (72: origin and
-        // masks); the tree's internal nodes of the box; the bytes of two batches (the one being
-        // filled, the one being written), each at most kBatchLeaves + 4095 leaves (whole 128^3
-        // nodes), in arenas whose chunks are touched a huge page (2 MiB) at a time, one arena per
-        // thread and batch; and the head's 8 MiB spare.  The default cloud (0.02): 77 MiB streamed,
-        // 79 MiB not, 57 MB peak RSS; at 0.01: 143 / 589 MiB, 82 / 101 MB; at 0.005: 646 / 4539 MiB,
-        // 158 / 419 MB (2 threads; docs/PERFORMANCE.md, "The cloud frame").
+        // A streamed frame (FrameFileSink with a file) holds, per leaf and channel: the leaf node
+        // without values and its heap header, the 48 bytes of bookkeeping, its origin in the
+        // file's order (12) and its share of the head (72: origin and masks); per leaf the batches'
+        // sort entry (32) and tree order (4); the tree's internal nodes of the box; the bytes of
+        // two batches (the one being filled, the one being written), each at most kBatchLeaves +
+        // 4095 leaves (whole 128^3 nodes) of every channel, in arenas whose chunks are touched a
+        // huge page (2 MiB) at a time, one arena per thread and batch; and the head's 8 MiB spare.
+        // The default cloud (0.02): 77 MiB streamed, 79 MiB not, 57 MB peak RSS; at 0.01: 143 /
+        // 589 MiB, 82 / 101 MB; at 0.005: 646 / 4539 MiB, 158 / 419 MB (2 threads;
+        // docs/PERFORMANCE.md, "The cloud frame").
         using Node1 = openvdb::FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
         using Node2 = openvdb::FloatTree::RootNodeType::ChildNodeType;
         const double t = double(threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency()));
-        const double perLeaf = double(sizeof(FloatLeaf) + 16 + 48 + 12 + 32 + 4 + 72);
-        const double batchBytes = std::min(leaves, 2.0 * double(kBatchLeaves + 4095)) * double(kMaxLeafBytes) +
-                                  2 * t * double(ChunkPool::kAlign);
-        est.bytes = uint64_t(std::min(leaves * perLeaf + nodes1 * double(sizeof(Node1)) + nodes2 * double(sizeof(Node2)) +
+        double perLeaf = 32 + 4;
+        for (const GridChannel* c : channels)
+            perLeaf += double((c->type == ValueType::Vec3s ? sizeof(Vec3Leaf) : sizeof(FloatLeaf)) + 16 + 48 + 12 + 72);
+        const double batchBytes = std::min(leaves, 2.0 * double(kBatchLeaves + 4095)) * maxLeafBytesOf(s) + 2 * t * double(ChunkPool::kAlign);
+        est.bytes = uint64_t(std::min(leaves * perLeaf + double(channels.size()) * (nodes1 * double(sizeof(Node1)) + nodes2 * double(sizeof(Node2))) +
                                           batchBytes + double(size_t(8) << 20),
                                       1.8e19));
         est.streamed = true;
         return est;
     }
-    const bool ahead = leavesSerialisedInFill(s);
-    const double perGrid = ahead ? double(sizeof(FloatLeaf) + kMaxLeafBytes + 48)
-                                 : double(sizeof(FloatLeaf) + 512 * sizeof(float) + 128 + kMaxLeafBytes);
-    const double perLeaf = perGrid * (s.temperature ? 2.0 : 1.0) + (s.velocity ? double(sizeof(Vec3Leaf) + 512 * 12 + 128 + 3 * kMaxLeafBytes) : 0.0);
-    est.bytes = uint64_t(std::min(leaves * perLeaf, 1.8e19));
+    est.bytes = uint64_t(std::min(leaves * heldBytesPerLeaf(s, leavesSerialisedInFill(s)), 1.8e19));
     return est;
 }
 

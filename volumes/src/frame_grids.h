@@ -11,8 +11,7 @@
 namespace voxnoise::volumes::detail {
 
 struct Filled {
-    openvdb::FloatGrid::Ptr density, temperature;
-    openvdb::Vec3SGrid::Ptr velocity;
+    openvdb::GridCPtrVec grids;  ///< one per channel of the scene, in file order (the density first)
     FrameStats stats;
     /// Where the sink took the leaves' bytes in the fill (their value buffers dropped): the
     /// leaves' bytes by leaf (not for a streamed frame: those are in its file) and the grids'
@@ -20,7 +19,8 @@ struct Filled {
     std::unique_ptr<PrecomputedLeaves> pre;
 };
 
-/// The grids of a frame from its leaves: a tree each, pruned, and the frame's summary completed.
+/// The grids of a frame from its leaves: a tree per channel, pruned where the channel tiles, and the
+/// frame's summary completed.
 /// `voxnoise cloud` runs this on the writer thread, beside the next frame's fillLeaves.
 Filled buildGrids(const Scene& s, FilledLeaves&& in);
 

@@ -33,12 +33,25 @@ uint32_t fileCompression(const Scene& s)
 
 bool leavesSerialisedInFill(const Scene& s) { return !s.half && leafBytesAhead(fileCompression(s)); }
 
-bool streamable(const Scene& s)
+namespace {
+
+/// Why the frames of @a s cannot stream on any file system, or "".
+std::string whyNotStreamable(const Scene& s)
 {
     const char* v = std::getenv("VOXNOISE_STREAM");
-    if (v && std::string(v) == "0") return false;
-    return leavesSerialisedInFill(s) && !s.temperature && !s.velocity;
+    if (v && std::string(v) == "0") return "VOXNOISE_STREAM=0";
+    if (vdbWriter() != VdbWriter::Fast)
+        return fastVdbWriterAvailable() ? "the OpenVDB writer (--vdb-writer openvdb) writes whole grids"
+                                        : "this build's OpenVDB " + std::string(openvdb::getLibraryVersionString()) +
+                                              " has no fast writer, and OpenVDB's writes whole grids";
+    if (s.half) return "half floats (--half) are written by OpenVDB's leaf code";
+    if (!leavesSerialisedInFill(s)) return "the codec '" + std::string(s.codec == Codec::Blosc ? "blosc" : "none") + "' is written by OpenVDB's leaf code";
+    return "";
 }
+
+}  // namespace
+
+bool streamable(const Scene& s) { return whyNotStreamable(s).empty(); }
 
 /// A frame at voxel 0.005 (290 MiB) writes in about half the time
 /// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Writing the file").
@@ -56,15 +69,17 @@ FrameFileSink::FrameFileSink(const Scene& s, const std::string* file) : mCompres
     if (mTakesBytes) mArenas = std::make_shared<LeafArenas>();
     if (!file || !streamable(s)) return;
     std::unique_ptr<io::AtomicFile> f;
+    std::vector<std::unique_ptr<io::ScratchFile>> scratch(1);
     try {
         f = std::make_unique<io::AtomicFile>(*file);
+        if (!f->enablePrepend()) return;
+        for (size_t g = 1; g < channelsOf(s).size(); ++g) scratch.push_back(std::make_unique<io::ScratchFile>(*file));
     } catch (const io::IoError&) {
         return;  // not streamed: the write after the fill meets the same error and reports it
     }
-    if (f->enablePrepend()) {
-        if (directWrites()) f->preferDirectWrites();
-        mStream = std::move(f);
-    }
+    if (directWrites()) f->preferDirectWrites();
+    mStream = std::move(f);
+    mScratch = std::move(scratch);
 }
 
 FrameFileSink::~FrameFileSink()
@@ -74,29 +89,36 @@ FrameFileSink::~FrameFileSink()
     if (syncing.valid()) syncing.wait();
 }
 
-LeafBytes FrameFileSink::leafBytes(const uint64_t* mask, const float* values)
+LeafBytes FrameFileSink::leafBytes(const uint64_t* mask, const float* values, int components)
 {
     ByteArena& arena = mArenas->local();
-    return arena.commit(serializeActiveValues(mask, values, mCompression, arena.room()));
+    return arena.commit(serializeActiveValues(mask, values, mCompression, arena.room(maxLeafBytes(components)), components));
 }
 
 void FrameFileSink::batchFilled(FilledLeaves& leaves, const std::vector<uint32_t>& treeOrder)
 {
     // This batch's leaves to the file (tree order) while the next batch is filled; one write in
     // flight, so a batch's arenas are freed (to the pool) before the next batch but one starts.
-    if (streamedOrder.capacity() == 0) {
-        streamedOrder.reserve(leaves.density.size());
-        streamedSizes.reserve(leaves.density.size());
+    if (streamedGrids.empty()) {
+        streamedGrids.resize(leaves.grids.size());
+        for (auto& g : streamedGrids) {
+            g.order.reserve(leaves.candidateCount());
+            g.sizes.reserve(leaves.candidateCount());
+        }
     }
     if (mWriting.valid()) mWriting.get();
-    io::AtomicFile& file = *mStream;
-    mWriting = std::async(std::launch::async, [this, &leaves, &file, &treeOrder, arenas = std::move(mArenas)]() mutable {
-        for (uint32_t i : treeOrder) {
-            if (!leaves.density[i]) continue;  // empty, or a tile
-            file.write(leaves.densityBytes[i].data, leaves.densityBytes[i].size);
-            streamedOrder.push_back(leaves.density[i]->origin());
-            streamedSizes.push_back(leaves.densityBytes[i].size);
-            leaves.densityBytes[i].data = nullptr;  // the arena goes: only the size stays
+    mWriting = std::async(std::launch::async, [this, &leaves, &treeOrder, arenas = std::move(mArenas)]() mutable {
+        for (size_t g = 0; g < leaves.grids.size(); ++g) {
+            ChannelLeaves& c = leaves.grids[g];
+            PrecomputedLeaves::StreamedGrid& out = streamedGrids[g];
+            for (uint32_t i : treeOrder) {
+                if (!c.hasLeaf(i)) continue;  // empty, or a tile
+                if (g == 0) mStream->write(c.bytes[i].data, c.bytes[i].size);
+                else mScratch[g]->write(c.bytes[i].data, c.bytes[i].size);
+                out.order.push_back(c.origin(i));
+                out.sizes.push_back(c.bytes[i].size);
+                c.bytes[i].data = nullptr;  // the arena goes: only the size stays
+            }
         }
         arenas.reset();
     });
@@ -129,9 +151,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
                        VdbScratch& scratch, const PrecomputedLeaves* pre)
 {
     const auto t0 = std::chrono::steady_clock::now();
-    openvdb::GridCPtrVec grids{f.density};
-    if (f.temperature) grids.push_back(f.temperature);
-    if (f.velocity) grids.push_back(f.velocity);
+    const openvdb::GridCPtrVec& grids = f.grids;
 
     openvdb::MetaMap meta;
     meta.insertMeta("creator", openvdb::StringMetadata("voxnoise " VOXNOISE_VERSION_STRING));
@@ -147,7 +167,7 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     meta.insertMeta("voxnoise_octaves", openvdb::Int32Metadata(f.stats.octaves));
     meta.insertMeta("voxnoise_octaves_requested", openvdb::Int32Metadata(f.stats.octavesRequested));
     meta.insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(f.stats.activeVoxels)));
-    requestHeadPadding(meta, grids.size());  // streamed or not: the same bytes
+    requestHeadPadding(meta);  // streamed or not: the same bytes
     if (tile.tiled()) {  // voxnoise merge checks and then drops these (tiles.cpp)
         meta.insertMeta("voxnoise_tile", openvdb::StringMetadata(std::to_string(tile.index) + "/" + std::to_string(tile.count)));
         meta.insertMeta("voxnoise_tile_blocks", openvdb::Int64Metadata(tileBlocks(s)));
@@ -160,13 +180,14 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     // signal (an io::IoError from a write leaves the temporary removed).
     if (pre && pre->valuesDropped && vdbWriter() != VdbWriter::Fast)  // the leaves have only bytes now
         throw std::logic_error("the .vdb writer changed between the fill and the write of " + file);
-    // Streamed (leaves.stream()): the leaves' bytes are in the file; the bytes before them (header,
-    // metadata, topology) go in front (AtomicFile::prepend), in whole blocks (the head padding),
-    // made by serializeVdb with the streamed leaves skipped: the file's bytes are those of a frame
-    // not streamed.  The head comes to the sink in one piece (nothing follows a one-grid file's
-    // leaf data), from the serialiser's buffer: it goes in front from there, once the leaf data's
-    // sync (fillLeaves) is done.  That buffer is sized for it at once (fresh pages cost: a
-    // doubling buffer touches twice the head's size).
+    // Streamed (leaves.stream()): the first grid's leaf bytes are in the file, the other grids' in
+    // their scratch files; serializeVdb makes every other byte, the streamed leaves skipped (the
+    // sink is told where each grid's go): the file's bytes are those of a frame not streamed.  The
+    // head (everything before the first grid's leaf data) comes to the sink in one piece, from the
+    // serialiser's buffer, in whole blocks (the head padding): it goes in front of the file
+    // (AtomicFile::prepend) from there, once the leaf data's sync (fillLeaves) is done; each later
+    // grid's head is appended, then its scratch file.  That buffer is sized for the head at once
+    // (fresh pages cost: a doubling buffer touches twice the head's size).
     std::optional<io::AtomicFile> own;
     io::AtomicFile* out = leaves.stream();
     bool placed = false;
@@ -174,14 +195,27 @@ FrameStats writeFilled(const Scene& s, int frame, const std::string& file, const
     if (out) {
         if (out->path() != file || !f.pre) throw std::logic_error("a streamed frame written to another file");
         f.pre->streamed = true;
-        f.pre->streamedOrder = std::move(leaves.streamedOrder);
-        f.pre->streamedSizes = std::move(leaves.streamedSizes);
+        f.pre->streamedGrids = std::move(leaves.streamedGrids);
+        f.pre->streamedGrids.resize(grids.size());  // a frame without leaves had no batch
         pre = f.pre.get();
-        scratch.file.reserve(f.pre->streamedOrder.size() * 72 + (size_t(8) << 20));
+        scratch.file.reserve(f.pre->streamedGrids[0].order.size() * 72 + (size_t(8) << 20));
         static_assert(io::AtomicFile::kPrependBlock == kHeadBlock);
-        sink = [&](const char* data, size_t n) {
+        size_t grid = 0;  // the grid whose leaf data comes next
+        sink = [&, grid](const char* data, size_t n) mutable {
+            if (!data) {  // a grid's streamed leaf data: the first's is in the file
+                if (grid > 0) {
+                    if (leaves.scratch(grid).size() != n) throw std::logic_error("a streamed grid's scratch file is not its leaf data");
+                    out->append(leaves.scratch(grid));
+                }
+                ++grid;
+                return;
+            }
             if (n == 0) return;
-            if (placed) throw std::logic_error("a streamed .vdb's head came in two pieces");
+            if (placed) {
+                if (grid == 0) throw std::logic_error("a streamed .vdb's head came in two pieces");
+                out->write(data, n);
+                return;
+            }
             placed = true;
             if (n % kHeadBlock != 0) throw std::logic_error("the head of a streamed .vdb is not in whole blocks");
             if (leaves.syncing.valid()) leaves.syncing.get();  // rethrows its IoError (the temporary is gone then)
@@ -219,16 +253,23 @@ FrameStats buildAndWrite(const Scene& s, int frame, const std::string& file, con
 
 }  // namespace
 
-bool framesStream(const Scene& s, const std::string& folder)
+std::string whyNotStreamed(const Scene& s, const std::string& folder)
 {
-    if (!streamable(s)) return false;
+    const std::string why = whyNotStreamable(s);
+    if (!why.empty()) return why;
     try {
-        io::AtomicFile probe((std::filesystem::path(folder) / ".voxnoise_stream_probe").string());
-        return probe.enablePrepend();  // the temporary goes with probe (never committed)
-    } catch (const io::IoError&) {
-        return false;
+        const std::string probeName = (std::filesystem::path(folder) / ".voxnoise_stream_probe").string();
+        io::AtomicFile probe(probeName);
+        if (!probe.enablePrepend())  // the temporary goes with probe (never committed)
+            return "the file system of " + folder + " cannot put a file's head in front of its leaves (ext4 and XFS can)";
+        if (channelsOf(s).size() > 1) io::ScratchFile scratch(probeName);
+    } catch (const io::IoError& e) {
+        return e.what();
     }
+    return "";
 }
+
+bool framesStream(const Scene& s, const std::string& folder) { return whyNotStreamed(s, folder).empty(); }
 
 FrameStats writeFrame(const Scene& s, int frame, const std::string& file, const Tile& tile)
 {

@@ -3,6 +3,7 @@
 
 #include "leaf_arena.h"
 #include "leaf_sink.h"
+#include "vdb_serialize.h"
 
 #include <voxnoise/io/atomic_file.h>
 #include <voxnoise/volumes/scene.h>
@@ -23,8 +24,8 @@ uint32_t fileCompression(const Scene& s);
 /// valuesDropped): full floats, and a writer that takes leaf bytes made ahead.
 bool leavesSerialisedInFill(const Scene& s);
 
-/// Whether the frame's leaves go to the file as they are made (FrameFileSink with a file): one
-/// float grid whose leaves the fill serialises (no temperature, no velocity), unless
+/// Whether the frame's leaves go to the file as they are made (FrameFileSink with a file): where
+/// the fill serialises them (every grid channel's type has a leaf serialiser), unless
 /// VOXNOISE_STREAM=0; and then only where the file system can put the file's head in front
 /// (AtomicFile::enablePrepend).
 bool streamable(const Scene& s);
@@ -36,11 +37,13 @@ bool directWrites();
 /// The sink of a frame's leaves for its file: where the writer takes leaf bytes made ahead
 /// (leavesSerialisedInFill), each leaf is serialised on the fill's thread into that thread's
 /// arena; where the frame streams (a file given, streamable, and a file system that can put the
-/// head in front), each batch's leaf bytes are written to the file in tree order (on a thread of
-/// their own) while the next batch is filled, and a batch's arenas go back to the pool once it
-/// is written, so that a frame holds a few batches of bytes, not its file (perf at 0.005: the
-/// first touch of the arenas' fresh pages was 14% of the frame's CPU).  The bytes not streamed
-/// stay here until the frame is written (writeFilled).
+/// head in front), each batch's leaf bytes are written in tree order (on a thread of their own)
+/// while the next batch is filled, the first grid's to the file and each other grid's to a
+/// scratch file of its own (io::ScratchFile, appended after that grid's head when the frame is
+/// written), and a batch's arenas go back to the pool once it is written, so that a frame holds a
+/// few batches of bytes, not its file (perf at 0.005: the first touch of the arenas' fresh pages
+/// was 14% of the frame's CPU).  The bytes not streamed stay here until the frame is written
+/// (writeFilled).
 class FrameFileSink final : public LeafSink {
 public:
     /// @a file: the frame's file, where it may stream; null: the frame stays in memory.
@@ -49,16 +52,17 @@ public:
 
     bool takesBytes() const override { return mTakesBytes; }
     bool streams() const override { return mStream != nullptr; }
-    LeafBytes leafBytes(const uint64_t* mask, const float* values) override;
+    LeafBytes leafBytes(const uint64_t* mask, const float* values, int components) override;
     void batchFilled(FilledLeaves& leaves, const std::vector<uint32_t>& treeOrder) override;
     void leavesFilled(FilledLeaves& leaves) override;
     void fillFailed() noexcept override;
 
-    /// A streamed frame's file (its leaves' bytes written already, in tree order), or null.
+    /// A streamed frame's file (its first grid's leaf bytes written already, in tree order), or null.
     io::AtomicFile* stream() { return mStream.get(); }
-    /// A streamed frame's leaves in the file: their origins and sizes, in the file's order.
-    std::vector<openvdb::Coord> streamedOrder;
-    std::vector<size_t> streamedSizes;
+    /// The leaf bytes of a streamed frame's grid @a g > 0, in tree order.
+    io::ScratchFile& scratch(size_t g) { return *mScratch[g]; }
+    /// A streamed frame's leaves, by grid: their origins and sizes, in the file's order.
+    std::vector<PrecomputedLeaves::StreamedGrid> streamedGrids;
     /// The streamed leaf data's fdatasync, to be waited for before the head goes in front.
     std::future<void> syncing;
 
@@ -66,6 +70,7 @@ private:
     uint32_t mCompression = 0;
     bool mTakesBytes = false;
     std::unique_ptr<io::AtomicFile> mStream;
+    std::vector<std::unique_ptr<io::ScratchFile>> mScratch;  ///< by grid (none for the first: the file)
     std::shared_ptr<LeafArenas> mArenas;  ///< where the leaves being filled put their bytes
     std::future<void> mWriting;           ///< a streamed batch's write in flight
 };

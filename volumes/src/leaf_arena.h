@@ -74,10 +74,10 @@ private:
 /// the frame's samples); they come from and go back to the ChunkPool.
 class ByteArena {
 public:
-    /// Where the next leaf's bytes go (room for kMaxLeafBytes).
-    char* room()
+    /// Where the next leaf's bytes go (room for @a need bytes).
+    char* room(size_t need = kMaxLeafBytes)
     {
-        if (mChunks.empty() || mUsed + kMaxLeafBytes > kChunk) {
+        if (mChunks.empty() || mUsed + need > kChunk) {
             mChunks.emplace_back(ChunkPool::instance().take());
             mUsed = 0;
         }
@@ -96,7 +96,7 @@ private:
         void operator()(char* p) const { ChunkPool::instance().give(p); }
     };
     static constexpr size_t kChunk = ChunkPool::kChunk;
-    static_assert(kChunk >= kMaxLeafBytes);
+    static_assert(kChunk >= maxLeafBytes(3));
     std::vector<std::unique_ptr<char, Give>> mChunks;
     size_t mUsed = 0;
 };

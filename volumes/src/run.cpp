@@ -126,7 +126,7 @@ void checkRange(const RunOptions& o, const RunNames& names)
         throw io::InputError(names.threads + ": must be 0 (all cores) or more, got " + std::to_string(o.threads));
 }
 
-/// The memory bound of a frame against the budget, on the folder's file system (framesStream
+/// The memory bound of a frame against the budget, on the folder's file system (whyNotStreamed
 /// probes it).
 RunPlan planRun(const Scene& scene, const RunOptions& o, const RunNames& names)
 {
@@ -134,7 +134,8 @@ RunPlan planRun(const Scene& scene, const RunOptions& o, const RunNames& names)
     plan.first = o.first;
     plan.last = o.last;
     plan.budget = o.maxMemory > 0 ? o.maxMemory : halfTheRam();
-    plan.estimate = estimateMemory(scene, framesStream(scene, o.output), o.threads);
+    plan.notStreamed = whyNotStreamed(scene, o.output);
+    plan.estimate = estimateMemory(scene, plan.notStreamed.empty(), o.threads);
     plan.domain = domainIndexBox(scene);
     plan.domainVoxels = plan.domain.voxels();
     const MemoryEstimate& est = plan.estimate;

@@ -231,7 +231,7 @@ uint64_t mergeTiles(const TileSet& set)
     }
     fileMeta->removeMeta("voxnoise_tile");
     fileMeta->removeMeta("voxnoise_tile_blocks");
-    requestHeadPadding(*fileMeta, grids.size());  // the untiled frame's, made again for this file's head
+    requestHeadPadding(*fileMeta);  // the untiled frame's, made again for this file's head
     const uint64_t active = grids.empty() ? 0 : openvdb::gridPtrCast<openvdb::FloatGrid>(grids[0])->activeVoxelCount();
     fileMeta->removeMeta("voxnoise_active_voxels");
     fileMeta->insertMeta("voxnoise_active_voxels", openvdb::Int64Metadata(int64_t(active)));

@@ -136,25 +136,27 @@ private:
 /// Bytes io::writeCompressedValues writes before the value data for a leaf whose mask-compression
 /// metadata is @a meta (Compression.h: the metadata byte, up to two inactive values, and the
 /// selection mask of the MASK_AND_* cases).
-size_t valueHeaderBytes(int8_t meta, bool maskCompressed)
+/// @a valueSize: the bytes of one value.
+size_t valueHeaderBytes(int8_t meta, bool maskCompressed, size_t valueSize)
 {
     if (!maskCompressed) return 1;
     switch (meta) {
-    case io::NO_MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float);
+    case io::NO_MASK_AND_ONE_INACTIVE_VAL: return 1 + valueSize;
     case io::MASK_AND_NO_INACTIVE_VALS: return 1 + kMaskBytes;
-    case io::MASK_AND_ONE_INACTIVE_VAL: return 1 + sizeof(float) + kMaskBytes;
-    case io::MASK_AND_TWO_INACTIVE_VALS: return 1 + 2 * sizeof(float) + kMaskBytes;
+    case io::MASK_AND_ONE_INACTIVE_VAL: return 1 + valueSize + kMaskBytes;
+    case io::MASK_AND_TWO_INACTIVE_VALS: return 1 + 2 * valueSize + kMaskBytes;
     default: return 1;
     }
 }
 
 /// True when every inactive value of @a leaf equals @a background (MaskCompress::eq), the case
 /// MaskCompress encodes as NO_MASK_OR_INACTIVE_VALS: only the active values are written.
-bool inactiveValuesAreBackground(const FloatLeaf& leaf, float background)
+template <class LeafT>
+bool inactiveValuesAreBackground(const LeafT& leaf, const typename LeafT::ValueType& background)
 {
-    const float* v = leaf.buffer().data();
-    alignas(64) uint8_t eq[FloatLeaf::SIZE];
-    for (openvdb::Index i = 0; i < FloatLeaf::SIZE; ++i) eq[i] = v[i] == background ? 1 : 0;  // vectorises
+    const auto* v = leaf.buffer().data();
+    alignas(64) uint8_t eq[LeafT::SIZE];
+    for (openvdb::Index i = 0; i < LeafT::SIZE; ++i) eq[i] = v[i] == background ? 1 : 0;  // vectorises for floats
     for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) {
         // Bit b of the word set where value b is active or equals the background.
         if ((leaf.valueMask().template getWord<uint64_t>(w) | packFlags(eq + w * 64)) != ~uint64_t(0)) return false;
@@ -187,8 +189,8 @@ class ParallelArchive : public io::Archive {
 public:
     ParallelArchive(uint32_t compression, const PrecomputedLeaves* pre) : mPre(pre) { setCompression(compression); }
 
-    /// @a sb: the buffer under @a os; with a @a sink, each float grid's leaf blocks go to it
-    /// directly, after the bytes before them.
+    /// @a sb: the buffer under @a os; with a @a sink, each grid's leaf blocks go to it directly,
+    /// after the bytes before them.
     void writeAll(VdbScratch& scratch, std::ostream& os, VectorBuf& sb, const ByteSink* sink, const openvdb::GridCPtrVec& grids,
                   const openvdb::MetaMap& meta) const
     {
@@ -201,7 +203,7 @@ public:
         // The head padding (kHeadPaddingName, vdb_serialize.h): the entry is the map's last, so its
         // value (empty here) ends where the metadata ends, just after its int32 size.
         mPadAt = 0;
-        if (grids.size() == 1 && openvdb::GridBase::constGrid<openvdb::FloatGrid>(grids[0]) && meta.metaCount() > 0) {
+        if (!grids.empty() && meta.metaCount() > 0) {
             auto last = meta.endMeta();
             --last;
             if (last->first == kHeadPaddingName && last->second->typeName() == openvdb::StringMetadata::staticTypeName() &&
@@ -210,11 +212,15 @@ public:
         }
         const int32_t count = int32_t(grids.size());
         os.write(reinterpret_cast<const char*>(&count), sizeof count);
-        for (const auto& grid : grids) {
+        for (size_t g = 0; g < grids.size(); ++g) {
+            const auto& grid = grids[g];
             io::GridDescriptor gd(grid->getName(), grid->type(), grid->saveFloatAsHalf());
             if (auto floatGrid = openvdb::GridBase::constGrid<openvdb::FloatGrid>(grid)) {
-                writeFloatGrid(scratch, gd, *floatGrid, os, sb, sink, fileMeta);
+                writeLeafGrid(scratch, gd, *floatGrid, g, os, sb, sink, fileMeta);
+            } else if (auto vectorGrid = openvdb::GridBase::constGrid<openvdb::Vec3SGrid>(grid)) {
+                writeLeafGrid(scratch, gd, *vectorGrid, g, os, sb, sink, fileMeta);
             } else {
+                if (mPre && mPre->streamed) throw std::logic_error("a streamed grid of a type without a leaf serialiser");
                 writeGrid(gd, grid, os, /*seekable=*/true);
             }
             io::setDataCompression(os, compression());  // as Archive::write: per-grid flags reset
@@ -223,34 +229,40 @@ public:
     }
 
 private:
-    /// What the steps of one float grid's write share (Archive::writeGrid's state, and the leaves).
+    /// What the steps of one float or Vec3s grid's write share (Archive::writeGrid's state, and the leaves).
+    template <class GridT>
     struct GridWrite {
-        GridWrite(VdbScratch& scratchIn, io::GridDescriptor& gdIn, const openvdb::FloatGrid& gridIn, std::ostream& osIn,
+        using TreeT = typename GridT::TreeType;
+        using LeafT = typename TreeT::LeafNodeType;
+        using ValueT = typename TreeT::ValueType;
+        GridWrite(VdbScratch& scratchIn, io::GridDescriptor& gdIn, const GridT& gridIn, size_t indexIn, std::ostream& osIn,
                   VectorBuf& sbIn, const ByteSink* sinkIn)
-            : scratch(scratchIn), gd(gdIn), grid(gridIn), os(osIn), sb(sbIn), sink(sinkIn), leaves(gridIn.tree())
+            : scratch(scratchIn), gd(gdIn), grid(gridIn), index(indexIn), os(osIn), sb(sbIn), sink(sinkIn), leaves(gridIn.tree())
         {
         }
         VdbScratch& scratch;
         io::GridDescriptor& gd;
-        const openvdb::FloatGrid& grid;
+        const GridT& grid;
+        size_t index;  ///< the grid's place in the file
         std::ostream& os;
         VectorBuf& sb;
         const ByteSink* sink;
-        openvdb::tree::LeafManager<const openvdb::FloatTree> leaves;
+        openvdb::tree::LeafManager<const TreeT> leaves;
         size_t leafCount = 0, blockCount = 0;
         int64_t offsetPos = 0;  ///< where the grid's stream positions go, rewritten at the end
         uint32_t gridCompression = 0;
         io::DelayedLoadMetadata delayed;
         bool sizes = false, toHalf = false, maskCompressed = false, fast = false;
-        float background = 0;
+        ValueT background = openvdb::zeroVal<ValueT>();
         const PrecomputedLeaves* pre = nullptr;
         /// Leaves that are only bytes (the cloud fill's): their bytes go to the file from where they
         /// are, after the topology (no block copy).
         std::vector<LeafBytes> direct;
     };
 
-    void writeFloatGrid(VdbScratch& scratch, io::GridDescriptor& gd, const openvdb::FloatGrid& grid, std::ostream& os,
-                        VectorBuf& sb, const ByteSink* sink, io::StreamMetadata::Ptr& fileMeta) const
+    template <class GridT>
+    void writeLeafGrid(VdbScratch& scratch, io::GridDescriptor& gd, const GridT& grid, size_t index, std::ostream& os,
+                       VectorBuf& sb, const ByteSink* sink, io::StreamMetadata::Ptr& fileMeta) const
     {
         // Archive::writeGrid: a grid-level copy of the stream metadata while this grid is written.
         io::StreamMetadata::Ptr gridMeta(new io::StreamMetadata(*fileMeta));
@@ -259,7 +271,7 @@ private:
         io::setStreamMetadataPtr(os, gridMeta, /*transfer=*/false);
 
         gd.writeHeader(os);
-        GridWrite w(scratch, gd, grid, os, sb, sink);
+        GridWrite<GridT> w(scratch, gd, grid, index, os, sb, sink);
         w.offsetPos = int64_t(os.tellp());
         gd.writeStreamPos(os);  // placeholder, rewritten below
         gd.setGridPos(os.tellp());
@@ -276,7 +288,8 @@ private:
 
     /// The leaf buffers' plan: a block of leaves per task, in LeafManager order (the order of
     /// Tree::writeBuffers and of the delayed-load metadata), and the flags of the short path.
-    void planLeaves(GridWrite& w) const
+    template <class W>
+    void planLeaves(W& w) const
     {
         w.leafCount = w.leaves.leafCount();
         w.blockCount = (w.leafCount + kLeavesPerBlock - 1) / kLeavesPerBlock;
@@ -297,22 +310,25 @@ private:
     }
 
     /// The delayed-load entries of leaves that are only bytes (the cloud fill's, or streamed).
-    void directEntries(GridWrite& w) const
+    template <class W>
+    void directEntries(W& w) const
     {
         {
             w.direct.resize(w.leafCount);
-            if (w.pre->streamed) {  // the bytes in the file must be the tree's leaves in the tree's order
-                if (!w.sink) throw std::logic_error("streamed w.leaves need a w.sink");
-                if (w.pre->streamedOrder.size() != w.leafCount || w.pre->streamedSizes.size() != w.leafCount)
-                    throw std::logic_error("the streamed w.leaves are not the tree's");
+            const PrecomputedLeaves::StreamedGrid* streamed = nullptr;
+            if (w.pre->streamed) {  // the bytes streamed must be the tree's leaves in the tree's order
+                if (!w.sink || w.index >= w.pre->streamedGrids.size()) throw std::logic_error("streamed leaves need a sink and their order");
+                streamed = &w.pre->streamedGrids[w.index];
+                if (streamed->order.size() != w.leafCount || streamed->sizes.size() != w.leafCount)
+                    throw std::logic_error("the streamed leaves are not the tree's");
             }
             // In parallel (each index its own entries): 10-12 ms of the 0.005 frame's write, serial.
             tbb::parallel_for(tbb::blocked_range<size_t>(0, w.leafCount, 4096), [&](const tbb::blocked_range<size_t>& r) {
                 for (size_t i = r.begin(); i != r.end(); ++i) {
-                    const FloatLeaf& leaf = w.leaves.leaf(i);
-                    if (w.pre->streamed) {  // in the file already: only the size is needed
-                        if (leaf.origin() != w.pre->streamedOrder[i]) throw std::logic_error("the streamed w.leaves are not in the tree's order");
-                        w.direct[i] = LeafBytes{nullptr, w.pre->streamedSizes[i]};
+                    const auto& leaf = w.leaves.leaf(i);
+                    if (streamed) {  // written already: only the size is needed
+                        if (leaf.origin() != streamed->order[i]) throw std::logic_error("the streamed leaves are not in the tree's order");
+                        w.direct[i] = LeafBytes{nullptr, streamed->sizes[i]};
                     } else {
                         const auto it = w.pre->leaves.find(&leaf);
                         if (it == w.pre->leaves.end()) throw std::logic_error("a leaf without values has no bytes");
@@ -326,21 +342,22 @@ private:
     }
 
     /// Every leaf's bytes into its block's buffer, the blocks in parallel.
-    void serializeBlocks(GridWrite& w) const
+    template <class W>
+    void serializeBlocks(W& w) const
     {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, w.blockCount, 1), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t b = r.begin(); b != r.end(); ++b) {
                 // Room for the block's leaves at their largest on the short path, so that the
                 // buffer is not regrown (each regrowth would leave the smaller copy to the
                 // allocator's cache, resident); kept for the next frame.
-                w.scratch.blocks[b].reserve(kLeavesPerBlock * kMaxLeafBytes);
+                w.scratch.blocks[b].reserve(kLeavesPerBlock * maxLeafBytes(int(sizeof(typename W::ValueT) / sizeof(float))));
                 VectorBuf bsb(w.scratch.blocks[b]);
                 std::ostream bos(&bsb);
                 io::setDataCompression(bos, w.gridCompression);
                 io::setGridBackgroundValuePtr(bos, &w.background);
                 const size_t end = std::min(w.leafCount, (b + 1) * kLeavesPerBlock);
                 for (size_t i = b * kLeavesPerBlock; i < end; ++i) {
-                    const FloatLeaf& leaf = w.leaves.leaf(i);
+                    const auto& leaf = w.leaves.leaf(i);
                     // The short path: serializeLeaf's bytes (mask, metadata byte, values), made ahead
                     // in the fill or here, without writeCompressedValues' per-leaf MaskCompress pass
                     // and heap buffers.
@@ -359,24 +376,26 @@ private:
                         if (w.sizes) w.delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(made.size - kMaskBytes - 1));
                         continue;
                     }
-                    if (mPre && mPre->valuesDropped) throw std::logic_error("w.leaves without values need the w.fast writer's flags");
+                    if (mPre && mPre->valuesDropped) throw std::logic_error("leaves without values need the fast writer's flags");
                     leaf.valueMask().save(bos);  // LeafNode::writeBuffers
                     const size_t valuesAt = bsb.size();
-                    io::writeCompressedValues(bos, const_cast<float*>(leaf.buffer().data()), FloatLeaf::SIZE, leaf.valueMask(),
+                    using LeafT = typename W::LeafT;
+                    using ValueT = typename W::ValueT;
+                    io::writeCompressedValues(bos, const_cast<ValueT*>(leaf.buffer().data()), LeafT::SIZE, leaf.valueMask(),
                                               LeafMask(), w.toHalf);
                     // populateDelayedLoadMetadata: the leaf's mask-compression metadata, and the bytes
                     // its compressed values take (the size word and the data).
                     int8_t maskMeta = int8_t(w.scratch.blocks[b].data()[valuesAt]);
                     if (!w.maskCompressed)
-                        maskMeta = io::MaskCompress<float, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), w.background).metadata;
+                        maskMeta = io::MaskCompress<ValueT, LeafMask>(leaf.valueMask(), LeafMask(), leaf.buffer().data(), w.background).metadata;
                     w.delayed.setMask(i, maskMeta);
                     if (w.sizes) {
-                        size_t bytes = bsb.size() - valuesAt - valueHeaderBytes(maskMeta, w.maskCompressed);
+                        size_t bytes = bsb.size() - valuesAt - valueHeaderBytes(maskMeta, w.maskCompressed, sizeof(ValueT));
                         if (w.gridCompression != compression() || (leaf.valueMask().isOff() && maskMeta != io::NO_MASK_AND_ALL_VALS)) {
                             // Archive sizes the leaf with the archive's flags, not the grid's (a fog
                             // volume or level set drops ZIP: the sizes are then those of ZIP data that
                             // is not written), and records a size also where no values are written.
-                            bytes = 8 + io::writeCompressedValuesSize(leaf.buffer().data(), FloatLeaf::SIZE, leaf.valueMask(),
+                            bytes = 8 + io::writeCompressedValuesSize(leaf.buffer().data(), LeafT::SIZE, leaf.valueMask(),
                                                                       uint8_t(maskMeta), w.toHalf, compression());
                         }
                         w.delayed.setCompressedSize(i, io::DelayedLoadMetadata::CompressedSizeType(bytes));
@@ -390,7 +409,8 @@ private:
 
     /// Metadata (with the delayed-load sizes and the statistics), transform and topology, and the
     /// head padding.
-    void writeHead(GridWrite& w) const
+    template <class W>
+    void writeHead(W& w) const
     {
         const auto copy = openvdb::ConstPtrCast<openvdb::GridBase>(w.grid.copyGrid());  // shallow
         copy->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, w.delayed);
@@ -405,7 +425,7 @@ private:
                 // full tree says (LeafBuffer::memUsage adds SIZE values where they are allocated).
                 const auto mem = copy->template metaValue<int64_t>(openvdb::GridBase::META_FILE_MEM_BYTES);
                 copy->insertMeta(openvdb::GridBase::META_FILE_MEM_BYTES,
-                                 openvdb::Int64Metadata(mem + int64_t(w.leafCount) * int64_t(FloatLeaf::SIZE * sizeof(float))));
+                                 openvdb::Int64Metadata(mem + int64_t(w.leafCount) * int64_t(W::LeafT::SIZE * sizeof(typename W::ValueT))));
             }
             copy->insertMeta(openvdb::GridBase::META_FILE_COMPRESSION,
                              openvdb::StringMetadata(io::compressionToString(io::getDataCompression(w.os))));
@@ -415,7 +435,7 @@ private:
         w.grid.writeTopology(w.os);
         w.gd.setBlockPos(w.os.tellp());
         if (mPadAt > 0) {
-            // The padding value's length so that the leaf data starts on a kHeadBlock boundary: the
+            // The padding value's length so that the first grid's leaf data starts on a kHeadBlock boundary: the
             // bytes after the metadata move up by as much, and the grid's offsets with them.
             const size_t pad = (kHeadBlock - size_t(w.gd.getBlockPos()) % kHeadBlock) % kHeadBlock;
             if (pad > 0) {
@@ -427,12 +447,14 @@ private:
                 w.gd.setBlockPos(w.gd.getBlockPos() + int64_t(pad));
                 w.offsetPos += int64_t(pad);  // insertAt left the put position at the end
             }
+            mPadAt = 0;  // the first grid's leaf data only
         }
     }
 
     /// The leaf data after the head (from where the bytes are, or the blocks), and the grid's end
     /// position patched in.
-    void writeLeafData(GridWrite& w) const
+    template <class W>
+    void writeLeafData(W& w) const
     {
         if (!w.direct.empty()) {
             size_t leafBytes = 0;
@@ -446,15 +468,15 @@ private:
                 // with a stage), else here (scratch.file is the staging buffer).
                 constexpr size_t kStage = size_t(4) << 20;
                 w.os.flush();
-                if (!w.os) throw std::runtime_error("serialising the w.grid's header failed");
+                if (!w.os) throw std::runtime_error("serialising the grid's header failed");
                 w.sb.flushTo(*w.sink);
                 if (mPre && mPre->streamed) {
-                    // in the file already
+                    (*w.sink)(nullptr, leafBytes);  // streamed: the caller has them
                 } else if (mPre && mPre->sinkGathers) {
                     for (const LeafBytes& b : w.direct) (*w.sink)(b.data, b.size);
                 } else {
                     Bytes& stage = w.scratch.file;
-                    stage.reserve(kStage + kMaxLeafBytes);
+                    stage.reserve(kStage + maxLeafBytes(3));
                     for (const LeafBytes& b : w.direct) {
                         const size_t at = stage.size();
                         stage.resize(at + b.size);
@@ -481,7 +503,7 @@ private:
             w.gd.writeStreamPos(w.os);
             w.os.seekp(0, std::ios_base::end);
             w.os.flush();
-            if (!w.os) throw std::runtime_error("serialising the w.grid's header failed");
+            if (!w.os) throw std::runtime_error("serialising the grid's header failed");
             w.sb.flushTo(*w.sink);
             for (size_t b = 0; b < w.blockCount; ++b)
                 if (w.scratch.blocks[b].size() > 0) (*w.sink)(w.scratch.blocks[b].data(), w.scratch.blocks[b].size());
@@ -629,24 +651,42 @@ size_t gatherActive(const uint64_t* mask, const float* v, float* out, bool porta
 #endif
     return gatherScalar(mask, v, out);
 }
+
+size_t gatherActiveVectors(const uint64_t* mask, const float* v, float* out)
+{
+    size_t n = 0;
+    for (size_t w = 0; w < LeafMask::WORD_COUNT; ++w) {
+        if (mask[w] == ~uint64_t(0)) {
+            std::memcpy(out + n, v + w * 64 * 3, 64 * 3 * sizeof(float));
+            n += 64 * 3;
+            continue;
+        }
+        for (uint64_t on = mask[w]; on != 0; on &= on - 1) {
+            std::memcpy(out + n, v + (w * 64 + size_t(__builtin_ctzll(on))) * 3, 3 * sizeof(float));
+            n += 3;
+        }
+    }
+    return n;
+}
 #endif
 
-size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t compression, char* buf)
+size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t compression, char* buf, int components)
 {
 #if !VOXNOISE_FAST_VDB_WRITER
-    (void)mask, (void)v, (void)compression, (void)buf;
+    (void)mask, (void)v, (void)compression, (void)buf, (void)components;
     throw std::logic_error("serializeActiveValues: no fast writer in this build");
 #else
     static_assert(kMaxLeafBytes == kMaskBytes + 1 + 8 + FloatLeaf::SIZE * sizeof(float) + BLOSC_MAX_OVERHEAD);
     // The bytes of LeafNode::writeBuffers -> io::writeCompressedValues -> io::writeData for this
     // case, built without a stream: the value mask (NodeMask::save: its words), the metadata byte,
     // then the active values, through io::bloscToStream's Blosc call (OpenVDB 10
-    // io/Compression.cc: clevel 9, byte shuffle, typesize 4, LZ4, one block, one thread; int64
-    // size first, negative with the raw bytes where Blosc cannot compress) or raw.
+    // io/Compression.cc: clevel 9, byte shuffle, typesize 4 also for a Vec3s's three floats, LZ4,
+    // one block, one thread; int64 size first, negative with the raw bytes where Blosc cannot
+    // compress) or raw.
     std::memcpy(buf, mask, kMaskBytes);
     buf[kMaskBytes] = char(io::NO_MASK_OR_INACTIVE_VALS);
-    alignas(64) float active[FloatLeaf::SIZE + 16];  // gatherActive may write 16 past the values
-    const size_t n = gatherActive(mask, v, active);
+    alignas(64) float active[3 * FloatLeaf::SIZE + 16];  // gatherActive may write 16 past the values
+    const size_t n = components == 1 ? gatherActive(mask, v, active) : gatherActiveVectors(mask, v, active);
     const size_t inBytes = n * sizeof(float);
     char* p = buf + kMaskBytes + 1;
     size_t size = 0;
@@ -670,22 +710,39 @@ size_t serializeActiveValues(const uint64_t* mask, const float* v, uint32_t comp
 #endif
 }
 
-bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
+namespace {
+
+template <class LeafT>
+bool serializeLeafOf(const LeafT& leaf, const typename LeafT::ValueType& background, uint32_t compression, Bytes& out)
 {
 #if !VOXNOISE_FAST_VDB_WRITER
     (void)leaf, (void)background, (void)compression, (void)out;
     return false;
 #else
+    constexpr int kComponents = int(sizeof(typename LeafT::ValueType) / sizeof(float));
     if (!kFastWriterVerified) return false;
     if (!shortPathFlags(compression) || leaf.valueMask().isOff() || !inactiveValuesAreBackground(leaf, background)) return false;
-    alignas(64) static thread_local char buf[kMaxLeafBytes];
+    alignas(64) static thread_local char buf[maxLeafBytes(kComponents)];
     uint64_t mask[LeafMask::WORD_COUNT];
     for (openvdb::Index w = 0; w < LeafMask::WORD_COUNT; ++w) mask[w] = leaf.valueMask().template getWord<uint64_t>(w);
-    const size_t total = serializeActiveValues(mask, leaf.buffer().data(), compression, buf), at = out.size();
+    const float* values = reinterpret_cast<const float*>(leaf.buffer().data());
+    const size_t total = serializeActiveValues(mask, values, compression, buf, kComponents), at = out.size();
     out.resize(at + total);  // one allocation of the exact size for an empty buffer
     std::memcpy(out.data() + at, buf, total);
     return true;
 #endif
+}
+
+}  // namespace
+
+bool serializeLeaf(const FloatLeaf& leaf, float background, uint32_t compression, Bytes& out)
+{
+    return serializeLeafOf(leaf, background, compression, out);
+}
+
+bool serializeLeaf(const openvdb::Vec3STree::LeafNodeType& leaf, const openvdb::Vec3s& background, uint32_t compression, Bytes& out)
+{
+    return serializeLeafOf(leaf, background, compression, out);
 }
 
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta, uint32_t compression,

@@ -71,13 +71,18 @@ struct PrecomputedLeaves {
     /// The sink gathers small writes itself (io::AtomicFile::gathers): each leaf's bytes go to it
     /// as they are, not first into the scratch's staging buffer.
     bool sinkGathers = false;
-    /// The leaves' bytes are in the file already, in this order of their origins (a streamed
-    /// frame, frame_writer.cpp): the sink gets every byte of the file but theirs, which the caller puts
-    /// after those (io::AtomicFile::prepend); serializeVdb checks that the order is the tree's.
-    /// Their sizes are in streamedSizes, in the same order (@a leaves need not hold them).
+    /// The leaves' bytes were written as the fill made them, in this order of their origins (a
+    /// streamed frame, frame_writer.cpp): the sink gets every byte of the file but theirs, and
+    /// serializeVdb checks that the order is each tree's.  Their sizes are in the same order
+    /// (@a leaves need not hold them).
+    /// Each grid's in the file's order of grids; the sink is told where each grid's leaf data
+    /// goes (ByteSink) and the caller puts it there.
+    struct StreamedGrid {
+        std::vector<openvdb::Coord> order;
+        std::vector<size_t> sizes;
+    };
     bool streamed = false;
-    std::vector<openvdb::Coord> streamedOrder;
-    std::vector<size_t> streamedSizes;
+    std::vector<StreamedGrid> streamedGrids;
     /// GridBase::addStatsMetadata's values of grids that the caller has evaluated already (the
     /// cloud fill's buildGrids, side by side), their trees unchanged since: the writer takes them
     /// instead of walking each tree three times more (15 ms of the 0.005 frame's write).
@@ -93,27 +98,28 @@ struct PrecomputedLeaves {
 /// bounding box, the memory and the count side by side.
 PrecomputedLeaves::GridStatistics evalGridStatistics(const openvdb::GridBase& grid);
 
-/// File metadata that pads the head of a one-float-grid file (everything before its leaf data:
+/// File metadata that pads the head of a file (everything before its first grid's leaf data:
 /// header, metadata, descriptor, grid metadata, transform, topology) to whole kHeadBlock blocks: a
 /// caller that puts the entry in @a meta with an empty string, as the map's last entry, gets it
 /// back in the file as that many spaces (fast writer; io::File writes it as it is).  The cloud
-/// frames have it so that a streamed frame's head can go in front of its leaf data
+/// frames have it so that a streamed frame's head can go in front of its first grid's leaf data
 /// (io::AtomicFile::prepend), and every frame the same bytes whether streamed or not.
 constexpr const char* kHeadPaddingName = "zz_block_padding";
 constexpr size_t kHeadBlock = 4096;
 
-/// The head padding entry (empty: the writer sizes it) in @a meta for a file of @a gridCount
-/// grids: one grid has it, others not (a padding from another file, such as a tile's, is dropped).
-/// The cloud frames and the merge of their tiles ask alike, so that both give the same bytes.
-inline void requestHeadPadding(openvdb::MetaMap& meta, size_t gridCount)
+/// The head padding entry (empty: the writer sizes it) in @a meta, as its last entry (a padding
+/// from another file, such as a tile's, is dropped).  The cloud frames and the merge of their
+/// tiles ask alike, so that both give the same bytes.
+inline void requestHeadPadding(openvdb::MetaMap& meta)
 {
     meta.removeMeta(kHeadPaddingName);
-    if (gridCount == 1) meta.insertMeta(kHeadPaddingName, openvdb::StringMetadata(""));
+    meta.insertMeta(kHeadPaddingName, openvdb::StringMetadata(""));
 }
 
-/// serializeLeaf's largest output for a float leaf: mask, metadata byte, size word, the values
-/// with Blosc's overhead.
-constexpr size_t kMaxLeafBytes = 64 + 1 + 8 + 512 * sizeof(float) + 16;
+/// serializeLeaf's largest output for a leaf of @a components floats per voxel (1: float, 3:
+/// Vec3s): mask, metadata byte, size word, the values with Blosc's overhead.
+constexpr size_t maxLeafBytes(int components) { return 64 + 1 + 8 + 512 * sizeof(float) * size_t(components) + 16; }
+constexpr size_t kMaxLeafBytes = maxLeafBytes(1);
 
 /// True when serializeActiveValues makes the leaf bytes of grids written with @a compression
 /// (half floats off) by the writer in use now: the fast writer, Blosc or no codec with mask
@@ -121,14 +127,19 @@ constexpr size_t kMaxLeafBytes = 64 + 1 + 8 + 512 * sizeof(float) + 16;
 bool leafBytesAhead(uint32_t compression);
 
 /// serializeLeaf's bytes for a leaf of value mask @a mask (8 words) whose inactive values are all
-/// the background, with values @a values (512), written to @a out (room for kMaxLeafBytes);
-/// returns their count.  Only where leafBytesAhead(compression).
-size_t serializeActiveValues(const uint64_t* mask, const float* values, uint32_t compression, char* out);
+/// the background, with values @a values (512 voxels of @a components floats: a float or a Vec3s
+/// leaf), written to @a out (room for maxLeafBytes(components)); returns their count.  Only where
+/// leafBytesAhead(compression).
+size_t serializeActiveValues(const uint64_t* mask, const float* values, uint32_t compression, char* out, int components = 1);
 
 /// A leaf's values at @a mask's on bits (NodeMask's 8 words), in index order, into @a out, which has
 /// room for 512 + 16 floats; returns their count. AVX-512's compress where the CPU has it, unless
 /// @a portable (the scalar loop every CPU runs). Fast-writer builds only.
 size_t gatherActive(const uint64_t* mask, const float* values, float* out, bool portable = false);
+
+/// The same for a Vec3s leaf's values (@a values: 512 x 3 floats): the three floats of each on
+/// voxel, in index order, into @a out (room for 3 x 512); returns the floats' count.
+size_t gatherActiveVectors(const uint64_t* mask, const float* values, float* out);
 
 /// The bytes Tree::writeBuffers writes for @a leaf (fast writer only: false without it) (its value mask, then its values as
 /// io::writeCompressedValues writes them) in a float grid of background @a background written
@@ -136,6 +147,8 @@ size_t gatherActive(const uint64_t* mask, const float* values, float* out, bool 
 /// for a leaf whose bytes need OpenVDB's general path (inactive values other than the background,
 /// no active value, no mask compression, ZIP).
 bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float background, uint32_t compression, Bytes& out);
+/// The same for a Vec3s leaf (LeafNode::writeBuffers' bytes for its value type).
+bool serializeLeaf(const openvdb::Vec3STree::LeafNodeType& leaf, const openvdb::Vec3s& background, uint32_t compression, Bytes& out);
 
 /// Serialise @a grids with file metadata @a meta into @a scratch.file: the bytes of
 /// openvdb::io::File::write with @a compression (grid statistics on), except the header's random
@@ -143,18 +156,19 @@ bool serializeLeaf(const openvdb::FloatTree::LeafNodeType& leaf, float backgroun
 /// memory file; @a pre is not used); VdbWriter::Fast, the serialiser below.
 ///
 /// Archive::writeGrid compresses every leaf twice, one after the other: once for the sizes of the
-/// delayed-load metadata (io::writeCompressedValuesSize), once for the data. Here each float grid's
-/// leaves are written once, in blocks on TBB, and the delayed-load sizes are read off those
-/// bytes; leaves found in @a pre (made with the grid's flags) are copied from there. Grids of
-/// other types, and grids that share a tree, go through Archive's own code.
+/// delayed-load metadata (io::writeCompressedValuesSize), once for the data. Here each float or
+/// Vec3s grid's leaves are written once, in blocks on TBB, and the delayed-load sizes are read off
+/// those bytes; leaves found in @a pre (made with the grid's flags) are copied from there. Grids
+/// of other types, and grids that share a tree, go through Archive's own code.
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
                   uint32_t compression, const PrecomputedLeaves* pre = nullptr);
 
-/// Receives the bytes of a file in order (an io::AtomicFile's write).
+/// Receives the bytes of a file in order (an io::AtomicFile's write).  @a data null: the @a n
+/// bytes here are a streamed grid's leaf data (PrecomputedLeaves::streamed), which the caller has.
 using ByteSink = std::function<void(const char* data, size_t n)>;
 
 /// serializeVdb's bytes, handed to @a sink as they are made instead of gathered in scratch.file:
-/// the fast writer passes each float grid's compressed leaf blocks straight from scratch.blocks
+/// the fast writer passes each grid's compressed leaf blocks straight from scratch.blocks
 /// (the file is never held whole, so a frame's write needs its tree and its compressed leaves
 /// only); the other paths build the file in scratch.file and then pass it on.
 void serializeVdb(VdbScratch& scratch, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,

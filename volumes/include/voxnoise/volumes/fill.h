@@ -62,7 +62,7 @@ struct FrameStats {
 };
 
 /// Upper bound of the memory of one frame, from the leaves the shape's bounding box touches
-/// (where the fill serialises its leaves, each costs its file bytes at most and a leaf node
+/// (per grid channel: where the fill serialises its leaves, each costs its file bytes at most and a leaf node
 /// without values; where the frame is streamed to its file, a leaf node without values and its
 /// bookkeeping, and a few batches of bytes: volumes/src/frame_grids.cpp).
 struct MemoryEstimate {
@@ -75,11 +75,15 @@ struct MemoryEstimate {
 MemoryEstimate estimateMemory(const Scene& scene, bool streamed = false, int threads = 0);
 
 /// Whether the frames of @a scene written into @a folder (which exists) are streamed to their
-/// files as they are filled: a frame of one grid whose leaves the fill serialises (density only,
-/// no half floats, the fast writer; VOXNOISE_STREAM=0 turns it off), on a file system that can
-/// put the file's head in front of its leaves (probed with a temporary file in @a folder, which
-/// is removed).
+/// files as they are filled, every grid of the frame (the fill serialises the leaves: Blosc, no
+/// half floats, the fast writer; VOXNOISE_STREAM=0 turns it off), on a file system that can put
+/// the file's head in front of its leaves and hold scratch files (probed with a temporary file in
+/// @a folder, which is removed).
 bool framesStream(const Scene& scene, const std::string& folder);
+
+/// Why the frames are not streamed, in a few words for one line ("half floats (--half) are
+/// written by OpenVDB's leaf code"); "" where framesStream is true.
+std::string whyNotStreamed(const Scene& scene, const std::string& folder);
 
 /// For a refusal of @a est (not streamed) over @a budget: where the frames would stream and fit
 /// (the scene streams but @a folder's file system cannot), the advice to write to ext4 or XFS with

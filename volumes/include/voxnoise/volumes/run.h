@@ -51,6 +51,7 @@ struct RunPlan {
     IndexBox domain;
     int first = 0, last = 0;
     std::string lockPath;
+    std::string notStreamed;  ///< why the frames are not streamed to their files (whyNotStreamed), or ""
 };
 
 /// One frame, written or skipped (its file complete already for this scene).
