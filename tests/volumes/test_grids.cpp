@@ -87,7 +87,7 @@ TEST(Grids, AFrameOfEveryGridStreamsToTheBytesOfOneNotStreamed)
         const std::string streamed = dir / "streamed.vdb", whole = dir / "whole.vdb";
         volumes::writeFrame(s, frame, streamed);
         {
-            const EnvScope off("VOXNOISE_STREAM", "0");
+            const EnvScope off("VOXNOISE_DEBUG", "no-stream");
             EXPECT_FALSE(volumes::framesStream(s, dir.path.string()));
             volumes::writeFrame(s, frame, whole);
         }

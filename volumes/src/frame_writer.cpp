@@ -4,6 +4,7 @@
 #include "vdb_serialize.h"
 
 #include <voxnoise/io/atomic_file.h>
+#include <voxnoise/noise/debug.h>
 #include <voxnoise/io/error.h>
 #include <voxnoise/version.h>
 
@@ -38,12 +39,10 @@ namespace {
 /// Why the frames of @a s cannot stream on any file system, or "".
 std::string whyNotStreamable(const Scene& s)
 {
-    const char* v = std::getenv("VOXNOISE_STREAM");
-    if (v && std::string(v) == "0") return "VOXNOISE_STREAM=0";
+    if (noise::debugSwitch("no-stream")) return "VOXNOISE_DEBUG=no-stream";
     if (vdbWriter() != VdbWriter::Fast)
-        return fastVdbWriterAvailable() ? "the OpenVDB writer (--vdb-writer openvdb) writes whole grids"
-                                        : "this build's OpenVDB " + std::string(openvdb::getLibraryVersionString()) +
-                                              " has no fast writer, and OpenVDB's writes whole grids";
+        return fastVdbWriterAvailable() ? "the OpenVDB writer (--vdb-writer openvdb, VOXNOISE_DEBUG=openvdb-writer) writes whole grids"
+                                        : "this build has no fast writer (VOXNOISE_FAST_IO off), and OpenVDB's writes whole grids";
     if (s.half) return "half floats (--half) are written by OpenVDB's leaf code";
     if (!leavesSerialisedInFill(s)) return "the codec '" + std::string(s.codec == Codec::Blosc ? "blosc" : "none") + "' is written by OpenVDB's leaf code";
     return "";
@@ -53,14 +52,11 @@ std::string whyNotStreamable(const Scene& s)
 
 bool streamable(const Scene& s) { return whyNotStreamable(s).empty(); }
 
-/// A frame at voxel 0.005 (290 MiB) writes in about half the time
-/// and system CPU on this project's VMs (docs/PERFORMANCE.md, "Writing the file").
+/// Part of the fast back-end (VOXNOISE_FAST_IO): the 0.005 frame takes 24% less CPU with them
+/// (docs/PERFORMANCE.md, "Speed paths").
 bool directWrites()
 {
-    static const bool on = [] {
-        const char* v = std::getenv("VOXNOISE_DIRECT_IO");
-        return !(v && std::string(v) == "0");
-    }();
+    static const bool on = VOXNOISE_FAST_IO && !noise::debugSwitch("no-direct-io");
     return on;
 }
 
