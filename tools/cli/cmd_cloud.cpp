@@ -59,6 +59,7 @@ public:
     void started(const volumes::RunPlan& plan) override
     {
         mStart = std::chrono::steady_clock::now();
+        if (!plan.notStreamed.empty()) line("frames not streamed to their files: " + plan.notStreamed + "; each frame is held in memory until it is written");
         if (!mO.verbose) return;
         for (const std::string& l : volumes::describeRun(mScene, mO.scene.empty() ? "(default cumulus)" : mO.scene, plan)) line(l);
     }
@@ -224,6 +225,7 @@ CommandSetup cloudCommand()
                    "Scene keys: docs/SCENES.md.  Start a new scene from: voxnoise cloud --print-scene > my.json\n"
                    "Environment: VOXNOISE_DEBUG=no-stream,no-direct-io,openvdb-writer (any of them): frames written after\n"
                    "their fill, not streamed; files through the page cache, not O_DIRECT; io::File writes the bytes.\n"
+                   "A run whose frames are not streamed says why in one line.\n"
                    "Exit codes: 0 ok, 1 failure (e.g. unwritable folder), 2 bad input (scene, options, a folder of\n"
                    "another scene's frames, a folder in use by another run).");
         return [o]() -> int { return runCloud(*o); };
