@@ -28,12 +28,13 @@ took() { echo "run.sh: $1 took $((SECONDS - t0)) s"; t0=$SECONDS; }
 
 if [ "$what" = cloud ]; then
   # Only what the cloud and its pictures need: its packages, and the two executables. A build tree
-  # made here first leaves out the tests, gpu/ and the Python module; `./run.sh test` turns them on.
+  # made here first leaves out the tests, gpu/, the reports and the Python module; `./run.sh test`
+  # turns them on.
   bash scripts/setup.sh cloud
   took "the packages"
   if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
     cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DVOXNOISE_BUILD_TESTS=OFF -DVOXNOISE_BUILD_GPU=OFF \
-      -DVOXNOISE_BUILD_PYTHON=OFF >/dev/null
+      -DVOXNOISE_BUILD_PYTHON=OFF -DVOXNOISE_BUILD_REPORTS=OFF >/dev/null
   fi
   cmake --build "$BUILD_DIR" -j "$JOBS" --target voxnoise voxnoise-render
   took "the build of voxnoise and voxnoise-render"
@@ -41,7 +42,7 @@ else
   bash scripts/setup.sh
   took "the packages"
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DVOXNOISE_BUILD_TESTS=ON -DVOXNOISE_BUILD_GPU=ON \
-    -DVOXNOISE_BUILD_PYTHON=ON >/dev/null
+    -DVOXNOISE_BUILD_PYTHON=ON -DVOXNOISE_BUILD_REPORTS=ON >/dev/null
   cmake --build "$BUILD_DIR" -j "$JOBS"
   took "the Release build"
 fi

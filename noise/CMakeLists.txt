@@ -18,8 +18,10 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILE
   set_source_files_properties(src/simd/batch_avx512.cpp PROPERTIES COMPILE_OPTIONS
     "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mprefer-vector-width=512")
   # -Wno-psabi: the 64-byte vector types never cross these files' interface (batch_kernels.h).
-  set_source_files_properties(src/simd/batch_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-Wno-psabi")
-  set_source_files_properties(src/simd/batch_sse2.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
+  # -O2 for the AVX2 and SSE2 levels: the 0.01 frame runs as fast on each as at -O3 (docs/PERFORMANCE.md,
+  # "Building and testing"), and they are the build's two slowest files (SSE2: 135 s at -O3, 87 s at -O2).
+  set_source_files_properties(src/simd/batch_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-Wno-psabi;-O2")
+  set_source_files_properties(src/simd/batch_sse2.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi;-O2")
   target_compile_definitions(voxnoise_noise PRIVATE VOXNOISE_HAVE_X86_SIMD=1)
 endif()
 target_include_directories(voxnoise_noise PUBLIC

@@ -21,7 +21,7 @@ if(TARGET voxnoise::volumes)
   target_compile_definitions(voxnoise PRIVATE VOXNOISE_HAVE_VOLUMES=1)
   voxnoise_use_tbbmalloc(voxnoise)  # cmake/VoxnoiseDependency.cmake says why
 endif()
-if(TARGET voxnoise::volumes)
+if(TARGET voxnoise::volumes AND VOXNOISE_BUILD_REPORTS)
   # tools/report: `voxnoise report accuracy|stability|figure`; a library so tests/reports runs the suite too.
   find_package(Imath CONFIG QUIET)
   voxnoise_require(Imath_FOUND "Imath (half floats)" libimath-dev VOXNOISE_BUILD_VOLUMES)
