@@ -30,6 +30,7 @@ if(TARGET voxnoise::volumes AND VOXNOISE_BUILD_REPORTS)
   add_library(voxnoise_report STATIC report/report_io.cpp report/accuracy.cpp report/stability.cpp
     report/figure.cpp report/label.cpp)
   add_library(voxnoise::report ALIAS voxnoise_report)
+  target_compile_definitions(voxnoise PRIVATE VOXNOISE_HAVE_REPORT=1)
   target_include_directories(voxnoise_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(voxnoise_report PUBLIC voxnoise::noise voxnoise::volumes
     PRIVATE Imath::Imath Freetype::Freetype voxnoise::warnings)

@@ -12,7 +12,7 @@ CommandSetup infoCommand();
 CommandSetup mergeCommand();
 CommandSetup farmCommand();
 CommandSetup displaceCommand();
-#ifndef VOXNOISE_HAVE_GPU
+#if defined(VOXNOISE_HAVE_REPORT) && !defined(VOXNOISE_HAVE_GPU)
 CommandSetup reportCommand();
 #endif
 #endif
@@ -40,10 +40,10 @@ const std::vector<Command>& voxnoiseCommands()
         {"farm", "Run a scene's frames and tiles as a Slurm job array (farm slurm), and follow it (farm status)",
          farmCommand()},
         {"displace", "Displace a mesh by fractal noise (vertex or volume path), or write an EXR map", displaceCommand()},
-#ifdef VOXNOISE_HAVE_GPU
+#if defined(VOXNOISE_HAVE_REPORT) && defined(VOXNOISE_HAVE_GPU)
         {"report", "Accuracy against run time of every evaluation path, and the stability suite (runs voxnoise-gpu)",
          forwardCommand("voxnoise-gpu", "report", kNoGpu)},
-#else
+#elif defined(VOXNOISE_HAVE_REPORT)
         {"report", "Accuracy against run time of every evaluation path, and the stability suite", reportCommand()},
 #endif
 #endif
