@@ -74,10 +74,13 @@ py::dict toDict(const volumes::FrameReport& r)
 class PyListener : public volumes::RunListener {
 public:
     explicit PyListener(const py::object& progress) : mProgress(progress) {}
+    void started(const volumes::RunPlan& plan) override { mNotStreamed = plan.notStreamed; }
     bool frame(const volumes::FrameReport& r) override
     {
         py::gil_scoped_acquire gil;
         mResults.push_back(toDict(r));
+        mResults.back()["streamed"] = mNotStreamed.empty();  // the command line's one line, as data
+        mResults.back()["not_streamed"] = mNotStreamed;
         if (mError) return false;
         try {
             if (PyErr_CheckSignals() != 0) throw py::error_already_set();
@@ -108,6 +111,7 @@ public:
 
 private:
     py::object mProgress;
+    std::string mNotStreamed;  ///< why the run's frames are not streamed to their files, or ""
     std::vector<py::dict> mResults;
     std::exception_ptr mError;
 };

@@ -522,9 +522,13 @@ def test_progress_gets_the_frame_line_its_fields_and_the_counters():
         assert i["seconds"] == pytest.approx(i["fill_seconds"] + i["write_seconds"])
         assert len(i["line"]) <= 120 and i["line"].startswith("frame %d (%d/2): %d active voxels, %s, " % (
             i["frame"], i["done"], i["active_voxels"], os.path.basename(i["file"])))
+        assert i["streamed"] == (i["not_streamed"] == "")
         c = i["counters"]
         assert c["domain_voxels"] >= c["voxels_evaluated"] > 0 and c["undecided_voxels"] > 0
         assert 0 <= c["max_value_voxels"] <= i["active_voxels"] and 0 < c["outline_cover"] <= 1
+    # Half floats are written by OpenVDB's leaf code: not streamed, and the dict says why.
+    half = voxnoise.cloud(dict(SMALL, outputs={"half": True}), os.path.join(work, "half"), frames=1)
+    assert not half[0]["streamed"] and "half floats" in half[0]["not_streamed"]
     again = voxnoise.cloud(SMALL, work, frames=(1, 2))
     assert [(i["skipped"], i["line"]) for i in again] == [
         (True, "frame 1 (1/2): cloud_0001.vdb is complete for this scene, skipped"),
