@@ -10,10 +10,14 @@
 #include "mesh_checks.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <string>
+
+#include <unistd.h>
 
 namespace {
 
@@ -39,8 +43,12 @@ TEST_P(Suzanne, DisplacesWithoutCracks)
     ASSERT_FALSE(suzanneDir().empty()) << "VOXNOISE_SUZANNE_DIR is not set (ctest sets it)";
     const std::string in = suzanneDir() + "/suzanne" + ext;
     ASSERT_TRUE(std::filesystem::exists(in)) << in << " is missing: the fixture blender.ExportSuzanne did not run";
-    const std::string work = ::testing::TempDir() + "/voxnoise_suzanne" + ext.substr(1);
-    std::filesystem::create_directories(work);
+    std::string work = ::testing::TempDir() + "/voxnoise_suzanne" + ext.substr(1) + "_XXXXXX";  // not another user's
+    ASSERT_NE(::mkdtemp(work.data()), nullptr) << work << ": " << std::strerror(errno);
+    struct Remove {
+        std::string dir;
+        ~Remove() { std::error_code ec; std::filesystem::remove_all(dir, ec); }
+    } remove{work};
     const std::string out = work + "/displaced" + ext;
     const auto r = vtest::runVoxnoise("displace --mesh " + in + " -o " + out + " --amplitude 0.05", work + "/");
     ASSERT_EQ(r.code, 0) << r.err;

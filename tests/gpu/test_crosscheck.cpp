@@ -171,8 +171,8 @@ TEST(Crosscheck, ComparePairStatistics)
 TEST(CrosscheckCli, WritesJsonAndPngAndExitsZero)
 {
     const std::string tag = std::to_string(getpid());
-    const std::string json = ::testing::TempDir() + "voxnoise_cc_" + tag + ".json",
-                      png = ::testing::TempDir() + "voxnoise_cc_" + tag + ".png";
+    const std::string json = ::testing::TempDir() + "voxnoise_cc_" + tag + "_" + std::to_string(::getpid()) + ".json",
+                      png = ::testing::TempDir() + "voxnoise_cc_" + tag + "_" + std::to_string(::getpid()) + ".png";
     std::string out;
     ASSERT_EQ(runCli("--vertices 4000 --image-size 96 --json " + json + " --png " + png, &out), 0) << out;
     EXPECT_NE(out.find("gpu-table"), std::string::npos) << out;

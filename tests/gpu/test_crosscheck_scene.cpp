@@ -14,9 +14,9 @@ namespace {
 int runScene(const std::string& sceneJson, const std::string& extra, nlohmann::json* report, std::string* output)
 {
     const std::string tag = std::to_string(getpid()) + "_" + std::to_string(std::rand());
-    const std::string scene = ::testing::TempDir() + "voxnoise_scene_" + tag + ".json";
-    const std::string json = ::testing::TempDir() + "voxnoise_scene_report_" + tag + ".json";
-    const std::string out = ::testing::TempDir() + "voxnoise_scene_out_" + tag + ".txt";
+    const std::string scene = ::testing::TempDir() + "voxnoise_scene_" + tag + "_" + std::to_string(::getpid()) + ".json";
+    const std::string json = ::testing::TempDir() + "voxnoise_scene_report_" + tag + "_" + std::to_string(::getpid()) + ".json";
+    const std::string out = ::testing::TempDir() + "voxnoise_scene_out_" + tag + "_" + std::to_string(::getpid()) + ".txt";
     {
         std::ofstream f(scene);
         f << sceneJson;

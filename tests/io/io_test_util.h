@@ -7,21 +7,37 @@
 
 #include "cli_test_util.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
+#include <vector>
+
+#include <unistd.h>
 
 namespace iotest {
 
 using vtest::slurp;
 
-/// A folder named @a name under GoogleTest's temporary folder, created empty.
+/// A new empty folder under GoogleTest's temporary folder whose name starts with @a name (mkdtemp:
+/// a folder of that name that another user's run left there is never in the way), removed at exit.
 inline std::string testDir(const std::string& name)
 {
-    const std::string d = ::testing::TempDir() + "/" + name;
-    std::system(("rm -rf '" + d + "' && mkdir -p '" + d + "'").c_str());
+    std::string d = ::testing::TempDir() + "/" + name + "_XXXXXX";
+    if (!::mkdtemp(d.data())) throw std::runtime_error("mkdtemp " + d + ": " + std::strerror(errno));
+    static std::vector<std::string> made;
+    static const bool cleanup = (std::atexit([] {
+                                     std::error_code ec;
+                                     for (const std::string& m : made) std::filesystem::remove_all(m, ec);
+                                 }),
+                                 true);
+    (void)cleanup;
+    made.push_back(d);
     return d;
 }
 
