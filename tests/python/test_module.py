@@ -528,7 +528,8 @@ def test_progress_gets_the_frame_line_its_fields_and_the_counters():
         assert 0 <= c["max_value_voxels"] <= i["active_voxels"] and 0 < c["outline_cover"] <= 1
     # Half floats are written by OpenVDB's leaf code: not streamed, and the dict says why.
     half = voxnoise.cloud(dict(SMALL, outputs={"half": True}), os.path.join(work, "half"), frames=1)
-    assert not half[0]["streamed"] and "half floats" in half[0]["not_streamed"]
+    why = half[0]["not_streamed"]
+    assert not half[0]["streamed"] and ("half floats" in why or "no fast writer" in why)  # the latter: VOXNOISE_FAST_IO off
     again = voxnoise.cloud(SMALL, work, frames=(1, 2))
     assert [(i["skipped"], i["line"]) for i in again] == [
         (True, "frame 1 (1/2): cloud_0001.vdb is complete for this scene, skipped"),

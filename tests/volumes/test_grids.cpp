@@ -78,9 +78,13 @@ TEST(Grids, AFrameOfEveryGridStreamsToTheBytesOfOneNotStreamed)
 {
     const vntest::TempDir dir;
     const volumes::Scene s = volumes::parseScene(kEveryGrid, "every.json");
-    if (!volumes::fastVdbWriterAvailable()) GTEST_SKIP() << "no fast writer in this build: nothing streams";
-    ASSERT_TRUE(volumes::detail::streamable(s));
-    if (!volumes::framesStream(s, dir.path.string())) GTEST_SKIP() << volumes::whyNotStreamed(s, dir.path.string());
+    EXPECT_EQ(volumes::detail::streamable(s), volumes::fastVdbWriterAvailable());
+    if (const std::string why = volumes::whyNotStreamed(s, dir.path.string()); !why.empty()) {
+        // Nothing streams: the build has no fast back-end (VOXNOISE_FAST_IO), or the folder's file
+        // system cannot put a head in front (tmpfs); the run says which.
+        EXPECT_TRUE(!volumes::fastVdbWriterAvailable() || why.find("file system") != std::string::npos) << why;
+        return;
+    }
     EXPECT_EQ(volumes::whyNotStreamed(s, dir.path.string()), "");
     for (int frame : {1, 3}) {
         SCOPED_TRACE(frame);
@@ -124,7 +128,9 @@ TEST(Grids, ARunThatCannotStreamSaysWhyOnce)
     const std::string line = "frames not streamed to their files: ";
     const auto half = vntest::run("cloud " + scene + " --half --frames 1-3 -o " + (dir / "half"), dir);
     ASSERT_EQ(half.code, 0) << half.err;
-    EXPECT_EQ(count(half.out, line + "half floats (--half)"), 1u) << half.out;
+    // Without the fast back-end (VOXNOISE_FAST_IO) the reason is the build's, whatever the scene.
+    const std::string halfWhy = volumes::fastVdbWriterAvailable() ? "half floats (--half)" : "this build has no fast writer";
+    EXPECT_EQ(count(half.out, line + halfWhy), 1u) << half.out;
     const auto none = vntest::run("cloud " + scene + " --frames 1-2 --vdb-writer openvdb -o " + (dir / "openvdb"), dir);
     ASSERT_EQ(none.code, 0) << none.err;
     EXPECT_EQ(count(none.out, line), 1u) << none.out;

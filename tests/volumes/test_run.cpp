@@ -56,7 +56,12 @@ TEST(RunFrames, ByDefaultOneShortLinePerFrameAndASummaryTheCountersWithVerbose)
     const std::string scene = dir.write("tiny.json", kTiny);
     auto r = vntest::run("cloud " + scene + " -o " + (dir / "out") + " --frames 1-3", dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    const auto out = lines(r.out);
+    auto out = lines(r.out);
+    if (!volumes::fastVdbWriterAvailable()) {  // a build without the fast back-end streams nothing, and says so first
+        ASSERT_FALSE(out.empty());
+        EXPECT_EQ(out[0].rfind("frames not streamed to their files: ", 0), 0u) << out[0];
+        out.erase(out.begin());
+    }
     ASSERT_EQ(out.size(), 4u) << r.out;  // three frames, one summary
     for (int f = 1; f <= 3; ++f) {
         const std::string& l = out[size_t(f - 1)];

@@ -57,7 +57,12 @@ nlohmann::json metaValue(const openvdb::Metadata& m)
     return text;
 }
 
-bool isPadding(const std::string& v) { return v.size() > 20 && v.find_first_not_of(' ') == std::string::npos; }
+/// The head padding entry (vdb_serialize.h's kHeadPaddingName): spaces from the fast writer, empty
+/// from io::File, which writes it as it is given.
+bool isPadding(const std::string& key, const std::string& v)
+{
+    return key == "zz_block_padding" && v.find_first_not_of(' ') == std::string::npos;
+}
 
 nlohmann::json metaObject(const openvdb::MetaMap& map, bool skipGridKeys)
 {
@@ -67,7 +72,7 @@ nlohmann::json metaObject(const openvdb::MetaMap& map, bool skipGridKeys)
         if (skipGridKeys && (key == openvdb::GridBase::META_GRID_NAME || key == openvdb::GridBase::META_GRID_CLASS ||
                              key == openvdb::GridBase::META_SAVE_HALF_FLOAT))
             continue;
-        if (it->second->typeName() == "string" && isPadding(it->second->str())) continue;
+        if (it->second->typeName() == "string" && isPadding(key, it->second->str())) continue;
         out[key] = metaValue(*it->second);
     }
     return out;
