@@ -44,11 +44,11 @@ endfunction()
 voxnoise_fuzzer(json_lines LIBS voxnoise::volumes INCLUDES ${PROJECT_SOURCE_DIR}/volumes/src MAX_LEN 1048576)
 voxnoise_fuzzer(scene LIBS voxnoise::volumes)
 voxnoise_fuzzer(grid LIBS voxnoise::volumes)
-# The fast back-end's leaf bytes: volumes/src (vdb_serialize.h, leaf_blosc.h).
+# The fast back-end's leaf bytes: volumes/src (vdb_serialize.h, leaf_blosc.h), tests/common (vdb_bytes.h).
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 voxnoise_fuzzer(leaf_bytes LIBS voxnoise::volumes OpenVDB::openvdb ${BLOSC_LIBRARY}
-                INCLUDES ${PROJECT_SOURCE_DIR}/volumes/src MAX_LEN 16384)
+                INCLUDES ${PROJECT_SOURCE_DIR}/volumes/src ${PROJECT_SOURCE_DIR}/tests/common MAX_LEN 16384)
 target_compile_definitions(fuzz_leaf_bytes PRIVATE VOXNOISE_FAST_IO=$<BOOL:${VOXNOISE_FAST_IO_BUILT}>)
 voxnoise_fuzzer(mesh LIBS voxnoise::io)     # Assimp comes with voxnoise::io's own link
 voxnoise_fuzzer(sample LIBS voxnoise::cli)  # tools/cli/sample_input.cpp

@@ -10,6 +10,8 @@
 #include "leaf_blosc.h"
 #include "vdb_serialize.h"
 
+#include "vdb_bytes.h"
+
 #include <openvdb/io/Archive.h>
 #include <openvdb/openvdb.h>
 
@@ -35,15 +37,6 @@ std::string archiveBytes(const openvdb::GridCPtrVec& grids, const openvdb::MetaM
     std::ostringstream os(std::ios::binary);
     archive.writeTo(os, grids, meta);
     return os.str();
-}
-
-/// Whether two .vdb files are the same bytes but the header's random UUID (Archive::writeHeader:
-/// magic, file version, library version, the half-float flag, then 36 characters).
-bool sameButUuid(const std::string& a, const std::string& b)
-{
-    constexpr size_t kUuidAt = 8 + 4 + 4 + 4 + 1, kUuidBytes = 36;
-    return a.size() == b.size() && a.size() >= kUuidAt + kUuidBytes && a.compare(0, kUuidAt, b, 0, kUuidAt) == 0 &&
-           a.compare(kUuidAt + kUuidBytes, std::string::npos, b, kUuidAt + kUuidBytes, std::string::npos) == 0;
 }
 
 void check(bool ok, const char* what)
@@ -106,7 +99,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     for (const uint32_t c : {uint32_t(io::COMPRESS_BLOSC | io::COMPRESS_ACTIVE_MASK), uint32_t(io::COMPRESS_NONE)}) {
         voxnoise::volumes::VdbScratch scratch;
         voxnoise::volumes::serializeVdb(scratch, grids, meta, c);
-        check(sameButUuid(std::string(scratch.file.data(), scratch.file.size()), archiveBytes(grids, meta, c)),
+        check(vtest::vdbDifference(std::string(scratch.file.data(), scratch.file.size()), archiveBytes(grids, meta, c)).empty(),
               "serializeVdb differs from io::Archive");
     }
     return 0;

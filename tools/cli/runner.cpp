@@ -159,9 +159,11 @@ int runCommandLine(const Program& program, const std::vector<Command>& table, in
 {
     static const bool kCleanupInstalled = (io::installInterruptCleanup(), true);
     (void)kCleanupInstalled;
-    for (const std::string& w : noise::unknownDebugWords())
-        std::cerr << program.exe << ": VOXNOISE_DEBUG: '" << w
-                  << "' is not a debugging switch (no-stream, no-direct-io, openvdb-writer, read-in-process, simd=LEVEL); ignored\n";
+    for (const std::string& w : noise::unknownDebugWords()) {
+        std::cerr << program.exe << ": VOXNOISE_DEBUG: '" << w << "' is not a debugging switch (";
+        for (std::string_view k : noise::kDebugWords) std::cerr << (k == noise::kDebugWords[0] ? "" : ", ") << k;
+        std::cerr << "); ignored\n";
+    }
 
     // Forwarded commands run a sibling executable with argv[0] "voxnoise": point to what the user
     // ran, in the usage lines of --help too.

@@ -4,8 +4,8 @@
 #include "vdb_serialize.h"
 
 #include <voxnoise/io/atomic_file.h>
-#include <voxnoise/noise/debug.h>
 #include <voxnoise/io/error.h>
+#include <voxnoise/noise/debug.h>
 #include <voxnoise/version.h>
 
 #include <openvdb/io/Archive.h>
@@ -52,7 +52,7 @@ std::string whyNotStreamable(const Scene& s)
 
 bool streamable(const Scene& s) { return whyNotStreamable(s).empty(); }
 
-/// Part of the fast back-end (VOXNOISE_FAST_IO): the 0.005 frame takes 24% less CPU with them
+/// Part of the fast back-end (VOXNOISE_FAST_IO): without them the 0.005 frame takes 24% more CPU
 /// (docs/PERFORMANCE.md, "Speed paths").
 bool directWrites()
 {

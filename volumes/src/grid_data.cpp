@@ -4,6 +4,7 @@
 #include <voxnoise/volumes/grid_io.h>
 
 #include "grid_read.h"
+#include "vdb_serialize.h"
 
 #include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
@@ -57,11 +58,11 @@ nlohmann::json metaValue(const openvdb::Metadata& m)
     return text;
 }
 
-/// The head padding entry (vdb_serialize.h's kHeadPaddingName): spaces from the fast writer, empty
+/// The head padding entry (kHeadPaddingName): spaces from the fast writer, empty
 /// from io::File, which writes it as it is given.
 bool isPadding(const std::string& key, const std::string& v)
 {
-    return key == "zz_block_padding" && v.find_first_not_of(' ') == std::string::npos;
+    return key == kHeadPaddingName && v.find_first_not_of(' ') == std::string::npos;
 }
 
 nlohmann::json metaObject(const openvdb::MetaMap& map, bool skipGridKeys)

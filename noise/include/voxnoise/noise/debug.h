@@ -50,13 +50,19 @@ inline std::string debugValue(std::string_view key)
     return "";
 }
 
-/// The words of VOXNOISE_DEBUG that are none of those above.
+/// The words above (simd=LEVEL standing for every simd=...).
+constexpr std::string_view kDebugWords[] = {"no-stream", "no-direct-io", "openvdb-writer", "read-in-process", "simd=LEVEL"};
+
+/// The words of VOXNOISE_DEBUG that are none of kDebugWords.
 inline std::vector<std::string> unknownDebugWords()
 {
     std::vector<std::string> unknown;
-    for (const std::string& w : debugWords())
-        if (w != "no-stream" && w != "no-direct-io" && w != "openvdb-writer" && w != "read-in-process" && w.rfind("simd=", 0) != 0)
-            unknown.push_back(w);
+    for (const std::string& w : debugWords()) {
+        const std::string_view bare = w.rfind("simd=", 0) == 0 ? std::string_view("simd=LEVEL") : std::string_view(w);
+        bool known = false;
+        for (std::string_view k : kDebugWords) known = known || k == bare;
+        if (!known) unknown.push_back(w);
+    }
     return unknown;
 }
 
